@@ -1,0 +1,57 @@
+# ccgs: consistent, compact 3D Gaussian segmentation fields from posed image sequences.
+cmake_minimum_required(VERSION 3.22)
+project(ccgs VERSION 0.1.0 DESCRIPTION "Consistent and compact 3D Gaussian segmentation fields"
+        LANGUAGES C CXX)
+
+set(CCGS_WITH_CUDA "AUTO" CACHE STRING "Build the CUDA back end: AUTO (when nvcc is found), ON or OFF")
+set_property(CACHE CCGS_WITH_CUDA PROPERTY STRINGS AUTO ON OFF)
+option(CCGS_COMPUTE_CORE_ONLY
+       "Build only the SDK, framework/core and framework/render with their tests and benchmarks (Eigen headers at most; no OpenCV, Open3D, assimp or Boost)"
+       OFF)
+option(CCGS_BUILD_TESTS "Build the tests" ON)
+option(CCGS_BUILD_BENCHMARKS "Build the benchmark programs" ON)
+option(CCGS_BUILD_SAMPLES "Build the in-tree samples" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
+include(CcgsTargets)
+include(CcgsDependencies)
+
+# The build tree mirrors the install tree (bin/, lib/, lib/ccgs/plugins/) so the tool finds its
+# plugins relative to itself in both.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}")
+set(CCGS_PLUGIN_SUBDIR "${CMAKE_INSTALL_LIBDIR}/ccgs/plugins")
+set(CCGS_PLUGIN_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CCGS_PLUGIN_SUBDIR}")
+file(RELATIVE_PATH CCGS_PLUGIN_DIR_FROM_BIN "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${CCGS_PLUGIN_SUBDIR}")
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_BUILD_RPATH_USE_ORIGIN ON)
+
+if(CCGS_BUILD_TESTS)
+  enable_testing()
+endif()
+
+add_subdirectory(sdk)
+add_subdirectory(framework)
+if(NOT CCGS_COMPUTE_CORE_ONLY)
+  add_subdirectory(plugins)
+  add_subdirectory(exporters)
+  if(CCGS_BUILD_SAMPLES)
+    add_subdirectory(samples)
+  endif()
+  if(CCGS_BUILD_TESTS)
+    add_subdirectory(tests)
+  endif()
+endif()
+
+message(STATUS "ccgs ${PROJECT_VERSION}: CUDA back end ${CCGS_HAVE_CUDA}, compute core only ${CCGS_COMPUTE_CORE_ONLY}")

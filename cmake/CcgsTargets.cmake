@@ -1,0 +1,94 @@
+# One helper per kind of target, so every library, plugin, test and program is wired the same way.
+#
+#   ccgs_add_library(NAME core SOURCES a.cc b.cc [CUDA_SOURCES k.cu] [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
+#       -> shared library target ccgs_<NAME>, alias ccgs::<NAME>, installed
+#   ccgs_add_plugin(NAME segmenter_rgbd SOURCES ... [DEPS ...])
+#       -> loadable module in lib/ccgs/plugins, hidden symbols but the entry point, installed
+#   ccgs_add_test(NAME core_test SOURCES ... [DEPS ...] [LABELS ...])
+#       -> GoogleTest executable whose tests ctest discovers
+#   ccgs_add_program(NAME bench_x SOURCES ... [DEPS ...] [INSTALL])
+
+set(CCGS_WARNING_FLAGS -Wall -Wextra -Wno-unused-parameter)
+
+function(_ccgs_common target)
+  target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${CCGS_WARNING_FLAGS}>
+                                           $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr>)
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/ccgs>)
+  if(CCGS_HAVE_CUDA)
+    target_compile_definitions(${target} PUBLIC CCGS_HAVE_CUDA=1)
+  endif()
+endfunction()
+
+function(ccgs_add_library)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;CUDA_SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  set(target ccgs_${ARG_NAME})
+  set(sources ${ARG_SOURCES})
+  if(CCGS_HAVE_CUDA)
+    list(APPEND sources ${ARG_CUDA_SOURCES})
+  endif()
+  add_library(${target} SHARED ${sources})
+  add_library(ccgs::${ARG_NAME} ALIAS ${target})
+  _ccgs_common(${target})
+  target_link_libraries(${target} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  if(CCGS_HAVE_CUDA AND ARG_CUDA_SOURCES)
+    set_target_properties(${target} PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
+    target_link_libraries(${target} PRIVATE CUDA::cudart)
+  endif()
+  install(TARGETS ${target} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endfunction()
+
+function(ccgs_add_plugin)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS" ${ARGN})
+  set(target ccgs_plugin_${ARG_NAME})
+  add_library(${target} MODULE ${ARG_SOURCES})
+  _ccgs_common(${target})
+  target_link_libraries(${target} PRIVATE ccgs::sdk ${ARG_DEPS})
+  set_target_properties(${target} PROPERTIES
+    OUTPUT_NAME "ccgs_${ARG_NAME}"
+    LIBRARY_OUTPUT_DIRECTORY "${CCGS_PLUGIN_OUTPUT_DIRECTORY}"
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON
+    INSTALL_RPATH "$ORIGIN/../..")
+  install(TARGETS ${target} LIBRARY DESTINATION ${CCGS_PLUGIN_SUBDIR})
+endfunction()
+
+function(ccgs_add_test)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS;LABELS" ${ARGN})
+  if(NOT CCGS_BUILD_TESTS)
+    return()
+  endif()
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  _ccgs_common(${ARG_NAME})
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} GTest::gtest_main)
+  target_compile_definitions(${ARG_NAME} PRIVATE
+    CCGS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CCGS_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    CCGS_PLUGIN_BUILD_DIR="${CCGS_PLUGIN_OUTPUT_DIRECTORY}")
+  gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+endfunction()
+
+function(ccgs_add_program)
+  cmake_parse_arguments(ARG "INSTALL" "NAME;OUTPUT_NAME" "SOURCES;DEPS" ${ARGN})
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  _ccgs_common(${ARG_NAME})
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS})
+  if(ARG_OUTPUT_NAME)
+    set_target_properties(${ARG_NAME} PROPERTIES OUTPUT_NAME ${ARG_OUTPUT_NAME})
+  endif()
+  if(ARG_INSTALL)
+    install(TARGETS ${ARG_NAME} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+endfunction()
+
+# Adds every immediate subfolder of the current source folder that has a CMakeLists.txt, so a new
+# plugin or exporter needs no edit outside its own folder.
+function(ccgs_add_subfolders)
+  file(GLOB children LIST_DIRECTORIES true RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/*")
+  list(SORT children)
+  foreach(child ${children})
+    if(IS_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/${child}" AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt")
+      add_subdirectory(${child})
+    endif()
+  endforeach()
+endfunction()

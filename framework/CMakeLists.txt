@@ -1,0 +1,14 @@
+# The host framework, one library per concern. The compute core (core, render) builds alone.
+add_subdirectory(core)
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt")
+  add_subdirectory(render)
+endif()
+if(NOT CCGS_COMPUTE_CORE_ONLY)
+  foreach(concern plugin io scene eval pipeline cli)
+    if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${concern}/CMakeLists.txt")
+      add_subdirectory(${concern})
+    endif()
+  endforeach()
+endif()
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ccgs/framework
+        FILES_MATCHING PATTERN "*.h" PATTERN "*_test*" EXCLUDE)

@@ -1,0 +1,119 @@
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <vector>
+
+#include "ccgs/sdk/options.h"
+#include "framework/core/atomic_file.h"
+#include "framework/core/check.h"
+#include "framework/core/device.h"
+#include "framework/core/parallel_for.h"
+
+namespace fs = std::filesystem;
+using namespace ccgs;
+
+TEST(ParallelFor, VisitsEveryIndexExactlyOnce) {
+  for (int threads : {1, 2, 4}) {
+    core::SetThreadCount(threads);
+    std::vector<std::atomic<int>> hits(10007);
+    core::ParallelFor(static_cast<std::int64_t>(hits.size()), [&](std::int64_t i) { hits[i]++; });
+    for (auto& h : hits) ASSERT_EQ(h.load(), 1);
+  }
+  core::SetThreadCount(2);
+}
+
+TEST(ParallelFor, RethrowsTheBodysException) {
+  core::SetThreadCount(2);
+  EXPECT_THROW(core::ParallelFor(1000, [](std::int64_t i) {
+                 if (i == 517) throw std::runtime_error("boom");
+               }),
+               std::runtime_error);
+  // The pool keeps working afterwards.
+  std::atomic<std::int64_t> sum{0};
+  core::ParallelFor(100, [&](std::int64_t i) { sum += i; });
+  EXPECT_EQ(sum.load(), 4950);
+}
+
+TEST(ParallelFor, NestedCallsRunInline) {
+  core::SetThreadCount(2);
+  std::atomic<int> total{0};
+  core::ParallelFor(8, [&](std::int64_t) { core::ParallelFor(8, [&](std::int64_t) { total++; }); });
+  EXPECT_EQ(total.load(), 64);
+}
+
+TEST(AtomicFile, WritesCompleteFileAndLeavesNothingOnFailure) {
+  const fs::path dir = fs::temp_directory_path() / "ccgs_core_test_atomic";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path target = dir / "out.txt";
+  core::WriteStreamAtomically(target, [](std::ostream& out) { out << "hello"; }, false);
+  std::ifstream in(target);
+  std::string text;
+  in >> text;
+  EXPECT_EQ(text, "hello");
+
+  const fs::path failed = dir / "failed.txt";
+  EXPECT_THROW(core::WriteStreamAtomically(failed,
+                                           [](std::ostream& out) {
+                                             out << "half";
+                                             throw Error("interrupted");
+                                           }),
+               Error);
+  EXPECT_FALSE(fs::exists(failed));
+  int entries = 0;
+  for (auto& e : fs::directory_iterator(dir)) entries += e.path().filename() != "out.txt";
+  EXPECT_EQ(entries, 0) << "a temporary file was left behind";
+  fs::remove_all(dir);
+}
+
+TEST(AtomicFile, MissingFolderIsAnErrorNamingTheFile) {
+  try {
+    core::WriteStreamAtomically("/nonexistent_ccgs_dir/x.ply", [](std::ostream&) {});
+    FAIL() << "expected an error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent_ccgs_dir/x.ply"), std::string::npos);
+  }
+}
+
+TEST(PluginOptions, TypedGettersAndUnknownKeys) {
+  sdk::PluginOptions options({{"threshold", "0.25"}, {"count", "12"}, {"flag", "yes"}, {"typo", "1"}});
+  EXPECT_DOUBLE_EQ(options.GetDouble("threshold", 1.0), 0.25);
+  EXPECT_EQ(options.GetInt("count", 0), 12);
+  EXPECT_TRUE(options.GetBool("flag", false));
+  EXPECT_EQ(options.GetString("absent", "dflt"), "dflt");
+  try {
+    options.CheckAllUsed();
+    FAIL() << "expected unknown-option error";
+  } catch (const std::invalid_argument& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("'typo'"), std::string::npos) << message;
+    EXPECT_NE(message.find("threshold"), std::string::npos) << message;
+  }
+}
+
+TEST(PluginOptions, BadValuesNameTheKey) {
+  sdk::PluginOptions options({{"count", "12x"}, {"rate", "fast"}, {"on", "maybe"}, {"r", "3"}});
+  EXPECT_THROW(options.GetInt("count", 0), std::invalid_argument);
+  try {
+    options.GetDouble("rate", 0);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "option 'rate': expected a number, got 'fast'");
+  }
+  EXPECT_THROW(options.GetBool("on", false), std::invalid_argument);
+  EXPECT_THROW(options.GetDoubleInRange("r", 0, 0, 1), std::invalid_argument);
+}
+
+TEST(Device, ParsesSpecsAndRejectsGarbage) {
+  EXPECT_EQ(core::ResolveDevice("cpu").type, core::DeviceType::kCpu);
+  const core::Device automatic = core::ResolveDevice("auto");
+  EXPECT_EQ(automatic.is_cuda(), core::CudaDeviceCount() > 0);
+  EXPECT_THROW(core::ResolveDevice("gpu"), InputError);
+  EXPECT_THROW(core::ResolveDevice("cuda:x"), InputError);
+  if (core::CudaDeviceCount() == 0) {
+    EXPECT_THROW(core::ResolveDevice("cuda"), InputError);
+  }
+}

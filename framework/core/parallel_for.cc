@@ -1,0 +1,153 @@
+#include "framework/core/parallel_for.h"
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <cstdlib>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace ccgs::core {
+namespace {
+
+int DefaultThreadCount() {
+  if (const char* env = std::getenv("CCGS_NUM_THREADS")) {
+    const int n = std::atoi(env);
+    if (n > 0) return n;
+  }
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+// Workers wait for a job, pull chunk indices from an atomic counter, and report completion.
+class ThreadPool {
+ public:
+  explicit ThreadPool(int threads) {
+    for (int i = 0; i + 1 < threads; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+  }
+  ~ThreadPool() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stopping_ = true;
+    }
+    wake_.notify_all();
+    for (auto& w : workers_) w.join();
+  }
+  int size() const { return static_cast<int>(workers_.size()) + 1; }
+
+  void Run(std::int64_t chunks, const std::function<void(std::int64_t)>& chunk_body) {
+    std::unique_lock<std::mutex> run_lock(run_mutex_);  // one job at a time; nested calls run inline
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      job_ = &chunk_body;
+      chunk_count_ = chunks;
+      next_chunk_.store(0);
+      pending_ = chunks;
+      error_ = nullptr;
+      ++generation_;
+    }
+    wake_.notify_all();
+    Work();
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return pending_ == 0; });
+    job_ = nullptr;
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  void WorkerLoop() {
+    std::uint64_t seen = 0;
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] { return stopping_ || generation_ != seen; });
+        if (stopping_) return;
+        seen = generation_;
+      }
+      Work();
+    }
+  }
+  void Work() {
+    for (;;) {
+      const std::int64_t chunk = next_chunk_.fetch_add(1);
+      if (chunk >= chunk_count_) return;
+      try {
+        (*job_)(chunk);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!error_) error_ = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (--pending_ == 0) done_.notify_all();
+    }
+  }
+
+  std::vector<std::thread> workers_;
+  std::mutex run_mutex_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  const std::function<void(std::int64_t)>* job_ = nullptr;
+  std::int64_t chunk_count_ = 0;
+  std::atomic<std::int64_t> next_chunk_{0};
+  std::int64_t pending_ = 0;
+  std::uint64_t generation_ = 0;
+  bool stopping_ = false;
+  std::exception_ptr error_;
+};
+
+std::mutex g_pool_mutex;
+int g_thread_count = 0;
+ThreadPool* g_pool = nullptr;
+thread_local bool t_inside_parallel = false;
+
+ThreadPool& Pool() {
+  std::lock_guard<std::mutex> lock(g_pool_mutex);
+  if (g_thread_count == 0) g_thread_count = DefaultThreadCount();
+  if (!g_pool || g_pool->size() != g_thread_count) {
+    delete g_pool;
+    g_pool = new ThreadPool(g_thread_count);  // lives until exit: workers must outlast static users
+  }
+  return *g_pool;
+}
+
+}  // namespace
+
+int ThreadCount() {
+  std::lock_guard<std::mutex> lock(g_pool_mutex);
+  if (g_thread_count == 0) g_thread_count = DefaultThreadCount();
+  return g_thread_count;
+}
+
+void SetThreadCount(int threads) {
+  std::lock_guard<std::mutex> lock(g_pool_mutex);
+  g_thread_count = std::max(1, threads);
+}
+
+void ParallelForRange(std::int64_t n, std::int64_t grain,
+                      const std::function<void(std::int64_t, std::int64_t)>& body) {
+  if (n <= 0) return;
+  grain = std::max<std::int64_t>(1, grain);
+  const int threads = ThreadCount();
+  if (threads == 1 || n <= grain || t_inside_parallel) {
+    body(0, n);
+    return;
+  }
+  // A few chunks per thread balances uneven work (tiles with many Gaussians) without much overhead.
+  const std::int64_t chunk = std::max<std::int64_t>(grain, (n + threads * 4 - 1) / (threads * 4));
+  const std::int64_t chunks = (n + chunk - 1) / chunk;
+  Pool().Run(chunks, [&](std::int64_t c) {
+    const bool was_inside = t_inside_parallel;
+    t_inside_parallel = true;
+    const std::int64_t begin = c * chunk;
+    try {
+      body(begin, std::min(n, begin + chunk));
+    } catch (...) {
+      t_inside_parallel = was_inside;
+      throw;
+    }
+    t_inside_parallel = was_inside;
+  });
+}
+
+}  // namespace ccgs::core

@@ -1,0 +1,2 @@
+# Every subfolder with a CMakeLists.txt is one target of its own.
+ccgs_add_subfolders()

@@ -1,0 +1,1 @@
+# Cross-cutting tests: plugin loading and rejection, pipeline, end-to-end.

@@ -1,0 +1,249 @@
+#include "framework/eval/field_metrics.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "framework/core/check.h"
+#include "framework/core/parallel_for.h"
+#include "framework/eval/point_index.h"
+#include "framework/eval/linear_assignment.h"
+
+namespace ccgs::eval {
+
+namespace {
+
+constexpr int kSsimRadius = 5;  // 11x11 window
+constexpr double kSsimSigma = 1.5;
+constexpr float kC1 = 0.01f * 0.01f;
+constexpr float kC2 = 0.03f * 0.03f;
+
+std::array<float, 2 * kSsimRadius + 1> SsimWindow() {
+  std::array<float, 2 * kSsimRadius + 1> w{};
+  double sum = 0;
+  for (int i = -kSsimRadius; i <= kSsimRadius; ++i) sum += std::exp(-(i * i) / (2 * kSsimSigma * kSsimSigma));
+  for (int i = -kSsimRadius; i <= kSsimRadius; ++i) {
+    w[i + kSsimRadius] = static_cast<float>(std::exp(-(i * i) / (2 * kSsimSigma * kSsimSigma)) / sum);
+  }
+  return w;
+}
+
+// Separable Gaussian blur of `count` planes of size w x h (plane-major) with zero padding. The window
+// is symmetric, so this filter is its own adjoint (what the SSIM gradient relies on).
+void Blur(const std::vector<float>& in, int w, int h, int count, std::vector<float>* out) {
+  static const auto window = SsimWindow();
+  std::vector<float> tmp(in.size());
+  out->assign(in.size(), 0.f);
+  const std::size_t plane = static_cast<std::size_t>(w) * h;
+  core::ParallelFor(static_cast<std::int64_t>(count) * h, [&](std::int64_t row) {
+    const float* src = in.data() + (row / h) * plane + (row % h) * w;
+    float* dst = tmp.data() + (row / h) * plane + (row % h) * w;
+    for (int x = 0; x < w; ++x) {
+      float acc = 0;
+      const int lo = std::max(-kSsimRadius, -x), hi = std::min(kSsimRadius, w - 1 - x);
+      for (int k = lo; k <= hi; ++k) acc += window[k + kSsimRadius] * src[x + k];
+      dst[x] = acc;
+    }
+  }, 8);
+  core::ParallelFor(static_cast<std::int64_t>(count) * h, [&](std::int64_t row) {
+    const std::size_t base = (row / h) * plane;
+    const int y = static_cast<int>(row % h);
+    float* dst = out->data() + base + static_cast<std::size_t>(y) * w;
+    const int lo = std::max(-kSsimRadius, -y), hi = std::min(kSsimRadius, h - 1 - y);
+    for (int k = lo; k <= hi; ++k) {
+      const float wk = window[k + kSsimRadius];
+      const float* src = tmp.data() + base + static_cast<std::size_t>(y + k) * w;
+      for (int x = 0; x < w; ++x) dst[x] += wk * src[x];
+    }
+  }, 8);
+}
+
+void CheckSameShape(const sdk::ImageView<float>& a, const sdk::ImageView<float>& b, const char* what) {
+  CCGS_CHECK(a.width == b.width && a.height == b.height && a.channels == b.channels,
+             what << ": images differ in shape (" << a.width << "x" << a.height << "x" << a.channels << " vs "
+                  << b.width << "x" << b.height << "x" << b.channels << ")");
+  CCGS_CHECK(a.width > 0 && a.height > 0 && a.channels > 0, what << ": empty image");
+}
+
+}  // namespace
+
+double Psnr(const sdk::ImageView<float>& a, const sdk::ImageView<float>& b) {
+  CheckSameShape(a, b, "PSNR");
+  const std::size_t n = static_cast<std::size_t>(a.width) * a.height * a.channels;
+  double sum = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double d = static_cast<double>(a.pixels[i]) - b.pixels[i];
+    sum += d * d;
+  }
+  const double mse = sum / static_cast<double>(n);
+  if (mse <= 0) return std::numeric_limits<double>::infinity();
+  return -10.0 * std::log10(mse);
+}
+
+sdk::Image<float> ToFloatImage(const sdk::ImageView<std::uint8_t>& image) {
+  sdk::Image<float> out(image.width, image.height, image.channels);
+  for (std::size_t i = 0; i < out.pixels.size(); ++i) out.pixels[i] = image.pixels[i] / 255.0f;
+  return out;
+}
+
+double Ssim(const sdk::ImageView<float>& a, const sdk::ImageView<float>& b, std::vector<float>* grad_a) {
+  CheckSameShape(a, b, "SSIM");
+  const int w = a.width, h = a.height, c = a.channels;
+  const std::size_t plane = static_cast<std::size_t>(w) * h;
+  const std::size_t n = plane * c;
+  // Planes: x, y, x*x, y*y, x*y for every channel, plane-major.
+  std::vector<float> maps(5 * n);
+  for (std::size_t p = 0; p < plane; ++p) {
+    for (int ch = 0; ch < c; ++ch) {
+      const float x = a.pixels[p * c + ch], y = b.pixels[p * c + ch];
+      const std::size_t o = ch * plane + p;
+      maps[o] = x;
+      maps[n + o] = y;
+      maps[2 * n + o] = x * x;
+      maps[3 * n + o] = y * y;
+      maps[4 * n + o] = x * y;
+    }
+  }
+  std::vector<float> blurred;
+  Blur(maps, w, h, 5 * c, &blurred);
+  const float* mx = blurred.data();
+  const float* my = mx + n;
+  const float* exx = my + n;
+  const float* eyy = exx + n;
+  const float* exy = eyy + n;
+  std::vector<float> partials;  // d mean / d(mx, exx, exy) per pixel, blurred afterwards
+  if (grad_a) partials.assign(3 * n, 0.f);
+  const double inv_n = 1.0 / static_cast<double>(n);
+  double sum = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float a1 = 2 * mx[i] * my[i] + kC1;
+    const float a2 = 2 * (exy[i] - mx[i] * my[i]) + kC2;
+    const float b1 = mx[i] * mx[i] + my[i] * my[i] + kC1;
+    const float b2 = exx[i] - mx[i] * mx[i] + eyy[i] - my[i] * my[i] + kC2;
+    const float s = a1 * a2 / (b1 * b2);
+    sum += s;
+    if (grad_a) {
+      const float inv = 1.0f / (b1 * b2);
+      partials[i] = static_cast<float>(inv_n * (2 * my[i] * (a2 - a1) * inv - s * 2 * mx[i] * (b2 - b1) * inv));
+      partials[n + i] = static_cast<float>(inv_n * (-s / b2));
+      partials[2 * n + i] = static_cast<float>(inv_n * (2 * a1 * inv));
+    }
+  }
+  if (grad_a) {
+    std::vector<float> back;
+    Blur(partials, w, h, 3 * c, &back);
+    grad_a->assign(n, 0.f);
+    for (std::size_t p = 0; p < plane; ++p) {
+      for (int ch = 0; ch < c; ++ch) {
+        const std::size_t o = ch * plane + p;
+        const float x = a.pixels[p * c + ch], y = b.pixels[p * c + ch];
+        (*grad_a)[p * c + ch] = back[o] + 2 * x * back[n + o] + y * back[2 * n + o];
+      }
+    }
+  }
+  return sum * inv_n;
+}
+
+Miou3dResult Miou3d(std::span<const float> gaussian_means, std::span<const sdk::label_t> gaussian_labels,
+                    std::span<const float> gt_xyz, std::span<const sdk::label_t> gt_labels,
+                    const Miou3dOptions& options) {
+  CCGS_CHECK(gaussian_means.size() == gaussian_labels.size() * 3,
+             "mIoU_3D: " << gaussian_means.size() / 3 << " Gaussian centres but " << gaussian_labels.size()
+                         << " labels");
+  CCGS_CHECK(gt_xyz.size() == gt_labels.size() * 3,
+             "mIoU_3D: " << gt_xyz.size() / 3 << " ground-truth points but " << gt_labels.size() << " labels");
+  CCGS_CHECK(options.gamma > 0, "mIoU_3D: gamma must be positive, got " << options.gamma);
+  Miou3dResult result;
+  const std::size_t n = gaussian_labels.size();
+  // Ground-truth class per Gaussian (ignore_label = no category).
+  std::vector<sdk::label_t> carried(n, options.ignore_label);
+  std::vector<char> far(n, 0);
+  if (!gt_labels.empty()) {
+    PointIndex index(gt_xyz);
+    const float gamma2 = static_cast<float>(options.gamma * options.gamma);
+    core::ParallelFor(static_cast<std::int64_t>(n), [&](std::int64_t i) {
+      float d2 = 0;
+      const std::int64_t j = index.Nearest(gaussian_means.data() + i * 3, &d2);
+      if (j >= 0 && d2 <= gamma2) carried[i] = gt_labels[j];
+      else far[i] = 1;
+    }, 256);
+  } else {
+    std::fill(far.begin(), far.end(), 1);
+  }
+  for (char f : far) result.far_gaussians += f;
+
+  std::vector<sdk::label_t> gt_classes;
+  for (sdk::label_t l : gt_labels) {
+    if (l != options.ignore_label) gt_classes.push_back(l);
+  }
+  std::sort(gt_classes.begin(), gt_classes.end());
+  gt_classes.erase(std::unique(gt_classes.begin(), gt_classes.end()), gt_classes.end());
+  if (gt_classes.empty()) return result;
+  std::vector<sdk::label_t> pred_classes;
+  for (sdk::label_t l : gaussian_labels) {
+    if (l != sdk::kNoObject) pred_classes.push_back(l);
+  }
+  std::sort(pred_classes.begin(), pred_classes.end());
+  pred_classes.erase(std::unique(pred_classes.begin(), pred_classes.end()), pred_classes.end());
+
+  const std::size_t g = gt_classes.size(), p = pred_classes.size();
+  auto gt_slot = [&](sdk::label_t l) -> std::int64_t {
+    auto it = std::lower_bound(gt_classes.begin(), gt_classes.end(), l);
+    return (it != gt_classes.end() && *it == l) ? it - gt_classes.begin() : -1;
+  };
+  auto pred_slot = [&](sdk::label_t l) -> std::int64_t {
+    auto it = std::lower_bound(pred_classes.begin(), pred_classes.end(), l);
+    return (it != pred_classes.end() && *it == l) ? it - pred_classes.begin() : -1;
+  };
+  std::vector<double> inter(g * p, 0), gt_count(g, 0), pred_count(p, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int64_t gi = gt_slot(carried[i]);
+    const std::int64_t pi = pred_slot(gaussian_labels[i]);
+    if (gi >= 0) gt_count[gi] += 1;
+    if (pi >= 0) pred_count[pi] += 1;
+    if (gi >= 0 && pi >= 0) inter[gi * p + pi] += 1;
+  }
+  std::vector<double> iou(g * p, 0);
+  for (std::size_t a = 0; a < g; ++a) {
+    for (std::size_t b = 0; b < p; ++b) {
+      const double u = gt_count[a] + pred_count[b] - inter[a * p + b];
+      iou[a * p + b] = u > 0 ? inter[a * p + b] / u : 0;
+    }
+  }
+  std::vector<int> match(g, kUnassigned);
+  if (p > 0) {
+    std::vector<double> cost(iou.size());
+    for (std::size_t i = 0; i < iou.size(); ++i) cost[i] = 1.0 - iou[i];
+    match = SolveAssignment(cost, static_cast<int>(g), static_cast<int>(p));
+  }
+  double total = 0;
+  for (std::size_t a = 0; a < g; ++a) {
+    const double v = match[a] >= 0 ? iou[a * p + match[a]] : 0;
+    result.class_iou[gt_classes[a]] = v;
+    if (match[a] >= 0) result.matched[gt_classes[a]] = pred_classes[match[a]];
+    total += v;
+  }
+  result.miou = total / static_cast<double>(g);
+  return result;
+}
+
+ChamferResult Chamfer(std::span<const float> gaussian_means, std::span<const float> gt_xyz) {
+  CCGS_CHECK(!gaussian_means.empty() && !gt_xyz.empty(), "Chamfer: both point sets must be non-empty ("
+                                                              << gaussian_means.size() / 3 << " centres, "
+                                                              << gt_xyz.size() / 3 << " ground-truth points)");
+  ChamferResult result;
+  const PointIndex gt_index(gt_xyz);
+  const PointIndex field_index(gaussian_means);
+  auto mean = [](const std::vector<float>& v) {
+    double s = 0;
+    for (float x : v) s += x;
+    return s / static_cast<double>(v.size());
+  };
+  result.field_to_gt = mean(NearestDistances(gt_index, gaussian_means));
+  result.gt_to_field = mean(NearestDistances(field_index, gt_xyz));
+  result.chamfer = 0.5 * (result.field_to_gt + result.gt_to_field);
+  return result;
+}
+
+}  // namespace ccgs::eval

@@ -1,0 +1,117 @@
+#include "framework/eval/field_metrics.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "framework/eval/point_index.h"
+
+namespace ccgs::eval {
+namespace {
+
+sdk::Image<float> RandomImage(int w, int h, int c, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  sdk::Image<float> image(w, h, c);
+  for (float& v : image.pixels) v = u(rng);
+  return image;
+}
+
+TEST(FieldMetrics, PsnrOfKnownError) {
+  sdk::Image<float> a(8, 4, 3, 0.5f), b(8, 4, 3, 0.6f);
+  EXPECT_NEAR(Psnr(a, b), 20.0, 1e-4);  // MSE 0.01
+  EXPECT_TRUE(std::isinf(Psnr(a, a)));
+}
+
+TEST(FieldMetrics, SsimIsOneForIdenticalAndLowerForNoise) {
+  const auto a = RandomImage(24, 16, 3, 1);
+  EXPECT_NEAR(Ssim(a, a), 1.0, 1e-5);
+  auto b = a;
+  std::mt19937 rng(2);
+  std::normal_distribution<float> noise(0.f, 0.2f);
+  for (float& v : b.pixels) v += noise(rng);
+  const double s = Ssim(b, a);
+  EXPECT_LT(s, 0.9);
+  EXPECT_GT(s, 0.0);
+}
+
+TEST(FieldMetrics, SsimGradientMatchesFiniteDifferences) {
+  auto a = RandomImage(13, 9, 2, 3);
+  const auto b = RandomImage(13, 9, 2, 4);
+  std::vector<float> grad;
+  Ssim(a, b, &grad);
+  ASSERT_EQ(grad.size(), a.pixels.size());
+  const float eps = 1e-3f;
+  for (std::size_t i : {0ul, 7ul, 40ul, 117ul, a.pixels.size() - 1}) {
+    const float keep = a.pixels[i];
+    a.pixels[i] = keep + eps;
+    const double up = Ssim(a, b);
+    a.pixels[i] = keep - eps;
+    const double down = Ssim(a, b);
+    a.pixels[i] = keep;
+    const double numeric = (up - down) / (2 * eps);
+    EXPECT_NEAR(grad[i], numeric, 2e-4 + 2e-2 * std::abs(numeric)) << "pixel value " << i;
+  }
+}
+
+TEST(FieldMetrics, Miou3dIsOneForRenamedLabelsAndPenalisesFloaters) {
+  // Two ground-truth classes on two separated lines of points.
+  std::vector<float> gt_xyz;
+  std::vector<sdk::label_t> gt_labels;
+  for (int i = 0; i < 20; ++i) {
+    gt_xyz.insert(gt_xyz.end(), {0.1f * i, 0.f, 0.f});
+    gt_labels.push_back(3);
+    gt_xyz.insert(gt_xyz.end(), {0.1f * i, 5.f, 0.f});
+    gt_labels.push_back(9);
+  }
+  // Gaussians at the same points with other names for the classes.
+  std::vector<float> means = gt_xyz;
+  std::vector<sdk::label_t> labels;
+  for (sdk::label_t l : gt_labels) labels.push_back(l == 3 ? 41 : 17);
+  Miou3dOptions options;
+  options.gamma = 0.2;
+  auto exact = Miou3d(means, labels, gt_xyz, gt_labels, options);
+  EXPECT_NEAR(exact.miou, 1.0, 1e-12);
+  EXPECT_EQ(exact.matched.at(3), 41);
+  EXPECT_EQ(exact.matched.at(9), 17);
+  EXPECT_EQ(exact.far_gaussians, 0);
+  // Ten floaters labelled 41 far from everything: class 3's IoU drops to 20 / 30.
+  for (int i = 0; i < 10; ++i) {
+    means.insert(means.end(), {0.f, 2.5f, 10.f + i});
+    labels.push_back(41);
+  }
+  auto floaters = Miou3d(means, labels, gt_xyz, gt_labels, options);
+  EXPECT_EQ(floaters.far_gaussians, 10);
+  EXPECT_NEAR(floaters.class_iou.at(3), 20.0 / 30.0, 1e-12);
+  EXPECT_NEAR(floaters.miou, (20.0 / 30.0 + 1.0) / 2, 1e-12);
+}
+
+TEST(FieldMetrics, ChamferOfShiftedCopy) {
+  std::vector<float> gt;
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 10; ++j) gt.insert(gt.end(), {1.f * i, 1.f * j, 0.f});
+  std::vector<float> shifted = gt;
+  for (std::size_t i = 2; i < shifted.size(); i += 3) shifted[i] += 0.25f;
+  const auto c = Chamfer(shifted, gt);
+  EXPECT_NEAR(c.field_to_gt, 0.25, 1e-6);
+  EXPECT_NEAR(c.gt_to_field, 0.25, 1e-6);
+  EXPECT_NEAR(c.chamfer, 0.25, 1e-6);
+  EXPECT_NEAR(Chamfer(gt, gt).chamfer, 0.0, 1e-9);
+}
+
+TEST(PointIndex, NearestNeighboursAreSortedAndExact) {
+  std::vector<float> xyz = {0, 0, 0, 1, 0, 0, 3, 0, 0, 10, 0, 0};
+  PointIndex index(xyz);
+  const float q[3] = {2.9f, 0, 0};
+  std::uint32_t ids[3];
+  float d2[3];
+  ASSERT_EQ(index.Nearest(q, 3, ids, d2), 3);
+  EXPECT_EQ(ids[0], 2u);
+  EXPECT_EQ(ids[1], 1u);
+  EXPECT_EQ(ids[2], 0u);
+  EXPECT_NEAR(d2[1], 1.9f * 1.9f, 1e-5);
+}
+
+}  // namespace
+}  // namespace ccgs::eval

@@ -1,0 +1,54 @@
+// Per-pixel blending maths shared by the CPU and CUDA back ends: the standard 3DGS rules (alpha
+// clamped at 0.99, contributions below 1/255 skipped, a pixel stops once its transmittance would
+// fall below 1e-4) and the backward of one Gaussian's alpha at one pixel.
+#pragma once
+
+#include "framework/render/math_impl.h"
+
+namespace ccgs::render {
+
+inline constexpr float kMaxAlpha = 0.99f;
+inline constexpr float kMinAlpha = 1.0f / 255.0f;
+inline constexpr float kMinTransmittance = 1e-4f;
+
+// The alpha of a Gaussian (projected mean, conic, opacity) at pixel (px, py). Returns false when
+// the Gaussian is skipped at this pixel (the same test in forward and backward). *vis is the
+// unclamped Gaussian falloff exp(-sigma).
+template <typename T>
+CCGS_INLINE bool GaussianAlpha(const Vec2<T>& mean2d, const Sym2<T>& conic, T opacity, T px, T py, T* alpha,
+                               T* vis) {
+  const T dx = mean2d.x - px, dy = mean2d.y - py;
+  const T sigma = T(0.5) * (conic.a * dx * dx + conic.c * dy * dy) + conic.b * dx * dy;
+  if (sigma < T(0)) return false;
+  *vis = Exp(-sigma);
+  *alpha = Min(T(kMaxAlpha), opacity * *vis);
+  return *alpha >= T(kMinAlpha);
+}
+
+// Adds the gradients w.r.t. the projected mean, conic and opacity given v_alpha, the gradient
+// w.r.t. this Gaussian's alpha at pixel (px, py). Where alpha is clamped at 0.99 it does not
+// depend on the parameters.
+template <typename T>
+CCGS_INLINE void GaussianAlphaBackward(const Vec2<T>& mean2d, const Sym2<T>& conic, T opacity, T px, T py, T vis,
+                                       T v_alpha, Vec2<T>* v_mean2d, Sym2<T>* v_conic, T* v_opacity) {
+  if (opacity * vis > T(kMaxAlpha)) return;
+  const T dx = mean2d.x - px, dy = mean2d.y - py;
+  *v_opacity += vis * v_alpha;
+  const T v_sigma = -opacity * vis * v_alpha;
+  v_conic->a += T(0.5) * dx * dx * v_sigma;
+  v_conic->b += dx * dy * v_sigma;
+  v_conic->c += T(0.5) * dy * dy * v_sigma;
+  v_mean2d->x += (conic.a * dx + conic.b * dy) * v_sigma;
+  v_mean2d->y += (conic.b * dx + conic.c * dy) * v_sigma;
+}
+
+// 3DGS's densification signal from the pixel-space mean gradient: 3DGS differentiates w.r.t.
+// the mean in normalised device coordinates, which scales x by width/2 and y by height/2.
+template <typename T>
+CCGS_INLINE T ScreenGradientNorm(T v_mean2d_x, T v_mean2d_y, int width, int height) {
+  const T gx = v_mean2d_x * T(0.5) * T(width);
+  const T gy = v_mean2d_y * T(0.5) * T(height);
+  return Sqrt(gx * gx + gy * gy);
+}
+
+}  // namespace ccgs::render

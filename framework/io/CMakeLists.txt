@@ -1,0 +1,7 @@
+# Reading and writing files: images, NumPy arrays, PLY tables, and the dataset readers.
+# OpenCV is used only inside the .cc files.
+ccgs_add_library(NAME io
+  SOURCES image_io.cc npy.cc ply.cc
+  PUBLIC_DEPS ccgs::core ccgs::sdk
+  PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs)
+ccgs_add_test(NAME io_files_test SOURCES image_io_test.cc npy_test.cc ply_test.cc DEPS ccgs::io)

@@ -1,0 +1,202 @@
+#include "framework/scene/field_ply.h"
+
+#include <nlohmann/json.hpp>
+#include <fstream>
+#include <numeric>
+
+#include "framework/core/atomic_file.h"
+#include "framework/core/check.h"
+#include "framework/core/log.h"
+#include "framework/io/ply.h"
+#include "framework/scene/scene_graph.h"
+
+namespace ccgs::scene {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kDefaultIdentityDim = sdk::GaussianField{}.identity_dim;
+
+std::string Name(const char* prefix, int i) { return std::string(prefix) + std::to_string(i); }
+
+// Number of consecutive columns prefix0, prefix1, … present in the element.
+int CountColumns(const io::PlyElement& vertex, const char* prefix) {
+  int n = 0;
+  while (vertex.Has(Name(prefix, n))) ++n;
+  return n;
+}
+
+}  // namespace
+
+fs::path FieldSidecarPath(const fs::path& ply_path) {
+  fs::path sidecar = ply_path;
+  sidecar.replace_extension(".field.json");
+  return sidecar;
+}
+
+void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const FieldPlyOptions& options,
+                   const FieldMetadata* metadata, const std::vector<std::uint32_t>* indices) {
+  CheckField(field, path.string());
+  const std::size_t n = indices ? indices->size() : field.size();
+  auto row = [&](std::size_t r) -> std::size_t { return indices ? (*indices)[r] : r; };
+  const int k = field.sh_coefficients();
+  const bool identity = options.identity && !field.identity.empty() && field.identity_dim > 0;
+  const std::size_t id_dim = static_cast<std::size_t>(field.identity_dim);
+
+  io::PlyElement vertex("vertex", n);
+  // Gathers column `c` of a [rows * per] array into its own vector.
+  auto column = [&](const std::vector<float>& values, std::size_t per, std::size_t c) {
+    std::vector<float> out(n);
+    for (std::size_t r = 0; r < n; ++r) out[r] = values[row(r) * per + c];
+    return out;
+  };
+  static const char* kXyz[3] = {"x", "y", "z"};
+  static const char* kNormals[3] = {"nx", "ny", "nz"};
+  for (int a = 0; a < 3; ++a) vertex.Add(kXyz[a], column(field.means, 3, a));
+  for (int a = 0; a < 3; ++a) vertex.Add(kNormals[a], std::vector<float>(n, 0.0f));
+  const std::size_t sh_per = static_cast<std::size_t>(k) * 3;
+  for (int c = 0; c < 3; ++c) vertex.Add(Name("f_dc_", c), column(field.sh, sh_per, c));
+  // f_rest is channel-major: all red coefficients, then green, then blue.
+  for (int c = 0; c < 3; ++c) {
+    for (int j = 1; j < k; ++j) {
+      vertex.Add(Name("f_rest_", c * (k - 1) + (j - 1)), column(field.sh, sh_per, static_cast<std::size_t>(j) * 3 + c));
+    }
+  }
+  vertex.Add("opacity", column(field.opacity_logits, 1, 0));
+  for (int a = 0; a < 3; ++a) vertex.Add(Name("scale_", a), column(field.log_scales, 3, a));
+  for (int a = 0; a < 4; ++a) vertex.Add(Name("rot_", a), column(field.rotations, 4, a));
+  {
+    std::vector<std::int32_t> labels(n);
+    for (std::size_t r = 0; r < n; ++r) labels[r] = field.labels[row(r)];
+    vertex.Add<std::int32_t>("label", std::move(labels));
+  }
+  if (identity) {
+    for (std::size_t d = 0; d < id_dim; ++d) vertex.Add(Name("obj_dc_", static_cast<int>(d)), column(field.identity, id_dim, d));
+  }
+  io::PlyData ply;
+  ply.comments.push_back("ccgs Gaussian segmentation field: 3DGS layout, int label (0 = unlabelled)");
+  ply.elements.push_back(std::move(vertex));
+  io::WritePly(path, ply);
+
+  if (!options.sidecar) return;
+  const fs::path sidecar_path = FieldSidecarPath(path);
+  const bool has_classifier = !field.class_labels.empty();
+  const bool has_names = metadata && !metadata->class_names.empty();
+  const bool odd_dim = !identity && field.identity_dim != kDefaultIdentityDim;
+  if (!has_classifier && !has_names && !odd_dim) {
+    std::error_code ec;
+    fs::remove(sidecar_path, ec);  // a stale sidecar would attach the wrong classifier on reading
+    return;
+  }
+  json doc = {{"format", "ccgs-field"}, {"version", 1}, {"identity_dim", field.identity_dim}};
+  if (has_classifier) {
+    json weights = json::array();
+    for (std::size_t c = 0; c < field.class_labels.size(); ++c) {
+      weights.push_back(std::vector<float>(field.classifier_weights.begin() + c * id_dim,
+                                           field.classifier_weights.begin() + (c + 1) * id_dim));
+    }
+    doc["classifier"] = {{"class_labels", field.class_labels}, {"bias", field.classifier_bias}, {"weights", weights}};
+  }
+  if (has_names) {
+    json names = json::object();
+    for (const auto& [id, name] : metadata->class_names) names[std::to_string(id)] = name;
+    doc["class_names"] = names;
+  }
+  // max_digits10 output keeps every float exact through the text.
+  core::WriteStreamAtomically(sidecar_path, [&](std::ostream& out) { out << doc.dump(1) << "\n"; }, false);
+}
+
+sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata) {
+  const io::PlyData ply = io::ReadPly(path);
+  CCGS_CHECK_INPUT(ply.Has("vertex"), path.string() << ": no 'vertex' element, not a Gaussian splat PLY");
+  const io::PlyElement& vertex = ply.Element("vertex");
+  const std::size_t n = vertex.rows();
+  for (const char* required : {"x", "y", "z", "f_dc_0", "f_dc_1", "f_dc_2", "opacity", "scale_0", "scale_1",
+                               "scale_2", "rot_0", "rot_1", "rot_2", "rot_3"}) {
+    CCGS_CHECK_INPUT(vertex.Has(required), path.string() << ": column '" << required
+                                                         << "' is missing, not a 3DGS splat PLY");
+  }
+  const int rest = CountColumns(vertex, "f_rest_");
+  int degree = -1;
+  for (int d = 0; d <= 3; ++d) {
+    if (rest == 3 * (sdk::ShCoefficientCount(d) - 1)) degree = d;
+  }
+  CCGS_CHECK_INPUT(degree >= 0, path.string() << ": " << rest
+                                              << " f_rest_* columns; expected 0, 9, 24 or 45 (SH degree 0..3)");
+  sdk::GaussianField field;
+  field.sh_degree = degree;
+  const int k = field.sh_coefficients();
+  const std::size_t sh_per = static_cast<std::size_t>(k) * 3;
+  // Scatters a column into component c of a [n * per] array.
+  auto scatter = [&](const std::string& name, std::vector<float>& to, std::size_t per, std::size_t c) {
+    const std::vector<float> values = vertex.GetFloat(name);
+    for (std::size_t r = 0; r < n; ++r) to[r * per + c] = values[r];
+  };
+  field.means.resize(n * 3);
+  field.log_scales.resize(n * 3);
+  field.rotations.resize(n * 4);
+  field.opacity_logits.resize(n);
+  field.sh.resize(n * sh_per);
+  static const char* kXyz[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) scatter(kXyz[a], field.means, 3, a);
+  for (int c = 0; c < 3; ++c) scatter(Name("f_dc_", c), field.sh, sh_per, c);
+  for (int c = 0; c < 3; ++c) {
+    for (int j = 1; j < k; ++j) scatter(Name("f_rest_", c * (k - 1) + (j - 1)), field.sh, sh_per, static_cast<std::size_t>(j) * 3 + c);
+  }
+  scatter("opacity", field.opacity_logits, 1, 0);
+  for (int a = 0; a < 3; ++a) scatter(Name("scale_", a), field.log_scales, 3, a);
+  for (int a = 0; a < 4; ++a) scatter(Name("rot_", a), field.rotations, 4, a);
+  if (vertex.Has("label")) {
+    field.labels = vertex.GetInt("label");
+    for (std::size_t r = 0; r < n; ++r) {
+      CCGS_CHECK_INPUT(field.labels[r] >= 0, path.string() << ": Gaussian " << r << " has negative label " << field.labels[r]);
+    }
+  } else {
+    CCGS_WARN(path.string() << ": no 'label' column; every Gaussian is read as unlabelled");
+    field.labels.assign(n, sdk::kNoObject);
+  }
+  const int id_dim = CountColumns(vertex, "obj_dc_");
+  if (id_dim > 0) {
+    field.identity_dim = id_dim;
+    field.identity.resize(n * id_dim);
+    for (int d = 0; d < id_dim; ++d) scatter(Name("obj_dc_", d), field.identity, id_dim, d);
+  }
+
+  const fs::path sidecar_path = FieldSidecarPath(path);
+  if (fs::exists(sidecar_path)) {
+    std::ifstream in(sidecar_path);
+    json doc;
+    try {
+      doc = json::parse(in);
+      CCGS_CHECK_INPUT(doc.value("format", "") == "ccgs-field", sidecar_path.string() << ": 'format' is not \"ccgs-field\"");
+      const int dim = doc.at("identity_dim").get<int>();
+      CCGS_CHECK_INPUT(id_dim == 0 || dim == id_dim, sidecar_path.string() << ": identity_dim " << dim << " but "
+                                                                           << path.string() << " has " << id_dim
+                                                                           << " obj_dc_* columns");
+      field.identity_dim = dim;
+      if (doc.contains("classifier")) {
+        const json& c = doc["classifier"];
+        field.class_labels = c.at("class_labels").get<std::vector<sdk::label_t>>();
+        field.classifier_bias = c.at("bias").get<std::vector<float>>();
+        for (const json& w : c.at("weights")) {
+          const auto row = w.get<std::vector<float>>();
+          CCGS_CHECK_INPUT(static_cast<int>(row.size()) == dim, sidecar_path.string() << ": a classifier row has "
+                                                                                      << row.size() << " weights, identity_dim is " << dim);
+          field.classifier_weights.insert(field.classifier_weights.end(), row.begin(), row.end());
+        }
+      }
+      if (metadata && doc.contains("class_names")) {
+        for (const auto& [key, value] : doc["class_names"].items()) {
+          metadata->class_names[std::stoi(key)] = value.get<std::string>();
+        }
+      }
+    } catch (const json::exception& e) {
+      CCGS_CHECK_INPUT(false, sidecar_path.string() << ": " << e.what());
+    }
+  }
+  CheckField(field, path.string());
+  return field;
+}
+
+}  // namespace ccgs::scene

@@ -1,0 +1,49 @@
+// The field file: a Gaussian segmentation field stored as a 3DGS PLY that every splat tool reads,
+// with the segmentation added as extra columns, plus an optional JSON sidecar. This is the file
+// `ccgs export FIELD` and `ccgs edit FIELD` read and the pipeline writes.
+//
+// Columns of `element vertex`, all `float` unless noted, in this order:
+//   x y z nx ny nz f_dc_0..2 f_rest_0..(3*(K-1)-1) opacity scale_0..2 rot_0..3   (the 3DGS layout;
+//       K = (sh_degree+1)^2, f_rest channel-major; nx ny nz are zeros)
+//   int label                                                              (0 = unlabelled)
+//   obj_dc_0..(identity_dim-1)    the identity encoding (Gaussian Grouping's naming), when present
+// Sidecar `<stem>.field.json` beside the PLY (written only when there is something to say; a stale
+// one is removed): {"format": "ccgs-field", "version": 1, "identity_dim": D,
+//   "classifier": {"class_labels": [...], "bias": [...], "weights": [[...] per class]},
+//   "class_names": {"<id>": "chair", ...}}.
+// Reading then writing a field reproduces every value bit for bit.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "ccgs/sdk/types.h"
+
+namespace ccgs::scene {
+
+struct FieldPlyOptions {
+  bool identity = true;  // write the obj_dc_* columns when the field has identity encodings
+  bool sidecar = true;   // write (or remove) the .field.json sidecar
+};
+
+// What a field file carries besides sdk::GaussianField.
+struct FieldMetadata {
+  std::map<sdk::label_t, std::string> class_names;
+};
+
+std::filesystem::path FieldSidecarPath(const std::filesystem::path& ply_path);
+
+// Writes atomically. `indices`, when given, selects the Gaussians to write (in that order).
+// Throws ccgs::InputError for an inconsistent field, ccgs::Error when the file cannot be written.
+void WriteFieldPly(const std::filesystem::path& path, const sdk::GaussianField& field,
+                   const FieldPlyOptions& options = {}, const FieldMetadata* metadata = nullptr,
+                   const std::vector<std::uint32_t>* indices = nullptr);
+
+// Reads a field file (or any 3DGS PLY: a missing `label` column means every Gaussian is
+// unlabelled, with a warning). Throws ccgs::InputError naming the file and the missing column.
+sdk::GaussianField ReadFieldPly(const std::filesystem::path& path, FieldMetadata* metadata = nullptr);
+
+}  // namespace ccgs::scene

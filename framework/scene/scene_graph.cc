@@ -1,0 +1,216 @@
+#include "framework/scene/scene_graph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "framework/core/check.h"
+#include "framework/io/image_io.h"
+#include "framework/scene/sh_rotation.h"
+
+namespace ccgs::scene {
+
+void Bounds::Add(const float* p) {
+  for (int a = 0; a < 3; ++a) {
+    min[a] = std::min(min[a], p[a]);
+    max[a] = std::max(max[a], p[a]);
+  }
+}
+
+std::array<float, 3> Bounds::Center() const {
+  if (empty()) return {0, 0, 0};
+  return {0.5f * (min[0] + max[0]), 0.5f * (min[1] + max[1]), 0.5f * (min[2] + max[2])};
+}
+
+void CheckField(const sdk::GaussianField& f, const std::string& what) {
+  const std::size_t n = f.size();
+  CCGS_CHECK_INPUT(f.sh_degree >= 0 && f.sh_degree <= 3, what << ": SH degree " << f.sh_degree << " is not in 0..3");
+  CCGS_CHECK_INPUT(f.identity_dim >= 0, what << ": identity_dim is " << f.identity_dim);
+  auto expect = [&](std::size_t actual, std::size_t per, const char* name) {
+    CCGS_CHECK_INPUT(actual == n * per, what << ": " << name << " holds " << actual << " values, expected "
+                                            << n * per << " for " << n << " Gaussians");
+  };
+  expect(f.means.size(), 3, "means");
+  expect(f.log_scales.size(), 3, "log_scales");
+  expect(f.rotations.size(), 4, "rotations");
+  expect(f.labels.size(), 1, "labels");
+  expect(f.sh.size(), static_cast<std::size_t>(f.sh_coefficients()) * 3, "sh");
+  if (!f.identity.empty()) expect(f.identity.size(), static_cast<std::size_t>(f.identity_dim), "identity");
+  const std::size_t k = f.class_labels.size();
+  CCGS_CHECK_INPUT(f.classifier_bias.size() == k && f.classifier_weights.size() == k * f.identity_dim,
+                   what << ": classifier has " << k << " class labels, " << f.classifier_bias.size()
+                        << " biases and " << f.classifier_weights.size() << " weights (identity_dim "
+                        << f.identity_dim << ")");
+}
+
+sdk::GaussianField SubsetField(const sdk::GaussianField& f, std::span<const std::uint32_t> indices) {
+  sdk::GaussianField out;
+  out.sh_degree = f.sh_degree;
+  out.identity_dim = f.identity_dim;
+  out.classifier_weights = f.classifier_weights;
+  out.classifier_bias = f.classifier_bias;
+  out.class_labels = f.class_labels;
+  const std::size_t m = indices.size();
+  const std::size_t sh_per = static_cast<std::size_t>(f.sh_coefficients()) * 3;
+  const std::size_t id_per = f.identity.empty() ? 0 : static_cast<std::size_t>(f.identity_dim);
+  out.means.resize(m * 3);
+  out.log_scales.resize(m * 3);
+  out.rotations.resize(m * 4);
+  out.opacity_logits.resize(m);
+  out.sh.resize(m * sh_per);
+  out.identity.resize(m * id_per);
+  out.labels.resize(m);
+  auto copy = [](const std::vector<float>& from, std::vector<float>& to, std::size_t per, std::size_t src,
+                 std::size_t dst) {
+    std::copy_n(from.begin() + src * per, per, to.begin() + dst * per);
+  };
+  for (std::size_t j = 0; j < m; ++j) {
+    const std::size_t i = indices[j];
+    CCGS_CHECK(i < f.size(), "SubsetField: index " << i << " is past the field's " << f.size() << " Gaussians");
+    copy(f.means, out.means, 3, i, j);
+    copy(f.log_scales, out.log_scales, 3, i, j);
+    copy(f.rotations, out.rotations, 4, i, j);
+    out.opacity_logits[j] = f.opacity_logits[i];
+    copy(f.sh, out.sh, sh_per, i, j);
+    if (id_per) copy(f.identity, out.identity, id_per, i, j);
+    out.labels[j] = f.labels[i];
+  }
+  return out;
+}
+
+SceneGraph::SceneGraph(sdk::GaussianField field, std::map<sdk::label_t, std::string> class_names)
+    : field_(std::move(field)), class_names_(std::move(class_names)) {
+  CheckField(field_, "scene graph field");
+  CCGS_CHECK_INPUT(field_.size() < (std::size_t{1} << 32), "scene graph field: " << field_.size()
+                                                                              << " Gaussians is more than 2^32");
+  Rebuild();
+}
+
+sdk::GaussianField SceneGraph::ReleaseField() {
+  sdk::GaussianField out = std::move(field_);
+  field_ = sdk::GaussianField{};
+  Rebuild();
+  return out;
+}
+
+void SceneGraph::Rebuild() {
+  objects_.clear();
+  unlabelled_ = ObjectNode{};
+  unlabelled_.name = "unlabelled";
+  const std::size_t n = field_.size();
+  // Two passes: count per id, then fill, so each node's index list is allocated once.
+  std::map<sdk::label_t, std::size_t> counts;
+  for (std::size_t i = 0; i < n; ++i) ++counts[field_.labels[i]];
+  std::map<sdk::label_t, std::size_t> slot;
+  for (const auto& [id, count] : counts) {
+    ObjectNode* node = &unlabelled_;
+    if (id != sdk::kNoObject) {
+      slot[id] = objects_.size();
+      objects_.emplace_back();
+      node = &objects_.back();
+      node->id = id;
+    }
+    node->gaussians.reserve(count);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const sdk::label_t id = field_.labels[i];
+    ObjectNode& node = id == sdk::kNoObject ? unlabelled_ : objects_[slot[id]];
+    node.gaussians.push_back(static_cast<std::uint32_t>(i));
+    node.bounds.Add(&field_.means[i * 3]);
+  }
+  for (ObjectNode& node : objects_) {
+    node.color = io::LabelColour(node.id);
+    const auto it = class_names_.find(node.id);
+    node.class_name = it == class_names_.end() ? "" : it->second;
+    node.name = (node.class_name.empty() ? std::string("object") : node.class_name) + "_" + std::to_string(node.id);
+  }
+}
+
+const ObjectNode* SceneGraph::Find(sdk::label_t id) const {
+  if (id == sdk::kNoObject) return nullptr;
+  const auto it = std::lower_bound(objects_.begin(), objects_.end(), id,
+                                   [](const ObjectNode& node, sdk::label_t v) { return node.id < v; });
+  return it != objects_.end() && it->id == id ? &*it : nullptr;
+}
+
+const ObjectNode& SceneGraph::Object(sdk::label_t id) const {
+  const ObjectNode* node = Find(id);
+  if (!node) {
+    std::ostringstream ids;
+    for (std::size_t i = 0; i < objects_.size() && i < 40; ++i) ids << (i ? ", " : "") << objects_[i].id;
+    if (objects_.size() > 40) ids << ", … (" << objects_.size() << " objects)";
+    CCGS_CHECK_INPUT(false, "object id " << id << " is not in the scene; its objects are: "
+                                         << (objects_.empty() ? std::string("none") : ids.str()));
+  }
+  return *node;
+}
+
+ObjectNode& SceneGraph::MutableObject(sdk::label_t id) { return const_cast<ObjectNode&>(Object(id)); }
+
+std::vector<sdk::label_t> SceneGraph::ObjectIds() const {
+  std::vector<sdk::label_t> ids;
+  ids.reserve(objects_.size());
+  for (const auto& node : objects_) ids.push_back(node.id);
+  return ids;
+}
+
+void SceneGraph::SetClassName(sdk::label_t id, std::string class_name) {
+  ObjectNode& node = MutableObject(id);
+  class_names_[id] = class_name;
+  node.class_name = std::move(class_name);
+  node.name = (node.class_name.empty() ? std::string("object") : node.class_name) + "_" + std::to_string(id);
+}
+
+void SceneGraph::RemoveObject(sdk::label_t id) {
+  Object(id);  // throws for an unknown id
+  std::vector<std::uint32_t> keep;
+  keep.reserve(field_.size());
+  for (std::size_t i = 0; i < field_.size(); ++i) {
+    if (field_.labels[i] != id) keep.push_back(static_cast<std::uint32_t>(i));
+  }
+  field_ = SubsetField(field_, keep);
+  class_names_.erase(id);
+  Rebuild();
+}
+
+void SceneGraph::TranslateObject(sdk::label_t id, const std::array<float, 3>& offset) {
+  ObjectNode& node = MutableObject(id);
+  for (const std::uint32_t i : node.gaussians) {
+    for (int a = 0; a < 3; ++a) field_.means[i * 3 + a] += offset[a];
+  }
+  for (int a = 0; a < 3; ++a) {
+    node.bounds.min[a] += offset[a];
+    node.bounds.max[a] += offset[a];
+  }
+}
+
+void SceneGraph::RotateObject(sdk::label_t id, const std::array<double, 4>& q) {
+  RotateObject(id, q, Object(id).bounds.Center());
+}
+
+void SceneGraph::RotateObject(sdk::label_t id, const std::array<double, 4>& q, const std::array<float, 3>& pivot) {
+  ObjectNode& node = MutableObject(id);
+  const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  CCGS_CHECK_INPUT(norm > 0 && std::isfinite(norm), "rotation of object " << id << ": the quaternion is zero or not finite");
+  const std::array<double, 4> r = {q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm};
+  const auto m = QuaternionToMatrix(r);
+  const ShRotation sh_rotation(m, field_.sh_degree);
+  const std::size_t sh_per = static_cast<std::size_t>(field_.sh_coefficients()) * 3;
+  node.bounds = Bounds{};
+  for (const std::uint32_t i : node.gaussians) {
+    float* p = &field_.means[i * 3];
+    const double d[3] = {p[0] - pivot[0], p[1] - pivot[1], p[2] - pivot[2]};
+    for (int a = 0; a < 3; ++a) {
+      p[a] = static_cast<float>(m[a * 3] * d[0] + m[a * 3 + 1] * d[1] + m[a * 3 + 2] * d[2] + pivot[a]);
+    }
+    node.bounds.Add(p);
+    float* g = &field_.rotations[i * 4];
+    const auto turned = QuaternionMultiply(r, {g[0], g[1], g[2], g[3]});
+    for (int a = 0; a < 4; ++a) g[a] = static_cast<float>(turned[a]);
+    sh_rotation.Apply(&field_.sh[i * sh_per]);
+  }
+}
+
+sdk::GaussianField SceneGraph::ExtractObject(sdk::label_t id) const { return SubsetField(field_, Object(id).gaussians); }
+
+}  // namespace ccgs::scene

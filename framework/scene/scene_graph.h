@@ -1,0 +1,95 @@
+// The scene graph over a Gaussian segmentation field: a root (the scene), one node per object id
+// and one node for the unlabelled Gaussians, each knowing its display colour, bounding box and the
+// Gaussians it owns. It owns the field, so edits (remove, move, rotate, extract an object) keep
+// the field and the nodes consistent. Exporters read a SceneGraph, never the optimiser.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "ccgs/sdk/types.h"
+
+namespace ccgs::scene {
+
+// Axis-aligned box; empty (min > max) until a point is added.
+struct Bounds {
+  std::array<float, 3> min = {1e30f, 1e30f, 1e30f};
+  std::array<float, 3> max = {-1e30f, -1e30f, -1e30f};
+
+  bool empty() const { return min[0] > max[0]; }
+  void Add(const float* p);
+  std::array<float, 3> Center() const;
+};
+
+struct ObjectNode {
+  sdk::label_t id = sdk::kNoObject;  // kNoObject for the node of unlabelled Gaussians
+  std::string name;                  // "object_<id>", "<class>_<id>" when the class is known, "unlabelled"
+  std::string class_name;            // empty when unknown
+  std::array<std::uint8_t, 3> color = {0, 0, 0};  // display colour (io::LabelColour of the id)
+  Bounds bounds;                                   // of the Gaussian centres
+  std::vector<std::uint32_t> gaussians;            // ascending indices into the field
+
+  std::size_t count() const { return gaussians.size(); }
+};
+
+// Throws ccgs::InputError naming `what` (a file, usually) when the field's arrays disagree in
+// length, the SH degree or identity size is out of range, or the classifier is inconsistent.
+void CheckField(const sdk::GaussianField& field, const std::string& what);
+
+// The Gaussians at `indices` (in that order) as a field of their own; the classifier is kept.
+sdk::GaussianField SubsetField(const sdk::GaussianField& field, std::span<const std::uint32_t> indices);
+
+class SceneGraph {
+ public:
+  // Takes the field (move it in: the graph owns it). Checks it with CheckField.
+  explicit SceneGraph(sdk::GaussianField field, std::map<sdk::label_t, std::string> class_names = {});
+
+  const std::string& name() const { return name_; }
+  void set_name(std::string name) { name_ = std::move(name); }
+
+  const sdk::GaussianField& field() const { return field_; }
+  // Hands the (edited) field back, leaving the graph empty.
+  sdk::GaussianField ReleaseField();
+
+  // Labelled objects, ascending id (objects with no Gaussian do not appear).
+  const std::vector<ObjectNode>& objects() const { return objects_; }
+  // The node of the Gaussians with label kNoObject (possibly with none).
+  const ObjectNode& unlabelled() const { return unlabelled_; }
+  const ObjectNode* Find(sdk::label_t id) const;
+  // Throws ccgs::InputError listing the ids that exist when `id` is not an object of the scene.
+  const ObjectNode& Object(sdk::label_t id) const;
+  std::vector<sdk::label_t> ObjectIds() const;
+
+  const std::map<sdk::label_t, std::string>& class_names() const { return class_names_; }
+  void SetClassName(sdk::label_t id, std::string class_name);
+
+  // Edits. Each throws ccgs::InputError for an id that is not an object of the scene.
+  // Removes the object's Gaussians from the field.
+  void RemoveObject(sdk::label_t id);
+  // Moves the object's Gaussians by `offset` (field units).
+  void TranslateObject(sdk::label_t id, const std::array<float, 3>& offset);
+  // Rotates the object's Gaussians about `pivot` by the unit quaternion (w, x, y, z): centres,
+  // orientations and the view-dependent SH coefficients all turn with it.
+  void RotateObject(sdk::label_t id, const std::array<double, 4>& rotation_wxyz,
+                    const std::array<float, 3>& pivot);
+  // Same, about the centre of the object's bounding box.
+  void RotateObject(sdk::label_t id, const std::array<double, 4>& rotation_wxyz);
+  // The object's Gaussians as a field of their own (the scene is unchanged).
+  sdk::GaussianField ExtractObject(sdk::label_t id) const;
+
+ private:
+  void Rebuild();
+  ObjectNode& MutableObject(sdk::label_t id);
+
+  std::string name_ = "scene";
+  sdk::GaussianField field_;
+  std::map<sdk::label_t, std::string> class_names_;
+  std::vector<ObjectNode> objects_;
+  ObjectNode unlabelled_;
+};
+
+}  // namespace ccgs::scene

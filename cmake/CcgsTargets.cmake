@@ -2,8 +2,9 @@
 #
 #   ccgs_add_library(NAME core SOURCES a.cc b.cc [CUDA_SOURCES k.cu] [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
 #       -> shared library target ccgs_<NAME>, alias ccgs::<NAME>, installed
-#   ccgs_add_plugin(NAME segmenter_rgbd SOURCES ... [DEPS ...])
+#   ccgs_add_plugin(NAME segmenter_rgbd SOURCES ... [DEPS ...] [OUTPUT_DIRECTORY dir NO_INSTALL])
 #       -> loadable module in lib/ccgs/plugins, hidden symbols but the entry point, installed
+#          (test plugins go to their own folder and are not installed)
 #   ccgs_add_test(NAME core_test SOURCES ... [DEPS ...] [LABELS ...])
 #       -> GoogleTest executable whose tests ctest discovers
 #   ccgs_add_program(NAME bench_x SOURCES ... [DEPS ...] [INSTALL])
@@ -35,22 +36,29 @@ function(ccgs_add_library)
     set_target_properties(${target} PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
     target_link_libraries(${target} PRIVATE CUDA::cudart)
   endif()
-  install(TARGETS ${target} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(TARGETS ${target} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime)
 endfunction()
 
 function(ccgs_add_plugin)
-  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "NO_INSTALL" "NAME;OUTPUT_DIRECTORY" "SOURCES;DEPS;DEFINITIONS" ${ARGN})
   set(target ccgs_plugin_${ARG_NAME})
+  if(NOT ARG_OUTPUT_DIRECTORY)
+    set(ARG_OUTPUT_DIRECTORY "${CCGS_PLUGIN_OUTPUT_DIRECTORY}")
+  endif()
   add_library(${target} MODULE ${ARG_SOURCES})
   _ccgs_common(${target})
   target_link_libraries(${target} PRIVATE ccgs::sdk ${ARG_DEPS})
+  target_compile_definitions(${target} PRIVATE ${ARG_DEFINITIONS})
   set_target_properties(${target} PROPERTIES
     OUTPUT_NAME "ccgs_${ARG_NAME}"
-    LIBRARY_OUTPUT_DIRECTORY "${CCGS_PLUGIN_OUTPUT_DIRECTORY}"
+    PREFIX "lib"
+    LIBRARY_OUTPUT_DIRECTORY "${ARG_OUTPUT_DIRECTORY}"
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON
     INSTALL_RPATH "$ORIGIN/../..")
-  install(TARGETS ${target} LIBRARY DESTINATION ${CCGS_PLUGIN_SUBDIR})
+  if(NOT ARG_NO_INSTALL)
+    install(TARGETS ${target} LIBRARY DESTINATION ${CCGS_PLUGIN_SUBDIR} COMPONENT runtime)
+  endif()
 endfunction()
 
 function(ccgs_add_test)
@@ -77,7 +85,7 @@ function(ccgs_add_program)
     set_target_properties(${ARG_NAME} PROPERTIES OUTPUT_NAME ${ARG_OUTPUT_NAME})
   endif()
   if(ARG_INSTALL)
-    install(TARGETS ${ARG_NAME} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+    install(TARGETS ${ARG_NAME} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
   endif()
 endfunction()
 

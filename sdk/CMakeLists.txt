@@ -8,9 +8,9 @@ set_target_properties(ccgs_sdk PROPERTIES EXPORT_NAME sdk)
 
 include(CMakePackageConfigHelpers)
 set(CCGS_SDK_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/ccgs_sdk")
-install(TARGETS ccgs_sdk EXPORT ccgs_sdkTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(EXPORT ccgs_sdkTargets NAMESPACE ccgs:: DESTINATION ${CCGS_SDK_CMAKE_DIR})
+install(TARGETS ccgs_sdk EXPORT ccgs_sdkTargets COMPONENT sdk)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT sdk)
+install(EXPORT ccgs_sdkTargets NAMESPACE ccgs:: DESTINATION ${CCGS_SDK_CMAKE_DIR} COMPONENT sdk)
 configure_package_config_file(ccgs_sdkConfig.cmake.in "${CMAKE_CURRENT_BINARY_DIR}/ccgs_sdkConfig.cmake"
                               INSTALL_DESTINATION ${CCGS_SDK_CMAKE_DIR}
                               PATH_VARS CCGS_PLUGIN_SUBDIR)
@@ -18,4 +18,4 @@ write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/ccgs_sdkConfigVers
                                  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/ccgs_sdkConfig.cmake"
               "${CMAKE_CURRENT_BINARY_DIR}/ccgs_sdkConfigVersion.cmake"
-        DESTINATION ${CCGS_SDK_CMAKE_DIR})
+        DESTINATION ${CCGS_SDK_CMAKE_DIR} COMPONENT sdk)

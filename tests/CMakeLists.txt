@@ -1,1 +1,32 @@
-# Cross-cutting tests: plugin loading and rejection, pipeline, end-to-end.
+# Cross-cutting tests: plugin loading and every refusal, the scene config, the runner driven
+# through test plugins, the `ccgs` tool, and the out-of-tree plugin built against the installed SDK.
+add_subdirectory(plugins)
+foreach(folder exporters pipeline)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${folder}/CMakeLists.txt")
+    add_subdirectory(${folder})
+  endif()
+endforeach()
+
+set(test_plugin_definitions
+  CCGS_TEST_GOOD_PLUGINS="${CMAKE_CURRENT_BINARY_DIR}/plugins/good"
+  CCGS_TEST_BAD_PLUGINS="${CMAKE_CURRENT_BINARY_DIR}/plugins/bad"
+  CCGS_TEST_THROWING_PLUGINS="${CMAKE_CURRENT_BINARY_DIR}/plugins/throwing"
+  CCGS_TOOL="$<TARGET_FILE:ccgs_tool>")
+
+ccgs_add_test(NAME host_test
+  SOURCES host/plugin_host_test.cc host/scene_config_test.cc host/runner_test.cc host/cli_test.cc
+  DEPS ccgs::plugin ccgs::pipeline nlohmann_json::nlohmann_json)
+target_compile_definitions(host_test PRIVATE ${test_plugin_definitions})
+add_dependencies(host_test ccgs_test_plugins ccgs_tool)
+
+# The out-of-tree sample: install the SDK component alone into a clean prefix, build the sample
+# against it with find_package(ccgs_sdk), and check that `ccgs plugins --plugin-dir` lists it.
+if(CCGS_BUILD_SAMPLES)
+  add_test(NAME sdk_out_of_tree_plugin
+           COMMAND ${CMAKE_COMMAND}
+             -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/out_of_tree -DCCGS_TOOL=$<TARGET_FILE:ccgs_tool>
+             -DGENERATOR=${CMAKE_GENERATOR}
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/sdk/build_out_of_tree_plugin.cmake)
+  set_tests_properties(sdk_out_of_tree_plugin PROPERTIES TIMEOUT 300 LABELS sdk)
+endif()

@@ -1,0 +1,124 @@
+#include "framework/pipeline/runner.h"
+
+#include <cstdio>
+#include <memory>
+
+#include "framework/core/check.h"
+#include "framework/core/timer.h"
+
+namespace ccgs::pipeline {
+namespace {
+
+void ThrowIfFailed(const sdk::Status& status, const char* stage, const std::string& plugin) {
+  CCGS_CHECK(status.ok(), stage << " stage (" << plugin << ") failed: " << status.message());
+}
+
+}  // namespace
+
+PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sdk::Frame> frames) const {
+  CCGS_CHECK_INPUT(!frames.empty(), config.dataset.path << ": the dataset has no frames to run on");
+  // Create every plugin first: a bad id or option fails before any long work starts.
+  std::shared_ptr<sdk::Segmenter> segmenter;
+  std::shared_ptr<sdk::PointmapProvider> pointmap;
+  std::shared_ptr<sdk::Associator> associator;
+  std::shared_ptr<sdk::GaussianOptimizer> optimizer;
+  if (config.segmenter) segmenter = host_.CreateSegmenter(config.segmenter->plugin, config.segmenter->options);
+  if (config.pointmap) pointmap = host_.CreatePointmapProvider(config.pointmap->plugin, config.pointmap->options);
+  if (config.associator) {
+    associator = host_.CreateAssociator(config.associator->plugin, config.associator->options);
+  }
+  if (config.optimizer) optimizer = host_.CreateOptimizer(config.optimizer->plugin, config.optimizer->options);
+
+  PipelineResult result;
+  auto keep_going = [&](const sdk::ProgressEvent& event) {
+    const bool go = sdk::ReportProgress(progress_, event);
+    if (!go) result.stopped_early = true;
+    return go;
+  };
+
+  if (segmenter) {
+    core::Timer timer;
+    const std::string& id = config.segmenter->plugin;
+    result.masks.resize(frames.size());
+    std::int64_t mask_count = 0;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      ThrowIfFailed(segmenter->Segment(frames[i], &result.masks[i]), "segment", id);
+      CCGS_CHECK(result.masks[i].labels.width == frames[i].rgb.width &&
+                     result.masks[i].labels.height == frames[i].rgb.height,
+                 "segment stage (" << id << "): masks for frame " << frames[i].name << " are "
+                                   << result.masks[i].labels.width << "x" << result.masks[i].labels.height
+                                   << ", the frame is " << frames[i].rgb.width << "x" << frames[i].rgb.height);
+      result.masks[i].frame = frames[i].index;
+      mask_count += static_cast<std::int64_t>(result.masks[i].masks.size());
+      if (!keep_going({"segment", static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(frames.size()),
+                       {{"masks", double(mask_count)}}})) {
+        result.masks.resize(i + 1);
+        break;
+      }
+    }
+    char brief[128];
+    std::snprintf(brief, sizeof brief, "%zu frames, %.1f masks per frame", result.masks.size(),
+                  result.masks.empty() ? 0.0 : double(mask_count) / result.masks.size());
+    result.stages.push_back({"segment", id, timer.Seconds(),
+                             {brief, {{"frames", double(result.masks.size())}, {"masks", double(mask_count)}}}});
+  }
+  if (result.stopped_early) return result;
+
+  if (pointmap) {
+    core::Timer timer;
+    const std::string& id = config.pointmap->plugin;
+    ThrowIfFailed(pointmap->Compute(frames, keep_going, &result.pointmaps), "pointmap", id);
+    CCGS_CHECK(result.stopped_early || result.pointmaps.size() == frames.size(),
+               "pointmap stage (" << id << ") returned " << result.pointmaps.size() << " pointmaps for "
+                                  << frames.size() << " frames");
+    std::int64_t valid = 0;
+    for (const auto& map : result.pointmaps) {
+      for (float c : map.confidence) valid += c > 0;
+    }
+    result.stages.push_back({"pointmap", id, timer.Seconds(),
+                             {std::to_string(result.pointmaps.size()) + " pointmaps, " + std::to_string(valid) +
+                                  " valid points",
+                              {{"pointmaps", double(result.pointmaps.size())}, {"valid_points", double(valid)}}}});
+  }
+  if (result.stopped_early) return result;
+
+  if (associator) {
+    core::Timer timer;
+    const std::string& id = config.associator->plugin;
+    sdk::AssociationInput input{frames.first(result.masks.size()), result.masks, result.pointmaps};
+    ThrowIfFailed(associator->Associate(input, keep_going, &result.association), "associate", id);
+    result.stages.push_back({"associate", id, timer.Seconds(), result.association.summary});
+  }
+  if (result.stopped_early) return result;
+
+  if (optimizer) {
+    core::Timer timer;
+    const std::string& id = config.optimizer->plugin;
+    CCGS_CHECK(result.association.masks.size() == frames.size(),
+               "optimise stage (" << id << "): the associator returned " << result.association.masks.size()
+                                  << " mask sets for " << frames.size() << " frames");
+    sdk::OptimizationInput input{frames, result.association.masks, &result.association.cloud};
+    sdk::StageSummary summary;
+    ThrowIfFailed(optimizer->Optimize(input, keep_going, &result.field, &summary), "optimise", id);
+    result.has_field = true;
+    result.stopped_early = result.stopped_early || summary.stopped_early;
+    result.stages.push_back({"optimise", id, timer.Seconds(), summary});
+  }
+  return result;
+}
+
+std::string FormatSummary(const std::vector<StageRecord>& stages, double total_seconds) {
+  std::string text = "stage       time      plugin                              result\n";
+  char line[512];
+  for (const auto& s : stages) {
+    std::snprintf(line, sizeof line, "%-10s %7.2fs   %-34s  %s\n", s.stage.c_str(), s.seconds,
+                  s.plugin.empty() ? "-" : s.plugin.c_str(), s.summary.brief.c_str());
+    text += line;
+  }
+  std::snprintf(line, sizeof line, "total      %7.2fs   peak memory %.0f MiB\n", total_seconds,
+                core::PeakMemoryBytes() / 1048576.0);
+  text += line;
+  return text;
+}
+
+}  // namespace ccgs::pipeline

@@ -1,0 +1,51 @@
+// Runs the configured stages in order — segment, pointmaps, associate, optimise — through plugins
+// from one PluginHost, reporting progress through one callback and timing every stage.
+#pragma once
+
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "ccgs/sdk/sdk.h"
+#include "framework/pipeline/scene_config.h"
+#include "framework/plugin/plugin_host.h"
+
+namespace ccgs::pipeline {
+
+struct StageRecord {
+  std::string stage;   // "segment", "pointmap", "associate", "optimise", or a step a host adds
+  std::string plugin;  // plugin id ("" for built-in steps)
+  double seconds = 0;
+  sdk::StageSummary summary;
+};
+
+struct PipelineResult {
+  std::vector<sdk::MaskSet> masks;         // per frame, as segmented (frame-local ids)
+  std::vector<sdk::Pointmap> pointmaps;    // per frame
+  sdk::AssociationResult association;      // consistent masks + P^s
+  sdk::GaussianField field;
+  std::vector<StageRecord> stages;         // in the order they ran
+  bool stopped_early = false;              // the progress callback asked to stop
+  bool has_field = false;
+};
+
+class PipelineRunner {
+ public:
+  PipelineRunner(const plugin::PluginHost& host, sdk::ProgressCallback progress)
+      : host_(host), progress_(std::move(progress)) {}
+
+  // Runs every configured stage on `frames`. Plugins are created (and their options checked)
+  // before any stage runs, so a typo in the last stage's options fails in the first second.
+  // Throws ccgs::Error naming the stage and plugin when a stage fails.
+  PipelineResult Run(const SceneConfig& config, std::span<const sdk::Frame> frames) const;
+
+ private:
+  const plugin::PluginHost& host_;
+  sdk::ProgressCallback progress_;
+};
+
+// A fixed-width table of the stages (time, plugin, brief) and the run's totals.
+std::string FormatSummary(const std::vector<StageRecord>& stages, double total_seconds);
+
+}  // namespace ccgs::pipeline

@@ -1,0 +1,191 @@
+#include "framework/pipeline/scene_config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "framework/core/check.h"
+
+namespace ccgs::pipeline {
+namespace fs = std::filesystem;
+namespace {
+
+// Walks the YAML tree with the key path in hand, so every message says exactly where it is.
+class ConfigReader {
+ public:
+  explicit ConfigReader(fs::path source) : source_(std::move(source)) {}
+
+  [[noreturn]] void Fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
+    std::ostringstream message;
+    message << source_.string();
+    if (node.IsDefined() && node.Mark().line >= 0) message << ":" << node.Mark().line + 1;
+    message << ": " << (key.empty() ? "" : "'" + key + "' ") << problem;
+    throw InputError(message.str());
+  }
+
+  void ExpectMap(const YAML::Node& node, const std::string& key, const std::set<std::string>& allowed) const {
+    if (!node.IsMap()) Fail(node, key, "must be a mapping of keys to values");
+    for (const auto& item : node) {
+      const std::string name = item.first.Scalar();
+      if (!allowed.count(name)) {
+        std::string expected;
+        for (const auto& a : allowed) expected += (expected.empty() ? "" : ", ") + a;
+        Fail(item.first, Join(key, name), "is not a known key (expected one of: " + expected + ")");
+      }
+    }
+  }
+
+  std::string String(const YAML::Node& node, const std::string& key) const {
+    if (!node.IsScalar()) Fail(node, key, "must be a single value");
+    return node.Scalar();
+  }
+
+  int Int(const YAML::Node& node, const std::string& key, int lo, int hi) const {
+    const std::string raw = String(node, key);
+    std::size_t used = 0;
+    long value = 0;
+    try {
+      value = std::stol(raw, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (used == 0 || used != raw.size()) Fail(node, key, "must be an integer, got '" + raw + "'");
+    if (value < lo || value > hi) {
+      Fail(node, key, "must be between " + std::to_string(lo) + " and " + std::to_string(hi) + ", got " + raw);
+    }
+    return static_cast<int>(value);
+  }
+
+  bool Bool(const YAML::Node& node, const std::string& key) const {
+    const std::string raw = String(node, key);
+    if (raw == "true" || raw == "yes" || raw == "on") return true;
+    if (raw == "false" || raw == "no" || raw == "off") return false;
+    Fail(node, key, "must be true or false, got '" + raw + "'");
+  }
+
+  StageConfig Stage(const YAML::Node& node, const std::string& key) const {
+    ExpectMap(node, key, {"plugin", "options"});
+    StageConfig stage;
+    if (!node["plugin"]) Fail(node, key, "needs a 'plugin' id");
+    stage.plugin = String(node["plugin"], Join(key, "plugin"));
+    if (const YAML::Node options = node["options"]) {
+      if (options.IsNull()) return stage;
+      if (!options.IsMap()) Fail(options, Join(key, "options"), "must be a mapping of option names to values");
+      for (const auto& item : options) {
+        const std::string name = item.first.Scalar();
+        stage.options[name] = ScalarOrList(item.second, Join(Join(key, "options"), name));
+      }
+    }
+    return stage;
+  }
+
+  // Option values are strings for the plugin; a list becomes comma-separated text.
+  std::string ScalarOrList(const YAML::Node& node, const std::string& key) const {
+    if (node.IsScalar()) return node.Scalar();
+    if (node.IsSequence()) {
+      std::string joined;
+      for (const auto& element : node) joined += (joined.empty() ? "" : ",") + String(element, key);
+      return joined;
+    }
+    Fail(node, key, "must be a value or a list of values");
+  }
+
+  static std::string Join(const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; }
+
+ private:
+  fs::path source_;
+};
+
+std::string Resolve(const fs::path& base, const std::string& path) {
+  if (path.empty()) return path;
+  const fs::path p(path);
+  return (p.is_absolute() ? p : base / p).lexically_normal().string();
+}
+
+}  // namespace
+
+SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, const fs::path& base_dir) {
+  ConfigReader reader(source);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(source.string() + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+  if (!root.IsDefined() || root.IsNull()) throw InputError(source.string() + ": the config is empty");
+  reader.ExpectMap(root, "",
+                   {"dataset", "output", "segmenter", "pointmap", "associator", "optimizer", "export"});
+  SceneConfig config;
+  config.source = source;
+
+  const YAML::Node dataset = root["dataset"];
+  if (!dataset) reader.Fail(root, "dataset", "is required (the folder of the input sequence)");
+  if (dataset.IsScalar()) {
+    config.dataset.path = Resolve(base_dir, dataset.Scalar());
+  } else {
+    reader.ExpectMap(dataset, "dataset", {"path", "stride", "max_frames", "width", "height", "test_every"});
+    if (!dataset["path"]) reader.Fail(dataset, "dataset.path", "is required");
+    config.dataset.path = Resolve(base_dir, reader.String(dataset["path"], "dataset.path"));
+    if (dataset["stride"]) config.dataset.stride = reader.Int(dataset["stride"], "dataset.stride", 1, 1 << 20);
+    if (dataset["max_frames"])
+      config.dataset.max_frames = reader.Int(dataset["max_frames"], "dataset.max_frames", 0, 1 << 24);
+    if (dataset["width"]) config.dataset.width = reader.Int(dataset["width"], "dataset.width", 0, 1 << 15);
+    if (dataset["height"]) config.dataset.height = reader.Int(dataset["height"], "dataset.height", 0, 1 << 15);
+    if (dataset["test_every"])
+      config.dataset.test_every = reader.Int(dataset["test_every"], "dataset.test_every", 0, 1 << 20);
+  }
+  if (!root["output"]) reader.Fail(root, "output", "is required (the folder outputs are written to)");
+  config.output = Resolve(base_dir, reader.String(root["output"], "output"));
+
+  if (root["segmenter"]) config.segmenter = reader.Stage(root["segmenter"], "segmenter");
+  if (root["pointmap"]) config.pointmap = reader.Stage(root["pointmap"], "pointmap");
+  if (root["associator"]) config.associator = reader.Stage(root["associator"], "associator");
+  if (root["optimizer"]) config.optimizer = reader.Stage(root["optimizer"], "optimizer");
+  if (const YAML::Node exports = root["export"]) {
+    reader.ExpectMap(exports, "export", {"formats", "per_object"});
+    ExportConfig e;
+    if (const YAML::Node formats = exports["formats"]) {
+      if (formats.IsScalar()) {
+        std::stringstream list(formats.Scalar());
+        for (std::string f; std::getline(list, f, ',');) e.formats.push_back(f);
+      } else if (formats.IsSequence()) {
+        for (const auto& f : formats) e.formats.push_back(reader.String(f, "export.formats"));
+      } else {
+        reader.Fail(formats, "export.formats", "must be a list of format names");
+      }
+    }
+    if (exports["per_object"]) e.per_object = reader.Bool(exports["per_object"], "export.per_object");
+    config.exports = e;
+  }
+  config.Check();
+  return config;
+}
+
+SceneConfig LoadSceneConfig(const fs::path& file) {
+  std::ifstream in(file);
+  CCGS_CHECK_INPUT(in, file.string() << ": cannot open the config file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseSceneConfig(text.str(), file, file.parent_path());
+}
+
+void SceneConfig::Check() const {
+  const std::string where = source.string() + ": ";
+  CCGS_CHECK_INPUT(!dataset.path.empty(), where << "'dataset.path' is empty");
+  CCGS_CHECK_INPUT(!output.empty(), where << "'output' is empty");
+  CCGS_CHECK_INPUT((dataset.width == 0) == (dataset.height == 0),
+                   where << "'dataset.width' and 'dataset.height' must be given together");
+  CCGS_CHECK_INPUT(!associator || segmenter,
+                   where << "'associator' needs masks: configure a 'segmenter' stage");
+  CCGS_CHECK_INPUT(!optimizer || associator,
+                   where << "'optimizer' needs consistent masks and a point cloud: configure an 'associator' stage");
+  CCGS_CHECK_INPUT(!exports || optimizer, where << "'export' needs a Gaussian field: configure an 'optimizer' stage");
+  if (exports) CCGS_CHECK_INPUT(!exports->formats.empty(), where << "'export.formats' is empty");
+  for (const auto* stage : {&segmenter, &pointmap, &associator, &optimizer}) {
+    if (*stage) CCGS_CHECK_INPUT(!(*stage)->plugin.empty(), where << "a stage has an empty 'plugin' id");
+  }
+}
+
+}  // namespace ccgs::pipeline

@@ -1,0 +1,53 @@
+// The scene config file (YAML): which dataset, which plugin (and options) runs each stage, where
+// outputs go. Unknown keys and wrong types are errors naming the file, line and key.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ccgs::pipeline {
+
+struct DatasetConfig {
+  std::string path;     // resolved against the config file's folder
+  int stride = 1;       // take every k-th frame
+  int max_frames = 0;   // 0 = all
+  int width = 0;        // working resolution; 0 = the dataset's own
+  int height = 0;
+  int test_every = 0;   // hold out every n-th frame for evaluation; 0 = none
+};
+
+struct StageConfig {
+  std::string plugin;                         // reverse-DNS plugin id
+  std::map<std::string, std::string> options; // passed to the plugin's factory as strings
+};
+
+struct ExportConfig {
+  std::vector<std::string> formats;  // exporter names, e.g. ply, glb, pcd, mesh
+  bool per_object = false;
+};
+
+struct SceneConfig {
+  std::filesystem::path source;  // the file this came from (for messages)
+  DatasetConfig dataset;
+  std::string output;            // output folder, resolved against the config file's folder
+  std::optional<StageConfig> segmenter;
+  std::optional<StageConfig> pointmap;
+  std::optional<StageConfig> associator;
+  std::optional<StageConfig> optimizer;
+  std::optional<ExportConfig> exports;
+
+  // Checks that the configured stages can run in order (each has what it consumes) and the values
+  // are in range; throws ccgs::InputError naming the file and the key.
+  void Check() const;
+};
+
+// Reads and validates a config file. Throws ccgs::InputError naming the file (and line) at fault.
+SceneConfig LoadSceneConfig(const std::filesystem::path& file);
+// Parses config text; `source` names it in messages and relative paths resolve against `base_dir`.
+SceneConfig ParseSceneConfig(const std::string& text, const std::filesystem::path& source,
+                             const std::filesystem::path& base_dir);
+
+}  // namespace ccgs::pipeline

@@ -1,0 +1,86 @@
+// Drives the `ccgs` executable as a user would and checks exit codes and output.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "ccgs/sdk/version.h"
+
+namespace {
+
+struct Outcome {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+Outcome RunTool(const std::string& arguments) {
+  const std::string err_file = ::testing::TempDir() + "/ccgs_cli_test_stderr.txt";
+  const std::string command = std::string(CCGS_TOOL) + " " + arguments + " 2>" + err_file;
+  Outcome outcome;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return outcome;
+  char buffer[4096];
+  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) outcome.out.append(buffer, n);
+  const int status = pclose(pipe);
+  outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  if (FILE* f = fopen(err_file.c_str(), "r")) {
+    while (std::size_t n = fread(buffer, 1, sizeof buffer, f)) outcome.err.append(buffer, n);
+    fclose(f);
+  }
+  return outcome;
+}
+
+}  // namespace
+
+TEST(CcgsTool, VersionReportsAbiApiToolchainAndCuda) {
+  const Outcome o = RunTool("--version --json");
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const auto j = nlohmann::json::parse(o.out);
+  EXPECT_EQ(j["abi_version"], CCGS_SDK_ABI_VERSION);
+  EXPECT_EQ(j["api_version"], CCGS_SDK_API_VERSION);
+  EXPECT_EQ(j["toolchain"], CCGS_SDK_TOOLCHAIN);
+#if defined(CCGS_HAVE_CUDA)
+  EXPECT_TRUE(j["cuda_compiled_in"].get<bool>());
+#else
+  EXPECT_FALSE(j["cuda_compiled_in"].get<bool>());
+#endif
+  const Outcome text = RunTool("--version");
+  EXPECT_NE(text.out.find("ABI version " + std::to_string(CCGS_SDK_ABI_VERSION)), std::string::npos) << text.out;
+}
+
+TEST(CcgsTool, PluginsJsonListsPluginsAndReportsRefusalsWithoutStopping) {
+  const Outcome o = RunTool(std::string("plugins --json --plugin-dir ") + CCGS_TEST_BAD_PLUGINS +
+                            " --plugin-dir " + CCGS_TEST_GOOD_PLUGINS);
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const auto j = nlohmann::json::parse(o.out);
+  bool found_segmenter = false;
+  for (const auto& p : j["plugins"]) {
+    EXPECT_TRUE(p.contains("kind") && p.contains("version") && p.contains("abi_version") && p.contains("api_version"));
+    if (p["id"] == "org.ccgs.test.segmenter") {
+      found_segmenter = true;
+      EXPECT_EQ(p["kind"], "segmenter");
+      EXPECT_EQ(p["version"], "1.0.0");
+      EXPECT_EQ(p["abi_version"], CCGS_SDK_ABI_VERSION);
+    }
+  }
+  EXPECT_TRUE(found_segmenter);
+  int refused = 0;
+  for (const auto& d : j["problems"]) refused += d["level"] == "refused";
+  EXPECT_EQ(refused, 3);  // ABI, toolchain, newer API
+  EXPECT_NE(o.err.find("libccgs_test_other_abi.so (org.ccgs.test.other_abi): refused: built for ABI version"),
+            std::string::npos)
+      << o.err;
+  EXPECT_NE(o.err.find("warning: " + std::string(CCGS_TEST_BAD_PLUGINS) + "/libnot_a_library.so: not a loadable library"),
+            std::string::npos)
+      << o.err;
+}
+
+TEST(CcgsTool, UsageErrorsExitWithTwo) {
+  EXPECT_EQ(RunTool("no-such-command").exit_code, 2);
+  EXPECT_EQ(RunTool("plugins --no-such-flag").exit_code, 2);
+  EXPECT_EQ(RunTool("--help").exit_code, 0);
+  EXPECT_EQ(RunTool("plugins --help").exit_code, 0);
+}

@@ -1,0 +1,112 @@
+#include <gtest/gtest.h>
+
+#include "framework/core/check.h"
+#include "framework/pipeline/scene_config.h"
+
+using namespace ccgs;
+using pipeline::ParseSceneConfig;
+
+namespace {
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseSceneConfig(text, "scene.yaml", "/base");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(SceneConfig, ParsesEveryStageAndResolvesPaths) {
+  const auto config = ParseSceneConfig(R"(
+dataset:
+  path: data/room
+  stride: 2
+  max_frames: 40
+  width: 320
+  height: 240
+  test_every: 8
+output: out/room
+segmenter:
+  plugin: org.ccgs.segmenter.rgbd
+  options:
+    min_region: 200
+    weights: [1, 2.5]
+pointmap: {plugin: org.ccgs.pointmap.depth}
+associator:
+  plugin: org.ccgs.associator.pointmap
+optimizer:
+  plugin: org.ccgs.optimizer.ccgs
+  options: {iterations: 3000, plane: off}
+export:
+  formats: [ply, glb]
+  per_object: true
+)",
+                                       "scene.yaml", "/base");
+  EXPECT_EQ(config.dataset.path, "/base/data/room");
+  EXPECT_EQ(config.dataset.stride, 2);
+  EXPECT_EQ(config.dataset.max_frames, 40);
+  EXPECT_EQ(config.dataset.width, 320);
+  EXPECT_EQ(config.dataset.height, 240);
+  EXPECT_EQ(config.dataset.test_every, 8);
+  EXPECT_EQ(config.output, "/base/out/room");
+  ASSERT_TRUE(config.segmenter);
+  EXPECT_EQ(config.segmenter->plugin, "org.ccgs.segmenter.rgbd");
+  EXPECT_EQ(config.segmenter->options.at("min_region"), "200");
+  EXPECT_EQ(config.segmenter->options.at("weights"), "1,2.5");
+  EXPECT_EQ(config.pointmap->plugin, "org.ccgs.pointmap.depth");
+  EXPECT_EQ(config.optimizer->options.at("plane"), "off");
+  ASSERT_TRUE(config.exports);
+  EXPECT_EQ(config.exports->formats, (std::vector<std::string>{"ply", "glb"}));
+  EXPECT_TRUE(config.exports->per_object);
+}
+
+TEST(SceneConfig, AbsolutePathsAndShortDatasetForm) {
+  const auto config = ParseSceneConfig("dataset: /data/seq\noutput: /tmp/out\n", "s.yaml", "/base");
+  EXPECT_EQ(config.dataset.path, "/data/seq");
+  EXPECT_EQ(config.output, "/tmp/out");
+  EXPECT_FALSE(config.segmenter);
+}
+
+TEST(SceneConfig, UnknownKeysAreErrorsNamingKeyAndLine) {
+  EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nsegmenter:\n  plugin: x\n  optoins: {a: 1}\n"),
+            "scene.yaml:5: 'segmenter.optoins' is not a known key (expected one of: options, plugin)");
+  EXPECT_EQ(ErrorOf("dataset: {path: d, strid: 2}\noutput: o\n"),
+            "scene.yaml:1: 'dataset.strid' is not a known key (expected one of: height, max_frames, path, "
+            "stride, test_every, width)");
+  EXPECT_NE(ErrorOf("datset: d\noutput: o\n").find("'datset' is not a known key"), std::string::npos);
+}
+
+TEST(SceneConfig, WrongTypesAndRangesNameTheKey) {
+  EXPECT_EQ(ErrorOf("dataset: {path: d, stride: two}\noutput: o\n"),
+            "scene.yaml:1: 'dataset.stride' must be an integer, got 'two'");
+  EXPECT_EQ(ErrorOf("dataset: {path: d, stride: 0}\noutput: o\n"),
+            "scene.yaml:1: 'dataset.stride' must be between 1 and 1048576, got 0");
+  EXPECT_EQ(ErrorOf("dataset: d\noutput: [a, b]\n"), "scene.yaml:2: 'output' must be a single value");
+  EXPECT_NE(ErrorOf("dataset: d\noutput: o\nexport: {formats: [ply], per_object: maybe}\noptimizer: {plugin: x}\n"
+                    "associator: {plugin: y}\nsegmenter: {plugin: z}\n")
+                .find("'export.per_object' must be true or false, got 'maybe'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("dataset: d\noutput: o\nsegmenter: {options: {a: 1}}\n").find("'segmenter' needs a 'plugin' id"),
+            std::string::npos);
+}
+
+TEST(SceneConfig, MissingSectionsAndStageOrder) {
+  EXPECT_NE(ErrorOf("output: o\n").find("'dataset' is required"), std::string::npos);
+  EXPECT_NE(ErrorOf("dataset: d\n").find("'output' is required"), std::string::npos);
+  EXPECT_NE(ErrorOf("").find("the config is empty"), std::string::npos);
+  EXPECT_NE(ErrorOf("dataset: [unclosed\n").find("not valid YAML"), std::string::npos);
+  EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nassociator: {plugin: a}\n"),
+            "scene.yaml: 'associator' needs masks: configure a 'segmenter' stage");
+  EXPECT_EQ(ErrorOf("dataset: {path: d, width: 10}\noutput: o\n"),
+            "scene.yaml: 'dataset.width' and 'dataset.height' must be given together");
+}
+
+TEST(SceneConfig, MissingFileNamesIt) {
+  try {
+    pipeline::LoadSceneConfig("/nonexistent/scene.yaml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "/nonexistent/scene.yaml: cannot open the config file");
+  }
+}

@@ -1,0 +1,40 @@
+// Plugins whose descriptors a host must refuse before creating anything: another ABI version,
+// another toolchain, a newer API, or a factory that throws across the boundary. Their create
+// functions abort, so a host that calls one before checking fails the test loudly.
+#include <cstdlib>
+#include <stdexcept>
+
+#include "ccgs/sdk/plugin.h"
+
+namespace {
+void* AbortingCreate(const char* const*, const char* const*, std::size_t, char*, std::size_t) { std::abort(); }
+void* ThrowingCreate(const char* const*, const char* const*, std::size_t, char*, std::size_t) {
+  throw std::runtime_error("thrown across the boundary");
+}
+void NoDestroy(void*) {}
+
+CcgsPluginDescriptor MakeMismatched() {
+  CcgsPluginDescriptor d{sizeof(CcgsPluginDescriptor), ccgs::sdk::kAbiVersion, ccgs::sdk::kApiVersion,
+                         ccgs::sdk::kToolchain, "segmenter", "org.ccgs.test.mismatched", "1.0.0",
+                         "mismatched (test)", "", &AbortingCreate, &NoDestroy};
+#if MISMATCH == 1
+  d.abi_version = ccgs::sdk::kAbiVersion + 98;
+  d.id = "org.ccgs.test.other_abi";
+#elif MISMATCH == 2
+  d.toolchain = "msvc-1900/msvcstl";
+  d.id = "org.ccgs.test.other_toolchain";
+#elif MISMATCH == 3
+  d.api_version = ccgs::sdk::kApiVersion + 1;
+  d.id = "org.ccgs.test.newer_api";
+#elif MISMATCH == 4
+  d.create = &ThrowingCreate;
+  d.id = "org.ccgs.test.throwing_factory";
+#endif
+  return d;
+}
+}  // namespace
+
+extern "C" CCGS_PLUGIN_EXPORT const CcgsPluginDescriptor* CCGS_PLUGIN_ENTRY_POINT() {
+  static const CcgsPluginDescriptor descriptor = MakeMismatched();
+  return &descriptor;
+}

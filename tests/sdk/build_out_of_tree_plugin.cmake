@@ -1,0 +1,58 @@
+# Installs the SDK component alone into a clean prefix, builds samples/thirdparty_segmenter
+# against it, and checks that `ccgs plugins --plugin-dir` lists the plugin and the sample host
+# app can run it. Invoked by ctest with -DSOURCE_DIR -DBINARY_DIR -DWORK_DIR -DCCGS_TOOL -DGENERATOR.
+file(REMOVE_RECURSE "${WORK_DIR}")
+set(prefix "${WORK_DIR}/sdk_prefix")
+execute_process(COMMAND ${CMAKE_COMMAND} --install "${BINARY_DIR}" --component sdk --prefix "${prefix}"
+                RESULT_VARIABLE rc OUTPUT_QUIET)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "installing the SDK component failed")
+endif()
+# Nothing but the SDK may be in the prefix: headers under include/ccgs/sdk and the CMake package.
+file(GLOB_RECURSE installed RELATIVE "${prefix}" "${prefix}/*")
+foreach(f ${installed})
+  if(NOT f MATCHES "^include/ccgs/sdk/[a-z_]+\\.h$" AND NOT f MATCHES "^lib/cmake/ccgs_sdk/")
+    message(FATAL_ERROR "the SDK component installed something else: ${f}")
+  endif()
+endforeach()
+execute_process(COMMAND ${CMAKE_COMMAND} -S "${SOURCE_DIR}/samples/thirdparty_segmenter" -B "${WORK_DIR}/build"
+                        -G "${GENERATOR}" -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
+                        -DCMAKE_BUILD_TYPE=Release
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "configuring the out-of-tree plugin failed:\n${out}\n${err}")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} --build "${WORK_DIR}/build" RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "building the out-of-tree plugin failed:\n${out}\n${err}")
+endif()
+execute_process(COMMAND "${CCGS_TOOL}" plugins --json --plugin-dir "${WORK_DIR}/build"
+                RESULT_VARIABLE rc OUTPUT_VARIABLE listing ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "ccgs plugins failed: ${err}")
+endif()
+string(JSON count LENGTH "${listing}" plugins)
+set(found FALSE)
+math(EXPR last "${count} - 1")
+foreach(i RANGE ${last})
+  string(JSON id GET "${listing}" plugins ${i} id)
+  if(id STREQUAL "org.example.segmenter.threshold")
+    string(JSON kind GET "${listing}" plugins ${i} kind)
+    string(JSON version GET "${listing}" plugins ${i} version)
+    if(NOT kind STREQUAL "segmenter" OR NOT version STREQUAL "1.0.0")
+      message(FATAL_ERROR "listed with kind ${kind} version ${version}")
+    endif()
+    set(found TRUE)
+  endif()
+endforeach()
+if(NOT found)
+  message(FATAL_ERROR "ccgs plugins --plugin-dir did not list org.example.segmenter.threshold:\n${listing}\n${err}")
+endif()
+get_filename_component(bin_dir "${CCGS_TOOL}" DIRECTORY)
+execute_process(COMMAND "${bin_dir}/ccgs_sample_host_app" "${WORK_DIR}/build" org.example.segmenter.threshold
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "found 1 masks" OR NOT out MATCHES "id 1: 256 pixels")
+  message(FATAL_ERROR "the sample host app did not segment the square with the plugin:\n${out}\n${err}")
+endif()
+message(STATUS "out-of-tree plugin built against the installed SDK and listed by ccgs plugins")

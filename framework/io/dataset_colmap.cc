@@ -1,0 +1,261 @@
+// A COLMAP model as 3DGS and Gaussian Grouping use it: sparse/0/{cameras,images}.{txt,bin} with
+// images/ beside sparse/, and an optional object_mask/<image stem>.png (pixel value = object id).
+// Only undistorted PINHOLE and SIMPLE_PINHOLE cameras are accepted. COLMAP puts the centre of the
+// top-left pixel at (0.5, 0.5); sdk::Camera puts it at (0, 0), so cx and cy are shifted by 0.5.
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "framework/core/check.h"
+#include "framework/io/dataset.h"
+#include "framework/io/dataset_internal.h"
+#include "framework/io/image_io.h"
+
+namespace ccgs::io {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct ColmapCamera {
+  std::string model;
+  int width = 0, height = 0;
+  std::vector<double> params;
+};
+
+struct ColmapImage {
+  std::string name;
+  int camera_id = 0;
+  double q[4] = {1, 0, 0, 0};  // w x y z, world-to-camera
+  double t[3] = {0, 0, 0};
+};
+
+const char* ModelName(int id) {
+  static const char* kNames[] = {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV", "OPENCV_FISHEYE",
+                                 "FULL_OPENCV", "FOV", "SIMPLE_RADIAL_FISHEYE", "RADIAL_FISHEYE", "THIN_PRISM_FISHEYE"};
+  return id >= 0 && id < 11 ? kNames[id] : "UNKNOWN";
+}
+int ModelParamCount(int id) {
+  static const int kCounts[] = {3, 4, 4, 5, 8, 8, 12, 5, 4, 5, 12};
+  return id >= 0 && id < 11 ? kCounts[id] : -1;
+}
+
+class BinaryReader {
+ public:
+  explicit BinaryReader(const fs::path& path) : path_(path), in_(path, std::ios::binary) {
+    CCGS_CHECK_INPUT(in_, path.string() << ": cannot open for reading");
+  }
+  template <typename T>
+  T Read() {
+    T v{};
+    in_.read(reinterpret_cast<char*>(&v), sizeof(T));
+    CCGS_CHECK_INPUT(in_.gcount() == sizeof(T), path_.string() << ": truncated file");
+    return v;
+  }
+  std::string ReadString() {
+    std::string s;
+    char ch = 0;
+    while (true) {
+      in_.get(ch);
+      CCGS_CHECK_INPUT(in_, path_.string() << ": truncated file (unterminated image name)");
+      if (ch == '\0') break;
+      s.push_back(ch);
+    }
+    return s;
+  }
+  void Skip(std::uint64_t bytes) {
+    in_.seekg(static_cast<std::streamoff>(bytes), std::ios::cur);
+    CCGS_CHECK_INPUT(in_, path_.string() << ": truncated file");
+  }
+
+ private:
+  fs::path path_;
+  std::ifstream in_;
+};
+
+// Lines that are neither empty nor comments, with their numbers. In images.txt the line after each
+// image line lists its 2D points and may be empty, so empty lines are kept there.
+std::vector<std::pair<int, std::string>> DataLines(const fs::path& path, bool keep_empty) {
+  std::istringstream in(internal::ReadTextFile(path));
+  std::vector<std::pair<int, std::string>> out;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (!line.empty() && line[0] == '#') continue;
+    if (!keep_empty && line.find_first_not_of(" \t") == std::string::npos) continue;
+    out.emplace_back(n, line);
+  }
+  return out;
+}
+
+std::map<int, ColmapCamera> ReadCameras(const fs::path& sparse) {
+  std::map<int, ColmapCamera> cameras;
+  std::error_code ec;
+  if (fs::is_regular_file(sparse / "cameras.bin", ec)) {
+    const fs::path path = sparse / "cameras.bin";
+    BinaryReader in(path);
+    const auto count = in.Read<std::uint64_t>();
+    CCGS_CHECK_INPUT(count < 100000, path.string() << ": implausible camera count " << count);
+    for (std::uint64_t i = 0; i < count; ++i) {
+      const int id = static_cast<int>(in.Read<std::uint32_t>());
+      const int model = in.Read<std::int32_t>();
+      ColmapCamera c;
+      c.model = ModelName(model);
+      c.width = static_cast<int>(in.Read<std::uint64_t>());
+      c.height = static_cast<int>(in.Read<std::uint64_t>());
+      const int params = ModelParamCount(model);
+      CCGS_CHECK_INPUT(params > 0, path.string() << ": camera " << id << " has unknown model id " << model);
+      for (int p = 0; p < params; ++p) c.params.push_back(in.Read<double>());
+      cameras[id] = c;
+    }
+    return cameras;
+  }
+  const fs::path path = sparse / "cameras.txt";
+  for (const auto& [n, line] : DataLines(path, false)) {
+    std::istringstream words(line);
+    int id = 0;
+    ColmapCamera c;
+    words >> id >> c.model >> c.width >> c.height;
+    double v = 0;
+    while (words >> v) c.params.push_back(v);
+    CCGS_CHECK_INPUT(!words.fail() || words.eof(), path.string() << ": line " << n << ": malformed camera");
+    CCGS_CHECK_INPUT(c.width > 0 && c.height > 0, path.string() << ": line " << n << ": malformed camera '" << line << "'");
+    cameras[id] = c;
+  }
+  return cameras;
+}
+
+std::vector<ColmapImage> ReadImages(const fs::path& sparse) {
+  std::vector<ColmapImage> images;
+  std::error_code ec;
+  if (fs::is_regular_file(sparse / "images.bin", ec)) {
+    const fs::path path = sparse / "images.bin";
+    BinaryReader in(path);
+    const auto count = in.Read<std::uint64_t>();
+    CCGS_CHECK_INPUT(count < 10000000, path.string() << ": implausible image count " << count);
+    for (std::uint64_t i = 0; i < count; ++i) {
+      ColmapImage im;
+      in.Read<std::uint32_t>();  // image id
+      for (double& q : im.q) q = in.Read<double>();
+      for (double& t : im.t) t = in.Read<double>();
+      im.camera_id = static_cast<int>(in.Read<std::uint32_t>());
+      im.name = in.ReadString();
+      const auto points = in.Read<std::uint64_t>();
+      in.Skip(points * 24);  // x, y (double) and point3D id (int64) per point
+      images.push_back(im);
+    }
+    return images;
+  }
+  const fs::path path = sparse / "images.txt";
+  const auto lines = DataLines(path, true);
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    const auto& [n, line] = lines[k];
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;  // a stray blank line
+    std::istringstream words(line);
+    ColmapImage im;
+    int id = 0;
+    words >> id >> im.q[0] >> im.q[1] >> im.q[2] >> im.q[3] >> im.t[0] >> im.t[1] >> im.t[2] >> im.camera_id;
+    std::getline(words >> std::ws, im.name);
+    CCGS_CHECK_INPUT(!words.fail() && !im.name.empty(),
+                     path.string() << ": line " << n << ": expected IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME, got '"
+                                   << line << "'");
+    while (!im.name.empty() && (im.name.back() == ' ' || im.name.back() == '\t')) im.name.pop_back();
+    images.push_back(im);
+    ++k;  // skip the POINTS2D line
+  }
+  return images;
+}
+
+std::array<double, 16> CamToWorld(const ColmapImage& im, const std::string& where) {
+  double w = im.q[0], x = im.q[1], y = im.q[2], z = im.q[3];
+  const double norm = std::sqrt(w * w + x * x + y * y + z * z);
+  CCGS_CHECK_INPUT(std::isfinite(norm) && norm > 1e-9, where << ": image '" << im.name << "' has an invalid quaternion");
+  w /= norm, x /= norm, y /= norm, z /= norm;
+  // World-to-camera rotation R; camera-to-world is [R^T | -R^T t].
+  const double r[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - w * z),     2 * (x * z + w * y),
+                       2 * (x * y + w * z),     1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                       2 * (x * z - w * y),     2 * (y * z + w * x),     1 - 2 * (x * x + y * y)};
+  std::array<double, 16> m{};
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) m[a * 4 + b] = r[b * 3 + a];
+    m[a * 4 + 3] = -(r[0 * 3 + a] * im.t[0] + r[1 * 3 + a] * im.t[1] + r[2 * 3 + a] * im.t[2]);
+  }
+  m[15] = 1;
+  return m;
+}
+
+}  // namespace
+
+Dataset::Contents ScanColmap(const std::string& root) {
+  const fs::path dir(root);
+  std::error_code ec;
+  fs::path sparse;
+  for (const fs::path& s : {dir / "sparse" / "0", dir / "sparse", dir}) {
+    if (fs::is_regular_file(s / "cameras.txt", ec) || fs::is_regular_file(s / "cameras.bin", ec)) {
+      sparse = s;
+      break;
+    }
+  }
+  CCGS_CHECK_INPUT(!sparse.empty(), dir.string() << ": no sparse/0/cameras.txt or cameras.bin found");
+  const bool binary = fs::is_regular_file(sparse / "images.bin", ec);
+  const fs::path images_file = sparse / (binary ? "images.bin" : "images.txt");
+  CCGS_CHECK_INPUT(binary || fs::is_regular_file(images_file, ec), images_file.string() << ": file not found");
+  const fs::path cameras_file = sparse / (fs::is_regular_file(sparse / "cameras.bin", ec) ? "cameras.bin" : "cameras.txt");
+  const std::map<int, ColmapCamera> cameras = ReadCameras(sparse);
+  std::vector<ColmapImage> images = ReadImages(sparse);
+  CCGS_CHECK_INPUT(!images.empty(), images_file.string() << ": the model registers no images (the dataset is empty)");
+  std::sort(images.begin(), images.end(), [](const ColmapImage& a, const ColmapImage& b) { return a.name < b.name; });
+
+  // images/ sits beside sparse/ (the model folder may be dir itself or dir/sparse[/0]).
+  fs::path image_dir = dir / "images";
+  CCGS_CHECK_INPUT(fs::is_directory(image_dir, ec), image_dir.string() << ": folder not found (COLMAP images)");
+  const fs::path mask_dir = dir / "object_mask";
+  const bool has_masks = fs::is_directory(mask_dir, ec);
+
+  Dataset::Contents c;
+  c.layout = "colmap";
+  c.path = dir.string();
+  for (const ColmapImage& im : images) {
+    const auto it = cameras.find(im.camera_id);
+    CCGS_CHECK_INPUT(it != cameras.end(), images_file.string() << ": image '" << im.name << "' uses camera "
+                                                               << im.camera_id << ", which " << cameras_file.string()
+                                                               << " does not define");
+    const ColmapCamera& cam = it->second;
+    sdk::Camera camera;
+    camera.width = cam.width;
+    camera.height = cam.height;
+    if (cam.model == "PINHOLE") {
+      CCGS_CHECK_INPUT(cam.params.size() == 4, cameras_file.string() << ": PINHOLE camera " << im.camera_id
+                                                                     << " needs 4 parameters, has " << cam.params.size());
+      camera.fx = cam.params[0], camera.fy = cam.params[1], camera.cx = cam.params[2], camera.cy = cam.params[3];
+    } else if (cam.model == "SIMPLE_PINHOLE") {
+      CCGS_CHECK_INPUT(cam.params.size() == 3, cameras_file.string() << ": SIMPLE_PINHOLE camera " << im.camera_id
+                                                                     << " needs 3 parameters, has " << cam.params.size());
+      camera.fx = camera.fy = cam.params[0], camera.cx = cam.params[1], camera.cy = cam.params[2];
+    } else {
+      CCGS_CHECK_INPUT(false, cameras_file.string() << ": camera " << im.camera_id << " uses the " << cam.model
+                                                    << " model; only PINHOLE and SIMPLE_PINHOLE are supported "
+                                                       "(undistort the images first, e.g. colmap image_undistorter)");
+    }
+    camera.cx -= 0.5;
+    camera.cy -= 0.5;
+    camera.cam_to_world = CamToWorld(im, images_file.string());
+    FrameFiles f;
+    f.rgb = (image_dir / im.name).string();
+    f.name = fs::path(im.name).stem().string();
+    CCGS_CHECK_INPUT(fs::is_regular_file(f.rgb, ec), f.rgb << ": file not found (listed in " << images_file.string() << ")");
+    if (has_masks) {
+      const fs::path mask = mask_dir / fs::path(im.name).replace_extension(".png");
+      CCGS_CHECK_INPUT(fs::is_regular_file(mask, ec), mask.string() << ": file not found (object mask of " << f.rgb << ")");
+      f.instance = mask.string();
+    }
+    c.files.push_back(std::move(f));
+    c.cameras.push_back(camera);
+  }
+  return c;
+}
+
+}  // namespace ccgs::io

@@ -1,0 +1,431 @@
+#include "framework/io/dataset.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "framework/core/check.h"
+#include "framework/core/log.h"
+#include "framework/io/image_io.h"
+
+namespace ccgs::io {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  fs::path dir = fs::temp_directory_path() / ("ccgs_dataset_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+template <typename F>
+std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+#define EXPECT_MENTIONS(message, text) EXPECT_NE((message).find(text), std::string::npos) << (message)
+
+std::string PoseLine(double x, double y, double z) {
+  std::ostringstream s;
+  s << "1 0 0 " << x << " 0 1 0 " << y << " 0 0 1 " << z << " 0 0 0 1";
+  return s.str();
+}
+
+sdk::ImageRgb8 Pattern(int w, int h, int seed) {
+  sdk::ImageRgb8 image(w, h, 3);
+  for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = static_cast<std::uint8_t>(i * 13 + seed);
+  return image;
+}
+
+// A Replica (Semantic-NeRF) sequence of `frames` frames of w x h, numbered 0..frames-1.
+void WriteReplica(const fs::path& dir, int frames, int w, int h) {
+  for (const char* sub : {"rgb", "depth", "semantic_instance", "semantic_class"}) fs::create_directories(dir / sub);
+  std::ofstream traj(dir / "traj_w_c.txt");
+  for (int i = 0; i < frames; ++i) {
+    const std::string n = std::to_string(i);
+    WriteImagePng(dir / "rgb" / ("rgb_" + n + ".png"), Pattern(w, h, i));
+    sdk::DepthImage depth(w, h, 1, 1.0f + 0.25f * i);
+    WriteDepthPng(dir / "depth" / ("depth_" + n + ".png"), depth);
+    sdk::LabelImage instance(w, h, 1);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) instance.at(x, y)[0] = x < w / 2 ? 3 : (y < h / 2 ? 0 : 700 + i);
+    WriteLabelPng(dir / "semantic_instance" / ("semantic_instance_" + n + ".png"), instance);
+    WriteLabelPng(dir / "semantic_class" / ("semantic_class_" + n + ".png"), sdk::LabelImage(w, h, 1, 9));
+    traj << PoseLine(i * 0.5, 0, 0) << "\n";
+  }
+}
+
+TEST(Dataset, OptionsCheckNamesTheField) {
+  DatasetOptions o;
+  o.path = "x";
+  o.stride = 0;
+  EXPECT_MENTIONS(ErrorOf([&] { o.Check(); }), "stride");
+  o.stride = 1;
+  o.width = 10;
+  EXPECT_MENTIONS(ErrorOf([&] { o.Check(); }), "width and height");
+  o.width = 0;
+  o.test_every = 1;
+  EXPECT_MENTIONS(ErrorOf([&] { o.Check(); }), "test_every");
+}
+
+TEST(Dataset, ReplicaFramesIntrinsicsAndGroundTruth) {
+  const fs::path dir = TempDir("replica");
+  WriteReplica(dir, 12, 8, 6);  // frame 10 and 11 sort after 9, not after 1
+  DatasetOptions options;
+  options.path = dir.string();
+  auto ds = OpenDataset(options);
+  EXPECT_EQ(ds->layout(), "replica");
+  ASSERT_EQ(ds->size(), 12);
+  const sdk::Frame f10 = ds->LoadFrame(10);
+  EXPECT_EQ(f10.name, "rgb_10");
+  EXPECT_EQ(f10.index, 10);
+  EXPECT_DOUBLE_EQ(f10.camera.cam_to_world[3], 5.0);
+  EXPECT_EQ(f10.rgb.pixels, Pattern(8, 6, 10).pixels);
+  EXPECT_DOUBLE_EQ(f10.camera.fx, 4.0);  // hfov 90 degrees: W / 2
+  EXPECT_DOUBLE_EQ(f10.camera.cx, 3.5);
+  EXPECT_DOUBLE_EQ(f10.camera.cy, 2.5);
+  ASSERT_EQ(f10.depth.width, 8);
+  EXPECT_NEAR(f10.depth.pixels[0], 3.5f, 1e-6);
+  EXPECT_TRUE(ds->HasInstanceMasks());
+  EXPECT_TRUE(ds->HasSemanticClasses());
+  EXPECT_FALSE(ds->HasPointCloud());
+  const sdk::MaskSet masks = ds->LoadInstanceMasks(2);
+  ASSERT_EQ(masks.masks.size(), 2u);
+  EXPECT_EQ(masks.masks[0].id, 3);
+  EXPECT_EQ(masks.masks[0].area, 24);
+  EXPECT_EQ(masks.masks[1].id, 702);
+  EXPECT_EQ(masks.masks[1].area, 12);
+  EXPECT_EQ(ds->LoadSemanticClasses(0).pixels[5], 9);
+
+  // Stride, cap, working resolution and split.
+  options.stride = 3;
+  options.max_frames = 3;
+  options.width = 4;
+  options.height = 3;
+  options.test_every = 2;
+  ds = OpenDataset(options);
+  ASSERT_EQ(ds->size(), 3);
+  const sdk::Frame f = ds->LoadFrame(2);
+  EXPECT_EQ(f.name, "rgb_6");
+  EXPECT_EQ(f.rgb.width, 4);
+  EXPECT_EQ(f.depth.width, 4);
+  EXPECT_DOUBLE_EQ(f.camera.fx, 2.0);
+  EXPECT_DOUBLE_EQ(f.camera.cx, 1.5);  // still the image centre
+  EXPECT_EQ(ds->LoadInstanceMasks(2).labels.width, 4);
+  EXPECT_EQ(ds->FrameIndices(Split::kTest), (std::vector<int>{0, 2}));
+  EXPECT_EQ(ds->FrameIndices(Split::kTrain), (std::vector<int>{1}));
+  const auto train = ds->LoadFrames(Split::kTrain);
+  ASSERT_EQ(train.size(), 1u);
+  EXPECT_EQ(train[0].name, "rgb_3");
+
+  const DatasetInfo info = ds->Info();
+  EXPECT_EQ(info.frame_count, 3);
+  EXPECT_EQ(info.source_frame_count, 12);
+  EXPECT_EQ(info.test_frames, 2);
+  EXPECT_EQ(info.native_width, 8);
+  EXPECT_EQ(info.width, 4);
+  EXPECT_TRUE(info.has_depth);
+  EXPECT_DOUBLE_EQ(info.path_max[0], 3.0);
+  EXPECT_DOUBLE_EQ(info.path_length, 3.0);
+  const nlohmann::json j = nlohmann::json::parse(DatasetInfoJson(info));
+  EXPECT_EQ(j["layout"], "replica");
+  EXPECT_EQ(j["frames"], 3);
+  EXPECT_EQ(j["ground_truth"]["instance_masks"], true);
+  fs::remove_all(dir);
+}
+
+TEST(Dataset, ReplicaBadInputNamesTheFile) {
+  const fs::path dir = TempDir("replica_bad");
+  DatasetOptions options;
+  options.path = (dir / "absent").string();
+  EXPECT_MENTIONS(ErrorOf([&] { OpenDataset(options); }), "absent");
+
+  options.path = dir.string();
+  EXPECT_MENTIONS(ErrorOf([&] { OpenDataset(options); }), "no known dataset layout");
+
+  // Empty rgb folder.
+  fs::create_directories(dir / "rgb");
+  std::ofstream(dir / "traj_w_c.txt") << "";
+  std::string m = ErrorOf([&] { OpenDataset(options); });
+  EXPECT_MENTIONS(m, "rgb");
+  EXPECT_MENTIONS(m, "empty");
+
+  WriteReplica(dir, 3, 8, 6);
+  // A pose line with 15 values.
+  std::ofstream(dir / "traj_w_c.txt") << PoseLine(0, 0, 0) << "\n1 0 0 0 0 1 0 0 0 0 1 0 0 0 0\n"
+                                      << PoseLine(0, 0, 0) << "\n";
+  m = ErrorOf([&] { OpenDataset(options); });
+  EXPECT_MENTIONS(m, "traj_w_c.txt: line 2");
+  EXPECT_MENTIONS(m, "16 values");
+  // Fewer poses than images.
+  std::ofstream(dir / "traj_w_c.txt") << PoseLine(0, 0, 0) << "\n";
+  m = ErrorOf([&] { OpenDataset(options); });
+  EXPECT_MENTIONS(m, "traj_w_c.txt");
+  EXPECT_MENTIONS(m, "1 poses for 3 images");
+  std::ofstream(dir / "traj_w_c.txt") << PoseLine(0, 0, 0) << "\n" << PoseLine(1, 0, 0) << "\n" << PoseLine(2, 0, 0) << "\n";
+
+  // Depth at another size than its colour image.
+  WriteDepthPng(dir / "depth" / "depth_1.png", sdk::DepthImage(4, 3, 1, 1.0f));
+  auto ds = OpenDataset(options);
+  m = ErrorOf([&] { ds->LoadFrame(1); });
+  EXPECT_MENTIONS(m, "depth_1.png");
+  EXPECT_MENTIONS(m, "4x3");
+  // Instance mask at another size.
+  WriteLabelPng(dir / "semantic_instance" / "semantic_instance_2.png", sdk::LabelImage(5, 5, 1));
+  EXPECT_MENTIONS(ErrorOf([&] { ds->LoadInstanceMasks(2); }), "semantic_instance_2.png");
+  // A truncated colour image.
+  const fs::path rgb0 = dir / "rgb" / "rgb_0.png";
+  const auto size = fs::file_size(rgb0);
+  fs::resize_file(rgb0, size / 2);
+  m = ErrorOf([&] { ds->LoadFrame(0); });
+  EXPECT_MENTIONS(m, "rgb_0.png");
+  EXPECT_MENTIONS(m, "truncated");
+  // A depth file missing for one frame.
+  WriteImagePng(rgb0, Pattern(8, 6, 0));
+  fs::remove(dir / "depth" / "depth_2.png");
+  EXPECT_MENTIONS(ErrorOf([&] { OpenDataset(options); }), "depth_2.png");
+  fs::remove_all(dir);
+}
+
+void WriteMatrix(const fs::path& path, const std::string& values) {
+  std::ofstream out(path);
+  out << values << "\n";
+}
+
+TEST(Dataset, ScanNetDepthAtItsOwnResolutionAndInvalidPosesSkipped) {
+  const fs::path dir = TempDir("scannet");
+  for (const char* sub : {"color", "depth", "pose", "intrinsic"}) fs::create_directories(dir / sub);
+  WriteMatrix(dir / "intrinsic" / "intrinsic_color.txt", "20 0 7.5 0 0 20 5.5 0 0 0 1 0 0 0 0 1");
+  WriteMatrix(dir / "intrinsic" / "intrinsic_depth.txt", "10 0 3.5 0 0 10 2.5 0 0 0 1 0 0 0 0 1");
+  for (int i = 0; i < 4; ++i) {
+    const std::string n = std::to_string(i);
+    WriteImagePng(dir / "color" / (n + ".jpg"), Pattern(16, 12, i));
+    WriteDepthPng(dir / "depth" / (n + ".png"), sdk::DepthImage(8, 6, 1, 2.0f));
+    WriteMatrix(dir / "pose" / (n + ".txt"), i == 2 ? "-inf -inf -inf -inf -inf -inf -inf -inf -inf -inf -inf -inf 0 0 0 1"
+                                                   : PoseLine(i, 1, 2));
+  }
+  std::vector<std::string> warnings;
+  auto previous = core::SetLogSink([&](core::LogLevel level, const std::string& m) {
+    if (level == core::LogLevel::kWarning) warnings.push_back(m);
+  });
+  DatasetOptions options;
+  options.path = dir.string();
+  auto ds = OpenDataset(options);
+  core::SetLogSink(previous);
+  EXPECT_EQ(ds->layout(), "scannet");
+  ASSERT_EQ(ds->size(), 3);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_MENTIONS(warnings[0], "non-finite pose");
+  EXPECT_EQ(ds->FilesAt(2).name, "3");
+  const sdk::Frame f = ds->LoadFrame(2);
+  EXPECT_EQ(f.rgb.width, 16);
+  EXPECT_EQ(f.depth.width, 8);
+  EXPECT_EQ(f.depth_camera.width, 8);
+  EXPECT_DOUBLE_EQ(f.depth_camera.fx, 10);
+  EXPECT_DOUBLE_EQ(f.depth_camera.cam_to_world[3], 3);
+  EXPECT_NEAR(f.depth.pixels[0], 2.0f, 1e-6);
+  // Working resolution halves colour and depth alike.
+  options.width = 8;
+  options.height = 6;
+  ds = OpenDataset(options);
+  const sdk::Frame half = ds->LoadFrame(0);
+  EXPECT_EQ(half.rgb.width, 8);
+  EXPECT_EQ(half.depth.width, 4);
+  EXPECT_DOUBLE_EQ(half.camera.fx, 10);
+  EXPECT_DOUBLE_EQ(half.camera.cx, 3.5);
+  EXPECT_DOUBLE_EQ(half.depth_camera.cx, 1.5);
+  EXPECT_EQ(ds->Info().skipped_frames, 1);
+
+  // A pose file with the wrong number of values; a depth image at an unexpected size.
+  WriteMatrix(dir / "pose" / "1.txt", "1 0 0 0 0 1 0 0 0 0 1 0");
+  std::string m = ErrorOf([&] { OpenDataset(options); });
+  EXPECT_MENTIONS(m, "1.txt");
+  EXPECT_MENTIONS(m, "found 12");
+  WriteMatrix(dir / "pose" / "1.txt", PoseLine(1, 1, 2));
+  WriteDepthPng(dir / "depth" / "3.png", sdk::DepthImage(5, 5, 1, 2.0f));
+  options.width = options.height = 0;
+  ds = OpenDataset(options);
+  m = ErrorOf([&] { ds->LoadFrame(2); });
+  EXPECT_MENTIONS(m, "3.png");
+  EXPECT_MENTIONS(m, "5x5");
+  fs::remove_all(dir);
+}
+
+TEST(Dataset, SevenScenesRealSequence) {
+  const fs::path dir = fs::path(CCGS_SOURCE_DIR) / ".." / "shared" / "data" / "sevenscenes-50";
+  if (!fs::is_directory(dir)) GTEST_SKIP() << "real data not present at " << dir;
+  DatasetOptions options;
+  options.path = dir.string();
+  auto ds = OpenDataset(options);
+  EXPECT_EQ(ds->layout(), "scannet");
+  EXPECT_EQ(ds->size(), 50);
+  const DatasetInfo info = ds->Info();
+  EXPECT_EQ(info.width, 640);
+  EXPECT_EQ(info.height, 480);
+  EXPECT_DOUBLE_EQ(info.fx, 585);
+  EXPECT_DOUBLE_EQ(info.cy, 240);
+  EXPECT_TRUE(info.has_depth);
+  EXPECT_EQ(info.depth_width, 640);
+  EXPECT_FALSE(info.has_instance_masks);
+  EXPECT_GT(info.path_length, 0.0);
+  const sdk::Frame f = ds->LoadFrame(10);
+  EXPECT_EQ(f.name, "10");
+  // Real depth: mostly valid readings between 0.3 and 6 m.
+  std::size_t valid = 0;
+  for (float d : f.depth.pixels) valid += d > 0.3f && d < 6.0f;
+  EXPECT_GT(valid, f.depth.pixels.size() / 2);
+  options.width = 320;
+  options.height = 240;
+  options.stride = 5;
+  options.test_every = 8;
+  ds = OpenDataset(options);
+  EXPECT_EQ(ds->size(), 10);
+  EXPECT_EQ(ds->FrameIndices(Split::kTest), (std::vector<int>{0, 8}));
+  const sdk::Camera c = ds->CameraAt(1);
+  EXPECT_DOUBLE_EQ(c.fx, 292.5);
+  EXPECT_DOUBLE_EQ(c.cx, 159.75);
+  EXPECT_EQ(ds->LoadFrame(1).depth.width, 320);
+}
+
+// A COLMAP model with two images seen by one camera: text or binary.
+void WriteColmap(const fs::path& dir, const std::string& model, bool binary, bool masks) {
+  fs::create_directories(dir / "sparse" / "0");
+  fs::create_directories(dir / "images");
+  WriteImagePng(dir / "images" / "b.png", Pattern(10, 8, 1));
+  WriteImagePng(dir / "images" / "a.png", Pattern(10, 8, 2));
+  if (masks) {
+    fs::create_directories(dir / "object_mask");
+    WriteLabelPng(dir / "object_mask" / "a.png", sdk::LabelImage(10, 8, 1, 4));
+    WriteLabelPng(dir / "object_mask" / "b.png", sdk::LabelImage(10, 8, 1, 5));
+  }
+  // Image "a": rotation of 90 degrees about z (q = cos45, 0, 0, sin45), t = (1, 2, 3).
+  const double h = std::sqrt(0.5);
+  if (!binary) {
+    std::ofstream cams(dir / "sparse" / "0" / "cameras.txt");
+    cams << "# Camera list\n1 " << model << " 10 8 " << (model == "SIMPLE_PINHOLE" ? "12 5 4" : "12 14 5 4") << "\n";
+    std::ofstream ims(dir / "sparse" / "0" / "images.txt");
+    ims << "# Image list\n# IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME\n";
+    ims << "2 1 0 0 0 0 0 0 1 b.png\n\n";
+    ims << "1 " << h << " 0 0 " << h << " 1 2 3 1 a.png\n1.5 2.5 -1\n";
+    return;
+  }
+  std::ofstream cams(dir / "sparse" / "0" / "cameras.bin", std::ios::binary);
+  auto put = [](std::ofstream& o, auto v) { o.write(reinterpret_cast<const char*>(&v), sizeof(v)); };
+  put(cams, std::uint64_t{1});
+  put(cams, std::uint32_t{1});
+  put(cams, std::int32_t{model == "SIMPLE_PINHOLE" ? 0 : model == "PINHOLE" ? 1 : 4});
+  put(cams, std::uint64_t{10});
+  put(cams, std::uint64_t{8});
+  const std::vector<double> params = model == "SIMPLE_PINHOLE" ? std::vector<double>{12, 5, 4}
+                                     : model == "PINHOLE"      ? std::vector<double>{12, 14, 5, 4}
+                                                               : std::vector<double>(8, 1.0);
+  for (double p : params) put(cams, p);
+  std::ofstream ims(dir / "sparse" / "0" / "images.bin", std::ios::binary);
+  put(ims, std::uint64_t{2});
+  auto image = [&](std::uint32_t id, std::array<double, 7> qt, const std::string& name, int points) {
+    put(ims, id);
+    for (double v : qt) put(ims, v);
+    put(ims, std::uint32_t{1});
+    ims.write(name.c_str(), static_cast<std::streamsize>(name.size() + 1));
+    put(ims, static_cast<std::uint64_t>(points));
+    for (int p = 0; p < points; ++p) {
+      put(ims, 1.0);
+      put(ims, 2.0);
+      put(ims, std::int64_t{-1});
+    }
+  };
+  image(1, {h, 0, 0, h, 1, 2, 3}, "a.png", 3);
+  image(2, {1, 0, 0, 0, 0, 0, 0}, "b.png", 0);
+}
+
+void ExpectColmap(const fs::path& dir, bool simple) {
+  DatasetOptions options;
+  options.path = dir.string();
+  options.test_every = 2;
+  auto ds = OpenDataset(options);
+  EXPECT_EQ(ds->layout(), "colmap");
+  ASSERT_EQ(ds->size(), 2);
+  const sdk::Frame a = ds->LoadFrame(0);  // sorted by name
+  EXPECT_EQ(a.name, "a");
+  EXPECT_EQ(a.rgb.pixels, Pattern(10, 8, 2).pixels);
+  EXPECT_DOUBLE_EQ(a.camera.fx, 12);
+  EXPECT_DOUBLE_EQ(a.camera.fy, simple ? 12 : 14);
+  EXPECT_DOUBLE_EQ(a.camera.cx, 4.5);  // COLMAP's 5 with pixel centres at +0.5
+  EXPECT_DOUBLE_EQ(a.camera.cy, 3.5);
+  // World-to-camera R = Rz(90), t = (1, 2, 3): the camera centre is -R^T t = (-2, 1, -3).
+  EXPECT_NEAR(a.camera.cam_to_world[3], -2, 1e-12);
+  EXPECT_NEAR(a.camera.cam_to_world[7], 1, 1e-12);
+  EXPECT_NEAR(a.camera.cam_to_world[11], -3, 1e-12);
+  // Camera-to-world rotation is R^T: its first column is R's first row (0, 1, 0)... transposed.
+  EXPECT_NEAR(a.camera.cam_to_world[0], 0, 1e-12);
+  EXPECT_NEAR(a.camera.cam_to_world[1], 1, 1e-12);
+  EXPECT_NEAR(a.camera.cam_to_world[4], -1, 1e-12);
+  EXPECT_TRUE(a.depth.empty());
+  EXPECT_EQ(ds->FrameIndices(Split::kTest), (std::vector<int>{0}));
+  const DatasetInfo info = ds->Info();
+  EXPECT_EQ(info.width, 10);
+  EXPECT_EQ(info.height, 8);
+  EXPECT_FALSE(info.has_depth);
+}
+
+TEST(Dataset, ColmapTextAndBinaryModels) {
+  for (bool binary : {false, true}) {
+    for (const char* model : {"PINHOLE", "SIMPLE_PINHOLE"}) {
+      const fs::path dir = TempDir(std::string("colmap_") + model + (binary ? "_bin" : "_txt"));
+      WriteColmap(dir, model, binary, true);
+      SCOPED_TRACE(dir.string());
+      ExpectColmap(dir, std::string(model) == "SIMPLE_PINHOLE");
+      DatasetOptions options;
+      options.path = dir.string();
+      auto ds = OpenDataset(options);
+      ASSERT_TRUE(ds->HasInstanceMasks());
+      const sdk::MaskSet masks = ds->LoadInstanceMasks(1);
+      ASSERT_EQ(masks.masks.size(), 1u);
+      EXPECT_EQ(masks.masks[0].id, 5);
+      EXPECT_EQ(masks.masks[0].area, 80);
+      fs::remove_all(dir);
+    }
+  }
+}
+
+TEST(Dataset, ColmapBadInputNamesTheFile) {
+  for (bool binary : {false, true}) {
+    const fs::path dir = TempDir(binary ? "colmap_bad_bin" : "colmap_bad_txt");
+    WriteColmap(dir, "OPENCV", binary, false);
+    DatasetOptions options;
+    options.path = dir.string();
+    std::string m = ErrorOf([&] { OpenDataset(options); });
+    EXPECT_MENTIONS(m, binary ? "cameras.bin" : "cameras.txt");
+    EXPECT_MENTIONS(m, "OPENCV");
+    EXPECT_MENTIONS(m, "PINHOLE");
+    fs::remove_all(dir);
+  }
+  const fs::path dir = TempDir("colmap_bad");
+  WriteColmap(dir, "PINHOLE", false, true);
+  DatasetOptions options;
+  options.path = dir.string();
+  WriteLabelPng(dir / "object_mask" / "b.png", sdk::LabelImage(5, 4, 1, 5));
+  auto ds = OpenDataset(options);
+  EXPECT_MENTIONS(ErrorOf([&] { ds->LoadInstanceMasks(1); }), "object_mask/b.png");
+  fs::remove(dir / "images" / "a.png");
+  EXPECT_MENTIONS(ErrorOf([&] { OpenDataset(options); }), "images/a.png");
+  std::ofstream(dir / "sparse" / "0" / "images.txt") << "# nothing registered\n";
+  std::string m = ErrorOf([&] { OpenDataset(options); });
+  EXPECT_MENTIONS(m, "images.txt");
+  EXPECT_MENTIONS(m, "empty");
+  std::ofstream(dir / "sparse" / "0" / "images.txt") << "1 1 0 0 0 1 2 a.png\n\n";
+  EXPECT_MENTIONS(ErrorOf([&] { OpenDataset(options); }), "images.txt: line 1");
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace ccgs::io

@@ -1,0 +1,36 @@
+// `ccgs run CONFIG`: runs the stages a scene config names, with progress and a closing summary.
+#include <cstdio>
+
+#include "framework/cli/command.h"
+#include "framework/cli/run_pipeline.h"
+#include "framework/pipeline/scene_config.h"
+
+namespace ccgs::cli {
+namespace {
+
+CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
+  struct Args {
+    std::string config;
+    bool json = false;
+  };
+  auto args = std::make_shared<Args>();
+  command.add_option("CONFIG", args->config, "Scene config file (YAML)")->required();
+  command.add_flag("--json", args->json, "Print the summary as JSON");
+  return [&global, args]() {
+    const pipeline::SceneConfig config = pipeline::LoadSceneConfig(args->config);
+    const RunReport report = RunPipeline(config, global);
+    if (args->json) {
+      std::printf("%s\n", report.summary.dump(2).c_str());
+    } else {
+      std::printf("%s", report.table.c_str());
+      if (report.stopped_early) std::printf("stopped early: outputs hold what was done so far\n");
+    }
+    return 0;
+  };
+}
+
+}  // namespace
+
+CCGS_REGISTER_COMMAND(run, "run", "Run the stages a scene config names and write their outputs", Setup);
+
+}  // namespace ccgs::cli

@@ -12,15 +12,13 @@
 
 namespace ccgs::render {
 
-namespace detail {
 // Raw memory of a device. Allocate returns 64-byte aligned memory; Copy works between any two
 // devices (host <-> CUDA, CUDA <-> CUDA, host <-> host).
-void* AllocateBytes(core::Device device, std::size_t bytes);
-void FreeBytes(core::Device device, void* pointer);
-void CopyBytes(void* dst, core::Device dst_device, const void* src, core::Device src_device,
+void* AllocateDeviceBytes(core::Device device, std::size_t bytes);
+void FreeDeviceBytes(core::Device device, void* pointer);
+void CopyDeviceBytes(void* dst, core::Device dst_device, const void* src, core::Device src_device,
                std::size_t bytes);
-void ZeroBytes(core::Device device, void* pointer, std::size_t bytes);
-}  // namespace detail
+void ZeroDeviceBytes(core::Device device, void* pointer, std::size_t bytes);
 
 template <typename T>
 class DeviceArray {
@@ -50,28 +48,28 @@ class DeviceArray {
   void Resize(std::size_t size) {
     if (size > capacity_) {
       Release();
-      data_ = static_cast<T*>(detail::AllocateBytes(device_, size * sizeof(T)));
+      data_ = static_cast<T*>(AllocateDeviceBytes(device_, size * sizeof(T)));
       capacity_ = size;
     }
     size_ = size;
   }
   void SetZero() {
-    if (size_ > 0) detail::ZeroBytes(device_, data_, size_ * sizeof(T));
+    if (size_ > 0) ZeroDeviceBytes(device_, data_, size_ * sizeof(T));
   }
   void Release() {
-    if (data_) detail::FreeBytes(device_, data_);
+    if (data_) FreeDeviceBytes(device_, data_);
     data_ = nullptr;
     size_ = capacity_ = 0;
   }
 
   void CopyFromHost(const T* source, std::size_t size) {
     Resize(size);
-    if (size > 0) detail::CopyBytes(data_, device_, source, core::Device{}, size * sizeof(T));
+    if (size > 0) CopyDeviceBytes(data_, device_, source, core::Device{}, size * sizeof(T));
   }
   void CopyFromHost(const std::vector<T>& source) { CopyFromHost(source.data(), source.size()); }
   std::vector<T> ToHost() const {
     std::vector<T> out(size_);
-    if (size_ > 0) detail::CopyBytes(out.data(), core::Device{}, data_, device_, size_ * sizeof(T));
+    if (size_ > 0) CopyDeviceBytes(out.data(), core::Device{}, data_, device_, size_ * sizeof(T));
     return out;
   }
 

@@ -11,18 +11,37 @@ inline constexpr float kMaxAlpha = 0.99f;
 inline constexpr float kMinAlpha = 1.0f / 255.0f;
 inline constexpr float kMinTransmittance = 1e-4f;
 
-// The alpha of a Gaussian (projected mean, conic, opacity) at pixel (px, py). Returns false when
-// the Gaussian is skipped at this pixel (the same test in forward and backward). *vis is the
-// unclamped Gaussian falloff exp(-sigma).
+// The Mahalanobis falloff exponent sigma = 0.5 d^T Q d of a Gaussian at pixel (px, py),
+// d = mean2d - pixel.
 template <typename T>
-CCGS_INLINE bool GaussianAlpha(const Vec2<T>& mean2d, const Sym2<T>& conic, T opacity, T px, T py, T* alpha,
-                               T* vis) {
+CCGS_INLINE T GaussianSigma(const Vec2<T>& mean2d, const Sym2<T>& conic, T px, T py) {
   const T dx = mean2d.x - px, dy = mean2d.y - py;
-  const T sigma = T(0.5) * (conic.a * dx * dx + conic.c * dy * dy) + conic.b * dx * dy;
+  return T(0.5) * (conic.a * dx * dx + conic.c * dy * dy) + conic.b * dx * dy;
+}
+
+// The alpha for falloff exponent sigma. Returns false when the Gaussian is skipped at this pixel
+// (the same test in forward and backward). *vis is the unclamped falloff exp(-sigma).
+template <typename T>
+CCGS_INLINE bool AlphaFromSigma(T opacity, T sigma, T* alpha, T* vis) {
   if (sigma < T(0)) return false;
   *vis = Exp(-sigma);
   *alpha = Min(T(kMaxAlpha), opacity * *vis);
   return *alpha >= T(kMinAlpha);
+}
+
+// The alpha of a Gaussian (projected mean, conic, opacity) at pixel (px, py); see AlphaFromSigma.
+template <typename T>
+CCGS_INLINE bool GaussianAlpha(const Vec2<T>& mean2d, const Sym2<T>& conic, T opacity, T px, T py, T* alpha,
+                               T* vis) {
+  return AlphaFromSigma(opacity, GaussianSigma(mean2d, conic, px, py), alpha, vis);
+}
+
+// A falloff exponent beyond which AlphaFromSigma certainly skips (alpha < 1/255): a cheap
+// pre-test that avoids the exp for most Gaussian-pixel pairs. Conservative by a margin, so it
+// never changes which Gaussians contribute.
+template <typename T>
+CCGS_INLINE T SigmaCutoff(T opacity) {
+  return opacity * T(255) > T(0.5) ? Log(opacity * T(255)) + T(1e-3) : T(-1);
 }
 
 // Adds the gradients w.r.t. the projected mean, conic and opacity given v_alpha, the gradient

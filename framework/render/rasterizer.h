@@ -31,6 +31,7 @@ namespace ccgs::render {
 
 inline constexpr int kTileSize = 16;  // tile edge in pixels
 inline constexpr int kMaxShDegree = 3;
+inline constexpr int kMaxFeatureDim = 64;  // longest per-Gaussian feature vector blended
 
 // A pinhole camera as the rasteriser uses it (OpenCV axes: x right, y down, z forward).
 struct RenderCamera {
@@ -68,7 +69,7 @@ struct GaussianParamsT {
   int sh_coefficients = 1;  // K, the stored stride per Gaussian: >= (sh_degree + 1)^2, <= 16
   int sh_degree = 0;        // active degree 0..3 (higher stored coefficients are ignored)
   const T* features = nullptr;  // [N, D] per-Gaussian feature vector; null when D = 0
-  int feature_dim = 0;          // D
+  int feature_dim = 0;          // D, 0 .. kMaxFeatureDim
 
   // Throws naming the bad field (missing pointer, degree too high for the stride, ...).
   void Check() const;

@@ -1,0 +1,20 @@
+# The differentiable Gaussian splatting rasteriser: CPU back end always, CUDA when the toolkit is
+# present. Depends on the SDK and framework/core only (it is part of the compute core).
+set(render_cuda_sources)
+if(CCGS_HAVE_CUDA AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/rasterizer_cuda.cu")
+  set(render_cuda_sources rasterizer_cuda.cu)
+endif()
+ccgs_add_library(NAME render
+  SOURCES device_array.cc rasterizer.cc rasterizer_cpu.cc
+  CUDA_SOURCES ${render_cuda_sources}
+  PUBLIC_DEPS ccgs::core ccgs::sdk Eigen3::Eigen)
+if(CCGS_HAVE_CUDA)
+  target_link_libraries(ccgs_render PRIVATE CUDA::cudart)
+  if(render_cuda_sources)
+    target_compile_definitions(ccgs_render PRIVATE CCGS_RENDER_CUDA=1)
+  endif()
+endif()
+
+ccgs_add_test(NAME render_test
+  SOURCES rasterizer_test.cc maths_test.cc
+  DEPS ccgs::render)

@@ -1,0 +1,415 @@
+// CPU back end: the same tile-based algorithm as the CUDA kernels, with one work item per tile
+// (a CUDA block) and a per-pixel loop over the tile's sorted list (a CUDA thread). The maths of
+// each element comes from the shared *_impl.h headers.
+#include "framework/render/rasterizer_cpu.h"
+
+#include <algorithm>
+#include <atomic>
+#include <vector>
+
+#include "framework/core/check.h"
+#include "framework/core/parallel_for.h"
+#include "framework/render/projection_impl.h"
+#include "framework/render/rasterize_impl.h"
+#include "framework/render/sh_impl.h"
+
+namespace ccgs::render {
+namespace {
+
+constexpr std::int64_t kGaussianGrain = 256;
+// Blended channels per Gaussian: colour (3), depth (1), then the D features.
+constexpr int kDepthChannel = 3;
+constexpr int kFeatureOffset = 4;
+constexpr int kMaxChannels = kFeatureOffset + kMaxFeatureDim;
+
+template <typename T>
+CameraView<T> ToView(const RenderCamera& camera) {
+  CameraView<T> v;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) v.R.m[r][c] = T(camera.world_to_camera[r * 4 + c]);
+  v.t = {T(camera.world_to_camera[3]), T(camera.world_to_camera[7]), T(camera.world_to_camera[11])};
+  v.position = {T(camera.position[0]), T(camera.position[1]), T(camera.position[2])};
+  v.fx = T(camera.fx);
+  v.fy = T(camera.fy);
+  v.cx = T(camera.cx);
+  v.cy = T(camera.cy);
+  v.width = camera.width;
+  v.height = camera.height;
+  v.near_plane = T(camera.near_plane);
+  v.far_plane = T(camera.far_plane);
+  return v;
+}
+
+template <typename T>
+void AtomicAdd(T* target, T value) {
+  std::atomic_ref<T>(*target).fetch_add(value, std::memory_order_relaxed);
+}
+
+// A tile's Gaussians copied into contiguous arrays, front to back (what a CUDA block stages in
+// shared memory), plus the tile-local gradient sums of the backward pass.
+template <typename T>
+struct TileScratch {
+  std::vector<Vec2<T>> mean2d;
+  std::vector<Sym2<T>> conic;
+  std::vector<T> opacity;
+  std::vector<T> cutoff;
+  std::vector<T> values;  // [n, C]
+  std::vector<Vec2<T>> v_mean2d;
+  std::vector<Sym2<T>> v_conic;
+  std::vector<T> v_opacity;
+  std::vector<T> v_values;  // [n, C]
+  std::vector<char> touched;
+
+  void Gather(const ForwardStateT<T>& s, const T* features, int feature_dim, std::int32_t begin,
+              std::int32_t end) {
+    const int n = end - begin;
+    const int channels = kFeatureOffset + feature_dim;
+    mean2d.resize(n);
+    conic.resize(n);
+    opacity.resize(n);
+    cutoff.resize(n);
+    values.resize(static_cast<std::size_t>(n) * channels);
+    const std::int32_t* ids = s.sorted_ids.data() + begin;
+    for (int k = 0; k < n; ++k) {
+      const std::int64_t g = ids[k];
+      mean2d[k] = {s.means2d.data()[2 * g], s.means2d.data()[2 * g + 1]};
+      conic[k] = {s.conics.data()[3 * g], s.conics.data()[3 * g + 1], s.conics.data()[3 * g + 2]};
+      opacity[k] = s.opacities.data()[g];
+      cutoff[k] = SigmaCutoff(opacity[k]);
+      T* v = values.data() + static_cast<std::size_t>(k) * channels;
+      v[0] = s.colors.data()[3 * g];
+      v[1] = s.colors.data()[3 * g + 1];
+      v[2] = s.colors.data()[3 * g + 2];
+      v[kDepthChannel] = s.depths.data()[g];
+      for (int d = 0; d < feature_dim; ++d) v[kFeatureOffset + d] = features[g * feature_dim + d];
+    }
+  }
+  void ZeroGradients(int n, int channels) {
+    v_mean2d.assign(n, Vec2<T>{T(0), T(0)});
+    v_conic.assign(n, Sym2<T>{T(0), T(0), T(0)});
+    v_opacity.assign(n, T(0));
+    v_values.assign(static_cast<std::size_t>(n) * channels, T(0));
+    touched.assign(n, 0);
+  }
+};
+
+template <typename T>
+TileScratch<T>& ThreadScratch() {
+  static thread_local TileScratch<T> scratch;
+  return scratch;
+}
+
+// Counting sort of (Gaussian, tile) pairs by tile, then a stable sort by depth within each tile:
+// the same order as a radix sort of (tile, depth) keys laid out in Gaussian order.
+template <typename T>
+void BinAndSort(ForwardStateT<T>* s) {
+  const int tiles_x = s->camera.tiles_x(), tiles_y = s->camera.tiles_y();
+  const int tile_count = tiles_x * tiles_y;
+  const std::int64_t n = s->count;
+  const T* means2d = s->means2d.data();
+  const std::int32_t* radii = s->radii.data();
+  s->tile_ranges.Resize(static_cast<std::size_t>(tile_count) * 2);
+  std::int32_t* ranges = s->tile_ranges.data();
+  std::vector<std::int64_t> counts(tile_count + 1, 0);
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (radii[i] == 0) continue;
+    int x0, y0, x1, y1;
+    TileRect(Vec2<T>{means2d[2 * i], means2d[2 * i + 1]}, radii[i], tiles_x, tiles_y, kTileSize, &x0, &y0, &x1, &y1);
+    for (int ty = y0; ty < y1; ++ty)
+      for (int tx = x0; tx < x1; ++tx) ++counts[ty * tiles_x + tx];
+  }
+  std::int64_t total = 0;
+  for (int t = 0; t < tile_count; ++t) {
+    const std::int64_t c = counts[t];
+    counts[t] = total;
+    total += c;
+  }
+  CCGS_CHECK(total < (std::int64_t(1) << 31),
+             "render: " << total << " Gaussian-tile intersections exceed the 2^31 the tile lists address");
+  s->intersection_count = total;
+  s->sorted_ids.Resize(static_cast<std::size_t>(total));
+  std::int32_t* ids = s->sorted_ids.data();
+  for (int t = 0; t < tile_count; ++t) ranges[2 * t] = static_cast<std::int32_t>(counts[t]);
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (radii[i] == 0) continue;
+    int x0, y0, x1, y1;
+    TileRect(Vec2<T>{means2d[2 * i], means2d[2 * i + 1]}, radii[i], tiles_x, tiles_y, kTileSize, &x0, &y0, &x1, &y1);
+    for (int ty = y0; ty < y1; ++ty)
+      for (int tx = x0; tx < x1; ++tx) ids[counts[ty * tiles_x + tx]++] = static_cast<std::int32_t>(i);
+  }
+  for (int t = 0; t < tile_count; ++t) ranges[2 * t + 1] = static_cast<std::int32_t>(counts[t]);
+  const T* depths = s->depths.data();
+  core::ParallelFor(tile_count, [&](std::int64_t t) {
+    std::stable_sort(ids + ranges[2 * t], ids + ranges[2 * t + 1],
+                     [depths](std::int32_t a, std::int32_t b) { return depths[a] < depths[b]; });
+  });
+}
+
+}  // namespace
+
+template <typename T>
+void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const RenderOptions& options,
+                const RenderOutputsT<T>& outputs, ForwardStateT<T>* s) {
+  const core::Device cpu{};
+  s->device = cpu;
+  for (auto* a : {&s->means2d, &s->conics, &s->depths, &s->opacities, &s->colors, &s->final_transmittance})
+    a->SetDevice(cpu);
+  for (auto* a : {&s->radii, &s->tiles_touched, &s->tile_ranges, &s->sorted_ids, &s->last_contributor})
+    a->SetDevice(cpu);
+  s->camera = camera;
+  s->options = options;
+  s->count = g.count;
+  s->sh_degree = g.sh_degree;
+  s->sh_coefficients = g.sh_coefficients;
+  s->feature_dim = g.feature_dim;
+  const std::int64_t n = g.count;
+  const std::size_t un = static_cast<std::size_t>(n);
+  s->means2d.Resize(un * 2);
+  s->conics.Resize(un * 3);
+  s->depths.Resize(un);
+  s->radii.Resize(un);
+  s->opacities.Resize(un);
+  s->colors.Resize(un * 3);
+  s->tiles_touched.Resize(un);
+
+  const CameraView<T> cam = ToView<T>(camera);
+  const T low_pass = T(options.low_pass);
+  const int tiles_x = camera.tiles_x(), tiles_y = camera.tiles_y();
+  const int K = g.sh_coefficients;
+
+  // 1. Projection, opacity and view-dependent colour, per Gaussian.
+  core::ParallelFor(
+      n,
+      [&](std::int64_t i) {
+        const Vec3<T> mean = Load3(g.means + 3 * i);
+        const Vec3<T> log_scale = Load3(g.log_scales + 3 * i);
+        const T* q = g.quats + 4 * i;
+        const Mat3<T> cov = Covariance3d(log_scale, Vec4<T>{q[0], q[1], q[2], q[3]});
+        Projected<T> p;
+        if (!ProjectGaussian(cam, mean, cov, low_pass, tiles_x, tiles_y, kTileSize, &p)) {
+          s->radii.data()[i] = 0;
+          s->tiles_touched.data()[i] = 0;
+          s->means2d.data()[2 * i] = s->means2d.data()[2 * i + 1] = T(0);
+          s->depths.data()[i] = T(0);
+          return;
+        }
+        s->means2d.data()[2 * i] = p.mean2d.x;
+        s->means2d.data()[2 * i + 1] = p.mean2d.y;
+        s->conics.data()[3 * i] = p.conic.a;
+        s->conics.data()[3 * i + 1] = p.conic.b;
+        s->conics.data()[3 * i + 2] = p.conic.c;
+        s->depths.data()[i] = p.depth;
+        s->radii.data()[i] = p.radius;
+        s->tiles_touched.data()[i] = (p.tile_max_x - p.tile_min_x) * (p.tile_max_y - p.tile_min_y);
+        s->opacities.data()[i] = Sigmoid(g.opacity_logits[i]);
+        ShColor(g.sh_degree, g.sh + i * K * 3, mean - cam.position, s->colors.data() + 3 * i);
+      },
+      kGaussianGrain);
+
+  // 2. Tile lists, front to back.
+  BinAndSort(s);
+
+  // 3. Blend, one tile per work item, one pixel at a time over the tile's list.
+  const int width = camera.width, height = camera.height;
+  const std::size_t pixels = static_cast<std::size_t>(width) * height;
+  s->final_transmittance.Resize(pixels);
+  s->last_contributor.Resize(pixels);
+  const int D = g.feature_dim;
+  const int C = kFeatureOffset + D;
+  const T bg[3] = {T(options.background[0]), T(options.background[1]), T(options.background[2])};
+  core::ParallelFor(tiles_x * tiles_y, [&](std::int64_t t) {
+    const std::int32_t begin = s->tile_ranges.data()[2 * t], end = s->tile_ranges.data()[2 * t + 1];
+    TileScratch<T>& tile = ThreadScratch<T>();
+    tile.Gather(*s, g.features, D, begin, end);
+    const int count = end - begin;
+    const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
+    for (int py = y0; py < std::min(height, y0 + kTileSize); ++py)
+      for (int px = x0; px < std::min(width, x0 + kTileSize); ++px) {
+        T acc[kMaxChannels];
+        for (int c = 0; c < C; ++c) acc[c] = T(0);
+        T trans = T(1);
+        int last = 0;
+        const T fx = T(px), fy = T(py);
+        for (int k = 0; k < count; ++k) {
+          const T sigma = GaussianSigma(tile.mean2d[k], tile.conic[k], fx, fy);
+          if (sigma > tile.cutoff[k]) continue;
+          T alpha, vis;
+          if (!AlphaFromSigma(tile.opacity[k], sigma, &alpha, &vis)) continue;
+          const T next = trans * (T(1) - alpha);
+          if (next < T(kMinTransmittance)) break;
+          const T w = alpha * trans;
+          const T* v = tile.values.data() + static_cast<std::size_t>(k) * C;
+          for (int c = 0; c < C; ++c) acc[c] += w * v[c];
+          trans = next;
+          last = k + 1;
+        }
+        const std::size_t pix = static_cast<std::size_t>(py) * width + px;
+        s->final_transmittance.data()[pix] = trans;
+        s->last_contributor.data()[pix] = last;
+        if (outputs.color)
+          for (int c = 0; c < 3; ++c) outputs.color[pix * 3 + c] = acc[c] + trans * bg[c];
+        if (outputs.depth) outputs.depth[pix] = acc[kDepthChannel];
+        if (outputs.alpha) outputs.alpha[pix] = T(1) - trans;
+        if (outputs.features && D > 0)
+          for (int d = 0; d < D; ++d) outputs.features[pix * D + d] = acc[kFeatureOffset + d];
+      }
+  });
+}
+
+template <typename T>
+void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const OutputGradientsT<T>& og,
+                 const GaussianGradientsT<T>& out) {
+  const std::int64_t n = s.count;
+  const int D = s.feature_dim;
+  const int C = kFeatureOffset + D;
+  const int K = s.sh_coefficients;
+  const int width = s.camera.width, height = s.camera.height;
+  const int tiles_x = s.camera.tiles_x(), tiles_y = s.camera.tiles_y();
+  const T bg[3] = {T(s.options.background[0]), T(s.options.background[1]), T(s.options.background[2])};
+
+  // Per-Gaussian sums over all pixels (tiles add into them atomically, once per tile).
+  std::vector<T> sum_mean2d(static_cast<std::size_t>(n) * 2, T(0));
+  std::vector<T> sum_conic(static_cast<std::size_t>(n) * 3, T(0));
+  std::vector<T> sum_opacity(static_cast<std::size_t>(n), T(0));
+  std::vector<T> sum_values(static_cast<std::size_t>(n) * C, T(0));
+
+  // 1. Blend backward: each pixel walks its list back to front from its last contributor,
+  // recovering the transmittance by division.
+  core::ParallelFor(tiles_x * tiles_y, [&](std::int64_t t) {
+    const std::int32_t begin = s.tile_ranges.data()[2 * t], end = s.tile_ranges.data()[2 * t + 1];
+    if (end == begin) return;
+    TileScratch<T>& tile = ThreadScratch<T>();
+    tile.Gather(s, g.features, D, begin, end);
+    tile.ZeroGradients(end - begin, C);
+    const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
+    for (int py = y0; py < std::min(height, y0 + kTileSize); ++py)
+      for (int px = x0; px < std::min(width, x0 + kTileSize); ++px) {
+        const std::size_t pix = static_cast<std::size_t>(py) * width + px;
+        const int last = s.last_contributor.data()[pix];
+        if (last == 0) continue;
+        T v_out[kMaxChannels];
+        bool any = false;
+        for (int c = 0; c < 3; ++c) v_out[c] = og.v_color ? og.v_color[pix * 3 + c] : T(0);
+        v_out[kDepthChannel] = og.v_depth ? og.v_depth[pix] : T(0);
+        for (int d = 0; d < D; ++d) v_out[kFeatureOffset + d] = og.v_features ? og.v_features[pix * D + d] : T(0);
+        for (int c = 0; c < C; ++c) any = any || v_out[c] != T(0);
+        const T v_alpha_out = og.v_alpha ? og.v_alpha[pix] : T(0);
+        if (!any && v_alpha_out == T(0)) continue;
+        const T t_final = s.final_transmittance.data()[pix];
+        // Gradient of T_final (through background colour and alpha = 1 - T_final).
+        const T v_t_final = bg[0] * v_out[0] + bg[1] * v_out[1] + bg[2] * v_out[2] - v_alpha_out;
+        T accum[kMaxChannels], last_value[kMaxChannels];
+        for (int c = 0; c < C; ++c) accum[c] = last_value[c] = T(0);
+        T last_alpha = T(0);
+        T trans = t_final;
+        const T fx = T(px), fy = T(py);
+        for (int k = last - 1; k >= 0; --k) {
+          const T sigma = GaussianSigma(tile.mean2d[k], tile.conic[k], fx, fy);
+          if (sigma > tile.cutoff[k]) continue;
+          T alpha, vis;
+          if (!AlphaFromSigma(tile.opacity[k], sigma, &alpha, &vis)) continue;
+          trans = trans / (T(1) - alpha);
+          const T w = alpha * trans;
+          const T* v = tile.values.data() + static_cast<std::size_t>(k) * C;
+          T* v_v = tile.v_values.data() + static_cast<std::size_t>(k) * C;
+          T v_alpha = T(0);
+          for (int c = 0; c < C; ++c) {
+            // accum = what the Gaussians behind k contribute, per unit of k's transmittance.
+            accum[c] = last_alpha * last_value[c] + (T(1) - last_alpha) * accum[c];
+            last_value[c] = v[c];
+            v_alpha += (v[c] - accum[c]) * v_out[c];
+            v_v[c] += w * v_out[c];
+          }
+          v_alpha *= trans;
+          v_alpha -= t_final / (T(1) - alpha) * v_t_final;
+          last_alpha = alpha;
+          GaussianAlphaBackward(tile.mean2d[k], tile.conic[k], tile.opacity[k], fx, fy, vis, v_alpha,
+                                &tile.v_mean2d[k], &tile.v_conic[k], &tile.v_opacity[k]);
+          tile.touched[k] = 1;
+        }
+      }
+    const std::int32_t* ids = s.sorted_ids.data() + begin;
+    for (int k = 0; k < end - begin; ++k) {
+      if (!tile.touched[k]) continue;
+      const std::int64_t i = ids[k];
+      AtomicAdd(&sum_mean2d[2 * i], tile.v_mean2d[k].x);
+      AtomicAdd(&sum_mean2d[2 * i + 1], tile.v_mean2d[k].y);
+      AtomicAdd(&sum_conic[3 * i], tile.v_conic[k].a);
+      AtomicAdd(&sum_conic[3 * i + 1], tile.v_conic[k].b);
+      AtomicAdd(&sum_conic[3 * i + 2], tile.v_conic[k].c);
+      AtomicAdd(&sum_opacity[i], tile.v_opacity[k]);
+      for (int c = 0; c < C; ++c)
+        AtomicAdd(&sum_values[i * C + c], tile.v_values[static_cast<std::size_t>(k) * C + c]);
+    }
+  });
+
+  // 2. Per Gaussian: through colour (SH), opacity (sigmoid), projection and covariance.
+  const CameraView<T> cam = ToView<T>(s.camera);
+  const T low_pass = T(s.options.low_pass);
+  const int active_k = (s.sh_degree + 1) * (s.sh_degree + 1);
+  core::ParallelFor(
+      n,
+      [&](std::int64_t i) {
+        const bool drawn = s.radii.data()[i] > 0;
+        if (!drawn) {
+          if (out.v_means) std::fill_n(out.v_means + 3 * i, 3, T(0));
+          if (out.v_log_scales) std::fill_n(out.v_log_scales + 3 * i, 3, T(0));
+          if (out.v_quats) std::fill_n(out.v_quats + 4 * i, 4, T(0));
+          if (out.v_opacity_logits) out.v_opacity_logits[i] = T(0);
+          if (out.v_sh) std::fill_n(out.v_sh + i * K * 3, K * 3, T(0));
+          if (out.v_features) std::fill_n(out.v_features + i * D, D, T(0));
+          if (out.v_means2d) std::fill_n(out.v_means2d + 2 * i, 2, T(0));
+          return;
+        }
+        const T* sv = sum_values.data() + i * C;
+        const Vec3<T> mean = Load3(g.means + 3 * i);
+        const Vec3<T> log_scale = Load3(g.log_scales + 3 * i);
+        const T* q = g.quats + 4 * i;
+        const Vec4<T> quat{q[0], q[1], q[2], q[3]};
+        const Mat3<T> cov = Covariance3d(log_scale, quat);
+        Vec3<T> v_mean{T(0), T(0), T(0)};
+        T v_coefs[48];
+        ShColorBackward(s.sh_degree, g.sh + i * K * 3, mean - cam.position, sv, v_coefs, &v_mean);
+        if (out.v_sh) {
+          T* dst = out.v_sh + i * K * 3;
+          for (int k = 0; k < K * 3; ++k) dst[k] = k < active_k * 3 ? v_coefs[k] : T(0);
+        }
+        const Vec2<T> v_mean2d{sum_mean2d[2 * i], sum_mean2d[2 * i + 1]};
+        const Sym2<T> v_conic{sum_conic[3 * i], sum_conic[3 * i + 1], sum_conic[3 * i + 2]};
+        Mat3<T> v_cov;
+        ProjectGaussianBackward(cam, mean, cov, low_pass, v_mean2d, v_conic, sv[kDepthChannel], &v_mean, &v_cov);
+        Vec3<T> v_log_scale;
+        Vec4<T> v_quat;
+        Covariance3dBackward(log_scale, quat, v_cov, &v_log_scale, &v_quat);
+        if (out.v_means) Store3(out.v_means + 3 * i, v_mean);
+        if (out.v_log_scales) Store3(out.v_log_scales + 3 * i, v_log_scale);
+        if (out.v_quats) {
+          out.v_quats[4 * i] = v_quat.w;
+          out.v_quats[4 * i + 1] = v_quat.x;
+          out.v_quats[4 * i + 2] = v_quat.y;
+          out.v_quats[4 * i + 3] = v_quat.z;
+        }
+        if (out.v_opacity_logits) {
+          const T op = s.opacities.data()[i];
+          out.v_opacity_logits[i] = sum_opacity[i] * op * (T(1) - op);
+        }
+        if (out.v_features)
+          for (int d = 0; d < D; ++d) out.v_features[i * D + d] = sv[kFeatureOffset + d];
+        if (out.v_means2d) {
+          out.v_means2d[2 * i] = v_mean2d.x;
+          out.v_means2d[2 * i + 1] = v_mean2d.y;
+        }
+      },
+      kGaussianGrain);
+}
+
+template void ForwardCpu(const RenderCamera&, const GaussianParamsT<float>&, const RenderOptions&,
+                         const RenderOutputsT<float>&, ForwardStateT<float>*);
+template void ForwardCpu(const RenderCamera&, const GaussianParamsT<double>&, const RenderOptions&,
+                         const RenderOutputsT<double>&, ForwardStateT<double>*);
+template void BackwardCpu(const GaussianParamsT<float>&, const ForwardStateT<float>&,
+                          const OutputGradientsT<float>&, const GaussianGradientsT<float>&);
+template void BackwardCpu(const GaussianParamsT<double>&, const ForwardStateT<double>&,
+                          const OutputGradientsT<double>&, const GaussianGradientsT<double>&);
+
+}  // namespace ccgs::render

@@ -1,0 +1,57 @@
+#include "exporters/common/exporter.h"
+
+#include <algorithm>
+
+#include "framework/core/check.h"
+
+namespace ccgs::exporters {
+
+void MeshOptions::Check() const {
+  CCGS_CHECK_INPUT(method == "poisson" || method == "ball_pivoting",
+                   "mesh method '" << method << "' is unknown; use poisson or ball_pivoting");
+  static const char* kExtensions[] = {"obj", "fbx", "gltf", "glb", "ply", "stl"};
+  CCGS_CHECK_INPUT(std::find(std::begin(kExtensions), std::end(kExtensions), extension) != std::end(kExtensions),
+                   "mesh format '" << extension << "' is unknown; use obj, fbx, gltf, glb, ply or stl");
+  CCGS_CHECK_INPUT(poisson_depth >= 4 && poisson_depth <= 12, "mesh poisson_depth must be 4..12, is " << poisson_depth);
+  CCGS_CHECK_INPUT(density_quantile >= 0 && density_quantile < 1,
+                   "mesh density_quantile must be in [0, 1), is " << density_quantile);
+  CCGS_CHECK_INPUT(min_opacity >= 0 && min_opacity < 1, "mesh min_opacity must be in [0, 1), is " << min_opacity);
+  CCGS_CHECK_INPUT(min_points >= 4, "mesh min_points must be >= 4, is " << min_points);
+}
+
+void ExportOptions::Check() const {
+  CCGS_CHECK_INPUT(!out_dir.empty(), "export: no output folder given");
+  CCGS_CHECK_INPUT(!scene_name.empty() && scene_name.find('/') == std::string::npos,
+                   "export: scene name '" << scene_name << "' must be a plain file stem");
+  mesh.Check();
+}
+
+std::string ObjectStem(sdk::label_t id) { return "object_" + std::to_string(id); }
+
+std::vector<std::uint32_t> SceneIndices(const scene::SceneGraph& scene, const ExportOptions& options) {
+  const auto& labels = scene.field().labels;
+  std::vector<std::uint32_t> indices;
+  indices.reserve(labels.size());
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (options.include_unlabelled || labels[i] != sdk::kNoObject) indices.push_back(static_cast<std::uint32_t>(i));
+  }
+  return indices;
+}
+
+std::vector<const scene::ObjectNode*> SceneNodes(const scene::SceneGraph& scene, const ExportOptions& options) {
+  std::vector<const scene::ObjectNode*> nodes;
+  for (const auto& node : scene.objects()) nodes.push_back(&node);
+  if (options.include_unlabelled && scene.unlabelled().count() > 0) nodes.push_back(&scene.unlabelled());
+  return nodes;
+}
+
+std::array<std::uint8_t, 3> DcToRgb8(const float* dc) {
+  std::array<std::uint8_t, 3> rgb;
+  for (int c = 0; c < 3; ++c) {
+    const float v = std::clamp(0.5f + 0.28209479177387814f * dc[c], 0.0f, 1.0f);
+    rgb[c] = static_cast<std::uint8_t>(std::lround(v * 255.0f));
+  }
+  return rgb;
+}
+
+}  // namespace ccgs::exporters

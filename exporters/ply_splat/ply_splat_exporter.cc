@@ -1,0 +1,40 @@
+#include "exporters/ply_splat/ply_splat_exporter.h"
+
+#include "framework/scene/field_ply.h"
+
+namespace ccgs::exporters {
+namespace {
+
+class PlySplatExporter : public Exporter {
+ public:
+  std::string name() const override { return "ply"; }
+  std::string description() const override { return "3DGS splat PLY (standard layout + int label)"; }
+  std::vector<std::string> extensions() const override { return {"ply"}; }
+
+  std::vector<ExportedFile> Export(const scene::SceneGraph& scene, const ExportOptions& options) const override {
+    scene::FieldPlyOptions ply;
+    ply.identity = false;
+    ply.sidecar = false;
+    std::vector<ExportedFile> files;
+    {
+      const auto indices = SceneIndices(scene, options);
+      const auto path = options.out_dir / (options.scene_name + ".ply");
+      scene::WriteFieldPly(path, scene.field(), ply, nullptr, &indices);
+      files.push_back({name(), path, sdk::kNoObject, true});
+    }
+    if (options.per_object) {
+      for (const auto& node : scene.objects()) {
+        const auto path = options.out_dir / (ObjectStem(node.id) + ".ply");
+        scene::WriteFieldPly(path, scene.field(), ply, nullptr, &node.gaussians);
+        files.push_back({name(), path, node.id, false});
+      }
+    }
+    return files;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Exporter> MakePlySplatExporter() { return std::make_unique<PlySplatExporter>(); }
+
+}  // namespace ccgs::exporters

@@ -1,0 +1,108 @@
+#include "exporters/pointcloud/pointcloud_exporter.h"
+
+#include <cstring>
+#include <functional>
+#include <sstream>
+
+#include "framework/core/atomic_file.h"
+#include "framework/core/check.h"
+#include "framework/io/ply.h"
+
+namespace ccgs::exporters {
+namespace {
+
+using CloudWriter = std::function<void(const std::filesystem::path&, const sdk::SegmentedPointCloud&)>;
+
+class PointCloudExporter : public Exporter {
+ public:
+  PointCloudExporter(std::string name, std::string description, std::string extension, std::string suffix,
+                     CloudWriter write)
+      : name_(std::move(name)), description_(std::move(description)), extension_(std::move(extension)),
+        suffix_(std::move(suffix)), write_(std::move(write)) {}
+
+  std::string name() const override { return name_; }
+  std::string description() const override { return description_; }
+  std::vector<std::string> extensions() const override { return {extension_}; }
+
+  std::vector<ExportedFile> Export(const scene::SceneGraph& scene, const ExportOptions& options) const override {
+    std::vector<ExportedFile> files;
+    const auto scene_path = options.out_dir / (options.scene_name + suffix_ + "." + extension_);
+    write_(scene_path, CentresAsPointCloud(scene.field(), SceneIndices(scene, options)));
+    files.push_back({name_, scene_path, sdk::kNoObject, true});
+    if (options.per_object) {
+      for (const auto& node : scene.objects()) {
+        const auto path = options.out_dir / (ObjectStem(node.id) + suffix_ + "." + extension_);
+        write_(path, CentresAsPointCloud(scene.field(), node.gaussians));
+        files.push_back({name_, path, node.id, false});
+      }
+    }
+    return files;
+  }
+
+ private:
+  std::string name_, description_, extension_, suffix_;
+  CloudWriter write_;
+};
+
+}  // namespace
+
+sdk::SegmentedPointCloud CentresAsPointCloud(const sdk::GaussianField& field, std::span<const std::uint32_t> indices) {
+  sdk::SegmentedPointCloud cloud;
+  const std::size_t n = indices.size(), sh_per = static_cast<std::size_t>(field.sh_coefficients()) * 3;
+  cloud.xyz.resize(n * 3);
+  cloud.rgb.resize(n * 3);
+  cloud.labels.resize(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const std::size_t i = indices[j];
+    std::memcpy(&cloud.xyz[j * 3], &field.means[i * 3], 3 * sizeof(float));
+    const auto rgb = DcToRgb8(&field.sh[i * sh_per]);
+    std::memcpy(&cloud.rgb[j * 3], rgb.data(), 3);
+    cloud.labels[j] = field.labels[i];
+  }
+  return cloud;
+}
+
+void WriteLabelledPcd(const std::filesystem::path& path, const sdk::SegmentedPointCloud& cloud) {
+  const std::size_t n = cloud.size();
+  CCGS_CHECK(cloud.xyz.size() == n * 3 && (cloud.rgb.empty() || cloud.rgb.size() == n * 3),
+             path.string() << ": point cloud arrays disagree");
+  core::WriteStreamAtomically(path, [&](std::ostream& out) {
+    out << "# .PCD v0.7 - Point Cloud Data file format\n"
+           "VERSION 0.7\n"
+           "FIELDS x y z rgba label\n"
+           "SIZE 4 4 4 4 4\n"
+           "TYPE F F F U U\n"
+           "COUNT 1 1 1 1 1\n"
+        << "WIDTH " << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA binary\n";
+    constexpr std::size_t kChunk = 1 << 14, kStride = 20;
+    std::vector<char> buffer(kChunk * kStride);
+    for (std::size_t begin = 0; begin < n; begin += kChunk) {
+      const std::size_t m = std::min(kChunk, n - begin);
+      for (std::size_t j = 0; j < m; ++j) {
+        const std::size_t i = begin + j;
+        char* dst = buffer.data() + j * kStride;
+        std::memcpy(dst, &cloud.xyz[i * 3], 12);
+        const std::uint32_t rgba = cloud.rgb.empty()
+                                       ? 0xFFFFFFFFu
+                                       : 0xFF000000u | std::uint32_t{cloud.rgb[i * 3]} << 16 |
+                                             std::uint32_t{cloud.rgb[i * 3 + 1]} << 8 | cloud.rgb[i * 3 + 2];
+        const std::uint32_t label = static_cast<std::uint32_t>(cloud.labels[i]);
+        std::memcpy(dst + 12, &rgba, 4);
+        std::memcpy(dst + 16, &label, 4);
+      }
+      out.write(buffer.data(), static_cast<std::streamsize>(m * kStride));
+    }
+  });
+}
+
+std::unique_ptr<Exporter> MakeCloudPlyExporter() {
+  return std::make_unique<PointCloudExporter>("cloud", "labelled point cloud PLY (xyz, rgb, int label)", "ply",
+                                              "_points", io::WriteSegmentedPointCloudPly);
+}
+
+std::unique_ptr<Exporter> MakePcdExporter() {
+  return std::make_unique<PointCloudExporter>("pcd", "labelled point cloud PCD (PCL PointXYZRGBL)", "pcd", "",
+                                              WriteLabelledPcd);
+}
+
+}  // namespace ccgs::exporters

@@ -1,0 +1,9 @@
+# The registry of built-in exporters, ExportScene and objects.json. Also linked into the `ccgs`
+# tool (framework/cli is configured before exporters/, so the link is added from here).
+ccgs_add_library(NAME exporters SOURCES registry.cc
+  PUBLIC_DEPS ccgs::export_common
+  PRIVATE_DEPS ccgs::export_ply_splat ccgs::export_gltf ccgs::export_pointcloud ccgs::export_mesh
+               nlohmann_json::nlohmann_json)
+if(TARGET ccgs_tool)
+  target_link_libraries(ccgs_tool PRIVATE ccgs::exporters ccgs::export_pointcloud)
+endif()

@@ -1,0 +1,4 @@
+# Exporter round trips, real third-party readers (Open3D, tinygltf, assimp, and the npm tools that
+# scripts/install_export_readers puts in .deps/node: skipped with a message when absent).
+ccgs_add_test(NAME export_roundtrip_test SOURCES export_roundtrip_test.cc
+              DEPS ccgs::exporters ccgs::export_gltf ccgs::scene ccgs::io TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)

@@ -18,3 +18,7 @@ endif()
 ccgs_add_test(NAME render_test
   SOURCES rasterizer_test.cc maths_test.cc
   DEPS ccgs::render)
+
+if(CCGS_BUILD_BENCHMARKS)
+  ccgs_add_program(NAME bench_render SOURCES bench_render.cc DEPS ccgs::render)
+endif()

@@ -49,8 +49,7 @@ void AtomicAdd(T* target, T value) {
 // shared memory), plus the tile-local gradient sums of the backward pass.
 template <typename T>
 struct TileScratch {
-  std::vector<Vec2<T>> mean2d;
-  std::vector<Sym2<T>> conic;
+  std::vector<T> mx, my, qa, qb, qc;  // projected mean and conic, structure of arrays
   std::vector<T> opacity;
   std::vector<T> cutoff;
   std::vector<T> values;  // [n, C]
@@ -64,16 +63,16 @@ struct TileScratch {
               std::int32_t end) {
     const int n = end - begin;
     const int channels = kFeatureOffset + feature_dim;
-    mean2d.resize(n);
-    conic.resize(n);
-    opacity.resize(n);
-    cutoff.resize(n);
+    for (auto* v : {&mx, &my, &qa, &qb, &qc, &opacity, &cutoff}) v->resize(n);
     values.resize(static_cast<std::size_t>(n) * channels);
     const std::int32_t* ids = s.sorted_ids.data() + begin;
     for (int k = 0; k < n; ++k) {
       const std::int64_t g = ids[k];
-      mean2d[k] = {s.means2d.data()[2 * g], s.means2d.data()[2 * g + 1]};
-      conic[k] = {s.conics.data()[3 * g], s.conics.data()[3 * g + 1], s.conics.data()[3 * g + 2]};
+      mx[k] = s.means2d.data()[2 * g];
+      my[k] = s.means2d.data()[2 * g + 1];
+      qa[k] = s.conics.data()[3 * g];
+      qb[k] = s.conics.data()[3 * g + 1];
+      qc[k] = s.conics.data()[3 * g + 2];
       opacity[k] = s.opacities.data()[g];
       cutoff[k] = SigmaCutoff(opacity[k]);
       T* v = values.data() + static_cast<std::size_t>(k) * channels;
@@ -91,12 +90,147 @@ struct TileScratch {
     v_values.assign(static_cast<std::size_t>(n) * channels, T(0));
     touched.assign(n, 0);
   }
+  Vec2<T> Mean(int k) const { return {mx[k], my[k]}; }
+  Sym2<T> Conic(int k) const { return {qa[k], qb[k], qc[k]}; }
+
+  // Marks which of the Gaussians [begin, end) may contribute at pixel (px, py): a branch-free,
+  // vectorisable pre-test against the conservative SigmaCutoff. The exact per-element test
+  // (AlphaFromSigma) still decides; this only saves evaluating it where it must fail.
+  void PreTest(int begin, int end, T px, T py, std::int32_t* pass) const {
+    const T* __restrict ax = mx.data();
+    const T* __restrict ay = my.data();
+    const T* __restrict a = qa.data();
+    const T* __restrict b = qb.data();
+    const T* __restrict c = qc.data();
+    const T* __restrict cut = cutoff.data();
+    for (int k = begin; k < end; ++k) {
+      const T dx = ax[k] - px, dy = ay[k] - py;
+      const T sigma = T(0.5) * (a[k] * dx * dx + c[k] * dy * dy) + b[k] * dx * dy;
+      pass[k - begin] = (sigma >= T(0)) & (sigma <= cut[k]);
+    }
+  }
 };
 
-template <typename T>
-TileScratch<T>& ThreadScratch() {
-  static thread_local TileScratch<T> scratch;
-  return scratch;
+// Runs body(tile, scratch) for every tile, one scratch per chunk of tiles (no thread-locals: the
+// scratch stays in registers' reach of the loops that use it).
+template <typename T, typename Body>
+void ForEachTile(int tile_count, const Body& body) {
+  core::ParallelForRange(tile_count, 1, [&](std::int64_t begin, std::int64_t end) {
+    TileScratch<T> scratch;
+    for (std::int64_t t = begin; t < end; ++t) body(t, scratch);
+  });
+}
+
+constexpr int kChunk = 64;  // Gaussians pre-tested at a time per pixel
+
+// Forward blend of one tile. kFixedChannels > 0 fixes C at compile time (vectorised channel
+// loops for the common layouts); 0 takes `channels` at run time.
+template <typename T, int kFixedChannels>
+void BlendTileForward(const TileScratch<T>& tile, int count, int channels, int x0, int y0, int width, int height,
+                      const T* bg, const RenderOutputsT<T>& outputs, T* final_transmittance,
+                      std::int32_t* last_contributor) {
+  const int C = kFixedChannels > 0 ? kFixedChannels : channels;
+  const int D = C - kFeatureOffset;
+  std::int32_t pass[kChunk];
+  for (int py = y0; py < std::min(height, y0 + kTileSize); ++py)
+    for (int px = x0; px < std::min(width, x0 + kTileSize); ++px) {
+      T acc[kFixedChannels > 0 ? kFixedChannels : kMaxChannels];
+      for (int c = 0; c < C; ++c) acc[c] = T(0);
+      T trans = T(1);
+      int last = 0;
+      bool done = false;
+      const T fx = T(px), fy = T(py);
+      for (int base = 0; base < count && !done; base += kChunk) {
+        const int stop = std::min(count, base + kChunk);
+        tile.PreTest(base, stop, fx, fy, pass);
+        for (int k = base; k < stop; ++k) {
+          if (!pass[k - base]) continue;
+          T alpha, vis;
+          if (!AlphaFromSigma(tile.opacity[k], GaussianSigma(tile.Mean(k), tile.Conic(k), fx, fy), &alpha, &vis))
+            continue;
+          const T next = trans * (T(1) - alpha);
+          if (next < T(kMinTransmittance)) {
+            done = true;
+            break;
+          }
+          const T w = alpha * trans;
+          const T* v = tile.values.data() + static_cast<std::size_t>(k) * C;
+          for (int c = 0; c < C; ++c) acc[c] += w * v[c];
+          trans = next;
+          last = k + 1;
+        }
+      }
+      const std::size_t pix = static_cast<std::size_t>(py) * width + px;
+      final_transmittance[pix] = trans;
+      last_contributor[pix] = last;
+      if (outputs.color)
+        for (int c = 0; c < 3; ++c) outputs.color[pix * 3 + c] = acc[c] + trans * bg[c];
+      if (outputs.depth) outputs.depth[pix] = acc[kDepthChannel];
+      if (outputs.alpha) outputs.alpha[pix] = T(1) - trans;
+      if (outputs.features)
+        for (int d = 0; d < D; ++d) outputs.features[pix * D + d] = acc[kFeatureOffset + d];
+    }
+}
+
+// Backward blend of one tile: each pixel walks its list back to front from its last contributor,
+// recovering the transmittance by division, and adds into the tile-local gradient sums.
+template <typename T, int kFixedChannels>
+void BlendTileBackward(TileScratch<T>& tile, int channels, int x0, int y0, int width, int height, const T* bg,
+                       const ForwardStateT<T>& s, const OutputGradientsT<T>& og) {
+  constexpr int kArray = kFixedChannels > 0 ? kFixedChannels : kMaxChannels;
+  const int C = kFixedChannels > 0 ? kFixedChannels : channels;
+  const int D = C - kFeatureOffset;
+  std::int32_t pass[kChunk];
+  for (int py = y0; py < std::min(height, y0 + kTileSize); ++py)
+    for (int px = x0; px < std::min(width, x0 + kTileSize); ++px) {
+      const std::size_t pix = static_cast<std::size_t>(py) * width + px;
+      const int last = s.last_contributor.data()[pix];
+      if (last == 0) continue;
+      T v_out[kArray];
+      for (int c = 0; c < 3; ++c) v_out[c] = og.v_color ? og.v_color[pix * 3 + c] : T(0);
+      v_out[kDepthChannel] = og.v_depth ? og.v_depth[pix] : T(0);
+      for (int d = 0; d < D; ++d) v_out[kFeatureOffset + d] = og.v_features ? og.v_features[pix * D + d] : T(0);
+      bool any = false;
+      for (int c = 0; c < C; ++c) any = any || v_out[c] != T(0);
+      const T v_alpha_out = og.v_alpha ? og.v_alpha[pix] : T(0);
+      if (!any && v_alpha_out == T(0)) continue;
+      const T t_final = s.final_transmittance.data()[pix];
+      // Gradient w.r.t. T_final (through the background colour and alpha = 1 - T_final).
+      const T v_t_final = bg[0] * v_out[0] + bg[1] * v_out[1] + bg[2] * v_out[2] - v_alpha_out;
+      T accum[kArray], last_value[kArray];
+      for (int c = 0; c < C; ++c) accum[c] = last_value[c] = T(0);
+      T last_alpha = T(0);
+      T trans = t_final;
+      const T fx = T(px), fy = T(py);
+      for (int top = last; top > 0; top -= kChunk) {
+        const int base = std::max(0, top - kChunk);
+        tile.PreTest(base, top, fx, fy, pass);
+        for (int k = top - 1; k >= base; --k) {
+          if (!pass[k - base]) continue;
+          T alpha, vis;
+          if (!AlphaFromSigma(tile.opacity[k], GaussianSigma(tile.Mean(k), tile.Conic(k), fx, fy), &alpha, &vis))
+            continue;
+          trans = trans / (T(1) - alpha);
+          const T w = alpha * trans;
+          const T* v = tile.values.data() + static_cast<std::size_t>(k) * C;
+          T* v_v = tile.v_values.data() + static_cast<std::size_t>(k) * C;
+          T v_alpha = T(0);
+          for (int c = 0; c < C; ++c) {
+            // accum: what the Gaussians behind k add, per unit of k's transmittance.
+            accum[c] = last_alpha * last_value[c] + (T(1) - last_alpha) * accum[c];
+            last_value[c] = v[c];
+            v_alpha += (v[c] - accum[c]) * v_out[c];
+            v_v[c] += w * v_out[c];
+          }
+          v_alpha *= trans;
+          v_alpha -= t_final / (T(1) - alpha) * v_t_final;
+          last_alpha = alpha;
+          GaussianAlphaBackward(tile.Mean(k), tile.Conic(k), tile.opacity[k], fx, fy, vis, v_alpha, &tile.v_mean2d[k],
+                                &tile.v_conic[k], &tile.v_opacity[k]);
+          tile.touched[k] = 1;
+        }
+      }
+    }
 }
 
 // Counting sort of (Gaussian, tile) pairs by tile, then a stable sort by depth within each tile:
@@ -217,42 +351,22 @@ void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const R
   const int D = g.feature_dim;
   const int C = kFeatureOffset + D;
   const T bg[3] = {T(options.background[0]), T(options.background[1]), T(options.background[2])};
-  core::ParallelFor(tiles_x * tiles_y, [&](std::int64_t t) {
+  ForEachTile<T>(tiles_x * tiles_y, [&](std::int64_t t, TileScratch<T>& tile) {
     const std::int32_t begin = s->tile_ranges.data()[2 * t], end = s->tile_ranges.data()[2 * t + 1];
-    TileScratch<T>& tile = ThreadScratch<T>();
     tile.Gather(*s, g.features, D, begin, end);
-    const int count = end - begin;
     const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
-    for (int py = y0; py < std::min(height, y0 + kTileSize); ++py)
-      for (int px = x0; px < std::min(width, x0 + kTileSize); ++px) {
-        T acc[kMaxChannels];
-        for (int c = 0; c < C; ++c) acc[c] = T(0);
-        T trans = T(1);
-        int last = 0;
-        const T fx = T(px), fy = T(py);
-        for (int k = 0; k < count; ++k) {
-          const T sigma = GaussianSigma(tile.mean2d[k], tile.conic[k], fx, fy);
-          if (sigma > tile.cutoff[k]) continue;
-          T alpha, vis;
-          if (!AlphaFromSigma(tile.opacity[k], sigma, &alpha, &vis)) continue;
-          const T next = trans * (T(1) - alpha);
-          if (next < T(kMinTransmittance)) break;
-          const T w = alpha * trans;
-          const T* v = tile.values.data() + static_cast<std::size_t>(k) * C;
-          for (int c = 0; c < C; ++c) acc[c] += w * v[c];
-          trans = next;
-          last = k + 1;
-        }
-        const std::size_t pix = static_cast<std::size_t>(py) * width + px;
-        s->final_transmittance.data()[pix] = trans;
-        s->last_contributor.data()[pix] = last;
-        if (outputs.color)
-          for (int c = 0; c < 3; ++c) outputs.color[pix * 3 + c] = acc[c] + trans * bg[c];
-        if (outputs.depth) outputs.depth[pix] = acc[kDepthChannel];
-        if (outputs.alpha) outputs.alpha[pix] = T(1) - trans;
-        if (outputs.features && D > 0)
-          for (int d = 0; d < D; ++d) outputs.features[pix * D + d] = acc[kFeatureOffset + d];
-      }
+    T* ft = s->final_transmittance.data();
+    std::int32_t* lc = s->last_contributor.data();
+    switch (C) {
+      case kFeatureOffset:
+        BlendTileForward<T, kFeatureOffset>(tile, end - begin, C, x0, y0, width, height, bg, outputs, ft, lc);
+        break;
+      case kFeatureOffset + 16:
+        BlendTileForward<T, kFeatureOffset + 16>(tile, end - begin, C, x0, y0, width, height, bg, outputs, ft, lc);
+        break;
+      default:
+        BlendTileForward<T, 0>(tile, end - begin, C, x0, y0, width, height, bg, outputs, ft, lc);
+    }
   });
 }
 
@@ -273,61 +387,23 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
   std::vector<T> sum_opacity(static_cast<std::size_t>(n), T(0));
   std::vector<T> sum_values(static_cast<std::size_t>(n) * C, T(0));
 
-  // 1. Blend backward: each pixel walks its list back to front from its last contributor,
-  // recovering the transmittance by division.
-  core::ParallelFor(tiles_x * tiles_y, [&](std::int64_t t) {
+  // 1. Blend backward, one tile per work item.
+  ForEachTile<T>(tiles_x * tiles_y, [&](std::int64_t t, TileScratch<T>& tile) {
     const std::int32_t begin = s.tile_ranges.data()[2 * t], end = s.tile_ranges.data()[2 * t + 1];
     if (end == begin) return;
-    TileScratch<T>& tile = ThreadScratch<T>();
     tile.Gather(s, g.features, D, begin, end);
     tile.ZeroGradients(end - begin, C);
     const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
-    for (int py = y0; py < std::min(height, y0 + kTileSize); ++py)
-      for (int px = x0; px < std::min(width, x0 + kTileSize); ++px) {
-        const std::size_t pix = static_cast<std::size_t>(py) * width + px;
-        const int last = s.last_contributor.data()[pix];
-        if (last == 0) continue;
-        T v_out[kMaxChannels];
-        bool any = false;
-        for (int c = 0; c < 3; ++c) v_out[c] = og.v_color ? og.v_color[pix * 3 + c] : T(0);
-        v_out[kDepthChannel] = og.v_depth ? og.v_depth[pix] : T(0);
-        for (int d = 0; d < D; ++d) v_out[kFeatureOffset + d] = og.v_features ? og.v_features[pix * D + d] : T(0);
-        for (int c = 0; c < C; ++c) any = any || v_out[c] != T(0);
-        const T v_alpha_out = og.v_alpha ? og.v_alpha[pix] : T(0);
-        if (!any && v_alpha_out == T(0)) continue;
-        const T t_final = s.final_transmittance.data()[pix];
-        // Gradient of T_final (through background colour and alpha = 1 - T_final).
-        const T v_t_final = bg[0] * v_out[0] + bg[1] * v_out[1] + bg[2] * v_out[2] - v_alpha_out;
-        T accum[kMaxChannels], last_value[kMaxChannels];
-        for (int c = 0; c < C; ++c) accum[c] = last_value[c] = T(0);
-        T last_alpha = T(0);
-        T trans = t_final;
-        const T fx = T(px), fy = T(py);
-        for (int k = last - 1; k >= 0; --k) {
-          const T sigma = GaussianSigma(tile.mean2d[k], tile.conic[k], fx, fy);
-          if (sigma > tile.cutoff[k]) continue;
-          T alpha, vis;
-          if (!AlphaFromSigma(tile.opacity[k], sigma, &alpha, &vis)) continue;
-          trans = trans / (T(1) - alpha);
-          const T w = alpha * trans;
-          const T* v = tile.values.data() + static_cast<std::size_t>(k) * C;
-          T* v_v = tile.v_values.data() + static_cast<std::size_t>(k) * C;
-          T v_alpha = T(0);
-          for (int c = 0; c < C; ++c) {
-            // accum = what the Gaussians behind k contribute, per unit of k's transmittance.
-            accum[c] = last_alpha * last_value[c] + (T(1) - last_alpha) * accum[c];
-            last_value[c] = v[c];
-            v_alpha += (v[c] - accum[c]) * v_out[c];
-            v_v[c] += w * v_out[c];
-          }
-          v_alpha *= trans;
-          v_alpha -= t_final / (T(1) - alpha) * v_t_final;
-          last_alpha = alpha;
-          GaussianAlphaBackward(tile.mean2d[k], tile.conic[k], tile.opacity[k], fx, fy, vis, v_alpha,
-                                &tile.v_mean2d[k], &tile.v_conic[k], &tile.v_opacity[k]);
-          tile.touched[k] = 1;
-        }
-      }
+    switch (C) {
+      case kFeatureOffset:
+        BlendTileBackward<T, kFeatureOffset>(tile, C, x0, y0, width, height, bg, s, og);
+        break;
+      case kFeatureOffset + 16:
+        BlendTileBackward<T, kFeatureOffset + 16>(tile, C, x0, y0, width, height, bg, s, og);
+        break;
+      default:
+        BlendTileBackward<T, 0>(tile, C, x0, y0, width, height, bg, s, og);
+    }
     const std::int32_t* ids = s.sorted_ids.data() + begin;
     for (int k = 0; k < end - begin; ++k) {
       if (!tile.touched[k]) continue;

@@ -40,14 +40,7 @@ RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& 
 
   std::vector<pipeline::StageRecord> steps;
   core::Timer timer;
-  io::DatasetOptions dataset_options;
-  dataset_options.path = config.dataset.path;
-  dataset_options.stride = config.dataset.stride;
-  dataset_options.max_frames = config.dataset.max_frames;
-  dataset_options.width = config.dataset.width;
-  dataset_options.height = config.dataset.height;
-  dataset_options.test_every = config.dataset.test_every;
-  const auto dataset = io::OpenDataset(dataset_options);
+  const auto dataset = io::OpenDataset(config.dataset);
   const std::vector<sdk::Frame> frames = dataset->LoadFrames(io::Split::kTrain);
   steps.push_back({"load", "", timer.Seconds(),
                    {std::to_string(frames.size()) + " training frames (" + dataset->layout() + ")",

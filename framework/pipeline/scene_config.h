@@ -8,16 +8,12 @@
 #include <string>
 #include <vector>
 
+#include "framework/io/dataset.h"
+
 namespace ccgs::pipeline {
 
-struct DatasetConfig {
-  std::string path;     // resolved against the config file's folder
-  int stride = 1;       // take every k-th frame
-  int max_frames = 0;   // 0 = all
-  int width = 0;        // working resolution; 0 = the dataset's own
-  int height = 0;
-  int test_every = 0;   // hold out every n-th frame for evaluation; 0 = none
-};
+// The dataset section is io::DatasetOptions itself (path resolved against the config's folder).
+using DatasetConfig = io::DatasetOptions;
 
 struct StageConfig {
   std::string plugin;                         // reverse-DNS plugin id

@@ -1,0 +1,295 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <string>
+
+#include "framework/core/check.h"
+#include "framework/core/log.h"
+#include "framework/eval/mask_metrics.h"
+#include "plugins/association_common/box_room.h"
+#include "plugins/association_common/depth_pointmap.h"
+#include "plugins/association_common/label_field.h"
+#include "plugins/association_common/mask_set.h"
+#include "plugins/association_common/noisy_masks.h"
+#include "plugins/association_common/pointmap_association.h"
+#include "plugins/association_common/video2d_association.h"
+
+namespace ccgs::association {
+namespace {
+
+struct Scene {
+  BoxRoom room;
+  std::vector<sdk::MaskSet> masks;
+  std::vector<sdk::Pointmap> pointmaps;
+};
+
+// The room with per-frame masks from the noise model (noise off: only fresh ids per frame).
+Scene MakeScene(const BoxRoomOptions& room_options, MaskNoiseOptions noise) {
+  Scene s;
+  s.room = RenderBoxRoom(room_options);
+  for (const auto& frame : s.room.frames) {
+    s.masks.push_back(MakeMaskSet(frame.index, MakeNoisyMasks(s.room.instances[frame.index], noise, frame.index)));
+    s.pointmaps.push_back(DepthToPointmap(frame, {}));
+  }
+  return s;
+}
+
+MaskNoiseOptions NoNoise() {
+  MaskNoiseOptions n;
+  n.split_rate = n.part_rate = n.merge_rate = n.drop_rate = 0;
+  n.boundary_px = 0;
+  n.min_area = 0;
+  return n;
+}
+
+eval::MaskScores Score(const sdk::AssociationResult& result, const std::vector<sdk::LabelImage>& gt) {
+  std::vector<sdk::LabelImage> pred;
+  for (const auto& m : result.masks) pred.push_back(m.labels);
+  return eval::ScoreMasks(pred, gt);
+}
+
+std::set<sdk::label_t> Ids(const sdk::LabelImage& labels) {
+  std::set<sdk::label_t> ids(labels.pixels.begin(), labels.pixels.end());
+  ids.erase(sdk::kNoObject);
+  return ids;
+}
+
+sdk::AssociationResult RunPointmap(const Scene& s, PointmapAssociationOptions options) {
+  sdk::AssociationResult result;
+  PointmapAssociation(options).Run({s.room.frames, s.masks, s.pointmaps}, {}, &result);
+  return result;
+}
+
+TEST(NoisyMasks, WithoutNoiseOnlyIdsChange) {
+  const BoxRoom room = RenderBoxRoom({});
+  const sdk::LabelImage& gt = room.instances[3];
+  const sdk::LabelImage noisy = MakeNoisyMasks(gt, NoNoise(), 3);
+  // A bijection between ids, pixel by pixel.
+  std::map<sdk::label_t, sdk::label_t> forward, backward;
+  for (std::size_t p = 0; p < gt.pixels.size(); ++p) {
+    ASSERT_EQ(gt.pixels[p] == 0, noisy.pixels[p] == 0);
+    if (!gt.pixels[p]) continue;
+    auto [f, ff] = forward.emplace(gt.pixels[p], noisy.pixels[p]);
+    auto [b, bb] = backward.emplace(noisy.pixels[p], gt.pixels[p]);
+    ASSERT_EQ(f->second, noisy.pixels[p]);
+    ASSERT_EQ(b->second, gt.pixels[p]);
+  }
+  EXPECT_GE(forward.size(), 3u);
+  // Another frame draws other ids for the same objects.
+  const sdk::LabelImage other = MakeNoisyMasks(gt, NoNoise(), 4);
+  EXPECT_NE(other.pixels, noisy.pixels);
+  EXPECT_EQ(MakeNoisyMasks(gt, NoNoise(), 3).pixels, noisy.pixels) << "not deterministic";
+}
+
+TEST(NoisyMasks, RatesChangeTheMasksAsNamed) {
+  const BoxRoom room = RenderBoxRoom({128, 96, 4});
+  const sdk::LabelImage& gt = room.instances[1];
+  const std::size_t gt_count = Ids(gt).size();
+  MaskNoiseOptions split = NoNoise();
+  split.split_rate = 1.0;
+  EXPECT_EQ(Ids(MakeNoisyMasks(gt, split, 1)).size(), 2 * gt_count);
+  MaskNoiseOptions drop = NoNoise();
+  drop.drop_rate = 1.0;
+  EXPECT_TRUE(Ids(MakeNoisyMasks(gt, drop, 1)).empty());
+  MaskNoiseOptions merge = NoNoise();
+  merge.merge_rate = 1.0;
+  EXPECT_LT(Ids(MakeNoisyMasks(gt, merge, 1)).size(), gt_count);
+  MaskNoiseOptions bad;
+  bad.split_rate = 2;
+  EXPECT_THROW(bad.Check(), std::invalid_argument);
+  // Default noise keeps per-view quality in a SAM-like range.
+  MaskNoiseOptions defaults;
+  const eval::MaskScores s = eval::ScoreMasks({MakeNoisyMasks(gt, defaults, 1)}, {gt});
+  EXPECT_GT(s.miou_s, 0.4);
+  EXPECT_LT(s.miou_s, 0.98);
+}
+
+TEST(DepthPointmap, BackProjectsOntoTheSceneGeometry) {
+  const BoxRoom room = RenderBoxRoom({64, 48, 4});
+  const sdk::Frame& frame = room.frames[1];
+  const sdk::Pointmap pm = DepthToPointmap(frame, {});
+  ASSERT_EQ(pm.width, 64);
+  int floor_points = 0;
+  for (std::size_t p = 0; p < pm.confidence.size(); ++p) {
+    EXPECT_EQ(pm.confidence[p] > 0, frame.depth.pixels[p] > 0);
+    if (room.instances[1].pixels[p] == 1) {  // floor: z = 0
+      EXPECT_NEAR(pm.xyz[p * 3 + 2], 0.0, 1e-4);
+      ++floor_points;
+    }
+  }
+  EXPECT_GT(floor_points, 50);
+  // Depth at half resolution gives the same points up to the coarser sampling.
+  sdk::Frame half = frame;
+  half.depth = sdk::DepthImage(32, 24, 1);
+  for (int y = 0; y < 24; ++y) {
+    for (int x = 0; x < 32; ++x) half.depth.pixels[y * 32 + x] = frame.depth.pixels[(2 * y) * 64 + 2 * x];
+  }
+  half.depth_camera = {};
+  const sdk::Pointmap coarse = DepthToPointmap(half, {});
+  ASSERT_EQ(coarse.width, 64);
+  int close = 0, valid = 0;
+  for (std::size_t p = 0; p < coarse.confidence.size(); ++p) {
+    if (!(coarse.confidence[p] > 0) || !(pm.confidence[p] > 0)) continue;
+    ++valid;
+    const double d = std::hypot(coarse.xyz[p * 3] - pm.xyz[p * 3], coarse.xyz[p * 3 + 1] - pm.xyz[p * 3 + 1],
+                                coarse.xyz[p * 3 + 2] - pm.xyz[p * 3 + 2]);
+    if (d < 0.15) ++close;
+  }
+  EXPECT_GT(close, 0.9 * valid);
+  sdk::Frame no_depth = frame;
+  no_depth.depth = {};
+  EXPECT_THROW(DepthToPointmap(no_depth, {}), ccgs::InputError);
+}
+
+TEST(PointmapAssociation, CleanMasksGetOneIdPerObjectInBothModes) {
+  // Less than one lap: nothing comes back, so the adjacent mode can be consistent too.
+  const Scene s = MakeScene({128, 96, 40, 0.9}, NoNoise());
+  for (AssociationMode mode : {AssociationMode::kAdjacent, AssociationMode::kAccumulated}) {
+    for (NeighbourSearch search : {NeighbourSearch::kKdTree, NeighbourSearch::kVoxelHash}) {
+      PointmapAssociationOptions options;
+      options.mode = mode;
+      options.search = search;
+      const sdk::AssociationResult result = RunPointmap(s, options);
+      const eval::MaskScores scores = Score(result, s.room.instances);
+      // Parts of a wall seen in frames without common 3D points may keep separate ids, and coarse
+      // voxels at object boundaries move a few pixels: nearly, not exactly, perfect.
+      EXPECT_GT(scores.miou_m, 0.9) << "mode " << int(mode) << " search " << int(search);
+      EXPECT_GT(scores.miou_s, 0.97);
+      if (mode == AssociationMode::kAccumulated) EXPECT_LE(scores.pred_objects, scores.gt_objects + 3);
+      ASSERT_FALSE(result.cloud.labels.empty());
+      ASSERT_EQ(result.cloud.xyz.size(), 3 * result.cloud.size());
+    }
+  }
+}
+
+TEST(PointmapAssociation, AccumulatedFieldGivesReturningObjectsTheirOldIds) {
+  const Scene full = MakeScene({64, 48, 16, 1.0}, NoNoise());
+  // Look at one side, turn away for good, come back.
+  Scene s;
+  s.room.objects = full.room.objects;
+  for (int k : {0, 1, 2, 8, 9, 0, 1}) {
+    sdk::Frame frame = full.room.frames[k];
+    frame.index = static_cast<sdk::frame_t>(s.room.frames.size());
+    s.masks.push_back(MakeMaskSet(frame.index, MakeNoisyMasks(full.room.instances[k], NoNoise(), frame.index)));
+    s.pointmaps.push_back(full.pointmaps[k]);
+    s.room.frames.push_back(std::move(frame));
+    s.room.instances.push_back(full.room.instances[k]);
+  }
+  PointmapAssociationOptions adjacent;
+  adjacent.mode = AssociationMode::kAdjacent;
+  const sdk::AssociationResult a = RunPointmap(s, adjacent);
+  const sdk::AssociationResult b = RunPointmap(s, {});
+  EXPECT_NE(Ids(a.masks[5].labels), Ids(a.masks[0].labels)) << "adjacent mode cannot know frame 0's ids";
+  EXPECT_EQ(Ids(b.masks[5].labels), Ids(b.masks[0].labels));
+  EXPECT_LT(Score(a, s.room.instances).miou_m + 0.1, Score(b, s.room.instances).miou_m);
+}
+
+TEST(PointmapAssociation, BeatsTheTwoDimensionalBaselineUnderNoise) {
+  const Scene s = MakeScene({128, 96, 40}, MaskNoiseOptions{});
+  const eval::MaskScores ours = Score(RunPointmap(s, {}), s.room.instances);
+  sdk::AssociationResult video;
+  Video2dAssociation({}).Run({s.room.frames, s.masks, {}}, {}, &video);
+  const eval::MaskScores baseline = Score(video, s.room.instances);
+  EXPECT_GT(ours.miou_m, baseline.miou_m + 0.15) << ours.miou_m << " vs " << baseline.miou_m;
+  EXPECT_LT(ours.miou_s - ours.miou_m, 0.2);
+}
+
+TEST(PointmapAssociation, BadInputGivesClearMessages) {
+  Scene s = MakeScene({32, 24, 3, 0.05}, NoNoise());
+  auto message = [&](const Scene& scene, PointmapAssociationOptions options) {
+    try {
+      RunPointmap(scene, options);
+    } catch (const ccgs::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  Scene wrong_size = s;
+  wrong_size.masks[1].labels = sdk::LabelImage(16, 12, 1, 1);
+  EXPECT_NE(message(wrong_size, {}).find("masks are 16x12 but the frame is 32x24"), std::string::npos)
+      << message(wrong_size, {});
+  Scene wrong_pointmap = s;
+  wrong_pointmap.pointmaps[2].width = 8;
+  EXPECT_NE(message(wrong_pointmap, {}).find("pointmap is 8x24"), std::string::npos);
+  Scene missing = s;
+  missing.pointmaps.pop_back();
+  EXPECT_NE(message(missing, {}).find("one pointmap per frame"), std::string::npos);
+  PointmapAssociationOptions few;
+  few.max_objects = 2;
+  EXPECT_NE(message(s, few).find("ran out of object ids"), std::string::npos);
+  Scene negative = s;
+  negative.masks[0].labels.pixels[5] = -4;
+  EXPECT_NE(message(negative, {}).find("mask id -4 is negative"), std::string::npos);
+
+  // Empty mask sets and NaN points: warnings, and the rest of the sequence is associated.
+  std::vector<std::string> warnings;
+  core::LogSink old = core::SetLogSink([&](core::LogLevel level, const std::string& m) {
+    if (level == core::LogLevel::kWarning) warnings.push_back(m);
+  });
+  Scene odd = s;
+  odd.masks[1] = sdk::MaskSet{};
+  for (std::size_t i = 0; i < 60; ++i) odd.pointmaps[2].xyz[i] = std::nanf("");
+  odd.pointmaps[2].xyz[300] = INFINITY;
+  const sdk::AssociationResult r = RunPointmap(odd, {});
+  core::SetLogSink(old);
+  EXPECT_TRUE(Ids(r.masks[1].labels).empty());
+  const std::set<sdk::label_t> first = Ids(r.masks[0].labels), third = Ids(r.masks[2].labels);
+  EXPECT_FALSE(third.empty());
+  EXPECT_TRUE(std::includes(first.begin(), first.end(), third.begin(), third.end()));
+  bool saw_empty = false, saw_nan = false;
+  for (const auto& w : warnings) {
+    saw_empty |= w.find("frame 1 ('box_room_1') has no masks") != std::string::npos;
+    saw_nan |= w.find("NaN or infinite") != std::string::npos;
+  }
+  EXPECT_TRUE(saw_empty);
+  EXPECT_TRUE(saw_nan);
+  PointmapAssociationOptions bad;
+  bad.max_cost = 3;
+  EXPECT_THROW(PointmapAssociation{bad}, std::invalid_argument);
+}
+
+TEST(Video2dAssociation, CarriesIdsBetweenOverlappingFramesOnly) {
+  const Scene s = MakeScene({64, 48, 16}, NoNoise());
+  sdk::AssociationResult r;
+  Video2dAssociation({}).Run({s.room.frames, s.masks, {}}, {}, &r);
+  // Consecutive frames 22.5 degrees apart share most of the image: the floor keeps its id.
+  const auto floor_id = [&](int f) {
+    std::map<sdk::label_t, int> votes;
+    for (std::size_t p = 0; p < r.masks[f].labels.pixels.size(); ++p) {
+      if (s.room.instances[f].pixels[p] == 1) ++votes[r.masks[f].labels.pixels[p]];
+    }
+    return std::max_element(votes.begin(), votes.end(), [](auto& a, auto& b) { return a.second < b.second; })->first;
+  };
+  EXPECT_EQ(floor_id(0), floor_id(1));
+  EXPECT_NEAR(Score(r, s.room.instances).miou_s, 1.0, 1e-9);
+  Video2dAssociationOptions few;
+  few.max_objects = 2;
+  EXPECT_THROW(Video2dAssociation(few).Run({s.room.frames, s.masks, {}}, {}, &r), ccgs::InputError);
+}
+
+TEST(LabelField, MajorityVotesAndMerges) {
+  LabelField field(0.1f);
+  const float a[3] = {0.05f, 0.05f, 0.05f}, b[3] = {0.55f, 0.05f, 0.05f};
+  const std::uint8_t rgb[3] = {10, 20, 30};
+  field.Add(a, rgb, 3);
+  field.Add(a, rgb, 3);
+  field.Add(a, rgb, 4);
+  field.Add(b, rgb, 4);
+  LabelUnion merges;
+  merges.Grow(4);
+  EXPECT_EQ(field.MajorityLabel(field.Find(a), merges), 3);
+  EXPECT_EQ(field.Find(std::array<float, 3>{2, 2, 2}.data()), VoxelMap::kMissing);
+  merges.Union(4, 3);
+  EXPECT_EQ(field.MajorityLabel(field.Find(b), merges), 3);
+  const sdk::SegmentedPointCloud cloud = field.ToCloud(merges, {});
+  ASSERT_EQ(cloud.size(), 2u);
+  EXPECT_EQ(cloud.labels, (std::vector<sdk::label_t>{3, 3}));
+  EXPECT_NEAR(cloud.xyz[0], 0.05f, 1e-6);
+  EXPECT_EQ(cloud.rgb[2], 30);
+}
+
+}  // namespace
+}  // namespace ccgs::association

@@ -1,0 +1,517 @@
+#include "plugins/association_common/pointmap_association.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <memory>
+#include <sstream>
+#include <unordered_map>
+
+#include "framework/core/check.h"
+#include "framework/core/log.h"
+#include "framework/core/parallel_for.h"
+#include "framework/core/timer.h"
+#include "framework/eval/linear_assignment.h"
+#include "framework/eval/point_index.h"
+#include "plugins/association_common/frame_samples.h"
+#include "plugins/association_common/label_field.h"
+#include "plugins/association_common/mask_set.h"
+#include "plugins/association_common/voxel_map.h"
+
+namespace ccgs::association {
+
+void PointmapAssociationOptions::Check() const {
+  auto fail = [](const std::string& field, const std::string& why) {
+    throw std::invalid_argument("pointmap association option '" + field + "' " + why);
+  };
+  if (!(voxel_size >= 0) || !std::isfinite(voxel_size)) fail("voxel_size", "must be >= 0 (0 = automatic)");
+  if (!(tau >= 0) || !std::isfinite(tau)) fail("tau", "must be >= 0 (0 = the voxel size)");
+  if (!(max_cost >= 0 && max_cost <= 1)) fail("max_cost", "must be in [0, 1]");
+  if (sample_stride < 1 || sample_stride > 64) fail("sample_stride", "must be in [1, 64]");
+  if (!std::isfinite(min_confidence)) fail("min_confidence", "must be finite");
+  if (!(join_fraction > 0 && join_fraction <= 1)) fail("join_fraction", "must be in (0, 1]");
+  if (!(split_share > 0 && split_share <= 1)) fail("split_share", "must be in (0, 1]");
+  if (!(split_cover > 0 && split_cover <= 1)) fail("split_cover", "must be in (0, 1]");
+  if (merge_min_frames < 0) fail("merge_min_frames", "must be >= 0 (0 disables merging)");
+  if (!(new_part_fraction > 0 && new_part_fraction <= 1)) fail("new_part_fraction", "must be in (0, 1]");
+  if (!(merge_fraction > 0 && merge_fraction <= 1)) fail("merge_fraction", "must be in (0, 1]");
+  if (max_objects < 1 || max_objects > sdk::kMaxLabel) fail("max_objects", "must be in [1, 2^31 - 1]");
+}
+
+namespace {
+
+// Fewest samples of an object a mask must cover to count as absorbing it.
+constexpr int kMinAbsorbed = 8;
+// Fewest unlanded samples that make a provisional new part.
+constexpr int kMinNewPart = 16;
+
+std::uint64_t PairKey(sdk::label_t a, sdk::label_t b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+}
+
+// Hands out global ids up to a limit, with a clear message past it.
+class IdSource {
+ public:
+  explicit IdSource(std::int64_t max_objects) : max_(max_objects) {}
+  sdk::label_t Next(const sdk::Frame& frame) {
+    CCGS_CHECK_INPUT(next_ <= max_, DescribeFrame(frame)
+                                        << ": more than " << max_
+                                        << " objects: the association ran out of object ids (label_t)");
+    return static_cast<sdk::label_t>(next_++);
+  }
+  sdk::label_t last() const { return static_cast<sdk::label_t>(next_ - 1); }
+
+ private:
+  std::int64_t max_;
+  std::int64_t next_ = 1;
+};
+
+// The masks of one frame against the ids it overlaps: a dense histogram over the touched ids.
+struct Overlap {
+  std::vector<sdk::label_t> columns;  // id of each column
+  std::vector<int> counts;            // [masks * columns]
+  std::vector<int> column_visible;    // [columns]: samples of the frame landing on the id
+  int masks = 0;
+  int at(int m, int c) const { return counts[static_cast<std::size_t>(m) * columns.size() + c]; }
+};
+
+// Builds the histogram from per-sample (mask, id) pairs; `visible_ids` are ids of every landed
+// sample (mask or not), `sample_masks` the masks of the samples (-1 none).
+Overlap CountOverlap(int masks, const std::vector<int>& sample_masks, const std::vector<sdk::label_t>& sample_ids) {
+  Overlap o;
+  o.masks = masks;
+  std::unordered_map<sdk::label_t, int> column_of;
+  for (sdk::label_t id : sample_ids) {
+    if (id != sdk::kNoObject && column_of.emplace(id, static_cast<int>(o.columns.size())).second) {
+      o.columns.push_back(id);
+    }
+  }
+  const std::size_t cols = o.columns.size();
+  o.counts.assign(static_cast<std::size_t>(masks) * cols, 0);
+  o.column_visible.assign(cols, 0);
+  int last_id = sdk::kNoObject, last_col = -1;
+  for (std::size_t s = 0; s < sample_ids.size(); ++s) {
+    const sdk::label_t id = sample_ids[s];
+    if (id == sdk::kNoObject) continue;
+    if (id != last_id) {
+      last_id = id;
+      last_col = column_of.at(id);
+    }
+    ++o.column_visible[last_col];
+    if (sample_masks[s] >= 0) ++o.counts[static_cast<std::size_t>(sample_masks[s]) * cols + last_col];
+  }
+  return o;
+}
+
+// Partial Hungarian on C(a, b) = 1 - overlap / min(|M_a|, |M_b|). Returns per mask its column.
+std::vector<int> MatchMasks(const Overlap& o, const std::vector<int>& mask_size,
+                            const std::vector<int>& column_size, double max_cost) {
+  const int rows = o.masks, cols = static_cast<int>(o.columns.size());
+  std::vector<double> cost(static_cast<std::size_t>(rows) * cols, 1.0);
+  for (int m = 0; m < rows; ++m) {
+    for (int c = 0; c < cols; ++c) {
+      const int overlap = o.at(m, c);
+      const int denom = std::min(mask_size[m], column_size[c]);
+      if (overlap > 0 && denom > 0) cost[static_cast<std::size_t>(m) * cols + c] = 1.0 - std::min(1.0, double(overlap) / denom);
+    }
+  }
+  return eval::SolvePartialAssignment(cost, rows, cols, max_cost);
+}
+
+// Per mask of a frame: its id, the ids it is split between (landed pixels keep the id they land
+// on when it is one of them) and the id of its pixels that land nowhere (kNoObject: its own id).
+struct FrameResult {
+  std::vector<sdk::label_t> mask_label;
+  std::vector<std::vector<sdk::label_t>> absorbed;
+  std::vector<sdk::label_t> new_part;
+  std::vector<sdk::label_t> cell_landed;  // per grid cell: the id its sample landed on
+};
+
+// Writes a frame's consistent label image.
+sdk::LabelImage WriteLabels(const FrameSamples& f, const FrameResult& r) {
+  sdk::LabelImage out(f.width, f.height, 1, sdk::kNoObject);
+  core::ParallelFor(f.height, [&](std::int64_t y) {
+    const int gy = static_cast<int>(y) / f.stride;
+    for (int x = 0; x < f.width; ++x) {
+      const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
+      const int m = f.local[p];
+      if (m < 0) continue;
+      sdk::label_t label = r.mask_label[m];
+      if (!r.absorbed[m].empty() || r.new_part[m] != sdk::kNoObject) {
+        const sdk::label_t landed = r.cell_landed[static_cast<std::size_t>(gy) * f.grid_width + x / f.stride];
+        if (landed == sdk::kNoObject) {
+          if (r.new_part[m] != sdk::kNoObject) label = r.new_part[m];
+        } else if (std::find(r.absorbed[m].begin(), r.absorbed[m].end(), landed) != r.absorbed[m].end()) {
+          label = landed;
+        }
+      }
+      out.pixels[p] = label;
+    }
+  }, 16);
+  return out;
+}
+
+struct PairEvidence {
+  int together = 0;   // frames in which one mask absorbed both ids
+  int covisible = 0;  // frames (since the first of those) in which both were visible
+};
+
+// Accumulated-mode state shared by the forward and the refining pass.
+struct FieldState {
+  LabelField field;
+  LabelUnion merges;
+  std::unordered_map<std::uint64_t, PairEvidence> evidence;
+  int joins = 0, splits = 0, merged = 0, new_ids = 0, new_parts = 0;
+  explicit FieldState(float voxel) : field(voxel) {}
+};
+
+
+// Matches one frame against the field. In the forward pass unmatched masks get new ids and the
+// evidence counters and merges are updated; in the refining pass (`previous` given) unmatched
+// masks keep their forward-pass id.
+FrameResult MatchAgainstField(const PointmapAssociationOptions& opt, const sdk::Frame& frame,
+                              const sdk::Pointmap& pointmap, const FrameSamples& f, FieldState* state,
+                              IdSource* ids, const std::vector<sdk::label_t>* previous) {
+  const int masks = static_cast<int>(f.ids.size());
+  FrameResult r;
+  r.cell_landed.assign(f.cell_count(), sdk::kNoObject);
+  std::vector<sdk::label_t> sample_ids(f.samples.size(), sdk::kNoObject);
+  core::ParallelForRange(static_cast<std::int64_t>(f.samples.size()), 4096, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t s = b; s < e; ++s) {
+      const std::int32_t voxel = state->field.Find(&pointmap.xyz[static_cast<std::size_t>(f.sample_pixel[s]) * 3]);
+      if (voxel == VoxelMap::kMissing) continue;
+      const sdk::label_t id = state->field.MajorityLabel(voxel, state->merges);
+      sample_ids[s] = id;
+      r.cell_landed[f.samples[s]] = id;
+    }
+  });
+  const Overlap o = CountOverlap(masks, f.sample_mask, sample_ids);
+  const int cols = static_cast<int>(o.columns.size());
+  const std::vector<int> match = MatchMasks(o, f.mask_size, o.column_visible, opt.max_cost);
+  r.mask_label.assign(masks, sdk::kNoObject);
+  r.absorbed.assign(masks, {});
+  r.new_part.assign(masks, sdk::kNoObject);
+  for (int m = 0; m < masks; ++m) {
+    if (match[m] != eval::kUnassigned) r.mask_label[m] = o.columns[match[m]];
+  }
+  // Fragments: mostly inside one object, yet not its one-to-one match.
+  for (int m = 0; m < masks; ++m) {
+    if (r.mask_label[m] != sdk::kNoObject || f.mask_size[m] == 0) continue;
+    int best = -1;
+    for (int c = 0; c < cols; ++c) {
+      if (best < 0 || o.at(m, c) > o.at(m, best)) best = c;
+    }
+    if (best >= 0 && o.at(m, best) >= opt.join_fraction * f.mask_size[m]) {
+      r.mask_label[m] = o.columns[best];
+      ++state->joins;
+    }
+  }
+  // Merged masks: a mask that absorbs two or more objects is split between them, unless the pair
+  // has been absorbed together often enough (relative to the frames in which both were visible) to
+  // be one object seen in fragments, in which case the ids merge.
+  const bool forward = previous == nullptr;
+  std::vector<std::vector<sdk::label_t>> absorbed_by(masks);
+  std::vector<std::uint64_t> absorbed_pairs;
+  for (int m = 0; m < masks; ++m) {
+    if (f.mask_size[m] == 0) continue;
+    int best_overlap = 0;
+    sdk::label_t best = sdk::kNoObject;
+    for (int c = 0; c < cols; ++c) {
+      const int overlap = o.at(m, c);
+      if (overlap >= kMinAbsorbed && overlap >= opt.split_share * f.mask_size[m] &&
+          overlap >= opt.split_cover * o.column_visible[c]) {
+        absorbed_by[m].push_back(o.columns[c]);
+        if (overlap > best_overlap) best_overlap = overlap, best = o.columns[c];
+      }
+    }
+    if (absorbed_by[m].size() < 2) continue;
+    r.mask_label[m] = best;  // pixels that land nowhere go with the largest share
+    for (std::size_t i = 0; i < absorbed_by[m].size(); ++i) {
+      for (std::size_t j = i + 1; j < absorbed_by[m].size(); ++j) {
+        absorbed_pairs.push_back(PairKey(absorbed_by[m][i], absorbed_by[m][j]));
+      }
+    }
+  }
+  if (forward && opt.merge_min_frames > 0) {
+    std::sort(absorbed_pairs.begin(), absorbed_pairs.end());
+    absorbed_pairs.erase(std::unique(absorbed_pairs.begin(), absorbed_pairs.end()), absorbed_pairs.end());
+    for (std::uint64_t key : absorbed_pairs) ++state->evidence[key].together;
+    std::unordered_map<sdk::label_t, bool> visible;
+    for (int c = 0; c < cols; ++c) visible[o.columns[c]] = o.column_visible[c] >= kMinAbsorbed;
+    auto is_visible = [&](sdk::label_t id) {
+      const auto it = visible.find(id);
+      return it != visible.end() && it->second;
+    };
+    for (auto& [key, e] : state->evidence) {
+      if (is_visible(static_cast<sdk::label_t>(key >> 32)) && is_visible(static_cast<sdk::label_t>(key & 0xffffffffu))) {
+        ++e.covisible;
+      }
+    }
+    for (std::uint64_t key : absorbed_pairs) {
+      const PairEvidence& e = state->evidence[key];
+      const auto a = static_cast<sdk::label_t>(key >> 32), b = static_cast<sdk::label_t>(key & 0xffffffffu);
+      if (e.together >= opt.merge_min_frames && e.together >= opt.merge_fraction * e.covisible &&
+          state->merges.Find(a) != state->merges.Find(b)) {
+        state->merges.Union(a, b);
+        ++state->merged;
+      }
+    }
+  }
+  for (int m = 0; m < masks; ++m) {
+    if (absorbed_by[m].size() < 2) continue;
+    std::vector<sdk::label_t> roots;
+    for (sdk::label_t id : absorbed_by[m]) roots.push_back(state->merges.Find(id));
+    std::sort(roots.begin(), roots.end());
+    roots.erase(std::unique(roots.begin(), roots.end()), roots.end());
+    r.mask_label[m] = state->merges.Find(r.mask_label[m]);
+    if (roots.size() >= 2) {
+      r.absorbed[m] = std::move(roots);
+      ++state->splits;
+    }
+  }
+  for (int m = 0; m < masks; ++m) {
+    if (r.mask_label[m] != sdk::kNoObject) continue;
+    if (forward) {
+      r.mask_label[m] = ids->Next(frame);
+      state->merges.Grow(r.mask_label[m]);
+      ++state->new_ids;
+    } else {
+      r.mask_label[m] = (*previous)[m];
+    }
+  }
+  if (forward && opt.new_part_fraction < 1) {
+    // New territory inside a matched mask: its own provisional id, merged back by the evidence
+    // above when later frames keep showing it with the mask's object.
+    std::vector<int> unlanded(masks, 0);
+    for (std::size_t i = 0; i < f.samples.size(); ++i) {
+      if (f.sample_mask[i] >= 0 && sample_ids[i] == sdk::kNoObject) ++unlanded[f.sample_mask[i]];
+    }
+    for (int m = 0; m < masks; ++m) {
+      const int landed = f.mask_size[m] - unlanded[m];
+      if (landed < kMinAbsorbed || unlanded[m] < kMinNewPart || unlanded[m] < opt.new_part_fraction * f.mask_size[m]) continue;
+      const sdk::label_t part = ids->Next(frame);
+      state->merges.Grow(part);
+      r.new_part[m] = part;
+      PairEvidence& e = state->evidence[PairKey(state->merges.Find(r.mask_label[m]), part)];
+      ++e.together;
+      ++e.covisible;
+      ++state->new_parts;
+    }
+  }
+  return r;
+}
+
+void AddFrameToField(const FrameSamples& f, const sdk::Frame& frame, const sdk::Pointmap& pointmap,
+                     const sdk::LabelImage& labels, LabelField* field) {
+  const bool has_rgb = frame.rgb.width == f.width && frame.rgb.height == f.height && frame.rgb.channels == 3;
+  for (std::size_t s = 0; s < f.samples.size(); ++s) {
+    const std::size_t p = static_cast<std::size_t>(f.sample_pixel[s]);
+    field->Add(&pointmap.xyz[p * 3], has_rgb ? &frame.rgb.pixels[p * 3] : nullptr, labels.pixels[p]);
+  }
+}
+
+// Adjacent mode: the previous frame's points and masks, searchable.
+class PreviousFrame {
+ public:
+  PreviousFrame(const PointmapAssociationOptions& opt, const FrameSamples& f, const sdk::Pointmap& pm, float tau)
+      : tau2_(tau * tau), inv_tau_(1.0f / tau), search_(opt.search) {
+    if (search_ == NeighbourSearch::kKdTree) {
+      std::vector<float> xyz(f.samples.size() * 3);
+      for (std::size_t s = 0; s < f.samples.size(); ++s) {
+        std::copy_n(&pm.xyz[static_cast<std::size_t>(f.sample_pixel[s]) * 3], 3, &xyz[s * 3]);
+      }
+      index_ = std::make_unique<eval::PointIndex>(xyz);
+      sample_mask_ = f.sample_mask;
+    } else {
+      for (std::size_t s = 0; s < f.samples.size(); ++s) {
+        const std::uint64_t key = VoxelKey(&pm.xyz[static_cast<std::size_t>(f.sample_pixel[s]) * 3], inv_tau_);
+        if (key == kNoVoxel) continue;
+        bool inserted = false;
+        const std::int32_t v = voxels_.FindOrInsert(key, &inserted);
+        if (inserted) votes_.push_back({-1, 0});
+        auto& [mask, count] = votes_[v];  // one-slot majority vote
+        if (count == 0) {
+          mask = f.sample_mask[s];
+          count = 1;
+        } else if (mask == f.sample_mask[s]) {
+          ++count;
+        } else {
+          --count;
+        }
+      }
+    }
+  }
+  // Mask of the partner of a point, -1 when none within tau (or it has no mask).
+  int PartnerMask(const float* xyz) const {
+    if (search_ == NeighbourSearch::kKdTree) {
+      float d2 = 0;
+      const std::int64_t i = index_->Nearest(xyz, &d2);
+      return (i >= 0 && d2 <= tau2_) ? sample_mask_[i] : -1;
+    }
+    const std::uint64_t key = VoxelKey(xyz, inv_tau_);
+    if (key == kNoVoxel) return -1;
+    const std::int32_t v = voxels_.Find(key);
+    return (v == VoxelMap::kMissing || votes_[v].second == 0) ? -1 : votes_[v].first;
+  }
+
+ private:
+  float tau2_, inv_tau_;
+  NeighbourSearch search_;
+  std::unique_ptr<eval::PointIndex> index_;
+  std::vector<int> sample_mask_;
+  VoxelMap voxels_;
+  std::vector<std::pair<int, int>> votes_;
+};
+
+}  // namespace
+
+PointmapAssociation::PointmapAssociation(PointmapAssociationOptions options) : options_(options) {
+  options_.Check();
+}
+
+void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::ProgressCallback& progress,
+                              sdk::AssociationResult* out) const {
+  const core::Timer timer;
+  const std::size_t n = input.frames.size();
+  CCGS_CHECK_INPUT(input.masks.size() == n, "association: " << n << " frames but " << input.masks.size()
+                                                             << " mask sets");
+  CCGS_CHECK_INPUT(input.pointmaps.size() == n,
+                   "association: the pointmap associator needs one pointmap per frame (" << n << " frames, "
+                                                                                        << input.pointmaps.size()
+                                                                                        << " pointmaps)");
+  *out = sdk::AssociationResult{};
+  out->masks.resize(n);
+  if (n == 0) {
+    out->summary.brief = "no frames";
+    return;
+  }
+  const PointmapAssociationOptions& opt = options_;
+  IdSource ids(opt.max_objects);
+  float voxel = static_cast<float>(opt.voxel_size);
+  std::int64_t skipped_points = 0;
+  std::unique_ptr<FieldState> state;
+  std::unique_ptr<PreviousFrame> previous;
+  std::vector<sdk::label_t> previous_labels;  // adjacent mode: per mask of the previous frame
+  FrameSamples previous_samples;
+  bool stopped = false;
+  std::size_t processed = 0;
+  for (std::size_t t = 0; t < n; ++t) {
+    const sdk::Frame& frame = input.frames[t];
+    FrameSamples f = SampleFrame(frame, input.masks[t], input.pointmaps[t], opt.sample_stride, opt.min_confidence);
+    skipped_points += f.non_finite;
+    if (f.no_masks) CCGS_WARN("association: " << DescribeFrame(frame) << " has no masks");
+    if (voxel <= 0 && f.samples.size() >= 16) voxel = static_cast<float>(2.0 * MedianSampleSpacing(f, input.pointmaps[t]));
+    if (!state && voxel > 0) state = std::make_unique<FieldState>(voxel);
+    const int masks = static_cast<int>(f.ids.size());
+    FrameResult r;
+    r.mask_label.assign(masks, sdk::kNoObject);
+    r.absorbed.assign(masks, {});
+    r.new_part.assign(masks, sdk::kNoObject);
+    r.cell_landed.assign(f.cell_count(), sdk::kNoObject);
+    if (opt.mode == AssociationMode::kAccumulated && state) {
+      r = MatchAgainstField(opt, frame, input.pointmaps[t], f, state.get(), &ids, nullptr);
+    } else if (opt.mode == AssociationMode::kAdjacent && previous) {
+      std::vector<int> counts_samples(f.samples.size(), -1);
+      // Overlap |M_a ∩phi M_b| over partnered pixels.
+      std::vector<sdk::label_t> partner(f.samples.size(), sdk::kNoObject);
+      core::ParallelForRange(static_cast<std::int64_t>(f.samples.size()), 2048, [&](std::int64_t b, std::int64_t e) {
+        for (std::int64_t s = b; s < e; ++s) {
+          if (f.sample_mask[s] < 0) continue;
+          const int pm = previous->PartnerMask(&input.pointmaps[t].xyz[static_cast<std::size_t>(f.sample_pixel[s]) * 3]);
+          if (pm >= 0) partner[s] = pm + 1;  // column ids 1-based so 0 means "no partner"
+        }
+      });
+      const Overlap o = CountOverlap(masks, f.sample_mask, partner);
+      std::vector<int> column_size(o.columns.size());
+      for (std::size_t c = 0; c < o.columns.size(); ++c) column_size[c] = previous_samples.mask_size[o.columns[c] - 1];
+      const std::vector<int> match = MatchMasks(o, f.mask_size, column_size, opt.max_cost);
+      for (int m = 0; m < masks; ++m) {
+        if (match[m] != eval::kUnassigned) r.mask_label[m] = previous_labels[o.columns[match[m]] - 1];
+      }
+    }
+    for (int m = 0; m < masks; ++m) {
+      if (r.mask_label[m] == sdk::kNoObject) {
+        r.mask_label[m] = ids.Next(frame);
+        if (state) state->merges.Grow(r.mask_label[m]);
+      }
+    }
+    sdk::LabelImage labels = WriteLabels(f, r);
+    if (state) AddFrameToField(f, frame, input.pointmaps[t], labels, &state->field);
+    if (opt.mode == AssociationMode::kAdjacent && voxel > 0) {
+      const float tau = static_cast<float>(opt.tau > 0 ? opt.tau : 2 * voxel);
+      previous = std::make_unique<PreviousFrame>(opt, f, input.pointmaps[t], tau);
+      previous_labels = r.mask_label;
+      previous_samples = std::move(f);
+    }
+    out->masks[t].frame = frame.index;
+    out->masks[t].labels = std::move(labels);
+    processed = t + 1;
+    if (!sdk::ReportProgress(progress, {"associate", static_cast<std::int64_t>(t + 1), static_cast<std::int64_t>(n), {}})) {
+      stopped = true;
+      break;
+    }
+  }
+  if (skipped_points > 0) {
+    CCGS_WARN("association: " << skipped_points << " pointmap points were NaN or infinite and were ignored");
+  }
+  LabelUnion no_merges;
+  const LabelUnion& merges = state ? state->merges : no_merges;
+  if (opt.mode == AssociationMode::kAccumulated && opt.refine && state && !stopped) {
+    for (std::size_t t = 0; t < processed; ++t) {
+      const sdk::Frame& frame = input.frames[t];
+      FrameSamples f = SampleFrame(frame, input.masks[t], input.pointmaps[t], opt.sample_stride, opt.min_confidence);
+      // Forward-pass id of each mask: the resolved majority of its pixels in the forward output.
+      const int masks = static_cast<int>(f.ids.size());
+      std::vector<sdk::label_t> forward(masks, sdk::kNoObject);
+      const sdk::LabelImage& labels = out->masks[t].labels;
+      for (std::size_t p = 0; p < labels.pixels.size(); ++p) {
+        if (f.local[p] >= 0 && forward[f.local[p]] == sdk::kNoObject) forward[f.local[p]] = labels.pixels[p];
+      }
+      for (auto& l : forward) l = state->merges.Find(l);
+      FrameResult r = MatchAgainstField(opt, frame, input.pointmaps[t], f, state.get(), &ids, &forward);
+      out->masks[t].labels = WriteLabels(f, r);
+    }
+  }
+  // Resolve merges and compact ids to 1..K in order of first appearance.
+  std::vector<sdk::label_t> compact(static_cast<std::size_t>(ids.last()) + 1, sdk::kNoObject);
+  sdk::label_t objects = 0;
+  for (std::size_t t = 0; t < processed; ++t) {
+    sdk::LabelImage& labels = out->masks[t].labels;
+    for (sdk::label_t& l : labels.pixels) {
+      if (l == sdk::kNoObject) continue;
+      const sdk::label_t root = merges.Find(l);
+      if (compact[root] == sdk::kNoObject) compact[root] = ++objects;
+      l = compact[root];
+    }
+  }
+  for (std::size_t t = 0; t < processed; ++t) {
+    out->masks[t] = MakeMaskSet(input.frames[t].index, std::move(out->masks[t].labels));
+  }
+  for (std::size_t t = processed; t < n; ++t) out->masks[t].frame = input.frames[t].index;
+  if (state) out->cloud = state->field.ToCloud(merges, compact);
+  const double seconds = timer.Seconds();
+  auto& s = out->summary;
+  s.stopped_early = stopped;
+  s.figures = {{"frames", static_cast<double>(processed)},
+               {"objects", static_cast<double>(objects)},
+               {"voxel_size", voxel},
+               {"cloud_points", static_cast<double>(out->cloud.size())},
+               {"seconds", seconds},
+               {"ms_per_frame", processed ? 1e3 * seconds / processed : 0.0}};
+  if (state) {
+    s.figures.push_back({"field_voxels", static_cast<double>(state->field.size())});
+    s.figures.push_back({"joined_fragments", static_cast<double>(state->joins)});
+    s.figures.push_back({"split_masks", static_cast<double>(state->splits)});
+    s.figures.push_back({"merged_ids", static_cast<double>(state->merged)});
+    s.figures.push_back({"new_parts", static_cast<double>(state->new_parts)});
+  }
+  s.figures.push_back({"skipped_points", static_cast<double>(skipped_points)});
+  std::ostringstream brief;
+  brief << objects << " objects over " << processed << " frames ("
+        << (opt.mode == AssociationMode::kAccumulated ? "accumulated field" : "adjacent frames") << ", voxel "
+        << voxel << ")";
+  s.brief = brief.str();
+}
+
+}  // namespace ccgs::association

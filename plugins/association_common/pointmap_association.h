@@ -1,0 +1,79 @@
+// The CCGS pointmap associator: per-frame masks with arbitrary ids become globally consistent
+// object ids by matching masks in 3D.
+//
+// Adjacent mode (the paper): phi(i, j) is the pixel of the previous frame whose 3D point is
+// nearest (k-d tree or voxel hash; partners farther than tau do not count), overlap
+// |M_a ∩phi M_b| is counted over partnered pixels, cost C(a, b) = 1 - overlap / min(|M_a|, |M_b|),
+// a partial Hungarian assignment keeps pairs with C <= max_cost, and every unmatched mask starts a
+// new id.
+// Accumulated mode (default): every frame is matched against the voxelised labelled field of all
+// earlier frames, so an object that leaves the view and comes back gets its old id. On top of the
+// same cost and assignment it handles what dominates under SAM-like noise: fragments (several
+// masks of one frame mostly inside one object join its id), merged masks (a mask covering most of
+// two established objects is split along their 3D boundary), ids that keep landing on one region
+// (merged once most frames that see both absorb them together), and a final pass that relabels every
+// frame against the finished field.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "ccgs/sdk/associator.h"
+
+namespace ccgs::association {
+
+enum class AssociationMode { kAdjacent, kAccumulated };
+enum class NeighbourSearch { kKdTree, kVoxelHash };
+
+struct PointmapAssociationOptions {
+  AssociationMode mode = AssociationMode::kAccumulated;
+  // Adjacent mode: how the nearest partner is found. kVoxelHash takes the majority mask of the
+  // previous frame's points in the query's voxel of size tau (approximate, faster).
+  NeighbourSearch search = NeighbourSearch::kKdTree;
+  // Voxel edge of the labelled field (and of P^s) in world units; 0 = automatic: twice the median
+  // spacing of neighbouring sampled points of the first frame with points.
+  double voxel_size = 0;
+  // Adjacent mode: farthest partner distance; 0 = twice the voxel size.
+  double tau = 0;
+  // Pairs with cost 1 - overlap / min(|M_a|, |M_b|) above this stay unmatched.
+  double max_cost = 0.5;
+  // Every sample_stride-th pixel in x and y is matched (1 = every pixel).
+  int sample_stride = 2;
+  // Points with confidence <= this are ignored.
+  double min_confidence = 0;
+  // Accumulated mode: an unmatched mask whose pixels land on one object for at least this fraction
+  // joins it (fragments); 1 disables.
+  double join_fraction = 0.5;
+  // Accumulated mode: a mask covering at least split_cover of an object's visible pixels, with that
+  // object making at least split_share of the mask, absorbs it; a mask absorbing two or more
+  // objects is split between them (or they are merged, see below). split_share 1 disables.
+  double split_share = 0.05;
+  double split_cover = 0.5;
+  // Two ids absorbed by one mask in at least merge_min_frames frames, and in at least merge_fraction
+  // of the frames in which both were visible, become one id. merge_min_frames 0 disables.
+  int merge_min_frames = 3;
+  double merge_fraction = 0.5;
+  // Accumulated mode: when at least this fraction of a matched mask lands on no known voxel, that
+  // part gets a provisional id of its own (merged back by the evidence rule when it is the same
+  // object); 1 disables.
+  double new_part_fraction = 1.0;
+  // Accumulated mode: relabel every frame against the finished field.
+  bool refine = true;
+  // Largest number of global ids handed out (the label type allows kMaxLabel).
+  std::int64_t max_objects = 0x7fffffff;
+
+  void Check() const;  // throws std::invalid_argument naming the bad field
+};
+
+class PointmapAssociation {
+ public:
+  explicit PointmapAssociation(PointmapAssociationOptions options);
+  // Throws ccgs::InputError for bad input (sizes, missing pointmaps, too many objects).
+  void Run(const sdk::AssociationInput& input, const sdk::ProgressCallback& progress,
+           sdk::AssociationResult* out) const;
+
+ private:
+  PointmapAssociationOptions options_;
+};
+
+}  // namespace ccgs::association

@@ -21,7 +21,9 @@ void CheckCuda(cudaError_t error, const char* what, std::size_t bytes) {
 }
 #endif
 
+#if !defined(CCGS_HAVE_CUDA)
 [[noreturn]] void NoCuda() { CCGS_THROW("CUDA memory requested but this build has no CUDA back end"); }
+#endif
 
 }  // namespace
 

@@ -146,6 +146,38 @@ void CheckBackwardInputs(const GaussianParamsT<T>& gaussians, const ForwardState
 template void CheckBackwardInputs(const GaussianParamsT<float>&, const ForwardStateT<float>&);
 template void CheckBackwardInputs(const GaussianParamsT<double>&, const ForwardStateT<double>&);
 
+template <typename T>
+void PrepareForwardState(core::Device device, const RenderCamera& camera, const GaussianParamsT<T>& g,
+                         const RenderOptions& options, ForwardStateT<T>* s) {
+  s->device = device;
+  for (auto* a : {&s->means2d, &s->conics, &s->depths, &s->opacities, &s->colors, &s->final_transmittance})
+    a->SetDevice(device);
+  for (auto* a : {&s->radii, &s->tiles_touched, &s->tile_ranges, &s->sorted_ids, &s->last_contributor})
+    a->SetDevice(device);
+  s->camera = camera;
+  s->options = options;
+  s->count = g.count;
+  s->sh_degree = g.sh_degree;
+  s->sh_coefficients = g.sh_coefficients;
+  s->feature_dim = g.feature_dim;
+  const std::size_t n = static_cast<std::size_t>(g.count);
+  const std::size_t pixels = static_cast<std::size_t>(camera.width) * camera.height;
+  s->means2d.Resize(n * 2);
+  s->conics.Resize(n * 3);
+  s->depths.Resize(n);
+  s->radii.Resize(n);
+  s->opacities.Resize(n);
+  s->colors.Resize(n * 3);
+  s->tiles_touched.Resize(n);
+  s->tile_ranges.Resize(static_cast<std::size_t>(camera.tiles_x()) * camera.tiles_y() * 2);
+  s->final_transmittance.Resize(pixels);
+  s->last_contributor.Resize(pixels);
+}
+template void PrepareForwardState(core::Device, const RenderCamera&, const GaussianParamsT<float>&,
+                                  const RenderOptions&, ForwardStateT<float>*);
+template void PrepareForwardState(core::Device, const RenderCamera&, const GaussianParamsT<double>&,
+                                  const RenderOptions&, ForwardStateT<double>*);
+
 void Forward(core::Device device, const RenderCamera& camera, const GaussianParams& gaussians,
              const RenderOptions& options, const RenderOutputs& outputs, ForwardState* state) {
   CCGS_CHECK(state, "render::Forward: state is null");

@@ -9,37 +9,12 @@
 
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
-#include "framework/render/projection_impl.h"
-#include "framework/render/rasterize_impl.h"
-#include "framework/render/sh_impl.h"
+#include "framework/render/gaussian_impl.h"
 
 namespace ccgs::render {
 namespace {
 
 constexpr std::int64_t kGaussianGrain = 256;
-// Blended channels per Gaussian: colour (3), depth (1), then the D features.
-constexpr int kDepthChannel = 3;
-constexpr int kFeatureOffset = 4;
-constexpr int kMaxChannels = kFeatureOffset + kMaxFeatureDim;
-
-template <typename T>
-CameraView<T> ToView(const RenderCamera& camera) {
-  CameraView<T> v;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) v.R.m[r][c] = T(camera.world_to_camera[r * 4 + c]);
-  v.t = {T(camera.world_to_camera[3]), T(camera.world_to_camera[7]), T(camera.world_to_camera[11])};
-  v.position = {T(camera.position[0]), T(camera.position[1]), T(camera.position[2])};
-  v.fx = T(camera.fx);
-  v.fy = T(camera.fy);
-  v.cx = T(camera.cx);
-  v.cy = T(camera.cy);
-  v.width = camera.width;
-  v.height = camera.height;
-  v.near_plane = T(camera.near_plane);
-  v.far_plane = T(camera.far_plane);
-  return v;
-}
-
 template <typename T>
 void AtomicAdd(T* target, T value) {
   std::atomic_ref<T>(*target).fetch_add(value, std::memory_order_relaxed);
@@ -242,7 +217,6 @@ void BinAndSort(ForwardStateT<T>* s) {
   const std::int64_t n = s->count;
   const T* means2d = s->means2d.data();
   const std::int32_t* radii = s->radii.data();
-  s->tile_ranges.Resize(static_cast<std::size_t>(tile_count) * 2);
   std::int32_t* ranges = s->tile_ranges.data();
   std::vector<std::int64_t> counts(tile_count + 1, 0);
   for (std::int64_t i = 0; i < n; ++i) {
@@ -284,70 +258,24 @@ void BinAndSort(ForwardStateT<T>* s) {
 template <typename T>
 void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const RenderOptions& options,
                 const RenderOutputsT<T>& outputs, ForwardStateT<T>* s) {
-  const core::Device cpu{};
-  s->device = cpu;
-  for (auto* a : {&s->means2d, &s->conics, &s->depths, &s->opacities, &s->colors, &s->final_transmittance})
-    a->SetDevice(cpu);
-  for (auto* a : {&s->radii, &s->tiles_touched, &s->tile_ranges, &s->sorted_ids, &s->last_contributor})
-    a->SetDevice(cpu);
-  s->camera = camera;
-  s->options = options;
-  s->count = g.count;
-  s->sh_degree = g.sh_degree;
-  s->sh_coefficients = g.sh_coefficients;
-  s->feature_dim = g.feature_dim;
+  PrepareForwardState(core::Device{}, camera, g, options, s);
   const std::int64_t n = g.count;
-  const std::size_t un = static_cast<std::size_t>(n);
-  s->means2d.Resize(un * 2);
-  s->conics.Resize(un * 3);
-  s->depths.Resize(un);
-  s->radii.Resize(un);
-  s->opacities.Resize(un);
-  s->colors.Resize(un * 3);
-  s->tiles_touched.Resize(un);
 
-  const CameraView<T> cam = ToView<T>(camera);
+  const CameraView<T> cam = ToCameraView<T>(camera);
   const T low_pass = T(options.low_pass);
   const int tiles_x = camera.tiles_x(), tiles_y = camera.tiles_y();
-  const int K = g.sh_coefficients;
 
   // 1. Projection, opacity and view-dependent colour, per Gaussian.
+  const ProjectionBuffers<T> proj{s->means2d.data(),   s->conics.data(), s->depths.data(),       s->radii.data(),
+                                  s->opacities.data(), s->colors.data(), s->tiles_touched.data()};
   core::ParallelFor(
-      n,
-      [&](std::int64_t i) {
-        const Vec3<T> mean = Load3(g.means + 3 * i);
-        const Vec3<T> log_scale = Load3(g.log_scales + 3 * i);
-        const T* q = g.quats + 4 * i;
-        const Mat3<T> cov = Covariance3d(log_scale, Vec4<T>{q[0], q[1], q[2], q[3]});
-        Projected<T> p;
-        if (!ProjectGaussian(cam, mean, cov, low_pass, tiles_x, tiles_y, kTileSize, &p)) {
-          s->radii.data()[i] = 0;
-          s->tiles_touched.data()[i] = 0;
-          s->means2d.data()[2 * i] = s->means2d.data()[2 * i + 1] = T(0);
-          s->depths.data()[i] = T(0);
-          return;
-        }
-        s->means2d.data()[2 * i] = p.mean2d.x;
-        s->means2d.data()[2 * i + 1] = p.mean2d.y;
-        s->conics.data()[3 * i] = p.conic.a;
-        s->conics.data()[3 * i + 1] = p.conic.b;
-        s->conics.data()[3 * i + 2] = p.conic.c;
-        s->depths.data()[i] = p.depth;
-        s->radii.data()[i] = p.radius;
-        s->tiles_touched.data()[i] = (p.tile_max_x - p.tile_min_x) * (p.tile_max_y - p.tile_min_y);
-        s->opacities.data()[i] = Sigmoid(g.opacity_logits[i]);
-        ShColor(g.sh_degree, g.sh + i * K * 3, mean - cam.position, s->colors.data() + 3 * i);
-      },
-      kGaussianGrain);
+      n, [&](std::int64_t i) { ProjectOne(i, cam, g, low_pass, tiles_x, tiles_y, proj); }, kGaussianGrain);
 
   // 2. Tile lists, front to back.
   BinAndSort(s);
 
   // 3. Blend, one tile per work item, one pixel at a time over the tile's list.
   const int width = camera.width, height = camera.height;
-  const std::size_t pixels = static_cast<std::size_t>(width) * height;
-  s->final_transmittance.Resize(pixels);
-  s->last_contributor.Resize(pixels);
   const int D = g.feature_dim;
   const int C = kFeatureOffset + D;
   const T bg[3] = {T(options.background[0]), T(options.background[1]), T(options.background[2])};
@@ -376,7 +304,6 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
   const std::int64_t n = s.count;
   const int D = s.feature_dim;
   const int C = kFeatureOffset + D;
-  const int K = s.sh_coefficients;
   const int width = s.camera.width, height = s.camera.height;
   const int tiles_x = s.camera.tiles_x(), tiles_y = s.camera.tiles_y();
   const T bg[3] = {T(s.options.background[0]), T(s.options.background[1]), T(s.options.background[2])};
@@ -420,62 +347,11 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
   });
 
   // 2. Per Gaussian: through colour (SH), opacity (sigmoid), projection and covariance.
-  const CameraView<T> cam = ToView<T>(s.camera);
+  const CameraView<T> cam = ToCameraView<T>(s.camera);
   const T low_pass = T(s.options.low_pass);
-  const int active_k = (s.sh_degree + 1) * (s.sh_degree + 1);
+  const BlendGradientSums<T> sums{sum_mean2d.data(), sum_conic.data(), sum_opacity.data(), sum_values.data(), C};
   core::ParallelFor(
-      n,
-      [&](std::int64_t i) {
-        const bool drawn = s.radii.data()[i] > 0;
-        if (!drawn) {
-          if (out.v_means) std::fill_n(out.v_means + 3 * i, 3, T(0));
-          if (out.v_log_scales) std::fill_n(out.v_log_scales + 3 * i, 3, T(0));
-          if (out.v_quats) std::fill_n(out.v_quats + 4 * i, 4, T(0));
-          if (out.v_opacity_logits) out.v_opacity_logits[i] = T(0);
-          if (out.v_sh) std::fill_n(out.v_sh + i * K * 3, K * 3, T(0));
-          if (out.v_features) std::fill_n(out.v_features + i * D, D, T(0));
-          if (out.v_means2d) std::fill_n(out.v_means2d + 2 * i, 2, T(0));
-          return;
-        }
-        const T* sv = sum_values.data() + i * C;
-        const Vec3<T> mean = Load3(g.means + 3 * i);
-        const Vec3<T> log_scale = Load3(g.log_scales + 3 * i);
-        const T* q = g.quats + 4 * i;
-        const Vec4<T> quat{q[0], q[1], q[2], q[3]};
-        const Mat3<T> cov = Covariance3d(log_scale, quat);
-        Vec3<T> v_mean{T(0), T(0), T(0)};
-        T v_coefs[48];
-        ShColorBackward(s.sh_degree, g.sh + i * K * 3, mean - cam.position, sv, v_coefs, &v_mean);
-        if (out.v_sh) {
-          T* dst = out.v_sh + i * K * 3;
-          for (int k = 0; k < K * 3; ++k) dst[k] = k < active_k * 3 ? v_coefs[k] : T(0);
-        }
-        const Vec2<T> v_mean2d{sum_mean2d[2 * i], sum_mean2d[2 * i + 1]};
-        const Sym2<T> v_conic{sum_conic[3 * i], sum_conic[3 * i + 1], sum_conic[3 * i + 2]};
-        Mat3<T> v_cov;
-        ProjectGaussianBackward(cam, mean, cov, low_pass, v_mean2d, v_conic, sv[kDepthChannel], &v_mean, &v_cov);
-        Vec3<T> v_log_scale;
-        Vec4<T> v_quat;
-        Covariance3dBackward(log_scale, quat, v_cov, &v_log_scale, &v_quat);
-        if (out.v_means) Store3(out.v_means + 3 * i, v_mean);
-        if (out.v_log_scales) Store3(out.v_log_scales + 3 * i, v_log_scale);
-        if (out.v_quats) {
-          out.v_quats[4 * i] = v_quat.w;
-          out.v_quats[4 * i + 1] = v_quat.x;
-          out.v_quats[4 * i + 2] = v_quat.y;
-          out.v_quats[4 * i + 3] = v_quat.z;
-        }
-        if (out.v_opacity_logits) {
-          const T op = s.opacities.data()[i];
-          out.v_opacity_logits[i] = sum_opacity[i] * op * (T(1) - op);
-        }
-        if (out.v_features)
-          for (int d = 0; d < D; ++d) out.v_features[i * D + d] = sv[kFeatureOffset + d];
-        if (out.v_means2d) {
-          out.v_means2d[2 * i] = v_mean2d.x;
-          out.v_means2d[2 * i + 1] = v_mean2d.y;
-        }
-      },
+      n, [&](std::int64_t i) { BackwardOne(i, cam, g, low_pass, s.radii.data(), s.opacities.data(), sums, out); },
       kGaussianGrain);
 }
 

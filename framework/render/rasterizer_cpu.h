@@ -16,6 +16,12 @@ template <typename T>
 void BackwardCpu(const GaussianParamsT<T>& gaussians, const ForwardStateT<T>& state,
                  const OutputGradientsT<T>& output_gradients, const GaussianGradientsT<T>& gradients);
 
+// Points the state at `device`, records what Forward was called with and sizes the per-Gaussian
+// and per-pixel arrays (tile lists are sized by the back end once it knows their length).
+template <typename T>
+void PrepareForwardState(core::Device device, const RenderCamera& camera, const GaussianParamsT<T>& gaussians,
+                         const RenderOptions& options, ForwardStateT<T>* state);
+
 // Checks shared by every back end (throw naming the field).
 template <typename T>
 void CheckForwardInputs(const RenderCamera& camera, const GaussianParamsT<T>& gaussians,

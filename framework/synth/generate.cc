@@ -86,12 +86,12 @@ sdk::Camera GeneratedCamera(const GenerateOptions& options, const Scene& scene, 
   const Vec3 centre = 0.5 * (lo + hi), extent = hi - lo;
   const double wobble = hard ? 2.0 : 1.0;
   if (scene.camera_inside) {
-    // An ellipse inside the room, looking out towards the walls and a little ahead, tilted down:
+    // An ellipse inside the room, looking ahead and a little inwards, tilted down:
     // each object is seen for a stretch of the lap, leaves the view, and comes back a lap later.
     const Vec3 position{centre.x + 0.42 * 0.5 * extent.x * std::cos(theta),
                         centre.y + 0.42 * 0.5 * extent.y * std::sin(theta),
                         lo.z + std::min(1.45, 0.55 * extent.z) + wobble * 0.10 * std::sin(3 * theta)};
-    const double yaw = theta + 0.3 * kPi;
+    const double yaw = theta + 0.62 * kPi;
     const double pitch = -0.42 + wobble * 0.10 * std::sin(2 * theta + 0.5);
     camera.cam_to_world = LookAlong(position, {std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw), std::sin(pitch)});
   } else {

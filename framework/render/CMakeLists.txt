@@ -12,11 +12,13 @@ if(CCGS_HAVE_CUDA)
   target_link_libraries(ccgs_render PRIVATE CUDA::cudart)
   if(render_cuda_sources)
     target_compile_definitions(ccgs_render PRIVATE CCGS_RENDER_CUDA=1)
+    # This CMake cannot pass a CUDA20 dialect to nvcc; the kernels need only C++17.
+    set_target_properties(ccgs_render PROPERTIES CUDA_STANDARD 17)
   endif()
 endif()
 
 ccgs_add_test(NAME render_test
-  SOURCES rasterizer_test.cc maths_test.cc
+  SOURCES rasterizer_test.cc maths_test.cc rasterizer_cuda_test.cc
   DEPS ccgs::render)
 
 if(CCGS_BUILD_BENCHMARKS)

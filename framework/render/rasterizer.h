@@ -22,6 +22,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 
 #include "ccgs/sdk/types.h"
 #include "framework/core/device.h"
@@ -128,6 +129,9 @@ struct GaussianGradientsT {
 };
 using GaussianGradients = GaussianGradientsT<float>;
 
+// Scratch a back end keeps between calls (the CUDA sort buffers and gradient sums), opaque here.
+struct RenderWorkspace;
+
 // What Forward saves for Backward (and what densification reads: radii, means2d), in the memory
 // of `device`. Reuse one state across iterations: its arrays only grow.
 template <typename T>
@@ -159,7 +163,10 @@ struct ForwardStateT {
   DeviceArray<T> final_transmittance;           // [H, W] T after the last contributor
   DeviceArray<std::int32_t> last_contributor;   // [H, W] entries of the tile list processed
 
-  // Bytes held by the state's arrays.
+  // Back-end scratch reused across calls so that steady-state iterations do not allocate.
+  std::shared_ptr<RenderWorkspace> workspace;
+
+  // Bytes held by the state's arrays (not counting the workspace).
   std::size_t bytes() const;
 };
 using ForwardState = ForwardStateT<float>;

@@ -1,0 +1,428 @@
+// CUDA back end: one thread per Gaussian for projection and the parameter backward
+// (gaussian_impl.h), a CUB radix sort of (tile << 32 | depth bits) keys for the tile lists, and one
+// 16x16 block per tile for blending, each thread a pixel walking the tile's list in batches staged
+// in shared memory. The backward reduces every Gaussian's gradient within a warp before one
+// atomic add per warp.
+#include "framework/render/rasterizer_cuda.h"
+
+#include <cuda_runtime.h>
+
+#include <cub/device/device_radix_sort.cuh>
+#include <cub/device/device_scan.cuh>
+#include <cstdint>
+
+#include "framework/core/check.h"
+#include "framework/render/gaussian_impl.h"
+#include "framework/render/rasterizer_cpu.h"
+
+#define CCGS_CUDA_CHECK(expr)                                                                   \
+  do {                                                                                          \
+    const cudaError_t ccgs_cuda_error_ = (expr);                                                \
+    CCGS_CHECK(ccgs_cuda_error_ == cudaSuccess,                                                 \
+               "CUDA error in " << #expr << ": " << cudaGetErrorString(ccgs_cuda_error_));      \
+  } while (0)
+
+namespace ccgs::render {
+
+struct RenderWorkspace {
+  explicit RenderWorkspace(core::Device device)
+      : offsets(device), keys(device), keys_sorted(device), ids_unsorted(device), temp(device),
+        sum_mean2d(device), sum_conic(device), sum_opacity(device), sum_values(device) {}
+  DeviceArray<std::int32_t> offsets;         // [N] inclusive prefix sum of tiles_touched
+  DeviceArray<std::uint64_t> keys;           // [M] (tile << 32) | depth bits, Gaussian order
+  DeviceArray<std::uint64_t> keys_sorted;    // [M]
+  DeviceArray<std::int32_t> ids_unsorted;    // [M]
+  DeviceArray<unsigned char> temp;           // CUB scratch
+  DeviceArray<float> sum_mean2d, sum_conic, sum_opacity, sum_values;  // backward sums [N, *]
+};
+
+namespace {
+
+constexpr int kBlock = kTileSize * kTileSize;  // threads per tile block
+constexpr int kThreads = 256;                  // threads per block of per-Gaussian kernels
+
+int Blocks(std::int64_t n) { return static_cast<int>((n + kThreads - 1) / kThreads); }
+
+int TileBits(int tile_count) {
+  int bits = 0;
+  while ((1LL << bits) < tile_count) ++bits;
+  return bits;
+}
+
+RenderWorkspace& WorkspaceOf(const ForwardState& state) {
+  CCGS_CHECK(state.workspace, "render: CUDA state has no workspace (was Forward run on CUDA?)");
+  return *state.workspace;
+}
+
+__global__ void ProjectKernel(std::int64_t n, CameraView<float> cam, GaussianParams g, float low_pass, int tiles_x,
+                              int tiles_y, ProjectionBuffers<float> out) {
+  const std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (i < n) ProjectOne(i, cam, g, low_pass, tiles_x, tiles_y, out);
+}
+
+// One (tile, depth) key per tile each drawn Gaussian overlaps, in Gaussian order.
+__global__ void DuplicateKernel(std::int64_t n, const float* means2d, const std::int32_t* radii, const float* depths,
+                                const std::int32_t* offsets, int tiles_x, int tiles_y, std::uint64_t* keys,
+                                std::int32_t* ids) {
+  const std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (i >= n || radii[i] == 0) return;
+  std::int64_t at = i == 0 ? 0 : offsets[i - 1];
+  int x0, y0, x1, y1;
+  TileRect(Vec2<float>{means2d[2 * i], means2d[2 * i + 1]}, radii[i], tiles_x, tiles_y, kTileSize, &x0, &y0, &x1,
+           &y1);
+  const std::uint64_t depth_bits = __float_as_uint(depths[i]);  // depth > 0: bits sort as values
+  for (int ty = y0; ty < y1; ++ty)
+    for (int tx = x0; tx < x1; ++tx) {
+      keys[at] = (static_cast<std::uint64_t>(ty * tiles_x + tx) << 32) | depth_bits;
+      ids[at] = static_cast<std::int32_t>(i);
+      ++at;
+    }
+}
+
+__global__ void TileRangesKernel(std::int64_t m, const std::uint64_t* keys, std::int32_t* ranges) {
+  const std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (i >= m) return;
+  const std::int32_t tile = static_cast<std::int32_t>(keys[i] >> 32);
+  if (i == 0) {
+    ranges[2 * tile] = 0;
+  } else {
+    const std::int32_t previous = static_cast<std::int32_t>(keys[i - 1] >> 32);
+    if (previous != tile) {
+      ranges[2 * previous + 1] = static_cast<std::int32_t>(i);
+      ranges[2 * tile] = static_cast<std::int32_t>(i);
+    }
+  }
+  if (i == m - 1) ranges[2 * tile + 1] = static_cast<std::int32_t>(m);
+}
+
+struct BlendInputs {
+  int width, height, tiles_x;
+  const std::int32_t* ranges;
+  const std::int32_t* ids;
+  const float* means2d;
+  const float* conics;
+  const float* opacities;
+  const float* colors;
+  const float* depths;
+  const float* features;
+  int feature_dim;
+  float bg[3];
+};
+
+// The value of channel c of Gaussian g (colour, depth, features).
+__device__ __forceinline__ float ChannelValue(const BlendInputs& in, std::int32_t g, int c, int d_count) {
+  if (c < 3) return in.colors[3 * g + c];
+  if (c == kDepthChannel) return in.depths[g];
+  return in.features[static_cast<std::int64_t>(g) * d_count + (c - kFeatureOffset)];
+}
+
+// kD >= 0 fixes the feature count at compile time (registers); -1 reads it at run time.
+template <int kD>
+__global__ void __launch_bounds__(kBlock)
+    BlendForwardKernel(BlendInputs in, RenderOutputs out, float* final_transmittance, std::int32_t* last_contributor) {
+  constexpr int kArray = kD >= 0 ? kFeatureOffset + kD : kMaxChannels;
+  const int D = kD >= 0 ? kD : in.feature_dim;
+  const int C = kFeatureOffset + D;
+  const int tile = blockIdx.x;
+  const int px = (tile % in.tiles_x) * kTileSize + threadIdx.x % kTileSize;
+  const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
+  const bool inside = px < in.width && py < in.height;
+  bool done = !inside;
+  const int begin = in.ranges[2 * tile], end = in.ranges[2 * tile + 1];
+  __shared__ std::int32_t s_id[kBlock];
+  __shared__ float2 s_mean[kBlock];
+  __shared__ float4 s_conic_opacity[kBlock];
+  float acc[kArray];
+  for (int c = 0; c < kArray; ++c) acc[c] = 0.0f;
+  float trans = 1.0f;
+  int last = 0;
+  const float fx = static_cast<float>(px), fy = static_cast<float>(py);
+  for (int base = begin; base < end; base += kBlock) {
+    if (__syncthreads_count(done) == kBlock) break;  // also the barrier before reloading
+    const int k = base + threadIdx.x;
+    if (k < end) {
+      const std::int32_t g = in.ids[k];
+      s_id[threadIdx.x] = g;
+      s_mean[threadIdx.x] = make_float2(in.means2d[2 * g], in.means2d[2 * g + 1]);
+      s_conic_opacity[threadIdx.x] =
+          make_float4(in.conics[3 * g], in.conics[3 * g + 1], in.conics[3 * g + 2], in.opacities[g]);
+    }
+    __syncthreads();
+    const int batch = min(kBlock, end - base);
+    for (int j = 0; !done && j < batch; ++j) {
+      const float4 co = s_conic_opacity[j];
+      const float sigma = GaussianSigma(Vec2<float>{s_mean[j].x, s_mean[j].y}, Sym2<float>{co.x, co.y, co.z}, fx, fy);
+      float alpha, vis;
+      if (!AlphaFromSigma(co.w, sigma, &alpha, &vis)) continue;
+      const float next = trans * (1.0f - alpha);
+      if (next < kMinTransmittance) {
+        done = true;
+        break;
+      }
+      const float w = alpha * trans;
+      const std::int32_t g = s_id[j];
+      for (int c = 0; c < C; ++c) acc[c] += w * ChannelValue(in, g, c, D);
+      trans = next;
+      last = base - begin + j + 1;
+    }
+  }
+  if (!inside) return;
+  const std::int64_t pix = static_cast<std::int64_t>(py) * in.width + px;
+  final_transmittance[pix] = trans;
+  last_contributor[pix] = last;
+  if (out.color)
+    for (int c = 0; c < 3; ++c) out.color[pix * 3 + c] = acc[c] + trans * in.bg[c];
+  if (out.depth) out.depth[pix] = acc[kDepthChannel];
+  if (out.alpha) out.alpha[pix] = 1.0f - trans;
+  if (out.features)
+    for (int d = 0; d < D; ++d) out.features[pix * D + d] = acc[kFeatureOffset + d];
+}
+
+__device__ __forceinline__ float WarpSum(float v) {
+  for (int offset = 16; offset > 0; offset >>= 1) v += __shfl_down_sync(0xffffffffu, v, offset);
+  return v;
+}
+
+struct BlendSums {
+  float* v_mean2d;   // [N, 2]
+  float* v_conic;    // [N, 3]
+  float* v_opacity;  // [N]
+  float* v_values;   // [N, C]
+};
+
+template <int kD>
+__global__ void __launch_bounds__(kBlock)
+    BlendBackwardKernel(BlendInputs in, const float* final_transmittance, const std::int32_t* last_contributor,
+                        OutputGradients og, BlendSums sums) {
+  constexpr int kArray = kD >= 0 ? kFeatureOffset + kD : kMaxChannels;
+  const int D = kD >= 0 ? kD : in.feature_dim;
+  const int C = kFeatureOffset + D;
+  const int tile = blockIdx.x;
+  const int px = (tile % in.tiles_x) * kTileSize + threadIdx.x % kTileSize;
+  const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
+  const bool inside = px < in.width && py < in.height;
+  const std::int64_t pix = inside ? static_cast<std::int64_t>(py) * in.width + px : 0;
+  const int begin = in.ranges[2 * tile];
+  const int last = inside ? last_contributor[pix] : 0;
+  const float t_final = inside ? final_transmittance[pix] : 1.0f;
+  float v_out[kArray];
+  for (int c = 0; c < kArray; ++c) v_out[c] = 0.0f;
+  float v_alpha_out = 0.0f;
+  if (inside) {
+    for (int c = 0; c < 3; ++c) v_out[c] = og.v_color ? og.v_color[pix * 3 + c] : 0.0f;
+    v_out[kDepthChannel] = og.v_depth ? og.v_depth[pix] : 0.0f;
+    for (int d = 0; d < D; ++d) v_out[kFeatureOffset + d] = og.v_features ? og.v_features[pix * D + d] : 0.0f;
+    v_alpha_out = og.v_alpha ? og.v_alpha[pix] : 0.0f;
+  }
+  const float v_t_final = in.bg[0] * v_out[0] + in.bg[1] * v_out[1] + in.bg[2] * v_out[2] - v_alpha_out;
+
+  __shared__ int s_max_last;
+  __shared__ std::int32_t s_id[kBlock];
+  __shared__ float2 s_mean[kBlock];
+  __shared__ float4 s_conic_opacity[kBlock];
+  if (threadIdx.x == 0) s_max_last = 0;
+  __syncthreads();
+  atomicMax(&s_max_last, last);
+  __syncthreads();
+  const int stop = begin + s_max_last;  // nothing beyond any pixel's last contributor matters
+
+  float accum[kArray], last_value[kArray];
+  for (int c = 0; c < kArray; ++c) accum[c] = last_value[c] = 0.0f;
+  float last_alpha = 0.0f;
+  float trans = t_final;
+  const float fx = static_cast<float>(px), fy = static_cast<float>(py);
+  const int lane = threadIdx.x % 32;
+  for (int top = stop; top > begin; top -= kBlock) {
+    const int base = max(begin, top - kBlock);
+    __syncthreads();
+    const int k = top - 1 - static_cast<int>(threadIdx.x);
+    if (k >= base) {
+      const std::int32_t g = in.ids[k];
+      s_id[threadIdx.x] = g;
+      s_mean[threadIdx.x] = make_float2(in.means2d[2 * g], in.means2d[2 * g + 1]);
+      s_conic_opacity[threadIdx.x] =
+          make_float4(in.conics[3 * g], in.conics[3 * g + 1], in.conics[3 * g + 2], in.opacities[g]);
+    }
+    __syncthreads();
+    const int batch = top - base;
+    for (int j = 0; j < batch; ++j) {
+      const int list_index = top - 1 - j - begin;  // position in the tile's list
+      const float4 co = s_conic_opacity[j];
+      const Vec2<float> mean{s_mean[j].x, s_mean[j].y};
+      const Sym2<float> conic{co.x, co.y, co.z};
+      float alpha = 0.0f, vis = 0.0f;
+      bool valid = inside && list_index < last &&
+                   AlphaFromSigma(co.w, GaussianSigma(mean, conic, fx, fy), &alpha, &vis);
+      // Every lane takes part in the reductions below; lanes without a contribution add zeros.
+      if (!__any_sync(0xffffffffu, valid)) continue;
+      Vec2<float> v_mean2d{0.0f, 0.0f};
+      Sym2<float> v_conic{0.0f, 0.0f, 0.0f};
+      float v_opacity = 0.0f;
+      float v_values[kArray];
+      for (int c = 0; c < kArray; ++c) v_values[c] = 0.0f;
+      const std::int32_t g = s_id[j];
+      if (valid) {
+        trans = trans / (1.0f - alpha);
+        const float w = alpha * trans;
+        float v_alpha = 0.0f;
+        for (int c = 0; c < C; ++c) {
+          const float value = ChannelValue(in, g, c, D);
+          accum[c] = last_alpha * last_value[c] + (1.0f - last_alpha) * accum[c];
+          last_value[c] = value;
+          v_alpha += (value - accum[c]) * v_out[c];
+          v_values[c] = w * v_out[c];
+        }
+        v_alpha *= trans;
+        v_alpha -= t_final / (1.0f - alpha) * v_t_final;
+        last_alpha = alpha;
+        GaussianAlphaBackward(mean, conic, co.w, fx, fy, vis, v_alpha, &v_mean2d, &v_conic, &v_opacity);
+      }
+      v_mean2d.x = WarpSum(v_mean2d.x);
+      v_mean2d.y = WarpSum(v_mean2d.y);
+      v_conic.a = WarpSum(v_conic.a);
+      v_conic.b = WarpSum(v_conic.b);
+      v_conic.c = WarpSum(v_conic.c);
+      v_opacity = WarpSum(v_opacity);
+      for (int c = 0; c < C; ++c) v_values[c] = WarpSum(v_values[c]);
+      if (lane == 0) {
+        atomicAdd(&sums.v_mean2d[2 * g], v_mean2d.x);
+        atomicAdd(&sums.v_mean2d[2 * g + 1], v_mean2d.y);
+        atomicAdd(&sums.v_conic[3 * g], v_conic.a);
+        atomicAdd(&sums.v_conic[3 * g + 1], v_conic.b);
+        atomicAdd(&sums.v_conic[3 * g + 2], v_conic.c);
+        atomicAdd(&sums.v_opacity[g], v_opacity);
+        for (int c = 0; c < C; ++c) atomicAdd(&sums.v_values[static_cast<std::int64_t>(g) * C + c], v_values[c]);
+      }
+    }
+  }
+}
+
+__global__ void BackwardGaussianKernel(std::int64_t n, CameraView<float> cam, GaussianParams g, float low_pass,
+                                       const std::int32_t* radii, const float* opacities, BlendGradientSums<float> sums,
+                                       GaussianGradients out) {
+  const std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (i < n) BackwardOne(i, cam, g, low_pass, radii, opacities, sums, out);
+}
+
+BlendInputs MakeBlendInputs(const ForwardState& s, const GaussianParams& g) {
+  BlendInputs in;
+  in.width = s.camera.width;
+  in.height = s.camera.height;
+  in.tiles_x = s.camera.tiles_x();
+  in.ranges = s.tile_ranges.data();
+  in.ids = s.sorted_ids.data();
+  in.means2d = s.means2d.data();
+  in.conics = s.conics.data();
+  in.opacities = s.opacities.data();
+  in.colors = s.colors.data();
+  in.depths = s.depths.data();
+  in.features = g.features;
+  in.feature_dim = g.feature_dim;
+  for (int c = 0; c < 3; ++c) in.bg[c] = s.options.background[c];
+  return in;
+}
+
+}  // namespace
+
+void ForwardCuda(core::Device device, const RenderCamera& camera, const GaussianParams& g, const RenderOptions& options,
+                 const RenderOutputs& outputs, ForwardState* s) {
+  CCGS_CUDA_CHECK(cudaSetDevice(device.index));
+  PrepareForwardState(device, camera, g, options, s);
+  if (!s->workspace || s->workspace->offsets.device().index != device.index || !s->workspace->offsets.device().is_cuda())
+    s->workspace = std::make_shared<RenderWorkspace>(device);
+  RenderWorkspace& ws = *s->workspace;
+  const std::int64_t n = g.count;
+  const int tiles_x = camera.tiles_x(), tiles_y = camera.tiles_y();
+  const int tile_count = tiles_x * tiles_y;
+  const CameraView<float> cam = ToCameraView<float>(camera);
+
+  // 1. Projection.
+  const ProjectionBuffers<float> proj{s->means2d.data(),   s->conics.data(), s->depths.data(),       s->radii.data(),
+                                      s->opacities.data(), s->colors.data(), s->tiles_touched.data()};
+  if (n > 0) ProjectKernel<<<Blocks(n), kThreads>>>(n, cam, g, options.low_pass, tiles_x, tiles_y, proj);
+  CCGS_CUDA_CHECK(cudaGetLastError());
+
+  // 2. Tile lists: prefix sum of the tiles each Gaussian touches, keys, radix sort, ranges.
+  std::int32_t m = 0;
+  if (n > 0) {
+    ws.offsets.Resize(static_cast<std::size_t>(n));
+    std::size_t scan_bytes = 0;
+    CCGS_CUDA_CHECK(cub::DeviceScan::InclusiveSum(nullptr, scan_bytes, s->tiles_touched.data(), ws.offsets.data(),
+                                                  static_cast<int>(n)));
+    ws.temp.Resize(scan_bytes);
+    CCGS_CUDA_CHECK(cub::DeviceScan::InclusiveSum(ws.temp.data(), scan_bytes, s->tiles_touched.data(),
+                                                  ws.offsets.data(), static_cast<int>(n)));
+    CCGS_CUDA_CHECK(cudaMemcpy(&m, ws.offsets.data() + n - 1, sizeof(m), cudaMemcpyDeviceToHost));
+  }
+  s->intersection_count = m;
+  s->tile_ranges.SetZero();
+  s->sorted_ids.Resize(static_cast<std::size_t>(m));
+  if (m > 0) {
+    ws.keys.Resize(m);
+    ws.keys_sorted.Resize(m);
+    ws.ids_unsorted.Resize(m);
+    DuplicateKernel<<<Blocks(n), kThreads>>>(n, s->means2d.data(), s->radii.data(), s->depths.data(),
+                                             ws.offsets.data(), tiles_x, tiles_y, ws.keys.data(),
+                                             ws.ids_unsorted.data());
+    CCGS_CUDA_CHECK(cudaGetLastError());
+    const int end_bit = 32 + TileBits(tile_count);
+    std::size_t sort_bytes = 0;
+    CCGS_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, sort_bytes, ws.keys.data(), ws.keys_sorted.data(),
+                                                    ws.ids_unsorted.data(), s->sorted_ids.data(), m, 0, end_bit));
+    ws.temp.Resize(sort_bytes);
+    CCGS_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(ws.temp.data(), sort_bytes, ws.keys.data(), ws.keys_sorted.data(),
+                                                    ws.ids_unsorted.data(), s->sorted_ids.data(), m, 0, end_bit));
+    TileRangesKernel<<<Blocks(m), kThreads>>>(m, ws.keys_sorted.data(), s->tile_ranges.data());
+    CCGS_CUDA_CHECK(cudaGetLastError());
+  }
+
+  // 3. Blend.
+  const BlendInputs in = MakeBlendInputs(*s, g);
+  float* ft = s->final_transmittance.data();
+  std::int32_t* lc = s->last_contributor.data();
+  if (g.feature_dim == 0) {
+    BlendForwardKernel<0><<<tile_count, kBlock>>>(in, outputs, ft, lc);
+  } else if (g.feature_dim == 16) {
+    BlendForwardKernel<16><<<tile_count, kBlock>>>(in, outputs, ft, lc);
+  } else {
+    BlendForwardKernel<-1><<<tile_count, kBlock>>>(in, outputs, ft, lc);
+  }
+  CCGS_CUDA_CHECK(cudaGetLastError());
+}
+
+void BackwardCuda(const GaussianParams& g, const ForwardState& s, const OutputGradients& og,
+                  const GaussianGradients& out) {
+  CCGS_CUDA_CHECK(cudaSetDevice(s.device.index));
+  RenderWorkspace& ws = WorkspaceOf(s);
+  const std::int64_t n = s.count;
+  const int C = kFeatureOffset + s.feature_dim;
+  const std::size_t un = static_cast<std::size_t>(n);
+  ws.sum_mean2d.Resize(un * 2);
+  ws.sum_conic.Resize(un * 3);
+  ws.sum_opacity.Resize(un);
+  ws.sum_values.Resize(un * C);
+  ws.sum_mean2d.SetZero();
+  ws.sum_conic.SetZero();
+  ws.sum_opacity.SetZero();
+  ws.sum_values.SetZero();
+  const int tile_count = s.camera.tiles_x() * s.camera.tiles_y();
+  const BlendInputs in = MakeBlendInputs(s, g);
+  const BlendSums sums{ws.sum_mean2d.data(), ws.sum_conic.data(), ws.sum_opacity.data(), ws.sum_values.data()};
+  if (s.feature_dim == 0) {
+    BlendBackwardKernel<0><<<tile_count, kBlock>>>(in, s.final_transmittance.data(), s.last_contributor.data(), og, sums);
+  } else if (s.feature_dim == 16) {
+    BlendBackwardKernel<16><<<tile_count, kBlock>>>(in, s.final_transmittance.data(), s.last_contributor.data(), og, sums);
+  } else {
+    BlendBackwardKernel<-1><<<tile_count, kBlock>>>(in, s.final_transmittance.data(), s.last_contributor.data(), og, sums);
+  }
+  CCGS_CUDA_CHECK(cudaGetLastError());
+  if (n > 0) {
+    const BlendGradientSums<float> chain{ws.sum_mean2d.data(), ws.sum_conic.data(), ws.sum_opacity.data(),
+                                         ws.sum_values.data(), C};
+    BackwardGaussianKernel<<<Blocks(n), kThreads>>>(n, ToCameraView<float>(s.camera), g, s.options.low_pass,
+                                                    s.radii.data(), s.opacities.data(), chain, out);
+    CCGS_CUDA_CHECK(cudaGetLastError());
+  }
+}
+
+}  // namespace ccgs::render

@@ -33,7 +33,7 @@ class AxisFrame {
   // (w, x, y, z) in, unit (x, y, z, w) out.
   void Rotation(const float* q, float* out) const {
     std::array<double, 4> r = {q[0], q[1], q[2], q[3]};
-    if (y_up_) r = scene::QuaternionMultiply({0, 1, 0, 0}, r);
+    if (y_up_) r = {-r[1], r[0], -r[3], r[2]};  // (0, 1, 0, 0) * (w, x, y, z)
     double norm = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
     if (!(norm > 0)) r = {1, 0, 0, 0}, norm = 1;
     out[0] = static_cast<float>(r[1] / norm);
@@ -41,20 +41,10 @@ class AxisFrame {
     out[2] = static_cast<float>(r[3] / norm);
     out[3] = static_cast<float>(r[0] / norm);
   }
-  // RGB of coefficient (l, c) of one Gaussian's SH block [K * 3].
-  void Sh(const float* sh, int l, int c, float* out) const {
-    if (l == 0) {
-      std::memcpy(out, sh, 3 * sizeof(float));
-      return;
-    }
-    const int n = 2 * l + 1, first = l * l;
-    const double* row = sh_.matrix(l).data() + c * n;
-    double rgb[3] = {0, 0, 0};
-    for (int j = 0; j < n; ++j) {
-      if (row[j] == 0) continue;
-      for (int ch = 0; ch < 3; ++ch) rgb[ch] += row[j] * sh[(first + j) * 3 + ch];
-    }
-    for (int ch = 0; ch < 3; ++ch) out[ch] = static_cast<float>(rgb[ch]);
+  // One Gaussian's SH block [K * 3] in the export's frame.
+  void Sh(const float* sh, int k, float* out) const {
+    std::memcpy(out, sh, static_cast<std::size_t>(k) * 3 * sizeof(float));
+    if (y_up_) sh_.Apply(out);
   }
   scene::Bounds Box(const scene::Bounds& b) const {
     if (!y_up_ || b.empty()) return b;
@@ -100,8 +90,9 @@ std::vector<Attribute> Attributes(int sh_degree) {
 }
 
 // Fills `out` with attribute `a` of the Gaussians idx[0..n).
+// `sh` holds the chunk's SH blocks already in the export frame ([n * K * 3]).
 void Fill(const Attribute& a, const sdk::GaussianField& f, const AxisFrame& frame, const std::uint32_t* idx,
-          std::size_t n, char* out) {
+          std::size_t n, const float* sh, char* out) {
   const std::size_t sh_per = static_cast<std::size_t>(f.sh_coefficients()) * 3;
   float* fo = reinterpret_cast<float*>(out);
   for (std::size_t j = 0; j < n; ++j) {
@@ -122,7 +113,7 @@ void Fill(const Attribute& a, const sdk::GaussianField& f, const AxisFrame& fram
         for (int k = 0; k < 3; ++k) fo[j * 3 + k] = std::exp(f.log_scales[i * 3 + k]);
         break;
       case Kind::kOpacity: fo[j] = Sigmoid(f.opacity_logits[i]); break;
-      case Kind::kSh: frame.Sh(&f.sh[i * sh_per], a.l, a.c, fo + j * 3); break;
+      case Kind::kSh: std::memcpy(fo + j * 3, sh + j * sh_per + (a.l * a.l + a.c) * 3, 12); break;
       case Kind::kLabel: fo[j] = static_cast<float>(f.labels[i]); break;
     }
   }
@@ -241,19 +232,32 @@ void WriteSplatGltf(const std::filesystem::path& path, const scene::SceneGraph& 
                     {"bufferViews", views},
                     {"buffers", {buffer}}};
 
-  // Streams the binary data: attribute by attribute, node by node, in chunks.
+  // Streams the binary data in chunks of Gaussians: each chunk's values of every attribute are
+  // computed together (one visit of each Gaussian's data) and written at their place in the
+  // attribute's region.
   auto write_bin = [&](std::ostream& out) {
-    constexpr std::size_t kChunk = 1 << 15;
+    const std::streamoff bin_start = out.tellp();
+    constexpr std::size_t kChunk = 4096;
     std::vector<char> chunk(kChunk * 16);
+    const std::size_t sh_per = static_cast<std::size_t>(field.sh_coefficients()) * 3;
+    std::vector<float> sh(kChunk * sh_per);
+    std::size_t region = 0;  // offset of the node's first region in the buffer
     for (const scene::ObjectNode* node : nodes) {
-      for (const Attribute& a : attributes) {
-        for (std::size_t begin = 0; begin < node->count(); begin += kChunk) {
-          const std::size_t n = std::min(kChunk, node->count() - begin);
-          Fill(a, field, frame, node->gaussians.data() + begin, n, chunk.data());
+      for (std::size_t begin = 0; begin < node->count(); begin += kChunk) {
+        const std::size_t n = std::min(kChunk, node->count() - begin);
+        std::size_t offset = region;
+        const std::uint32_t* idx = node->gaussians.data() + begin;
+        for (std::size_t j = 0; j < n; ++j) frame.Sh(&field.sh[idx[j] * sh_per], field.sh_coefficients(), &sh[j * sh_per]);
+        for (const Attribute& a : attributes) {
+          Fill(a, field, frame, idx, n, sh.data(), chunk.data());
+          out.seekp(bin_start + static_cast<std::streamoff>(offset + begin * a.bytes));
           out.write(chunk.data(), static_cast<std::streamsize>(n * a.bytes));
+          offset += node->count() * a.bytes;
         }
       }
+      for (const Attribute& a : attributes) region += node->count() * a.bytes;
     }
+    out.seekp(bin_start + static_cast<std::streamoff>(region));
   };
   std::string text = doc.dump();
   if (!binary) {

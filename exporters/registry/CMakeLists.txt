@@ -7,3 +7,7 @@ ccgs_add_library(NAME exporters SOURCES registry.cc
 if(TARGET ccgs_tool)
   target_link_libraries(ccgs_tool PRIVATE ccgs::exporters ccgs::export_pointcloud)
 endif()
+if(CCGS_BUILD_BENCHMARKS)
+  ccgs_add_program(NAME bench_export SOURCES bench_export.cc
+                   DEPS ccgs::exporters ccgs::scene ccgs::core CLI11::CLI11 nlohmann_json::nlohmann_json)
+endif()

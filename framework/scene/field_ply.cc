@@ -1,6 +1,7 @@
 #include "framework/scene/field_ply.h"
 
 #include <nlohmann/json.hpp>
+#include <cstring>
 #include <fstream>
 #include <numeric>
 
@@ -8,6 +9,8 @@
 #include "framework/core/check.h"
 #include "framework/core/log.h"
 #include "framework/io/ply.h"
+#include "framework/scene/ply_stream.h"
+#include "framework/scene/field_from_point_cloud.h"
 #include "framework/scene/scene_graph.h"
 
 namespace ccgs::scene {
@@ -44,40 +47,40 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
   const bool identity = options.identity && !field.identity.empty() && field.identity_dim > 0;
   const std::size_t id_dim = static_cast<std::size_t>(field.identity_dim);
 
-  io::PlyElement vertex("vertex", n);
-  // Gathers column `c` of a [rows * per] array into its own vector.
-  auto column = [&](const std::vector<float>& values, std::size_t per, std::size_t c) {
-    std::vector<float> out(n);
-    for (std::size_t r = 0; r < n; ++r) out[r] = values[row(r) * per + c];
-    return out;
-  };
-  static const char* kXyz[3] = {"x", "y", "z"};
-  static const char* kNormals[3] = {"nx", "ny", "nz"};
-  for (int a = 0; a < 3; ++a) vertex.Add(kXyz[a], column(field.means, 3, a));
-  for (int a = 0; a < 3; ++a) vertex.Add(kNormals[a], std::vector<float>(n, 0.0f));
-  const std::size_t sh_per = static_cast<std::size_t>(k) * 3;
-  for (int c = 0; c < 3; ++c) vertex.Add(Name("f_dc_", c), column(field.sh, sh_per, c));
-  // f_rest is channel-major: all red coefficients, then green, then blue.
-  for (int c = 0; c < 3; ++c) {
-    for (int j = 1; j < k; ++j) {
-      vertex.Add(Name("f_rest_", c * (k - 1) + (j - 1)), column(field.sh, sh_per, static_cast<std::size_t>(j) * 3 + c));
-    }
+  // Columns in file order, then rows streamed straight from the field.
+  std::vector<PlyColumn> columns;
+  for (const char* name : {"x", "y", "z", "nx", "ny", "nz", "f_dc_0", "f_dc_1", "f_dc_2"}) columns.push_back({name});
+  for (int j = 0; j < 3 * (k - 1); ++j) columns.push_back({Name("f_rest_", j)});
+  for (const char* name : {"opacity", "scale_0", "scale_1", "scale_2", "rot_0", "rot_1", "rot_2", "rot_3"}) {
+    columns.push_back({name});
   }
-  vertex.Add("opacity", column(field.opacity_logits, 1, 0));
-  for (int a = 0; a < 3; ++a) vertex.Add(Name("scale_", a), column(field.log_scales, 3, a));
-  for (int a = 0; a < 4; ++a) vertex.Add(Name("rot_", a), column(field.rotations, 4, a));
-  {
-    std::vector<std::int32_t> labels(n);
-    for (std::size_t r = 0; r < n; ++r) labels[r] = field.labels[row(r)];
-    vertex.Add<std::int32_t>("label", std::move(labels));
-  }
+  columns.push_back({"label", io::PlyType::kInt32});
   if (identity) {
-    for (std::size_t d = 0; d < id_dim; ++d) vertex.Add(Name("obj_dc_", static_cast<int>(d)), column(field.identity, id_dim, d));
+    for (std::size_t d = 0; d < id_dim; ++d) columns.push_back({Name("obj_dc_", static_cast<int>(d))});
   }
-  io::PlyData ply;
-  ply.comments.push_back("ccgs Gaussian segmentation field: 3DGS layout, int label (0 = unlabelled)");
-  ply.elements.push_back(std::move(vertex));
-  io::WritePly(path, ply);
+  const std::size_t sh_per = static_cast<std::size_t>(k) * 3;
+  const std::size_t floats_per_row = PlyRowBytes(columns) / 4;
+  WritePlyRows(path, {"ccgs Gaussian segmentation field: 3DGS layout, int label (0 = unlabelled)"}, "vertex",
+               columns, n, [&](std::size_t begin, std::size_t end, char* out) {
+                 float* o = reinterpret_cast<float*>(out);
+                 for (std::size_t r = begin; r < end; ++r, o += floats_per_row) {
+                   const std::size_t i = row(r);
+                   const float* sh = &field.sh[i * sh_per];
+                   std::memcpy(o, &field.means[i * 3], 12);
+                   o[3] = o[4] = o[5] = 0.0f;
+                   std::memcpy(o + 6, sh, 12);
+                   float* rest = o + 9;
+                   // f_rest is channel-major: all red coefficients, then green, then blue.
+                   for (int c = 0; c < 3; ++c) {
+                     for (int j = 1; j < k; ++j) *rest++ = sh[j * 3 + c];
+                   }
+                   rest[0] = field.opacity_logits[i];
+                   std::memcpy(rest + 1, &field.log_scales[i * 3], 12);
+                   std::memcpy(rest + 4, &field.rotations[i * 4], 16);
+                   std::memcpy(rest + 8, &field.labels[i], 4);
+                   if (identity) std::memcpy(rest + 9, &field.identity[i * id_dim], id_dim * 4);
+                 }
+               });
 
   if (!options.sidecar) return;
   const fs::path sidecar_path = FieldSidecarPath(path);
@@ -197,6 +200,17 @@ sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata) {
   }
   CheckField(field, path.string());
   return field;
+}
+
+sdk::GaussianField ReadFieldOrPointCloudPly(const fs::path& path, float point_scale, FieldMetadata* metadata) {
+  CCGS_CHECK_INPUT(fs::exists(path), path.string() << ": no such file");
+  const io::PlyData header = io::ReadPlyHeader(path);
+  CCGS_CHECK_INPUT(header.Has("vertex"), path.string() << ": no 'vertex' element");
+  const io::PlyElement& vertex = header.Element("vertex");
+  if (!vertex.Has("f_dc_0") && vertex.Has("x") && vertex.Has("label")) {
+    return FieldFromPointCloud(io::ReadSegmentedPointCloudPly(path), point_scale);
+  }
+  return ReadFieldPly(path, metadata);
 }
 
 }  // namespace ccgs::scene

@@ -46,4 +46,10 @@ void WriteFieldPly(const std::filesystem::path& path, const sdk::GaussianField& 
 // unlabelled, with a warning). Throws ccgs::InputError naming the file and the missing column.
 sdk::GaussianField ReadFieldPly(const std::filesystem::path& path, FieldMetadata* metadata = nullptr);
 
+// A field file, or a labelled point cloud PLY (x y z [red green blue] label, no 3DGS columns)
+// turned into a field with FieldFromPointCloud(cloud, point_scale): what `ccgs export` and
+// `ccgs edit` accept, so a segmented point cloud can be exported before any optimisation.
+sdk::GaussianField ReadFieldOrPointCloudPly(const std::filesystem::path& path, float point_scale,
+                                            FieldMetadata* metadata = nullptr);
+
 }  // namespace ccgs::scene

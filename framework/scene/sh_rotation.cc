@@ -68,12 +68,21 @@ ShRotation::ShRotation(const std::array<double, 9>& rotation, int degree) : degr
         if (std::abs(v) < 1e-12) v = 0;
         if (std::abs(std::abs(v) - 1.0) < 1e-12) v = v > 0 ? 1.0 : -1.0;
         m[k * n + j] = v;
+        if (k != j && v != 0) diagonal_ = false;
       }
+      signs_[l * l + k] = static_cast<float>(m[k * n + k]);
     }
   }
 }
 
 void ShRotation::Apply(float* coefficients) const {
+  if (diagonal_) {
+    const int k = (degree_ + 1) * (degree_ + 1);
+    for (int j = 1; j < k; ++j) {
+      for (int c = 0; c < 3; ++c) coefficients[j * 3 + c] *= signs_[j];
+    }
+    return;
+  }
   float scratch[7 * 3];
   for (int l = 1; l <= degree_; ++l) {
     const int first = l * l, n = 2 * l + 1;  // coefficient index of (l, -l), DC is 0

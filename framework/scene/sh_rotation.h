@@ -24,9 +24,13 @@ class ShRotation {
 
   // The (2l+1) x (2l+1) row-major matrix X for degree l: new c_k = sum_m X[k][m] c_m.
   const std::vector<double>& matrix(int l) const { return matrices_[l - 1]; }
+  // True when every matrix is diagonal (±1 for axis flips): Apply then only changes signs.
+  bool diagonal() const { return diagonal_; }
 
  private:
   int degree_;
+  bool diagonal_ = true;
+  std::array<float, 16> signs_{};  // per coefficient, when diagonal
   std::array<std::vector<double>, 3> matrices_;
 };
 

@@ -61,6 +61,32 @@ CCGS_INLINE void GaussianAlphaBackward(const Vec2<T>& mean2d, const Sym2<T>& con
   v_mean2d->y += (conic.b * dx + conic.c * dy) * v_sigma;
 }
 
+// Running state of one pixel's back-to-front walk in the blend backward. Because the pixel's
+// output gradient v_out is fixed, the per-channel "colour behind" recurrence of 3DGS collapses to
+// one scalar: behind = sum_c accum_c v_out_c follows the same recurrence as each accum_c.
+template <typename T>
+struct BlendBackwardWalk {
+  T trans;       // transmittance in front of the current Gaussian (recovered by division)
+  T behind;      // sum over channels of (what the Gaussians behind add per unit transmittance) . v_out
+  T last_alpha;  // alpha of the Gaussian just behind
+  T last_dot;    // its channel values . v_out
+};
+
+// One step of the walk for a contributing Gaussian with `alpha` whose channel values dotted with
+// the pixel's output gradient give `value_dot`. Returns the gradient w.r.t. its alpha (including
+// the background and accumulated-alpha terms through T_final, whose gradient is v_t_final) and
+// sets *weight to its blend weight alpha * T (the gradient of each channel value is
+// weight * v_out_c).
+template <typename T>
+CCGS_INLINE T BlendStepBackward(BlendBackwardWalk<T>* walk, T alpha, T value_dot, T t_final, T v_t_final, T* weight) {
+  walk->trans = walk->trans / (T(1) - alpha);
+  *weight = alpha * walk->trans;
+  walk->behind = walk->last_alpha * walk->last_dot + (T(1) - walk->last_alpha) * walk->behind;
+  walk->last_alpha = alpha;
+  walk->last_dot = value_dot;
+  return walk->trans * (value_dot - walk->behind) - t_final / (T(1) - alpha) * v_t_final;
+}
+
 // 3DGS's densification signal from the pixel-space mean gradient: 3DGS differentiates w.r.t.
 // the mean in normalised device coordinates, which scales x by width/2 and y by height/2.
 template <typename T>

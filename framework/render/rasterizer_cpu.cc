@@ -172,10 +172,7 @@ void BlendTileBackward(TileScratch<T>& tile, int channels, int x0, int y0, int w
       const T t_final = s.final_transmittance.data()[pix];
       // Gradient w.r.t. T_final (through the background colour and alpha = 1 - T_final).
       const T v_t_final = bg[0] * v_out[0] + bg[1] * v_out[1] + bg[2] * v_out[2] - v_alpha_out;
-      T accum[kArray], last_value[kArray];
-      for (int c = 0; c < C; ++c) accum[c] = last_value[c] = T(0);
-      T last_alpha = T(0);
-      T trans = t_final;
+      BlendBackwardWalk<T> walk{t_final, T(0), T(0), T(0)};
       const T fx = T(px), fy = T(py);
       for (int top = last; top > 0; top -= kChunk) {
         const int base = std::max(0, top - kChunk);
@@ -185,21 +182,13 @@ void BlendTileBackward(TileScratch<T>& tile, int channels, int x0, int y0, int w
           T alpha, vis;
           if (!AlphaFromSigma(tile.opacity[k], GaussianSigma(tile.Mean(k), tile.Conic(k), fx, fy), &alpha, &vis))
             continue;
-          trans = trans / (T(1) - alpha);
-          const T w = alpha * trans;
           const T* v = tile.values.data() + static_cast<std::size_t>(k) * C;
+          T value_dot = T(0);
+          for (int c = 0; c < C; ++c) value_dot += v[c] * v_out[c];
+          T w;
+          const T v_alpha = BlendStepBackward(&walk, alpha, value_dot, t_final, v_t_final, &w);
           T* v_v = tile.v_values.data() + static_cast<std::size_t>(k) * C;
-          T v_alpha = T(0);
-          for (int c = 0; c < C; ++c) {
-            // accum: what the Gaussians behind k add, per unit of k's transmittance.
-            accum[c] = last_alpha * last_value[c] + (T(1) - last_alpha) * accum[c];
-            last_value[c] = v[c];
-            v_alpha += (v[c] - accum[c]) * v_out[c];
-            v_v[c] += w * v_out[c];
-          }
-          v_alpha *= trans;
-          v_alpha -= t_final / (T(1) - alpha) * v_t_final;
-          last_alpha = alpha;
+          for (int c = 0; c < C; ++c) v_v[c] += w * v_out[c];
           GaussianAlphaBackward(tile.Mean(k), tile.Conic(k), tile.opacity[k], fx, fy, vis, v_alpha, &tile.v_mean2d[k],
                                 &tile.v_conic[k], &tile.v_opacity[k]);
           tile.touched[k] = 1;

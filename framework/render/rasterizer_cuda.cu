@@ -49,6 +49,17 @@ int TileBits(int tile_count) {
   return bits;
 }
 
+// Host pointers handed to the CUDA back end would crash a kernel; say which one instead.
+void CheckDevicePointer(const void* pointer, const char* name) {
+  if (!pointer) return;
+  cudaPointerAttributes attributes{};
+  const cudaError_t error = cudaPointerGetAttributes(&attributes, pointer);
+  if (error != cudaSuccess) cudaGetLastError();
+  CCGS_CHECK_INPUT(error == cudaSuccess && (attributes.type == cudaMemoryTypeDevice ||
+                                            attributes.type == cudaMemoryTypeManaged),
+                   "render (CUDA back end): " << name << " is not CUDA device memory");
+}
+
 RenderWorkspace& WorkspaceOf(const ForwardState& state) {
   CCGS_CHECK(state.workspace, "render: CUDA state has no workspace (was Forward run on CUDA?)");
   return *state.workspace;
@@ -226,10 +237,7 @@ __global__ void __launch_bounds__(kBlock)
   __syncthreads();
   const int stop = begin + s_max_last;  // nothing beyond any pixel's last contributor matters
 
-  float accum[kArray], last_value[kArray];
-  for (int c = 0; c < kArray; ++c) accum[c] = last_value[c] = 0.0f;
-  float last_alpha = 0.0f;
-  float trans = t_final;
+  BlendBackwardWalk<float> walk{t_final, 0.0f, 0.0f, 0.0f};
   const float fx = static_cast<float>(px), fy = static_cast<float>(py);
   const int lane = threadIdx.x % 32;
   for (int top = stop; top > begin; top -= kBlock) {
@@ -262,19 +270,11 @@ __global__ void __launch_bounds__(kBlock)
       for (int c = 0; c < kArray; ++c) v_values[c] = 0.0f;
       const std::int32_t g = s_id[j];
       if (valid) {
-        trans = trans / (1.0f - alpha);
-        const float w = alpha * trans;
-        float v_alpha = 0.0f;
-        for (int c = 0; c < C; ++c) {
-          const float value = ChannelValue(in, g, c, D);
-          accum[c] = last_alpha * last_value[c] + (1.0f - last_alpha) * accum[c];
-          last_value[c] = value;
-          v_alpha += (value - accum[c]) * v_out[c];
-          v_values[c] = w * v_out[c];
-        }
-        v_alpha *= trans;
-        v_alpha -= t_final / (1.0f - alpha) * v_t_final;
-        last_alpha = alpha;
+        float value_dot = 0.0f;
+        for (int c = 0; c < C; ++c) value_dot += ChannelValue(in, g, c, D) * v_out[c];
+        float w;
+        const float v_alpha = BlendStepBackward(&walk, alpha, value_dot, t_final, v_t_final, &w);
+        for (int c = 0; c < C; ++c) v_values[c] = w * v_out[c];
         GaussianAlphaBackward(mean, conic, co.w, fx, fy, vis, v_alpha, &v_mean2d, &v_conic, &v_opacity);
       }
       v_mean2d.x = WarpSum(v_mean2d.x);
@@ -327,6 +327,15 @@ BlendInputs MakeBlendInputs(const ForwardState& s, const GaussianParams& g) {
 void ForwardCuda(core::Device device, const RenderCamera& camera, const GaussianParams& g, const RenderOptions& options,
                  const RenderOutputs& outputs, ForwardState* s) {
   CCGS_CUDA_CHECK(cudaSetDevice(device.index));
+  if (g.count > 0) {
+    CheckDevicePointer(g.means, "gaussians.means");
+    CheckDevicePointer(g.sh, "gaussians.sh");
+    CheckDevicePointer(g.features, "gaussians.features");
+  }
+  CheckDevicePointer(outputs.color, "outputs.color");
+  CheckDevicePointer(outputs.features, "outputs.features");
+  CheckDevicePointer(outputs.depth, "outputs.depth");
+  CheckDevicePointer(outputs.alpha, "outputs.alpha");
   PrepareForwardState(device, camera, g, options, s);
   if (!s->workspace || s->workspace->offsets.device().index != device.index || !s->workspace->offsets.device().is_cuda())
     s->workspace = std::make_shared<RenderWorkspace>(device);
@@ -394,6 +403,10 @@ void BackwardCuda(const GaussianParams& g, const ForwardState& s, const OutputGr
                   const GaussianGradients& out) {
   CCGS_CUDA_CHECK(cudaSetDevice(s.device.index));
   RenderWorkspace& ws = WorkspaceOf(s);
+  CheckDevicePointer(og.v_color, "output_gradients.v_color");
+  CheckDevicePointer(og.v_features, "output_gradients.v_features");
+  CheckDevicePointer(out.v_means, "gradients.v_means");
+  CheckDevicePointer(out.v_sh, "gradients.v_sh");
   const std::int64_t n = s.count;
   const int C = kFeatureOffset + s.feature_dim;
   const std::size_t un = static_cast<std::size_t>(n);

@@ -2,3 +2,6 @@
 # scripts/install_export_readers puts in .deps/node: skipped with a message when absent).
 ccgs_add_test(NAME export_roundtrip_test SOURCES export_roundtrip_test.cc
               DEPS ccgs::exporters ccgs::export_gltf ccgs::scene ccgs::io TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+ccgs_add_test(NAME export_third_party_test SOURCES third_party_readers_test.cc
+              DEPS ccgs::exporters ccgs::scene ccgs::io)
+ccgs_add_test(NAME export_open3d_test SOURCES open3d_reader_test.cc DEPS ccgs::exporters ccgs::scene Open3D::Open3D)

@@ -29,3 +29,29 @@ inline scene::SceneGraph TestScene(std::size_t n = 3000) {
 }
 
 }  // namespace ccgs::exporters::testing
+
+#include <array>
+#include <cstdio>
+#include <sys/wait.h>
+
+namespace ccgs::exporters::testing {
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr
+};
+
+// Runs a shell command, capturing its output.
+inline CommandResult RunCommand(const std::string& command) {
+  CommandResult result;
+  std::FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return result;
+  std::array<char, 4096> buffer;
+  std::size_t n;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+}  // namespace ccgs::exporters::testing

@@ -9,6 +9,7 @@
 //                [--device cpu|cuda]
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -121,6 +122,7 @@ struct Result {
   long count = 0;
   int width = 0, height = 0;
   double forward_ms = 0, backward_ms = 0, total_ms = 0;
+  double cpu_ms = 0;  // process CPU time per iteration (all threads): wall time on an idle machine x threads
   long long intersections = 0;
   double state_mb = 0, working_mb = 0, peak_rss_mb = 0;
 };
@@ -185,8 +187,9 @@ int main(int argc, char** argv) {
         const GaussianGradients grads{v_means.data(), v_log_scales.data(), v_quats.data(), v_opacity.data(),
                                       v_sh.data(),    args.features > 0 ? v_features.data() : nullptr,
                                       v_means2d.data()};
-        std::vector<double> fwd, bwd;
+        std::vector<double> fwd, bwd, cpu;
         for (int it = 0; it <= args.iterations; ++it) {  // iteration 0 warms up (allocations, caches)
+          const std::clock_t c0 = std::clock();
           core::Timer t;
           Forward(device, camera, params, RenderOptions{}, outputs, &state);
           if (device.is_cuda()) color.ToHost();  // synchronise before reading the clock
@@ -198,6 +201,7 @@ int main(int argc, char** argv) {
           if (it > 0) {
             fwd.push_back(f);
             bwd.push_back(b);
+            cpu.push_back(1e3 * double(std::clock() - c0) / CLOCKS_PER_SEC);
           }
         }
         Result r;
@@ -207,6 +211,7 @@ int main(int argc, char** argv) {
         r.forward_ms = Median(fwd);
         r.backward_ms = Median(bwd);
         r.total_ms = r.forward_ms + r.backward_ms;
+        r.cpu_ms = Median(cpu);
         r.intersections = state.intersection_count;
         r.state_mb = state.bytes() / 1048576.0;
         const double gaussian_floats = double(n) * (3 + 3 + 4 + 1 + scene.sh_coefficients * 3 + args.features) * 2 + n * 2.0;
@@ -216,8 +221,9 @@ int main(int argc, char** argv) {
         results.push_back(r);
         if (!args.json) {
           std::printf("%7ld Gaussians %4dx%-4d  forward %9.2f ms  backward %9.2f ms  total %9.2f ms  "
-                      "intersections %9lld  state %7.1f MB  peak RSS %7.1f MB\n",
-                      n, w, h, r.forward_ms, r.backward_ms, r.total_ms, r.intersections, r.state_mb, r.peak_rss_mb);
+                      "cpu %9.2f ms  intersections %9lld  state %7.1f MB  peak RSS %7.1f MB\n",
+                      n, w, h, r.forward_ms, r.backward_ms, r.total_ms, r.cpu_ms, r.intersections, r.state_mb,
+                      r.peak_rss_mb);
           std::fflush(stdout);
         }
       }
@@ -230,9 +236,9 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < results.size(); ++i) {
         const Result& r = results[i];
         std::printf("    {\"gaussians\": %ld, \"width\": %d, \"height\": %d, \"forward_ms\": %.3f, \"backward_ms\": %.3f, "
-                    "\"iteration_ms\": %.3f, \"intersections\": %lld, \"state_mb\": %.2f, \"working_mb\": %.2f, "
+                    "\"iteration_ms\": %.3f, \"cpu_ms\": %.3f, \"intersections\": %lld, \"state_mb\": %.2f, \"working_mb\": %.2f, "
                     "\"peak_rss_mb\": %.1f}%s\n",
-                    r.count, r.width, r.height, r.forward_ms, r.backward_ms, r.total_ms, r.intersections, r.state_mb,
+                    r.count, r.width, r.height, r.forward_ms, r.backward_ms, r.total_ms, r.cpu_ms, r.intersections, r.state_mb,
                     r.working_mb, r.peak_rss_mb, i + 1 < results.size() ? "," : "");
       }
       std::printf("  ]\n}\n");

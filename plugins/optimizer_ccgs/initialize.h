@@ -1,0 +1,38 @@
+// Initialisation of the Gaussian field from the segmented point cloud P^s (3DGS's recipe: one
+// isotropic Gaussian per point, scale from the mean distance to its three nearest neighbours,
+// opacity 0.1, colour in the SH DC term) plus CCGS's class handling: every Gaussian keeps its
+// point's label, and the identity encodings and classifier start from one random unit code per class.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "ccgs/sdk/types.h"
+#include "plugins/optimizer_ccgs/losses.h"
+
+namespace ccgs::optim {
+
+// The classes the classifier scores: every label of the masks and the cloud, ascending (kNoObject
+// included when it occurs: it is the "background" class).
+std::vector<sdk::label_t> CollectClasses(std::span<const sdk::MaskSet> masks, const sdk::SegmentedPointCloud& cloud);
+
+// Index of `label` in the ascending `classes`, -1 when absent.
+int ClassIndex(const std::vector<sdk::label_t>& classes, sdk::label_t label);
+
+struct InitialField {
+  sdk::GaussianField field;          // sh_degree as asked, SH rest zero, identity [N, D]
+  std::vector<std::int32_t> targets; // [N] class index of each Gaussian's label
+  Classifier classifier;             // [K, D]
+};
+
+// One Gaussian per point of `cloud` (evenly subsampled to at most max_points). Throws InputError
+// when the cloud is empty or inconsistent.
+InitialField InitializeField(const sdk::SegmentedPointCloud& cloud, const std::vector<sdk::label_t>& classes,
+                             int sh_degree, int identity_dim, std::int64_t max_points, std::uint64_t seed);
+
+// 3DGS's scene extent: 1.1 x the largest distance of a camera centre from their mean; falls back to
+// half the cloud's bounding-box diagonal when the cameras do not spread.
+double SceneExtent(std::span<const sdk::Frame> frames, const std::vector<float>& xyz);
+
+}  // namespace ccgs::optim

@@ -1,0 +1,96 @@
+// Options of the CCGS Gaussian optimiser: loss weights, learning rates, schedules and the switches
+// the ablation uses. Defaults are the paper's (3DGS learning rates, L_img = 0.8 L1 + 0.2 D-SSIM,
+// total = L_img + 10 L_plane + L_2d + L_3d); every schedule is stated for a reference run of
+// `reference_iterations` and scaled to `iterations` (see Scaled()).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "ccgs/sdk/options.h"
+
+namespace ccgs::optim {
+
+struct OptimizerOptions {
+  // Iterations (one training view each). 1500 keeps `ccgs demo` inside its 3-minute budget on two
+  // cores; the paper uses 30000.
+  int iterations = 1500;
+  // Where to run: cpu | cuda | auto (core::ResolveDevice).
+  std::string device = "cpu";
+  std::uint64_t seed = 1;
+
+  // Loss weights.
+  double lambda_dssim = 0.2;  // L_img = (1 - lambda) L1 + lambda (1 - SSIM)
+  double w_plane = 10.0;
+  double w_2d = 1.0;
+  double w_3d = 1.0;
+  bool plane_regularization = true;  // L_plane on/off (ablation)
+  bool split_projection = true;      // project split children onto the parent's plane (ablation)
+  // Pixels no mask covers (kNoObject in the consistent masks) say nothing about identity: leave
+  // them out of L_2d (true) or train them as a "background" class (false, Gaussian Grouping's way).
+  bool l2d_ignore_unlabelled = true;
+
+  // Identity encoding and plane fitting.
+  int identity_dim = 16;
+  // Gaussians L_3d is evaluated on per iteration (a fresh random sample each time, an unbiased
+  // estimate of the mean over all of them); 0 = all.
+  std::int64_t l3d_samples = 16384;
+  int plane_knn = 10;  // neighbours of the same class a plane is fitted through
+
+  // Learning rates (3DGS; position rates are multiplied by the scene extent and decay
+  // exponentially from init to final over the run). Identity and classifier as Gaussian Grouping.
+  double lr_position_init = 1.6e-4;
+  double lr_position_final = 1.6e-6;
+  double lr_sh_dc = 2.5e-3;
+  double lr_sh_rest = 2.5e-3 / 20;
+  double lr_opacity = 0.05;
+  double lr_scaling = 5e-3;
+  double lr_rotation = 1e-3;
+  double lr_identity = 2.5e-3;
+  double lr_classifier = 5e-4;
+
+  int sh_degree = 3;  // final SH degree
+
+  // Schedules at the reference run length, scaled by iterations / reference_iterations (with the
+  // floors the accessors below state).
+  int reference_iterations = 30000;
+  int sh_increase_interval = 1000;  // SH degree + 1 every this many
+  int plane_refit_interval = 1000;
+  int densify_from = 500;
+  int densify_until = 15000;
+  int densification_interval = 100;
+  int opacity_reset_interval = 3000;
+
+  // Densification thresholds (3DGS).
+  double densify_grad_threshold = 2e-4;  // NDC-scaled view-space gradient norm
+  double percent_dense = 0.01;           // clone when max scale <= this * extent, else split
+  double min_opacity = 0.005;            // prune below
+  double max_screen_radius = 20.0;       // px, prune above (after the first opacity reset)
+  double max_world_scale = 0.1;          // * extent, prune above (after the first opacity reset)
+  std::int64_t max_gaussians = 200000;   // densification stops growing beyond this
+  std::int64_t max_initial_gaussians = 200000;  // P^s is subsampled (evenly) to at most this
+
+  std::array<float, 3> background = {0, 0, 0};
+  int progress_interval = 10;  // iterations between progress events
+
+  // Throws ccgs::InputError naming the first bad field.
+  void Check() const;
+  // An interval or iteration of the reference schedule, scaled to `iterations` and at least
+  // `floor` (intervals keep a floor so that short runs do not refit or densify every iteration).
+  int Scaled(int reference_value, int floor = 1) const;
+  // The effective schedule of this run.
+  int ShIncreaseInterval() const { return Scaled(sh_increase_interval, 50); }
+  int PlaneRefitInterval() const { return Scaled(plane_refit_interval, 50); }
+  int DensifyFrom() const { return Scaled(densify_from, 0); }
+  int DensifyUntil() const { return Scaled(densify_until, 0); }
+  int DensificationInterval() const { return Scaled(densification_interval, 10); }
+  int OpacityResetInterval() const { return Scaled(opacity_reset_interval, 100); }
+};
+
+// Reads every option from the plugin's string map (keys as the field names), then Check()s.
+OptimizerOptions ReadOptimizerOptions(sdk::PluginOptions& options);
+// "key=default: meaning" lines for the plugin descriptor.
+extern const char* const kOptimizerOptionsHelp;
+
+}  // namespace ccgs::optim

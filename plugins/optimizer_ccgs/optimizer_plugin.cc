@@ -1,0 +1,29 @@
+// The optimizer plugin "org.ccgs.optimizer.ccgs": the CCGS piecewise-plane constrained Gaussian
+// segmentation field optimiser behind the SDK's GaussianOptimizer interface.
+#include "ccgs/sdk/plugin.h"
+#include "plugins/optimizer_ccgs/trainer.h"
+
+namespace ccgs::optim {
+
+class CcgsOptimizer final : public sdk::GaussianOptimizer {
+ public:
+  explicit CcgsOptimizer(sdk::PluginOptions& options) : options_(ReadOptimizerOptions(options)) {}
+
+  sdk::Status Optimize(const sdk::OptimizationInput& input, const sdk::ProgressCallback& progress,
+                       sdk::GaussianField* field, sdk::StageSummary* summary) override {
+    return sdk::Guard([&] {
+      RunOptimization(options_, input, progress, field, summary);
+      return sdk::Status::Ok();
+    });
+  }
+
+ private:
+  OptimizerOptions options_;
+};
+
+}  // namespace ccgs::optim
+
+CCGS_PLUGIN(ccgs::sdk::GaussianOptimizer, ccgs::optim::CcgsOptimizer, "org.ccgs.optimizer.ccgs", "0.1.0",
+            "CCGS optimiser: 3DGS with identity encodings, L_2d/L_3d segmentation losses, piecewise-plane "
+            "regularisation and plane-projected splits",
+            ccgs::optim::kOptimizerOptionsHelp)

@@ -1,0 +1,81 @@
+#include "plugins/optimizer_ccgs/planes.h"
+
+#include <algorithm>
+#include <mutex>
+
+#include "framework/core/check.h"
+#include "framework/core/parallel_for.h"
+#include "framework/eval/point_index.h"
+#include "framework/render/plane_impl.h"
+
+namespace ccgs::optim {
+
+LocalPlanes FitLocalPlanes(const float* means, std::int64_t count, const std::int32_t* classes, int k,
+                           int skip_class) {
+  CCGS_CHECK(k >= 3, "plane fit: k must be >= 3, got " << k);
+  LocalPlanes planes;
+  planes.points.assign(count * 3, 0.f);
+  planes.normals.assign(count * 3, 0.f);
+  planes.valid.assign(count, 0);
+  int top = -1;
+  for (std::int64_t i = 0; i < count; ++i) top = std::max(top, classes[i]);
+  std::vector<std::vector<std::int64_t>> members(top + 1);
+  for (std::int64_t i = 0; i < count; ++i) {
+    if (classes[i] >= 0 && classes[i] != skip_class) members[classes[i]].push_back(i);
+  }
+  for (const auto& ids : members) {
+    if (ids.size() < 3) continue;
+    std::vector<float> xyz(ids.size() * 3);
+    for (std::size_t j = 0; j < ids.size(); ++j) {
+      for (int c = 0; c < 3; ++c) xyz[j * 3 + c] = means[ids[j] * 3 + c];
+    }
+    const eval::PointIndex index(xyz);
+    const int kk = static_cast<int>(std::min<std::size_t>(k, ids.size()));
+    core::ParallelForRange(static_cast<std::int64_t>(ids.size()), 512, [&](std::int64_t begin, std::int64_t end) {
+      std::vector<std::uint32_t> near(kk);
+      std::vector<std::int32_t> near32(kk);
+      std::vector<float> d2(kk);
+      for (std::int64_t j = begin; j < end; ++j) {
+        const int found = index.Nearest(xyz.data() + j * 3, kk, near.data(), d2.data());
+        for (int q = 0; q < found; ++q) near32[q] = static_cast<std::int32_t>(near[q]);
+        render::Plane<float> plane;
+        if (!render::FitPlane(xyz.data(), near32.data(), found, &plane)) continue;
+        const std::int64_t g = ids[j];
+        render::Store3(planes.points.data() + g * 3, plane.point);
+        render::Store3(planes.normals.data() + g * 3, plane.normal);
+        planes.valid[g] = 1;
+      }
+    });
+  }
+  return planes;
+}
+
+double PlaneLoss(const float* means, std::int64_t count, const LocalPlanes& planes, double weight, float* v_means) {
+  CCGS_CHECK(static_cast<std::int64_t>(planes.size()) == count,
+             "plane loss: " << planes.size() << " planes for " << count << " Gaussians");
+  std::int64_t valid = 0;
+  for (std::uint8_t v : planes.valid) valid += v;
+  if (valid == 0) return 0.0;
+  const float scale = static_cast<float>(weight / static_cast<double>(valid));
+  std::mutex merge;
+  double total = 0;
+  core::ParallelForRange(count, 4096, [&](std::int64_t begin, std::int64_t end) {
+    double local = 0;
+    for (std::int64_t i = begin; i < end; ++i) {
+      if (!planes.valid[i]) continue;
+      const render::Plane<float> plane{render::Load3(planes.points.data() + i * 3),
+                                       render::Load3(planes.normals.data() + i * 3)};
+      const float d = render::PointPlaneDistance(plane, render::Load3(means + i * 3));
+      local += render::Abs(d);
+      if (v_means && d != 0.f) {
+        const float g = d > 0 ? scale : -scale;
+        for (int c = 0; c < 3; ++c) v_means[i * 3 + c] += g * planes.normals[i * 3 + c];
+      }
+    }
+    std::lock_guard<std::mutex> lock(merge);
+    total += local;
+  });
+  return total / static_cast<double>(valid);
+}
+
+}  // namespace ccgs::optim

@@ -1,0 +1,116 @@
+#include "plugins/optimizer_ccgs/trainer.h"
+
+#include <gtest/gtest.h>
+
+#include "framework/core/check.h"
+#include "framework/eval/field_metrics.h"
+#include "plugins/optimizer_ccgs/test_scene.h"
+
+namespace ccgs::optim {
+namespace {
+
+sdk::OptimizationInput InputOf(const testing::TestScene& scene) {
+  sdk::OptimizationInput input;
+  input.frames = scene.frames;
+  input.masks = scene.masks;
+  input.cloud = &scene.cloud;
+  return input;
+}
+
+OptimizerOptions SmallRun(int iterations) {
+  OptimizerOptions o;
+  o.iterations = iterations;
+  o.progress_interval = 10;
+  return o;
+}
+
+TEST(Trainer, ShortFitReducesLossesAndKeepsClasses) {
+  const auto scene = testing::MakeTestScene(48, 36, 6, 0.1f, 0.01f);
+  OptimizerOptions options = SmallRun(150);
+  options.max_gaussians = 3000;
+  Trainer trainer(options, InputOf(scene));
+  trainer.Step();
+  const IterationLosses first = trainer.losses();
+  double l1_late = 0, l2d_late = 0;
+  for (int i = 1; i < options.iterations; ++i) {
+    trainer.Step();
+    if (i >= options.iterations - 6) {  // one pass over the six views
+      l1_late += trainer.losses().l1 / 6;
+      l2d_late += trainer.losses().l2d / 6;
+    }
+  }
+  EXPECT_EQ(trainer.iteration(), options.iterations);
+  // The stated factors: L1 at least halves, L_2d at least halves.
+  EXPECT_LT(l1_late, 0.5 * first.l1) << "first " << first.l1;
+  EXPECT_LT(l2d_late, 0.5 * first.l2d) << "first " << first.l2d;
+  const sdk::GaussianField field = trainer.Field();
+  ASSERT_EQ(field.size(), static_cast<std::size_t>(trainer.gaussian_count()));
+  EXPECT_EQ(field.class_labels, (std::vector<sdk::label_t>{1, 2, 3}));
+  EXPECT_EQ(field.classifier_weights.size(), 3u * 16u);
+  EXPECT_GT(trainer.densify_totals().cloned + trainer.densify_totals().split, 0);
+  // Labels from the classifier agree with the cloud's classes for nearly every Gaussian.
+  std::int64_t agree = 0;
+  for (std::size_t i = 0; i < field.size(); ++i) {
+    agree += field.labels[i] == trainer.classes()[trainer.state().targets[i]] ? 1 : 0;
+  }
+  EXPECT_GT(static_cast<double>(agree) / field.size(), 0.95);
+}
+
+TEST(Trainer, PlaneRegularisationFlattensNoisyPlanes) {
+  // A noisy cloud: with L_plane the centres end nearer their planes than without.
+  const auto scene = testing::MakeTestScene(48, 36, 4, 0.1f, 0.03f);
+  auto spread = [&](bool planes) {
+    OptimizerOptions o = SmallRun(100);
+    o.plane_regularization = planes;
+    // Positions must be able to move by the noise within the run (3DGS's rate barely moves them).
+    o.lr_position_init = o.lr_position_final = 2e-3;
+    o.densify_until = 0;  // no densification: compare the same Gaussians
+    o.densify_from = 0;
+    Trainer t(o, InputOf(scene));
+    for (int i = 0; i < o.iterations; ++i) t.Step();
+    // Distance of each centre to its true plane (floor y = 1, back z = 4, side x = -1.5).
+    const auto& s = t.state();
+    double sum = 0;
+    for (std::int64_t i = 0; i < s.size(); ++i) {
+      const float* x = s.field.means.data() + i * 3;
+      const sdk::label_t l = t.classes()[s.targets[i]];
+      sum += l == 1 ? std::abs(x[1] - 1.f) : l == 2 ? std::abs(x[2] - 4.f) : std::abs(x[0] + 1.5f);
+    }
+    return sum / s.size();
+  };
+  const double with = spread(true), without = spread(false);
+  EXPECT_LT(with, 0.8 * without) << "with " << with << " without " << without;
+}
+
+TEST(Trainer, ProgressCanStopEarlyAndSummaryHasFigures) {
+  const auto scene = testing::MakeTestScene(32, 24, 2, 0.15f, 0.0f);
+  OptimizerOptions o = SmallRun(100);
+  int events = 0;
+  sdk::GaussianField field;
+  sdk::StageSummary summary;
+  RunOptimization(o, InputOf(scene), [&](const sdk::ProgressEvent& e) { return ++events < 3; }, &field, &summary);
+  EXPECT_TRUE(summary.stopped_early);
+  EXPECT_EQ(events, 3);
+  double iterations = -1, gaussians = -1, peak = -1;
+  for (const auto& [name, value] : summary.figures) {
+    if (name == "iterations") iterations = value;
+    if (name == "gaussians") gaussians = value;
+    if (name == "peak_memory_bytes") peak = value;
+  }
+  EXPECT_EQ(iterations, 30);
+  EXPECT_EQ(gaussians, static_cast<double>(field.size()));
+  EXPECT_GT(peak, 0);
+}
+
+TEST(Trainer, RejectsMismatchedMasksAndCuda) {
+  const auto scene = testing::MakeTestScene(32, 24, 2, 0.15f, 0.0f);
+  sdk::OptimizationInput input = InputOf(scene);
+  input.masks = std::span<const sdk::MaskSet>(scene.masks.data(), 1);
+  EXPECT_THROW(Trainer(SmallRun(1), input), ccgs::InputError);
+  OptimizerOptions cuda = SmallRun(1);
+  cuda.device = "cuda";
+  EXPECT_THROW(Trainer(cuda, InputOf(scene)), ccgs::InputError);
+}
+
+}  // namespace
+}  // namespace ccgs::optim

@@ -7,6 +7,7 @@
 
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
+#include "framework/eval/mask_metrics.h"
 #include "framework/eval/point_index.h"
 #include "framework/eval/linear_assignment.h"
 
@@ -244,6 +245,115 @@ ChamferResult Chamfer(std::span<const float> gaussian_means, std::span<const flo
   result.gt_to_field = mean(NearestDistances(field_index, gt_xyz));
   result.chamfer = 0.5 * (result.field_to_gt + result.gt_to_field);
   return result;
+}
+
+render::GaussianParams FieldParams(const sdk::GaussianField& field, int active_sh_degree) {
+  const std::size_t n = field.size();
+  const int k = field.sh_coefficients();
+  CCGS_CHECK(field.means.size() == n * 3 && field.log_scales.size() == n * 3 && field.rotations.size() == n * 4 &&
+                 field.sh.size() == n * k * 3 &&
+                 (field.identity.empty() || field.identity.size() == n * field.identity_dim),
+             "Gaussian field: buffer sizes disagree with " << n << " Gaussians (means " << field.means.size()
+                 << ", log_scales " << field.log_scales.size() << ", rotations " << field.rotations.size() << ", sh "
+                 << field.sh.size() << " for " << k << " coefficients x 3, identity " << field.identity.size() << ")");
+  render::GaussianParams view;
+  view.count = static_cast<std::int64_t>(n);
+  view.means = field.means.data();
+  view.log_scales = field.log_scales.data();
+  view.quats = field.rotations.data();
+  view.opacity_logits = field.opacity_logits.data();
+  view.sh = field.sh.data();
+  view.sh_coefficients = k;
+  view.sh_degree = active_sh_degree < 0 ? field.sh_degree : std::min(active_sh_degree, field.sh_degree);
+  if (!field.identity.empty() && field.identity_dim > 0) {
+    view.features = field.identity.data();
+    view.feature_dim = field.identity_dim;
+  }
+  return view;
+}
+
+void RenderField(const sdk::GaussianField& field, const sdk::Camera& camera, sdk::Image<float>* rgb,
+                 sdk::LabelImage* labels, float alpha_threshold) {
+  const int w = camera.width, h = camera.height;
+  const std::size_t pixels = static_cast<std::size_t>(w) * h;
+  const int k = static_cast<int>(field.class_labels.size());
+  const int d = field.identity_dim;
+  const bool segment = labels && k > 0 && !field.identity.empty() &&
+                       field.classifier_weights.size() == static_cast<std::size_t>(k) * d &&
+                       field.classifier_bias.size() == static_cast<std::size_t>(k);
+  std::vector<float> color(pixels * 3), features(segment ? pixels * d : 0), alpha(pixels);
+  render::RenderOutputs outputs;
+  outputs.color = color.data();
+  outputs.features = segment ? features.data() : nullptr;
+  outputs.alpha = alpha.data();
+  render::ForwardState state;
+  render::Forward(core::Device{}, render::RenderCamera::FromSdk(camera), FieldParams(field), render::RenderOptions{},
+                  outputs, &state);
+  if (rgb) {
+    *rgb = sdk::Image<float>(w, h, 3);
+    for (std::size_t i = 0; i < color.size(); ++i) rgb->pixels[i] = std::clamp(color[i], 0.f, 1.f);
+  }
+  if (labels) {
+    *labels = sdk::LabelImage(w, h, 1, sdk::kNoObject);
+    if (!segment) return;
+    core::ParallelFor(static_cast<std::int64_t>(pixels), [&](std::int64_t p) {
+      if (alpha[p] < alpha_threshold) return;
+      const float* s = features.data() + p * d;
+      int best = 0;
+      float best_logit = -INFINITY;
+      for (int c = 0; c < k; ++c) {
+        float logit = field.classifier_bias[c];
+        for (int j = 0; j < d; ++j) logit += field.classifier_weights[c * d + j] * s[j];
+        if (logit > best_logit) {
+          best_logit = logit;
+          best = c;
+        }
+      }
+      labels->pixels[p] = field.class_labels[best];
+    }, 1024);
+  }
+}
+
+FieldScores EvaluateField(const sdk::GaussianField& field, std::span<const sdk::Frame> frames,
+                          std::span<const sdk::MaskSet> gt_masks, const sdk::SegmentedPointCloud* gt_cloud,
+                          const FieldEvaluationOptions& options, std::vector<sdk::Image<float>>* renders,
+                          std::vector<sdk::LabelImage>* segmentations) {
+  CCGS_CHECK_INPUT(gt_masks.empty() || gt_masks.size() == frames.size(),
+                   "field evaluation: " << gt_masks.size() << " ground-truth mask sets for " << frames.size()
+                                        << " frames");
+  FieldScores scores;
+  scores.gaussians = static_cast<std::int64_t>(field.size());
+  scores.views = static_cast<int>(frames.size());
+  scores.has_masks = !gt_masks.empty();
+  MaskMetricAccumulator masks;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const sdk::Frame& frame = frames[i];
+    sdk::Image<float> rgb;
+    sdk::LabelImage labels;
+    RenderField(field, frame.camera, &rgb, scores.has_masks || segmentations ? &labels : nullptr,
+                options.alpha_threshold);
+    const sdk::Image<float> truth = ToFloatImage(frame.rgb);
+    const double psnr = Psnr(rgb, truth);
+    scores.per_view_psnr.push_back(psnr);
+    scores.psnr += psnr / frames.size();
+    scores.ssim += Ssim(rgb, truth) / frames.size();
+    if (scores.has_masks) masks.AddView(labels, gt_masks[i].labels);
+    if (renders) renders->push_back(std::move(rgb));
+    if (segmentations) segmentations->push_back(std::move(labels));
+  }
+  if (scores.has_masks) {
+    const MaskScores m = masks.Finish();
+    scores.miou_s = m.miou_s;
+    scores.miou_m = m.miou_m;
+  }
+  if (gt_cloud && gt_cloud->size() > 0 && field.size() > 0) {
+    scores.has_cloud = true;
+    const Miou3dResult m = Miou3d(field.means, field.labels, gt_cloud->xyz, gt_cloud->labels, options.miou3d);
+    scores.miou_3d = m.miou;
+    scores.far_gaussians = m.far_gaussians;
+    scores.chamfer = Chamfer(field.means, gt_cloud->xyz);
+  }
+  return scores;
 }
 
 }  // namespace ccgs::eval

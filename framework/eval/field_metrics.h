@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "ccgs/sdk/types.h"
+#include "framework/render/rasterizer.h"
 
 namespace ccgs::eval {
 
@@ -55,5 +56,43 @@ struct ChamferResult {
 
 // Symmetric Chamfer distance (unsquared, mean of the two directions).
 ChamferResult Chamfer(std::span<const float> gaussian_means, std::span<const float> gt_xyz);
+
+// The rasteriser's view of a field's buffers (sh as [N, K, 3]); checks the sizes, naming them.
+render::GaussianParams FieldParams(const sdk::GaussianField& field, int active_sh_degree = -1);
+
+// Renders `field` from `camera` on the CPU: colour in [0, 1] (3 channels, clamped) and, when
+// `labels` is given and the field has a classifier, the segmentation (argmax of the classifier
+// on the rendered identity feature; kNoObject where the accumulated alpha is below alpha_threshold).
+void RenderField(const sdk::GaussianField& field, const sdk::Camera& camera, sdk::Image<float>* rgb,
+                 sdk::LabelImage* labels = nullptr, float alpha_threshold = 0.5f);
+
+struct FieldEvaluationOptions {
+  Miou3dOptions miou3d;
+  float alpha_threshold = 0.5f;  // for the rendered segmentation
+};
+
+struct FieldScores {
+  int views = 0;
+  double psnr = 0;     // mean over held-out views, dB
+  double ssim = 0;     // mean over held-out views
+  bool has_masks = false;
+  double miou_s = 0;   // rendered segmentation vs ground-truth masks, [0, 1]
+  double miou_m = 0;
+  bool has_cloud = false;
+  double miou_3d = 0;  // [0, 1]
+  std::int64_t far_gaussians = 0;
+  ChamferResult chamfer;
+  std::int64_t gaussians = 0;
+  std::vector<double> per_view_psnr;
+};
+
+// Scores a field on held-out frames: PSNR/SSIM of re-rendered views; mIoU_s/mIoU_m of the rendered
+// segmentation against `gt_masks` (one per frame, or empty); mIoU_3D and Chamfer against `gt_cloud`
+// (or null). Renders are returned when `renders` / `segmentations` are given.
+FieldScores EvaluateField(const sdk::GaussianField& field, std::span<const sdk::Frame> frames,
+                          std::span<const sdk::MaskSet> gt_masks, const sdk::SegmentedPointCloud* gt_cloud,
+                          const FieldEvaluationOptions& options = {},
+                          std::vector<sdk::Image<float>>* renders = nullptr,
+                          std::vector<sdk::LabelImage>* segmentations = nullptr);
 
 }  // namespace ccgs::eval

@@ -100,6 +100,61 @@ TEST(FieldMetrics, ChamferOfShiftedCopy) {
   EXPECT_NEAR(Chamfer(gt, gt).chamfer, 0.0, 1e-9);
 }
 
+// Two large Gaussians side by side, classes 5 and 6 through a 2-d identity and classifier.
+sdk::GaussianField TwoBlobs() {
+  sdk::GaussianField f;
+  f.sh_degree = 0;
+  f.identity_dim = 2;
+  f.means = {-0.6f, 0, 3, 0.6f, 0, 3};
+  f.log_scales.assign(6, std::log(0.4f));
+  f.rotations = {1, 0, 0, 0, 1, 0, 0, 0};
+  f.opacity_logits = {4, 4};
+  f.sh = {1, -1, -1, -1, 1, -1};
+  f.identity = {1, 0, 0, 1};
+  f.labels = {5, 6};
+  f.classifier_weights = {1, 0, 0, 1};
+  f.classifier_bias = {0, 0};
+  f.class_labels = {5, 6};
+  return f;
+}
+
+TEST(FieldMetrics, RenderedFieldScoresPerfectlyAgainstItself) {
+  const sdk::GaussianField field = TwoBlobs();
+  sdk::Frame frame;
+  frame.camera.width = 40;
+  frame.camera.height = 30;
+  frame.camera.fx = frame.camera.fy = 30;
+  frame.camera.cx = 19.5;
+  frame.camera.cy = 14.5;
+  sdk::Image<float> rgb;
+  sdk::LabelImage labels;
+  RenderField(field, frame.camera, &rgb, &labels);
+  // Left half class 5, right half class 6, corners empty.
+  EXPECT_EQ(labels.at(10, 15)[0], 5);
+  EXPECT_EQ(labels.at(30, 15)[0], 6);
+  EXPECT_EQ(labels.at(0, 0)[0], sdk::kNoObject);
+  EXPECT_GT(rgb.at(10, 15)[0], rgb.at(10, 15)[1]);  // reddish left blob
+  frame.rgb = sdk::ImageRgb8(40, 30, 3);
+  for (std::size_t i = 0; i < rgb.pixels.size(); ++i) frame.rgb.pixels[i] = static_cast<std::uint8_t>(std::lround(rgb.pixels[i] * 255));
+  sdk::MaskSet gt;
+  gt.labels = labels;
+  for (auto& l : gt.labels.pixels) l = l == 0 ? 0 : l + 10;  // other names for the same objects
+  sdk::SegmentedPointCloud cloud;
+  cloud.xyz = field.means;
+  cloud.labels = {1, 2};
+  cloud.rgb.assign(6, 0);
+  const std::vector<sdk::Frame> frames = {frame};
+  const std::vector<sdk::MaskSet> masks = {gt};
+  const FieldScores s = EvaluateField(field, frames, masks, &cloud);
+  EXPECT_EQ(s.views, 1);
+  EXPECT_GT(s.psnr, 45);  // only 8-bit quantisation
+  EXPECT_NEAR(s.ssim, 1.0, 1e-3);
+  EXPECT_NEAR(s.miou_s, 1.0, 1e-12);
+  EXPECT_NEAR(s.miou_m, 1.0, 1e-12);
+  EXPECT_NEAR(s.miou_3d, 1.0, 1e-12);
+  EXPECT_NEAR(s.chamfer.chamfer, 0.0, 1e-9);
+}
+
 TEST(PointIndex, NearestNeighboursAreSortedAndExact) {
   std::vector<float> xyz = {0, 0, 0, 1, 0, 0, 3, 0, 0, 10, 0, 0};
   PointIndex index(xyz);

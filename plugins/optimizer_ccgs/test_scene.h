@@ -10,7 +10,7 @@
 #include "ccgs/sdk/types.h"
 #include "framework/render/rasterizer.h"
 #include "framework/render/sh_impl.h"
-#include "plugins/optimizer_ccgs/field_view.h"
+#include "framework/eval/field_metrics.h"
 
 namespace ccgs::optim::testing {
 
@@ -61,7 +61,7 @@ inline TestScene MakeTestScene(int width, int height, int views, float spacing =
       add(-1.5f, y, z, 0, 3, t, 0.25f, 0.3f * t);
     }
   // Cameras near the origin looking down +z, yawing a little.
-  const render::GaussianParams truth = ParamsOf(g, 0);
+  const render::GaussianParams truth = eval::FieldParams(g, 0);
   render::ForwardState state;
   for (int v = 0; v < views; ++v) {
     const double yaw = -0.25 + 0.5 * v / std::max(1, views - 1);

@@ -11,7 +11,7 @@
 #include "framework/core/timer.h"
 #include "framework/render/adam_impl.h"
 #include "framework/render/rasterize_impl.h"
-#include "plugins/optimizer_ccgs/field_view.h"
+#include "framework/eval/field_metrics.h"
 #include "plugins/optimizer_ccgs/initialize.h"
 #include "plugins/optimizer_ccgs/losses_impl.h"
 
@@ -137,7 +137,7 @@ void Trainer::Render(const View& view) {
   render::RenderOutputs outputs;
   outputs.color = color_.data();
   outputs.features = features_.data();
-  render::Forward(device_, view.camera, ParamsOf(state_.field, active_sh_degree()), ropts, outputs, &forward_);
+  render::Forward(device_, view.camera, eval::FieldParams(state_.field, active_sh_degree()), ropts, outputs, &forward_);
 }
 
 void Trainer::Step() {
@@ -189,7 +189,7 @@ void Trainer::Step() {
   gg.v_sh = v_sh_.data();
   gg.v_features = v_identity_.data();
   gg.v_means2d = v_means2d_.data();
-  render::Backward(ParamsOf(state_.field, active_sh_degree()), forward_, og, gg);
+  render::Backward(eval::FieldParams(state_.field, active_sh_degree()), forward_, og, gg);
 
   // L_3d on a random sample of Gaussians (all when l3d_samples is 0 or exceeds N).
   if (options_.w_3d > 0 && n > 0) {

@@ -15,6 +15,7 @@
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/log.h"
+#include "framework/io/ply.h"
 #include "framework/scene/sh_rotation.h"
 
 namespace ccgs::exporters {
@@ -24,10 +25,12 @@ namespace {
 
 const char* AssimpFormat(const std::string& extension) {
   if (extension == "obj") return "obj";
-  if (extension == "fbx") return "fbx";
+  // ASCII FBX: the binary FBX writer of assimp 5.2 pads records wrongly and writes files that
+  // readers (assimp's own included) reject with "block offset is out of range" (assimp #4686).
+  if (extension == "fbx") return "fbxa";
   if (extension == "gltf") return "gltf2";
   if (extension == "glb") return "glb2";
-  if (extension == "ply") return "plyb";
+  if (extension == "ply") return "ply";  // written by io::WritePly instead (see WriteMesh)
   if (extension == "stl") return "stlb";
   return nullptr;
 }
@@ -136,6 +139,38 @@ void WriteMesh(const fs::path& path, const TriangleMesh& mesh, const std::string
   CCGS_CHECK_INPUT(format, path.string() << ": no mesh writer for '." << extension << "' (use obj, fbx, gltf, glb, ply or stl)");
   const std::size_t v = mesh.vertices.size() / 3, t = mesh.triangles.size() / 3;
   CCGS_CHECK(v > 0 && t > 0, path.string() << ": the mesh is empty");
+  if (extension == "ply") {
+    // assimp 5.2's binary PLY writer declares uchar colours but writes floats; the project's PLY
+    // writer does it right (and assimp, Open3D and Blender read the result).
+    io::PlyElement vertex("vertex", v);
+    static const char* kNames[2][3] = {{"x", "y", "z"}, {"nx", "ny", "nz"}};
+    for (int group = 0; group < 2; ++group) {
+      const std::vector<float>& values = group == 0 ? mesh.vertices : mesh.normals;
+      if (values.size() != v * 3) continue;
+      for (int a = 0; a < 3; ++a) {
+        std::vector<float> column(v);
+        for (std::size_t k = 0; k < v; ++k) column[k] = values[k * 3 + a];
+        vertex.Add(kNames[group][a], std::move(column));
+      }
+    }
+    if (mesh.colors.size() == v * 3) {
+      static const char* kColours[3] = {"red", "green", "blue"};
+      for (int a = 0; a < 3; ++a) {
+        std::vector<std::uint8_t> column(v);
+        for (std::size_t k = 0; k < v; ++k) column[k] = mesh.colors[k * 3 + a];
+        vertex.Add(kColours[a], std::move(column));
+      }
+    }
+    io::PlyElement face("face", t);
+    std::vector<std::int32_t> indices(mesh.triangles.begin(), mesh.triangles.end());
+    face.AddList("vertex_indices", std::move(indices), 3);
+    io::PlyData ply;
+    ply.comments.push_back("ccgs object mesh: " + name);
+    ply.elements.push_back(std::move(vertex));
+    ply.elements.push_back(std::move(face));
+    io::WritePly(path, ply);
+    return;
+  }
 
   aiScene scene;  // its destructor frees everything hung on it below
   scene.mRootNode = new aiNode(name);
@@ -191,7 +226,7 @@ void WriteMesh(const fs::path& path, const TriangleMesh& mesh, const std::string
 
 TriangleMesh ReadMesh(const fs::path& path) {
   Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
+  const aiScene* scene = importer.ReadFile(path.string(), 0);
   CCGS_CHECK_INPUT(scene && scene->mNumMeshes > 0, path.string() << ": assimp could not read a mesh: " << importer.GetErrorString());
   TriangleMesh out;
   for (unsigned int mi = 0; mi < scene->mNumMeshes; ++mi) {

@@ -2,7 +2,8 @@
 // centres, with normals along each Gaussian's shortest axis (oriented away from the object's
 // centre), meshed by Open3D (screened Poisson, trimmed by density, or ball pivoting) and written
 // through assimp in the format the extension names (obj, fbx, gltf, glb, ply, stl), with vertex
-// colours from the Gaussians' diffuse colour. Files: object_<id>_mesh.<ext> (+ .mtl / .bin where the
+// colours from the Gaussians' diffuse colour. FBX is written as ASCII FBX (assimp 5.2's binary FBX
+// writer is broken). Files: object_<id>_mesh.<ext> (+ .mtl / .bin where the
 // format has companions). Open3D and assimp stay inside mesh_exporter.cc.
 #pragma once
 

@@ -5,3 +5,4 @@ ccgs_add_test(NAME export_roundtrip_test SOURCES export_roundtrip_test.cc
 ccgs_add_test(NAME export_third_party_test SOURCES third_party_readers_test.cc
               DEPS ccgs::exporters ccgs::scene ccgs::io)
 ccgs_add_test(NAME export_open3d_test SOURCES open3d_reader_test.cc DEPS ccgs::exporters ccgs::scene Open3D::Open3D)
+ccgs_add_test(NAME export_mesh_test SOURCES mesh_export_test.cc DEPS ccgs::exporters ccgs::export_mesh ccgs::scene)

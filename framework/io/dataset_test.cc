@@ -277,6 +277,17 @@ TEST(Dataset, SevenScenesRealSequence) {
   EXPECT_EQ(info.depth_width, 640);
   EXPECT_FALSE(info.has_instance_masks);
   EXPECT_GT(info.path_length, 0.0);
+  // What `ccgs info --json` prints for it.
+  const nlohmann::json j = nlohmann::json::parse(DatasetInfoJson(info));
+  EXPECT_EQ(j["layout"], "scannet");
+  EXPECT_EQ(j["frames"], 50);
+  EXPECT_EQ(j["resolution"], nlohmann::json::array({640, 480}));
+  EXPECT_EQ(j["depth_resolution"], nlohmann::json::array({640, 480}));
+  EXPECT_EQ(j["intrinsics"]["fx"], 585.0);
+  EXPECT_EQ(j["intrinsics"]["cx"], 320.0);
+  EXPECT_EQ(j["depth"], true);
+  EXPECT_EQ(j["ground_truth"]["instance_masks"], false);
+  EXPECT_EQ(j["ground_truth"]["point_cloud"], false);
   const sdk::Frame f = ds->LoadFrame(10);
   EXPECT_EQ(f.name, "10");
   // Real depth: mostly valid readings between 0.3 and 6 m.
@@ -375,6 +386,18 @@ void ExpectColmap(const fs::path& dir, bool simple) {
   EXPECT_EQ(info.width, 10);
   EXPECT_EQ(info.height, 8);
   EXPECT_FALSE(info.has_depth);
+  const nlohmann::json j = nlohmann::json::parse(DatasetInfoJson(info));
+  EXPECT_EQ(j["layout"], "colmap");
+  EXPECT_EQ(j["frames"], 2);
+  EXPECT_EQ(j["test_frames"], 1);
+  EXPECT_EQ(j["resolution"], nlohmann::json::array({10, 8}));
+  EXPECT_EQ(j["intrinsics"]["fx"], 12.0);
+  EXPECT_EQ(j["intrinsics"]["cy"], 3.5);
+  EXPECT_EQ(j["depth"], false);
+  EXPECT_EQ(j["ground_truth"]["instance_masks"], true);
+  EXPECT_EQ(j["ground_truth"]["semantic_classes"], false);
+  EXPECT_EQ(j["camera_path"]["length"], info.path_length);
+  EXPECT_NEAR(info.path_length, std::sqrt(4.0 + 1.0 + 9.0), 1e-9);  // from (-2, 1, -3) to the origin
 }
 
 TEST(Dataset, ColmapTextAndBinaryModels) {

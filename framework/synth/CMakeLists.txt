@@ -4,4 +4,4 @@ ccgs_add_library(NAME synth
   SOURCES scene.cc mesh_scene.cc raycaster.cc generate.cc
   PUBLIC_DEPS ccgs::core ccgs::sdk
   PRIVATE_DEPS ccgs::io Open3D::Open3D assimp::assimp)
-ccgs_add_test(NAME synth_test SOURCES generate_test.cc DEPS ccgs::synth ccgs::io)
+ccgs_add_test(NAME synth_test SOURCES generate_test.cc DEPS ccgs::synth ccgs::io nlohmann_json::nlohmann_json)

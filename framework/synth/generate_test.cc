@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "framework/core/check.h"
@@ -75,6 +76,21 @@ TEST_F(GeneratedRoom, ReadsBackThroughTheReplicaReader) {
   EXPECT_TRUE(info.has_point_cloud);
   EXPECT_TRUE(info.has_mesh);
   EXPECT_TRUE(info.has_objects);
+  const nlohmann::json j = nlohmann::json::parse(io::DatasetInfoJson(info));  // `ccgs info --json`
+  EXPECT_EQ(j["layout"], "replica");
+  EXPECT_EQ(j["frames"], 12);
+  EXPECT_EQ(j["resolution"], nlohmann::json::array({160, 120}));
+  EXPECT_EQ(j["depth_resolution"], nlohmann::json::array({160, 120}));
+  EXPECT_EQ(j["intrinsics"]["fy"], 80.0);
+  EXPECT_EQ(j["intrinsics"]["cy"], 59.5);
+  for (const char* gt : {"instance_masks", "semantic_classes", "point_cloud", "mesh", "objects"}) {
+    EXPECT_EQ(j["ground_truth"][gt], true) << gt;
+  }
+  // The camera path stays inside the 6 x 5 x 2.8 m room.
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_GT(info.path_min[a], a == 2 ? 0.0 : -2.5);
+    EXPECT_LT(info.path_max[a], a == 2 ? 2.8 : 2.5);
+  }
   const auto objects = ds->LoadObjects();
   EXPECT_EQ(static_cast<int>(objects.size()), summary_->objects);
   int things = 0, chairs = 0;

@@ -1,0 +1,78 @@
+// `ccgs info PATH [--json]`: what a dataset folder holds — layout, frame count, resolutions,
+// intrinsics, depth, ground truth, the camera path's bounds — as io::OpenDataset reads it.
+#include <cstdio>
+#include <sstream>
+
+#include "framework/cli/command.h"
+#include "framework/core/check.h"
+#include "framework/io/dataset.h"
+
+namespace ccgs::cli {
+namespace {
+
+struct InfoArgs {
+  std::string path;
+  int stride = 1;
+  int max_frames = 0;
+  std::string size;  // WxH, empty = native
+  int test_every = 0;
+  bool json = false;
+};
+
+const char* YesNo(bool v) { return v ? "yes" : "no"; }
+
+CommandAction Setup(CLI::App& command, const GlobalOptions&) {
+  auto args = std::make_shared<InfoArgs>();
+  command.add_option("path", args->path, "Dataset folder (Replica, ScanNet export or COLMAP model)")->required();
+  command.add_option("--stride", args->stride, "Take every k-th frame")->capture_default_str();
+  command.add_option("--max-frames", args->max_frames, "At most this many frames (0 = all)")->capture_default_str();
+  command.add_option("--size", args->size, "Working resolution WxH (intrinsics scaled to match)");
+  command.add_option("--test-every", args->test_every, "Hold out every n-th frame for testing (0 = none)")
+      ->capture_default_str();
+  command.add_flag("--json", args->json, "Print the information as JSON");
+  return [args]() {
+    io::DatasetOptions options;
+    options.path = args->path;
+    options.stride = args->stride;
+    options.max_frames = args->max_frames;
+    options.test_every = args->test_every;
+    if (!args->size.empty()) {
+      char x = 0;
+      std::istringstream size(args->size);
+      CCGS_CHECK_INPUT((size >> options.width >> x >> options.height) && x == 'x' && options.width > 0 &&
+                           options.height > 0 && size.peek() == EOF,
+                       "--size '" << args->size << "': expected WxH, e.g. 320x240");
+    }
+    const io::DatasetInfo info = io::OpenDataset(options)->Info();
+    if (args->json) {
+      std::printf("%s\n", io::DatasetInfoJson(info).c_str());
+      return 0;
+    }
+    std::printf("dataset      %s\n", info.path.c_str());
+    std::printf("layout       %s\n", info.layout.c_str());
+    std::printf("frames       %d (of %d in the folder", info.frame_count, info.source_frame_count);
+    if (info.skipped_frames > 0) std::printf(", %d skipped for an invalid pose", info.skipped_frames);
+    std::printf("); %d train, %d test\n", info.train_frames, info.test_frames);
+    std::printf("resolution   %dx%d (native %dx%d)\n", info.width, info.height, info.native_width, info.native_height);
+    std::printf("intrinsics   fx %.3f  fy %.3f  cx %.3f  cy %.3f\n", info.fx, info.fy, info.cx, info.cy);
+    if (info.has_depth) {
+      std::printf("depth        yes, %dx%d\n", info.depth_width, info.depth_height);
+    } else {
+      std::printf("depth        no\n");
+    }
+    std::printf("ground truth instance masks %s, semantic classes %s, labelled point cloud %s, mesh %s, objects %s\n",
+                YesNo(info.has_instance_masks), YesNo(info.has_semantic_classes), YesNo(info.has_point_cloud),
+                YesNo(info.has_mesh), YesNo(info.has_objects));
+    std::printf("camera path  x [%.3f, %.3f]  y [%.3f, %.3f]  z [%.3f, %.3f], length %.3f m\n", info.path_min[0],
+                info.path_max[0], info.path_min[1], info.path_max[1], info.path_min[2], info.path_max[2],
+                info.path_length);
+    return 0;
+  };
+}
+
+}  // namespace
+
+CCGS_REGISTER_COMMAND(info, "info", "Show what a dataset folder holds (layout, frames, resolutions, ground truth)",
+                      Setup);
+
+}  // namespace ccgs::cli

@@ -3,6 +3,7 @@
 
 #include "framework/cli/command.h"
 #include "framework/cli/run_pipeline.h"
+#include "framework/core/timer.h"
 #include "framework/pipeline/scene_config.h"
 
 namespace ccgs::cli {
@@ -17,12 +18,15 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   command.add_option("CONFIG", args->config, "Scene config file (YAML)")->required();
   command.add_flag("--json", args->json, "Print the summary as JSON");
   return [&global, args]() {
+    core::Timer total;
     const pipeline::SceneConfig config = pipeline::LoadSceneConfig(args->config);
     const RunReport report = RunPipeline(config, global);
+    const nlohmann::json summary = SummaryJson(config, report, total.Seconds());
+    WriteSummary(config, summary);
     if (args->json) {
-      std::printf("%s\n", report.summary.dump(2).c_str());
+      std::printf("%s\n", summary.dump(2).c_str());
     } else {
-      std::printf("%s", report.table.c_str());
+      std::printf("%s", pipeline::FormatSummary(report.steps, total.Seconds()).c_str());
       if (report.stopped_early) std::printf("stopped early: outputs hold what was done so far\n");
     }
     return 0;

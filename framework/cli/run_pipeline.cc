@@ -2,15 +2,14 @@
 
 #include <csignal>
 
+#include "exporters/registry/registry.h"
 #include "framework/cli/plugin_loading.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
-#include "framework/core/log.h"
 #include "framework/core/progress.h"
 #include "framework/core/timer.h"
-#include "framework/io/dataset.h"
 #include "framework/pipeline/run_outputs.h"
-#include "framework/pipeline/runner.h"
+#include "framework/scene/scene_graph.h"
 
 namespace ccgs::cli {
 namespace {
@@ -27,7 +26,6 @@ nlohmann::json FiguresJson(const sdk::Figures& figures) {
 }  // namespace
 
 RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& global) {
-  core::Timer total;
   core::ProgressReporter reporter(global.quiet ? core::ProgressReporter::Style::kSilent
                                                : core::ProgressReporter::Style::kAuto);
   // Ctrl-C asks the running stage to stop early and keep what it has.
@@ -38,47 +36,69 @@ RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& 
     return reporter.Report(event);
   };
 
-  std::vector<pipeline::StageRecord> steps;
+  RunReport report;
   core::Timer timer;
-  const auto dataset = io::OpenDataset(config.dataset);
-  const std::vector<sdk::Frame> frames = dataset->LoadFrames(io::Split::kTrain);
-  steps.push_back({"load", "", timer.Seconds(),
-                   {std::to_string(frames.size()) + " training frames (" + dataset->layout() + ")",
-                    {{"frames", double(frames.size())}}}});
+  report.dataset = io::OpenDataset(config.dataset);
+  report.frames = report.dataset->LoadFrames(io::Split::kTrain);
+  report.steps.push_back({"load", "", timer.Seconds(),
+                          {std::to_string(report.frames.size()) + " training frames (" + report.dataset->layout() +
+                               ")",
+                           {{"frames", double(report.frames.size())}}}});
 
   const auto host = LoadPlugins(global);
   pipeline::PipelineRunner runner(*host, progress);
-  pipeline::PipelineResult result = runner.Run(config, frames);
+  report.result = runner.Run(config, report.frames);
   reporter.Finish();
   std::signal(SIGINT, previous_handler);
-  steps.insert(steps.end(), result.stages.begin(), result.stages.end());
+  report.stopped_early = report.result.stopped_early;
+  report.steps.insert(report.steps.end(), report.result.stages.begin(), report.result.stages.end());
 
   timer.Restart();
-  const std::vector<std::string> files = pipeline::WriteRunOutputs(result, frames, config.output);
-  steps.push_back({"write", "", timer.Seconds(), {std::to_string(files.size()) + " outputs in " + config.output, {}}});
+  report.files = pipeline::WriteRunOutputs(report.result, report.frames, config.output);
+  report.steps.push_back(
+      {"write", "", timer.Seconds(), {std::to_string(report.files.size()) + " outputs in " + config.output, {}}});
 
-  RunReport report;
-  report.stopped_early = result.stopped_early;
-  report.table = pipeline::FormatSummary(steps, total.Seconds());
-  nlohmann::json stages = nlohmann::json::array();
-  for (const auto& s : steps) {
-    stages.push_back({{"stage", s.stage},
-                      {"plugin", s.plugin},
-                      {"seconds", s.seconds},
-                      {"brief", s.summary.brief},
-                      {"figures", FiguresJson(s.summary.figures)}});
+  if (config.exports && report.result.has_field) {
+    timer.Restart();
+    exporters::ExportOptions options;
+    options.out_dir = std::filesystem::path(config.output) / "export";
+    options.per_object = config.exports->per_object;
+    const scene::SceneGraph graph(report.result.field);
+    const exporters::ExportSummary exported = exporters::ExportScene(graph, config.exports->formats, options);
+    for (const auto& f : exported.files) {
+      report.files.push_back(std::filesystem::relative(f.path, config.output).string());
+    }
+    report.files.push_back(std::filesystem::relative(exported.objects_json, config.output).string());
+    report.steps.push_back({"export", "", timer.Seconds(),
+                            {std::to_string(exported.files.size()) + " files, " +
+                                 std::to_string(graph.objects().size()) + " objects",
+                             {{"files", double(exported.files.size())}}}});
   }
-  report.summary = {{"config", config.source.string()},
-                    {"dataset", dataset->path()},
-                    {"output", config.output},
-                    {"stages", stages},
-                    {"files", files},
-                    {"stopped_early", result.stopped_early},
-                    {"total_seconds", total.Seconds()},
-                    {"peak_memory_bytes", core::PeakMemoryBytes()}};
-  core::WriteStreamAtomically(std::filesystem::path(config.output) / "summary.json",
-                              [&](std::ostream& out) { out << report.summary.dump(2) << "\n"; }, false);
   return report;
+}
+
+nlohmann::json SummaryJson(const pipeline::SceneConfig& config, const RunReport& report, double total_seconds) {
+  nlohmann::json steps = nlohmann::json::array();
+  for (const auto& s : report.steps) {
+    steps.push_back({{"stage", s.stage},
+                     {"plugin", s.plugin},
+                     {"seconds", s.seconds},
+                     {"brief", s.summary.brief},
+                     {"figures", FiguresJson(s.summary.figures)}});
+  }
+  return {{"config", config.source.string()},
+          {"dataset", report.dataset ? report.dataset->path() : config.dataset.path},
+          {"output", config.output},
+          {"stages", steps},
+          {"files", report.files},
+          {"stopped_early", report.stopped_early},
+          {"total_seconds", total_seconds},
+          {"peak_memory_bytes", core::PeakMemoryBytes()}};
+}
+
+void WriteSummary(const pipeline::SceneConfig& config, const nlohmann::json& summary) {
+  core::WriteStreamAtomically(std::filesystem::path(config.output) / "summary.json",
+                              [&](std::ostream& out) { out << summary.dump(2) << "\n"; }, false);
 }
 
 }  // namespace ccgs::cli

@@ -1,21 +1,32 @@
 // The body of `ccgs run` (and `ccgs demo`): open the config's dataset, run its stages through the
-// plugins, write the outputs and a summary (summary.json in the output folder).
+// plugins, write the outputs, export the field when the config asks, and summarise.
 #pragma once
 
-#include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "framework/cli/command.h"
+#include "framework/io/dataset.h"
+#include "framework/pipeline/runner.h"
 #include "framework/pipeline/scene_config.h"
 
 namespace ccgs::cli {
 
 struct RunReport {
-  nlohmann::json summary;  // what summary.json holds
-  std::string table;       // the human summary
+  std::unique_ptr<io::Dataset> dataset;
+  std::vector<sdk::Frame> frames;           // the training frames the stages ran on
+  pipeline::PipelineResult result;
+  std::vector<pipeline::StageRecord> steps; // load, the stages, write, export
+  std::vector<std::string> files;           // written, relative to the output folder
   bool stopped_early = false;
 };
 
 RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& global);
+
+// summary.json's content: the config, every step with its figures, files, totals.
+nlohmann::json SummaryJson(const pipeline::SceneConfig& config, const RunReport& report, double total_seconds);
+// Writes summary.json into the config's output folder (atomically).
+void WriteSummary(const pipeline::SceneConfig& config, const nlohmann::json& summary);
 
 }  // namespace ccgs::cli

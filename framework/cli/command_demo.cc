@@ -1,0 +1,138 @@
+// `ccgs demo`: the whole method on the built-in generated room — generate, segment, pointmaps,
+// associate, optimise, evaluate against the generator's ground truth, export — with progress and
+// a closing summary. The scene config it runs is written beside the outputs, so
+// `ccgs run OUT/scene.yaml` repeats the run.
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "framework/cli/command.h"
+#include "framework/cli/run_pipeline.h"
+#include "framework/core/atomic_file.h"
+#include "framework/core/check.h"
+#include "framework/core/progress.h"
+#include "framework/core/timer.h"
+#include "framework/eval/mask_metrics.h"
+#include "framework/synth/generate.h"
+
+namespace ccgs::cli {
+namespace fs = std::filesystem;
+namespace {
+
+struct DemoArgs {
+  std::string out = "out/demo";
+  int frames = 60;
+  std::string size = "320x240";
+  std::uint64_t seed = 1;
+  std::string preset = "room";
+  std::string segmenter = "noisy_gt";
+  int test_every = 8;
+  int iterations = 0;
+  std::string device = "auto";
+  bool json = false;
+};
+
+std::string SceneConfigText(const DemoArgs& args, int width, int height) {
+  std::ostringstream yaml;
+  yaml << "# Written by `ccgs demo`; `ccgs run` on this file repeats the run.\n"
+       << "dataset:\n  path: scene\n  width: " << width << "\n  height: " << height
+       << "\n  test_every: " << args.test_every << "\n"
+       << "output: result\n"
+       << "segmenter:\n  plugin: org.ccgs.segmenter." << args.segmenter << "\n"
+       << "pointmap:\n  plugin: org.ccgs.pointmap.depth\n"
+       << "associator:\n  plugin: org.ccgs.associator.pointmap\n"
+       << "optimizer:\n  plugin: org.ccgs.optimizer.ccgs\n  options:\n    device: " << args.device << "\n";
+  if (args.iterations > 0) yaml << "    iterations: " << args.iterations << "\n";
+  yaml << "export:\n  formats: [ply, glb, cloud]\n  per_object: true\n";
+  return yaml.str();
+}
+
+// mIoU_s / mIoU_m of the consistent masks against the generator's instance ground truth.
+pipeline::StageRecord EvaluateMasks(const RunReport& report) {
+  core::Timer timer;
+  eval::MaskMetricAccumulator accumulator;
+  const auto train = report.dataset->FrameIndices(io::Split::kTrain);
+  const auto& masks = report.result.association.masks;
+  for (std::size_t i = 0; i < masks.size() && i < train.size(); ++i) {
+    accumulator.AddView(masks[i].labels, report.dataset->LoadInstanceMasks(train[i]).labels);
+  }
+  const eval::MaskScores scores = accumulator.Finish();
+  char brief[160];
+  std::snprintf(brief, sizeof brief, "masks: mIoU_s %.1f, mIoU_m %.1f (%d objects found, %d in ground truth)",
+                100 * scores.miou_s, 100 * scores.miou_m, scores.pred_objects, scores.gt_objects);
+  return {"evaluate", "", timer.Seconds(),
+          {brief,
+           {{"miou_s", 100 * scores.miou_s},
+            {"miou_m", 100 * scores.miou_m},
+            {"pred_objects", double(scores.pred_objects)},
+            {"gt_objects", double(scores.gt_objects)}}}};
+}
+
+CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
+  auto args = std::make_shared<DemoArgs>();
+  command.add_option("--out", args->out, "Output folder (scene/, result/, scene.yaml)")->capture_default_str();
+  command.add_option("--frames", args->frames, "Frames to generate")->capture_default_str()->check(CLI::Range(4, 2000));
+  command.add_option("--size", args->size, "Image size WxH")->capture_default_str();
+  command.add_option("--seed", args->seed, "Scene seed")->capture_default_str();
+  command.add_option("--preset", args->preset, "room (smooth path) or hard (wide baseline jumps)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"room", "hard"}));
+  command.add_option("--segmenter", args->segmenter,
+                     "noisy_gt (SAM-like inconsistent masks from ground truth) or rgbd (weight-free RGB-D)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"noisy_gt", "rgbd"}));
+  command.add_option("--test-every", args->test_every, "Hold out every n-th frame")->capture_default_str();
+  command.add_option("--iterations", args->iterations, "Optimiser iterations (0 = the plugin's default)");
+  command.add_option("--device", args->device, "cpu, cuda or auto")->capture_default_str();
+  command.add_flag("--json", args->json, "Print the summary as JSON");
+  return [&global, args]() {
+    core::Timer total;
+    int width = 0, height = 0;
+    char x = 0;
+    std::istringstream size(args->size);
+    CCGS_CHECK_INPUT((size >> width >> x >> height) && x == 'x' && width >= 16 && height >= 16,
+                     "--size '" << args->size << "': expected WxH, e.g. 320x240");
+    const fs::path out(args->out);
+    core::EnsureWritableDirectory(out);
+
+    synth::GenerateOptions generate;
+    generate.frames = args->frames;
+    generate.width = width;
+    generate.height = height;
+    generate.seed = args->seed;
+    generate.preset = args->preset;
+    core::ProgressReporter reporter(global.quiet ? core::ProgressReporter::Style::kSilent
+                                                 : core::ProgressReporter::Style::kAuto);
+    core::Timer timer;
+    const synth::GenerateSummary generated = synth::GenerateRoom(generate, (out / "scene").string(), reporter.Callback());
+    reporter.Finish();
+    const pipeline::StageRecord generate_step{
+        "generate", "", timer.Seconds(),
+        {std::to_string(generated.frames) + " frames, " + std::to_string(generated.objects) + " objects",
+         {{"frames", double(generated.frames)}, {"objects", double(generated.objects)}}}};
+
+    const fs::path config_path = out / "scene.yaml";
+    core::WriteStreamAtomically(config_path, [&](std::ostream& s) { s << SceneConfigText(*args, width, height); }, false);
+    const pipeline::SceneConfig config = pipeline::LoadSceneConfig(config_path);
+
+    RunReport report = RunPipeline(config, global);
+    report.steps.insert(report.steps.begin(), generate_step);
+    report.steps.push_back(EvaluateMasks(report));
+
+    const nlohmann::json summary = SummaryJson(config, report, total.Seconds());
+    WriteSummary(config, summary);
+    if (args->json) {
+      std::printf("%s\n", summary.dump(2).c_str());
+    } else {
+      std::printf("%s", pipeline::FormatSummary(report.steps, total.Seconds()).c_str());
+      std::printf("outputs in %s (repeat with: ccgs run %s)\n", config.output.c_str(), config_path.string().c_str());
+    }
+    return 0;
+  };
+}
+
+}  // namespace
+
+CCGS_REGISTER_COMMAND(demo, "demo", "Run the whole method on the built-in generated room and evaluate it", Setup);
+
+}  // namespace ccgs::cli

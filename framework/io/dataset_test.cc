@@ -143,6 +143,19 @@ TEST(Dataset, ReplicaFramesIntrinsicsAndGroundTruth) {
   fs::remove_all(dir);
 }
 
+TEST(Dataset, ReplicaSceneFolderWithSequences) {
+  const fs::path dir = TempDir("replica_scene");
+  WriteReplica(dir / "Sequence_2", 2, 8, 6);
+  WriteReplica(dir / "Sequence_1", 3, 8, 6);
+  DatasetOptions options;
+  options.path = dir.string();
+  auto ds = OpenDataset(options);
+  EXPECT_EQ(ds->layout(), "replica");
+  EXPECT_EQ(ds->size(), 3);
+  EXPECT_EQ(fs::path(ds->path()).filename(), "Sequence_1");
+  fs::remove_all(dir);
+}
+
 TEST(Dataset, ReplicaBadInputNamesTheFile) {
   const fs::path dir = TempDir("replica_bad");
   DatasetOptions options;
@@ -439,6 +452,11 @@ TEST(Dataset, ColmapBadInputNamesTheFile) {
   WriteLabelPng(dir / "object_mask" / "b.png", sdk::LabelImage(5, 4, 1, 5));
   auto ds = OpenDataset(options);
   EXPECT_MENTIONS(ErrorOf([&] { ds->LoadInstanceMasks(1); }), "object_mask/b.png");
+  // An image whose size disagrees with its camera.
+  WriteImagePng(dir / "images" / "a.png", Pattern(12, 8, 2));
+  std::string size_message = ErrorOf([&] { ds->LoadFrame(0); });
+  EXPECT_MENTIONS(size_message, "images/a.png");
+  EXPECT_MENTIONS(size_message, "12x8");
   fs::remove(dir / "images" / "a.png");
   EXPECT_MENTIONS(ErrorOf([&] { OpenDataset(options); }), "images/a.png");
   std::ofstream(dir / "sparse" / "0" / "images.txt") << "# nothing registered\n";

@@ -104,16 +104,18 @@ struct Projected {
   int tile_min_x, tile_min_y, tile_max_x, tile_max_y;  // tile rectangle [min, max)
 };
 
-// The tile rectangle a 2D disc of `radius` around `mean2d` overlaps (3DGS's getRect).
+// The tile rectangle a 2D disc of `radius` around `mean2d` overlaps (3DGS's getRect). Clamped in
+// floating point before the conversion, so far-off centres cannot overflow an int.
 template <typename T>
 CCGS_INLINE void TileRect(const Vec2<T>& mean2d, int radius, int tiles_x, int tiles_y, int tile_size,
                           int* min_x, int* min_y, int* max_x, int* max_y) {
   const T r = T(radius);
   const T ts = T(tile_size);
-  *min_x = Min(tiles_x, Max(0, static_cast<int>((mean2d.x - r) / ts)));
-  *min_y = Min(tiles_y, Max(0, static_cast<int>((mean2d.y - r) / ts)));
-  *max_x = Min(tiles_x, Max(0, static_cast<int>((mean2d.x + r + ts - T(1)) / ts)));
-  *max_y = Min(tiles_y, Max(0, static_cast<int>((mean2d.y + r + ts - T(1)) / ts)));
+  const T tx = T(tiles_x), ty = T(tiles_y);
+  *min_x = static_cast<int>(Min(tx, Max(T(0), (mean2d.x - r) / ts)));
+  *min_y = static_cast<int>(Min(ty, Max(T(0), (mean2d.y - r) / ts)));
+  *max_x = static_cast<int>(Min(tx, Max(T(0), (mean2d.x + r + ts - T(1)) / ts)));
+  *max_y = static_cast<int>(Min(ty, Max(T(0), (mean2d.y + r + ts - T(1)) / ts)));
 }
 
 // Clamp of the Jacobian's x/z, y/z to a little beyond the field of view (as 3DGS and gsplat do,
@@ -157,7 +159,7 @@ CCGS_INLINE bool ProjectGaussian(const CameraView<T>& cam, const Vec3<T>& mean, 
   out->depth = p.z;
   const T mid = T(0.5) * (a + cc);
   const T lambda = mid + Sqrt(Max(T(0.1), mid * mid - det));
-  out->radius = static_cast<int>(Ceil(T(3) * Sqrt(lambda)));
+  out->radius = static_cast<int>(Min(T(1 << 24), Ceil(T(3) * Sqrt(lambda))));  // no int overflow
   TileRect(out->mean2d, out->radius, tiles_x, tiles_y, tile_size, &out->tile_min_x, &out->tile_min_y,
            &out->tile_max_x, &out->tile_max_y);
   return (out->tile_max_x - out->tile_min_x) * (out->tile_max_y - out->tile_min_y) > 0;

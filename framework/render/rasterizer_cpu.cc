@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <atomic>
+#include <type_traits>
 #include <vector>
 
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
 #include "framework/render/gaussian_impl.h"
+#include "framework/render/workspace.h"
 
 namespace ccgs::render {
 namespace {
@@ -248,6 +250,7 @@ template <typename T>
 void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const RenderOptions& options,
                 const RenderOutputsT<T>& outputs, ForwardStateT<T>* s) {
   PrepareForwardState(core::Device{}, camera, g, options, s);
+  if constexpr (std::is_same_v<T, float>) EnsureWorkspace(s);
   const std::int64_t n = g.count;
 
   const CameraView<T> cam = ToCameraView<T>(camera);
@@ -297,11 +300,33 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
   const int tiles_x = s.camera.tiles_x(), tiles_y = s.camera.tiles_y();
   const T bg[3] = {T(s.options.background[0]), T(s.options.background[1]), T(s.options.background[2])};
 
-  // Per-Gaussian sums over all pixels (tiles add into them atomically, once per tile).
-  std::vector<T> sum_mean2d(static_cast<std::size_t>(n) * 2, T(0));
-  std::vector<T> sum_conic(static_cast<std::size_t>(n) * 3, T(0));
-  std::vector<T> sum_opacity(static_cast<std::size_t>(n), T(0));
-  std::vector<T> sum_values(static_cast<std::size_t>(n) * C, T(0));
+  // Per-Gaussian sums over all pixels (tiles add into them atomically, once per tile). The float
+  // path keeps them in the state's workspace across calls; double (tests only) allocates.
+  std::vector<T> local_sums;
+  T* sum_mean2d;
+  T* sum_conic;
+  T* sum_opacity;
+  T* sum_values;
+  const std::size_t un = static_cast<std::size_t>(n);
+  if constexpr (std::is_same_v<T, float>) {
+    CCGS_CHECK(s.workspace, "render::Backward: the state was not filled by render::Forward");
+    RenderWorkspace& ws = *s.workspace;
+    ws.sum_mean2d.Resize(un * 2);
+    ws.sum_conic.Resize(un * 3);
+    ws.sum_opacity.Resize(un);
+    ws.sum_values.Resize(un * C);
+    for (auto* a : {&ws.sum_mean2d, &ws.sum_conic, &ws.sum_opacity, &ws.sum_values}) a->SetZero();
+    sum_mean2d = ws.sum_mean2d.data();
+    sum_conic = ws.sum_conic.data();
+    sum_opacity = ws.sum_opacity.data();
+    sum_values = ws.sum_values.data();
+  } else {
+    local_sums.assign(un * (6 + C), T(0));
+    sum_mean2d = local_sums.data();
+    sum_conic = sum_mean2d + un * 2;
+    sum_opacity = sum_conic + un * 3;
+    sum_values = sum_opacity + un;
+  }
 
   // 1. Blend backward, one tile per work item.
   ForEachTile<T>(tiles_x * tiles_y, [&](std::int64_t t, TileScratch<T>& tile) {
@@ -338,7 +363,7 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
   // 2. Per Gaussian: through colour (SH), opacity (sigmoid), projection and covariance.
   const CameraView<T> cam = ToCameraView<T>(s.camera);
   const T low_pass = T(s.options.low_pass);
-  const BlendGradientSums<T> sums{sum_mean2d.data(), sum_conic.data(), sum_opacity.data(), sum_values.data(), C};
+  const BlendGradientSums<T> sums{sum_mean2d, sum_conic, sum_opacity, sum_values, C};
   core::ParallelFor(
       n, [&](std::int64_t i) { BackwardOne(i, cam, g, low_pass, s.radii.data(), s.opacities.data(), sums, out); },
       kGaussianGrain);

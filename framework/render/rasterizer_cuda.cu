@@ -14,6 +14,7 @@
 #include "framework/core/check.h"
 #include "framework/render/gaussian_impl.h"
 #include "framework/render/rasterizer_cpu.h"
+#include "framework/render/workspace.h"
 
 #define CCGS_CUDA_CHECK(expr)                                                                   \
   do {                                                                                          \
@@ -23,18 +24,6 @@
   } while (0)
 
 namespace ccgs::render {
-
-struct RenderWorkspace {
-  explicit RenderWorkspace(core::Device device)
-      : offsets(device), keys(device), keys_sorted(device), ids_unsorted(device), temp(device),
-        sum_mean2d(device), sum_conic(device), sum_opacity(device), sum_values(device) {}
-  DeviceArray<std::int32_t> offsets;         // [N] inclusive prefix sum of tiles_touched
-  DeviceArray<std::uint64_t> keys;           // [M] (tile << 32) | depth bits, Gaussian order
-  DeviceArray<std::uint64_t> keys_sorted;    // [M]
-  DeviceArray<std::int32_t> ids_unsorted;    // [M]
-  DeviceArray<unsigned char> temp;           // CUB scratch
-  DeviceArray<float> sum_mean2d, sum_conic, sum_opacity, sum_values;  // backward sums [N, *]
-};
 
 namespace {
 
@@ -337,9 +326,7 @@ void ForwardCuda(core::Device device, const RenderCamera& camera, const Gaussian
   CheckDevicePointer(outputs.depth, "outputs.depth");
   CheckDevicePointer(outputs.alpha, "outputs.alpha");
   PrepareForwardState(device, camera, g, options, s);
-  if (!s->workspace || s->workspace->offsets.device().index != device.index || !s->workspace->offsets.device().is_cuda())
-    s->workspace = std::make_shared<RenderWorkspace>(device);
-  RenderWorkspace& ws = *s->workspace;
+  RenderWorkspace& ws = EnsureWorkspace(s);
   const std::int64_t n = g.count;
   const int tiles_x = camera.tiles_x(), tiles_y = camera.tiles_y();
   const int tile_count = tiles_x * tiles_y;

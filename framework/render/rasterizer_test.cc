@@ -395,11 +395,12 @@ TEST(RasterizerForward, GaussiansBehindOrBesideTheCameraAreCulled) {
   SceneBuffers<double> scene = SingleGaussian(0, 0, -2.0, 0.2, 0.9, 1.0);  // behind
   Append(&scene, SingleGaussian(50.0, 0, 2.0, 0.05, 0.9, 1.0));           // far to the side
   Append(&scene, SingleGaussian(0, 0, 0.005, 0.01, 0.9, 1.0));            // closer than the near plane
+  Append(&scene, SingleGaussian(1e7, -1e7, 0.02, 0.01, 0.9, 1.0));        // projects ~1e10 px away
   RenderOptions options;
   options.background = {0.25f, 0.5f, 0.75f};
   ForwardStateT<double> state;
   const Images<double> im = Render(camera, scene, options, &state);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(state.radii.data()[i], 0) << i;
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(state.radii.data()[i], 0) << i;
   EXPECT_EQ(state.intersection_count, 0);
   for (std::size_t p = 0; p < im.alpha.size(); ++p) {
     ASSERT_EQ(im.alpha[p], 0.0);

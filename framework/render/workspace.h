@@ -1,0 +1,36 @@
+// The scratch a back end keeps in ForwardState between calls, so that steady-state iterations
+// reuse their buffers (no allocation, no page faults): the CUDA sort buffers and, for both back
+// ends, the per-Gaussian gradient sums of the backward pass. Internal to framework/render.
+#pragma once
+
+#include <cstdint>
+
+#include "framework/render/device_array.h"
+#include "framework/render/rasterizer.h"
+
+namespace ccgs::render {
+
+struct RenderWorkspace {
+  explicit RenderWorkspace(core::Device device)
+      : offsets(device), keys(device), keys_sorted(device), ids_unsorted(device), temp(device),
+        sum_mean2d(device), sum_conic(device), sum_opacity(device), sum_values(device) {}
+  core::Device device() const { return offsets.device(); }
+
+  DeviceArray<std::int32_t> offsets;       // [N] inclusive prefix sum of tiles_touched (CUDA)
+  DeviceArray<std::uint64_t> keys;         // [M] (tile << 32) | depth bits, Gaussian order (CUDA)
+  DeviceArray<std::uint64_t> keys_sorted;  // [M] (CUDA)
+  DeviceArray<std::int32_t> ids_unsorted;  // [M] (CUDA)
+  DeviceArray<unsigned char> temp;         // CUB scratch (CUDA)
+  // Backward sums over pixels, per Gaussian: [N, 2], [N, 3], [N], [N, C].
+  DeviceArray<float> sum_mean2d, sum_conic, sum_opacity, sum_values;
+};
+
+// The state's workspace, created (or recreated) on the state's device.
+inline RenderWorkspace& EnsureWorkspace(ForwardState* state) {
+  const core::Device d = state->device;
+  if (!state->workspace || state->workspace->device().type != d.type || state->workspace->device().index != d.index)
+    state->workspace = std::make_shared<RenderWorkspace>(d);
+  return *state->workspace;
+}
+
+}  // namespace ccgs::render

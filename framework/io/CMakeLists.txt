@@ -6,3 +6,6 @@ ccgs_add_library(NAME io
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 ccgs_add_test(NAME io_files_test SOURCES image_io_test.cc npy_test.cc ply_test.cc DEPS ccgs::io)
 ccgs_add_test(NAME io_dataset_test SOURCES dataset_test.cc DEPS ccgs::io nlohmann_json::nlohmann_json)
+if(CCGS_BUILD_BENCHMARKS)
+  ccgs_add_program(NAME bench_ply SOURCES bench_ply.cc DEPS ccgs::io)
+endif()

@@ -155,7 +155,9 @@ TEST(Ply, WritesAndReadsManyFloatColumnsQuickly) {
   for (int c = 0; c < 62; ++c) {
     std::vector<float> column(n);
     for (std::size_t i = 0; i < n; ++i) column[i] = static_cast<float>(i) * 0.5f + static_cast<float>(c);
-    vertex.Add("p" + std::to_string(c), std::move(column));
+    std::string name = "p";
+    name += std::to_string(c);
+    vertex.Add(std::move(name), std::move(column));
   }
   PlyData ply;
   ply.elements.push_back(std::move(vertex));

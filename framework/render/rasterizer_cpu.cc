@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <memory>
+#include <mutex>
 #include <type_traits>
 #include <vector>
 
@@ -88,13 +90,41 @@ struct TileScratch {
   }
 };
 
-// Runs body(tile, scratch) for every tile, one scratch per chunk of tiles (no thread-locals: the
-// scratch stays in registers' reach of the loops that use it).
+// Tile scratch kept between calls: fresh buffers each call would be page-faulted in again every
+// iteration (they reach megabytes for long tile lists). A chunk of tiles borrows one.
+template <typename T>
+class ScratchPool {
+ public:
+  std::unique_ptr<TileScratch<T>> Take() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (free_.empty()) return std::make_unique<TileScratch<T>>();
+    std::unique_ptr<TileScratch<T>> s = std::move(free_.back());
+    free_.pop_back();
+    return s;
+  }
+  void Give(std::unique_ptr<TileScratch<T>> s) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    free_.push_back(std::move(s));
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<TileScratch<T>>> free_;
+};
+
+template <typename T>
+ScratchPool<T>& Pool() {
+  static ScratchPool<T>* pool = new ScratchPool<T>();  // never destroyed: workers may outlive statics
+  return *pool;
+}
+
+// Runs body(tile, scratch) for every tile, one scratch per chunk of tiles.
 template <typename T, typename Body>
 void ForEachTile(int tile_count, const Body& body) {
   core::ParallelForRange(tile_count, 1, [&](std::int64_t begin, std::int64_t end) {
-    TileScratch<T> scratch;
-    for (std::int64_t t = begin; t < end; ++t) body(t, scratch);
+    std::unique_ptr<TileScratch<T>> scratch = Pool<T>().Take();
+    for (std::int64_t t = begin; t < end; ++t) body(t, *scratch);
+    Pool<T>().Give(std::move(scratch));
   });
 }
 

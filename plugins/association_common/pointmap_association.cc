@@ -7,6 +7,7 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "ccgs/sdk/options.h"
 #include "framework/core/check.h"
 #include "framework/core/log.h"
 #include "framework/core/parallel_for.h"
@@ -27,7 +28,7 @@ void PointmapAssociationOptions::Check() const {
   if (!(voxel_size >= 0) || !std::isfinite(voxel_size)) fail("voxel_size", "must be >= 0 (0 = automatic)");
   if (!(tau >= 0) || !std::isfinite(tau)) fail("tau", "must be >= 0 (0 = the voxel size)");
   if (!(max_cost >= 0 && max_cost <= 1)) fail("max_cost", "must be in [0, 1]");
-  if (sample_stride < 1 || sample_stride > 64) fail("sample_stride", "must be in [1, 64]");
+  if (sample_stride < 0 || sample_stride > 64) fail("sample_stride", "must be in [0, 64] (0 = automatic)");
   if (!std::isfinite(min_confidence)) fail("min_confidence", "must be finite");
   if (!(join_fraction > 0 && join_fraction <= 1)) fail("join_fraction", "must be in (0, 1]");
   if (!(split_share > 0 && split_share <= 1)) fail("split_share", "must be in (0, 1]");
@@ -131,14 +132,19 @@ struct FrameResult {
 // Writes a frame's consistent label image.
 sdk::LabelImage WriteLabels(const FrameSamples& f, const FrameResult& r) {
   sdk::LabelImage out(f.width, f.height, 1, sdk::kNoObject);
+  std::vector<char> per_pixel(r.mask_label.size());
+  for (std::size_t m = 0; m < per_pixel.size(); ++m) {
+    per_pixel[m] = !r.absorbed[m].empty() || r.new_part[m] != sdk::kNoObject;
+  }
   core::ParallelFor(f.height, [&](std::int64_t y) {
     const int gy = static_cast<int>(y) / f.stride;
+    const int* local = &f.local[static_cast<std::size_t>(y) * f.width];
+    sdk::label_t* row = &out.pixels[static_cast<std::size_t>(y) * f.width];
     for (int x = 0; x < f.width; ++x) {
-      const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
-      const int m = f.local[p];
+      const int m = local[x];
       if (m < 0) continue;
       sdk::label_t label = r.mask_label[m];
-      if (!r.absorbed[m].empty() || r.new_part[m] != sdk::kNoObject) {
+      if (per_pixel[m]) {
         const sdk::label_t landed = r.cell_landed[static_cast<std::size_t>(gy) * f.grid_width + x / f.stride];
         if (landed == sdk::kNoObject) {
           if (r.new_part[m] != sdk::kNoObject) label = r.new_part[m];
@@ -146,7 +152,7 @@ sdk::LabelImage WriteLabels(const FrameSamples& f, const FrameResult& r) {
           label = landed;
         }
       }
-      out.pixels[p] = label;
+      row[x] = label;
     }
   }, 16);
   return out;
@@ -364,7 +370,42 @@ class PreviousFrame {
   std::vector<std::pair<int, int>> votes_;
 };
 
+// The sampling stride: as given, or the one that samples about kAutoSamples pixels per frame.
+int StrideFor(const PointmapAssociationOptions& opt, const sdk::Pointmap& pointmap) {
+  if (opt.sample_stride > 0) return opt.sample_stride;
+  constexpr double kAutoSamples = 20000;
+  const double pixels = static_cast<double>(pointmap.width) * pointmap.height;
+  return std::max(1, static_cast<int>(std::lround(std::sqrt(pixels / kAutoSamples))));
+}
+
 }  // namespace
+
+PointmapAssociationOptions ReadPointmapAssociationOptions(sdk::PluginOptions& o) {
+  PointmapAssociationOptions opt;
+  const std::string mode = o.GetString("mode", "accumulated");
+  if (mode == "accumulated") opt.mode = AssociationMode::kAccumulated;
+  else if (mode == "adjacent") opt.mode = AssociationMode::kAdjacent;
+  else throw std::invalid_argument("option 'mode': expected 'accumulated' or 'adjacent', got '" + mode + "'");
+  const std::string search = o.GetString("search", "kdtree");
+  if (search == "kdtree") opt.search = NeighbourSearch::kKdTree;
+  else if (search == "voxel") opt.search = NeighbourSearch::kVoxelHash;
+  else throw std::invalid_argument("option 'search': expected 'kdtree' or 'voxel', got '" + search + "'");
+  opt.voxel_size = o.GetDouble("voxel_size", opt.voxel_size);
+  opt.tau = o.GetDouble("tau", opt.tau);
+  opt.max_cost = o.GetDouble("max_cost", opt.max_cost);
+  opt.sample_stride = static_cast<int>(o.GetInt("sample_stride", opt.sample_stride));
+  opt.min_confidence = o.GetDouble("min_confidence", opt.min_confidence);
+  opt.join_fraction = o.GetDouble("join_fraction", opt.join_fraction);
+  opt.split_share = o.GetDouble("split_share", opt.split_share);
+  opt.split_cover = o.GetDouble("split_cover", opt.split_cover);
+  opt.merge_min_frames = static_cast<int>(o.GetInt("merge_min_frames", opt.merge_min_frames));
+  opt.merge_fraction = o.GetDouble("merge_fraction", opt.merge_fraction);
+  opt.new_part_fraction = o.GetDouble("new_part_fraction", opt.new_part_fraction);
+  opt.refine = o.GetBool("refine", opt.refine);
+  opt.Check();
+  return opt;
+}
+
 
 PointmapAssociation::PointmapAssociation(PointmapAssociationOptions options) : options_(options) {
   options_.Check();
@@ -396,9 +437,14 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
   FrameSamples previous_samples;
   bool stopped = false;
   std::size_t processed = 0;
+  core::Timer phase;
+  double sample_ms = 0, match_ms = 0, write_ms = 0, field_ms = 0;
   for (std::size_t t = 0; t < n; ++t) {
     const sdk::Frame& frame = input.frames[t];
-    FrameSamples f = SampleFrame(frame, input.masks[t], input.pointmaps[t], opt.sample_stride, opt.min_confidence);
+    phase.Restart();
+    FrameSamples f = SampleFrame(frame, input.masks[t], input.pointmaps[t], StrideFor(opt, input.pointmaps[t]), opt.min_confidence);
+    sample_ms += phase.Milliseconds();
+    phase.Restart();
     skipped_points += f.non_finite;
     if (f.no_masks) CCGS_WARN("association: " << DescribeFrame(frame) << " has no masks");
     if (voxel <= 0 && f.samples.size() >= 16) voxel = static_cast<float>(2.0 * MedianSampleSpacing(f, input.pointmaps[t]));
@@ -436,8 +482,13 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
         if (state) state->merges.Grow(r.mask_label[m]);
       }
     }
+    match_ms += phase.Milliseconds();
+    phase.Restart();
     sdk::LabelImage labels = WriteLabels(f, r);
+    write_ms += phase.Milliseconds();
+    phase.Restart();
     if (state) AddFrameToField(f, frame, input.pointmaps[t], labels, &state->field);
+    field_ms += phase.Milliseconds();
     if (opt.mode == AssociationMode::kAdjacent && voxel > 0) {
       const float tau = static_cast<float>(opt.tau > 0 ? opt.tau : 2 * voxel);
       previous = std::make_unique<PreviousFrame>(opt, f, input.pointmaps[t], tau);
@@ -455,12 +506,14 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
   if (skipped_points > 0) {
     CCGS_WARN("association: " << skipped_points << " pointmap points were NaN or infinite and were ignored");
   }
+  phase.Restart();
+  const double forward_seconds = timer.Seconds();
   LabelUnion no_merges;
   const LabelUnion& merges = state ? state->merges : no_merges;
   if (opt.mode == AssociationMode::kAccumulated && opt.refine && state && !stopped) {
     for (std::size_t t = 0; t < processed; ++t) {
       const sdk::Frame& frame = input.frames[t];
-      FrameSamples f = SampleFrame(frame, input.masks[t], input.pointmaps[t], opt.sample_stride, opt.min_confidence);
+      FrameSamples f = SampleFrame(frame, input.masks[t], input.pointmaps[t], StrideFor(opt, input.pointmaps[t]), opt.min_confidence);
       // Forward-pass id of each mask: the resolved majority of its pixels in the forward output.
       const int masks = static_cast<int>(f.ids.size());
       std::vector<sdk::label_t> forward(masks, sdk::kNoObject);
@@ -473,6 +526,8 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
       out->masks[t].labels = WriteLabels(f, r);
     }
   }
+  const double refine_ms = phase.Milliseconds();
+  phase.Restart();
   // Resolve merges and compact ids to 1..K in order of first appearance.
   std::vector<sdk::label_t> compact(static_cast<std::size_t>(ids.last()) + 1, sdk::kNoObject);
   sdk::label_t objects = 0;
@@ -491,6 +546,7 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
   for (std::size_t t = processed; t < n; ++t) out->masks[t].frame = input.frames[t].index;
   if (state) out->cloud = state->field.ToCloud(merges, compact);
   const double seconds = timer.Seconds();
+  const double finish_ms = phase.Milliseconds();
   auto& s = out->summary;
   s.stopped_early = stopped;
   s.figures = {{"frames", static_cast<double>(processed)},
@@ -507,6 +563,14 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
     s.figures.push_back({"new_parts", static_cast<double>(state->new_parts)});
   }
   s.figures.push_back({"skipped_points", static_cast<double>(skipped_points)});
+  const double per = processed ? 1.0 / processed : 0.0;
+  s.figures.push_back({"forward_ms_per_frame", 1e3 * forward_seconds * per});
+  s.figures.push_back({"sample_ms_per_frame", sample_ms * per});
+  s.figures.push_back({"match_ms_per_frame", match_ms * per});
+  s.figures.push_back({"write_ms_per_frame", write_ms * per});
+  s.figures.push_back({"field_ms_per_frame", field_ms * per});
+  s.figures.push_back({"refine_ms_per_frame", refine_ms * per});
+  s.figures.push_back({"finish_ms_per_frame", finish_ms * per});
   std::ostringstream brief;
   brief << objects << " objects over " << processed << " frames ("
         << (opt.mode == AssociationMode::kAccumulated ? "accumulated field" : "adjacent frames") << ", voxel "

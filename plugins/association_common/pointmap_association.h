@@ -19,6 +19,7 @@
 #include <string>
 
 #include "ccgs/sdk/associator.h"
+#include "ccgs/sdk/options.h"
 
 namespace ccgs::association {
 
@@ -37,8 +38,10 @@ struct PointmapAssociationOptions {
   double tau = 0;
   // Pairs with cost 1 - overlap / min(|M_a|, |M_b|) above this stay unmatched.
   double max_cost = 0.5;
-  // Every sample_stride-th pixel in x and y is matched (1 = every pixel).
-  int sample_stride = 2;
+  // Every sample_stride-th pixel in x and y is matched (1 = every pixel); 0 = automatic: about
+  // 20000 samples per frame (2 at 320x240, 4 at 640x480), so the cost per frame does not grow with
+  // the resolution.
+  int sample_stride = 0;
   // Points with confidence <= this are ignored.
   double min_confidence = 0;
   // Accumulated mode: an unmatched mask whose pixels land on one object for at least this fraction
@@ -50,8 +53,9 @@ struct PointmapAssociationOptions {
   double split_share = 0.05;
   double split_cover = 0.5;
   // Two ids absorbed by one mask in at least merge_min_frames frames, and in at least merge_fraction
-  // of the frames in which both were visible, become one id. merge_min_frames 0 disables.
-  int merge_min_frames = 3;
+  // of the frames in which both were visible, become one id. 0 (the default) disables: on the
+  // generated room under default noise, merging lowered mIoU_m (bench_association --assoc).
+  int merge_min_frames = 0;
   double merge_fraction = 0.5;
   // Accumulated mode: when at least this fraction of a matched mask lands on no known voxel, that
   // part gets a provisional id of its own (merged back by the evidence rule when it is the same
@@ -64,6 +68,10 @@ struct PointmapAssociationOptions {
 
   void Check() const;  // throws std::invalid_argument naming the bad field
 };
+
+// Reads the options from plugin options (the keys are the field names; mode=accumulated|adjacent,
+// search=kdtree|voxel) and checks them.
+PointmapAssociationOptions ReadPointmapAssociationOptions(sdk::PluginOptions& options);
 
 class PointmapAssociation {
  public:

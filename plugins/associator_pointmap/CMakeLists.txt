@@ -1,0 +1,7 @@
+# The CCGS pointmap associator plugin and the association benchmark.
+ccgs_add_plugin(NAME associator_pointmap SOURCES plugin.cc DEPS ccgs::association)
+if(CCGS_BUILD_BENCHMARKS AND TARGET ccgs_synth AND TARGET ccgs_io)
+  ccgs_add_program(NAME bench_association SOURCES bench_association.cc
+                   DEPS ccgs::association ccgs::eval ccgs::synth ccgs::io ccgs::core CLI11::CLI11
+                        nlohmann_json::nlohmann_json)
+endif()

@@ -1,0 +1,284 @@
+// bench_association: measures the association targets.
+//   Quality: the generated room (objects leave the view and come back), masks from the noisy
+//   ground-truth model at default noise; mIoU_s and mIoU_m of no association, the 2D baseline, the
+//   paper's adjacent-frame pointmap association and the accumulated-field mode (plus the oracle
+//   that gives every mask the true id of its majority).
+//   Speed: time per frame pair on one core (nearest-neighbour search included) and a whole
+//   sequence on two cores at 640x480, with peak memory.
+//
+//   bench_association [--frames 120 --width 320 --height 240] [--speed-frames 200] [--json]
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "framework/core/check.h"
+#include "framework/core/log.h"
+#include "framework/core/parallel_for.h"
+#include "framework/core/timer.h"
+#include "framework/eval/mask_metrics.h"
+#include "framework/io/dataset.h"
+#include "framework/synth/generate.h"
+#include "plugins/association_common/depth_pointmap.h"
+#include "plugins/association_common/mask_set.h"
+#include "plugins/association_common/noisy_masks.h"
+#include "plugins/association_common/pointmap_association.h"
+#include "plugins/association_common/video2d_association.h"
+
+namespace ccgs::association {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Sequence {
+  std::vector<sdk::Frame> frames;
+  std::vector<sdk::LabelImage> gt;
+  std::vector<sdk::MaskSet> masks;
+  std::vector<sdk::Pointmap> pointmaps;
+};
+
+// Generates (or reuses) the room at `dir` and prepares noisy masks and depth pointmaps.
+Sequence Prepare(const synth::GenerateOptions& gen, const fs::path& dir, const MaskNoiseOptions& noise, bool reuse) {
+  if (!(reuse && fs::exists(dir / "traj_w_c.txt"))) synth::GenerateRoom(gen, dir.string());
+  io::DatasetOptions options;
+  options.path = dir.string();
+  auto dataset = io::OpenDataset(options);
+  Sequence s;
+  s.frames = dataset->LoadFrames();
+  s.gt.resize(s.frames.size());
+  s.masks.resize(s.frames.size());
+  s.pointmaps.resize(s.frames.size());
+  core::ParallelFor(static_cast<std::int64_t>(s.frames.size()), [&](std::int64_t i) {
+    s.gt[i] = dataset->LoadInstanceMasks(static_cast<int>(i)).labels;
+    s.masks[i] = MakeMaskSet(s.frames[i].index, MakeNoisyMasks(s.gt[i], noise, s.frames[i].index));
+  });
+  for (std::size_t i = 0; i < s.frames.size(); ++i) s.pointmaps[i] = DepthToPointmap(s.frames[i], {});
+  return s;
+}
+
+json Scores(const std::vector<sdk::LabelImage>& predicted, const std::vector<sdk::LabelImage>& gt, double seconds) {
+  const eval::MaskScores m = eval::ScoreMasks(predicted, gt);
+  return {{"miou_s", 100 * m.miou_s}, {"miou_m", 100 * m.miou_m}, {"drop", 100 * (m.miou_s - m.miou_m)},
+          {"objects", m.pred_objects}, {"gt_objects", m.gt_objects}, {"seconds", seconds}};
+}
+
+std::vector<sdk::LabelImage> Labels(const std::vector<sdk::MaskSet>& masks) {
+  std::vector<sdk::LabelImage> out;
+  for (const auto& m : masks) out.push_back(m.labels);
+  return out;
+}
+
+// Every mask takes the true id of the majority of its pixels.
+std::vector<sdk::LabelImage> Oracle(const Sequence& s) {
+  std::vector<sdk::LabelImage> out;
+  for (std::size_t f = 0; f < s.masks.size(); ++f) {
+    std::map<sdk::label_t, std::map<sdk::label_t, int>> votes;
+    const auto& l = s.masks[f].labels.pixels;
+    for (std::size_t p = 0; p < l.size(); ++p) {
+      if (l[p]) ++votes[l[p]][s.gt[f].pixels[p]];
+    }
+    std::map<sdk::label_t, sdk::label_t> best;
+    for (const auto& [m, h] : votes) {
+      best[m] = std::max_element(h.begin(), h.end(), [](auto& a, auto& b) { return a.second < b.second; })->first;
+    }
+    sdk::LabelImage o = s.masks[f].labels;
+    for (auto& v : o.pixels) {
+      if (v) v = best[v];
+    }
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
+json RunPointmap(const Sequence& s, const PointmapAssociationOptions& options, sdk::AssociationResult* keep = nullptr) {
+  sdk::AssociationResult r;
+  const core::Timer timer;
+  PointmapAssociation(options).Run({s.frames, s.masks, s.pointmaps}, {}, &r);
+  const double seconds = timer.Seconds();
+  json j = Scores(Labels(r.masks), s.gt, seconds);
+  for (const auto& [k, v] : r.summary.figures) j["figures"][k] = v;
+  if (keep) *keep = std::move(r);
+  return j;
+}
+
+json RunVideo2d(const Sequence& s, double max_cost) {
+  sdk::AssociationResult r;
+  Video2dAssociationOptions options;
+  options.max_cost = max_cost;
+  const core::Timer timer;
+  Video2dAssociation(options).Run({s.frames, s.masks, {}}, {}, &r);
+  return Scores(Labels(r.masks), s.gt, timer.Seconds());
+}
+
+}  // namespace
+}  // namespace ccgs::association
+
+int main(int argc, char** argv) {
+  using namespace ccgs;
+  using namespace ccgs::association;
+  CLI::App app("Association benchmark: quality on the generated room under noisy masks, and speed");
+  synth::GenerateOptions quality;
+  quality.frames = 120;
+  quality.width = 320;
+  quality.height = 240;
+  int speed_frames = 200, speed_width = 640, speed_height = 480;
+  std::string work_dir;
+  bool json_output = false, skip_speed = false, skip_quality = false, reuse = false;
+  MaskNoiseOptions noise;
+  std::vector<std::string> custom;
+  bool detail = false;
+  app.add_option("--assoc", custom, "key=value options of an extra accumulated-mode run 'pointmap_custom'");
+  app.add_flag("--detail", detail, "per ground-truth object: the ids the default method gave it");
+  app.add_option("--frames", quality.frames, "quality sequence length");
+  app.add_option("--width", quality.width, "quality sequence width");
+  app.add_option("--height", quality.height, "quality sequence height");
+  app.add_option("--seed", quality.seed, "scene seed");
+  app.add_option("--preset", quality.preset, "room or hard");
+  app.add_option("--noise-seed", noise.seed, "mask noise seed");
+  app.add_option("--speed-frames", speed_frames, "speed sequence length");
+  app.add_option("--speed-width", speed_width);
+  app.add_option("--speed-height", speed_height);
+  app.add_option("--work-dir", work_dir, "where generated rooms go (default: a temporary folder, removed)");
+  app.add_flag("--reuse", reuse, "reuse rooms already generated in --work-dir");
+  app.add_flag("--skip-speed", skip_speed);
+  app.add_flag("--skip-quality", skip_quality);
+  app.add_flag("--json", json_output, "print the figures as JSON");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    core::SetQuiet(true);
+    const bool temporary = work_dir.empty();
+    const fs::path root = temporary ? fs::temp_directory_path() / ("ccgs_bench_association_" + std::to_string(::getpid()))
+                                    : fs::path(work_dir);
+    fs::create_directories(root);
+    nlohmann::json out;
+    out["threads"] = core::ThreadCount();
+    if (!skip_quality) {
+      core::Timer t;
+      const Sequence s = Prepare(quality, root / "quality", noise, reuse);
+      auto& q = out["quality"];
+      q["frames"] = s.frames.size();
+      q["width"] = quality.width;
+      q["height"] = quality.height;
+      q["prepare_seconds"] = t.Seconds();
+      q["methods"]["none"] = Scores(Labels(s.masks), s.gt, 0);
+      q["methods"]["oracle"] = Scores(Oracle(s), s.gt, 0);
+      q["methods"]["video2d"] = RunVideo2d(s, Video2dAssociationOptions{}.max_cost);
+      // The baseline at its best threshold, so the comparison is fair to it.
+      double best_video = -1, best_cost = 0;
+      for (double c : {0.3, 0.5, 0.7, 0.8, 0.9}) {
+        const double m = RunVideo2d(s, c)["miou_m"];
+        if (m > best_video) best_video = m, best_cost = c;
+      }
+      q["methods"]["video2d_best"] = RunVideo2d(s, best_cost);
+      q["methods"]["video2d_best"]["max_cost"] = best_cost;
+      PointmapAssociationOptions adjacent;
+      adjacent.mode = AssociationMode::kAdjacent;
+      q["methods"]["pointmap_adjacent"] = RunPointmap(s, adjacent);
+      PointmapAssociationOptions plain;  // accumulated field, paper rule only
+      plain.join_fraction = 1;
+      plain.split_share = 1;
+      plain.merge_min_frames = 0;
+      plain.refine = false;
+      q["methods"]["pointmap_accumulated_plain"] = RunPointmap(s, plain);
+      PointmapAssociationOptions no_refine;
+      no_refine.refine = false;
+      q["methods"]["pointmap_accumulated_no_refine"] = RunPointmap(s, no_refine);
+      sdk::AssociationResult ours_result;
+      q["methods"]["pointmap_accumulated"] = RunPointmap(s, {}, &ours_result);
+      if (!custom.empty()) {
+        std::map<std::string, std::string> values;
+        for (const auto& kv : custom) {
+          const auto eq = kv.find('=');
+          CCGS_CHECK_INPUT(eq != std::string::npos, "--assoc " << kv << ": expected key=value");
+          values[kv.substr(0, eq)] = kv.substr(eq + 1);
+        }
+        sdk::PluginOptions po(values);
+        const PointmapAssociationOptions o = ReadPointmapAssociationOptions(po);
+        po.CheckAllUsed();
+        q["methods"]["pointmap_custom"] = RunPointmap(s, o, detail ? &ours_result : nullptr);
+      }
+      if (detail) {
+        std::map<sdk::label_t, std::map<sdk::label_t, std::int64_t>> confusion;
+        for (std::size_t f = 0; f < s.gt.size(); ++f) {
+          for (std::size_t p = 0; p < s.gt[f].pixels.size(); ++p) {
+            if (s.gt[f].pixels[p]) ++confusion[s.gt[f].pixels[p]][ours_result.masks[f].labels.pixels[p]];
+          }
+        }
+        for (const auto& [g, row] : confusion) {
+          std::string line;
+          for (const auto& [p, c] : row) {
+            if (c >= 500) line += " " + std::to_string(p) + ":" + std::to_string(c);
+          }
+          q["detail"][std::to_string(g)] = line;
+        }
+      }
+      const double ours = q["methods"]["pointmap_accumulated"]["miou_m"];
+      const double base = q["methods"]["video2d"]["miou_m"];
+      const double drop = q["methods"]["pointmap_accumulated"]["drop"];
+      q["targets"] = {{"miou_m_gain_over_video2d", ours - base},
+                      {"miou_m_gain_over_video2d_best", ours - best_video},
+                      {"gain_met", ours - base >= 15},
+                      {"miou_s_minus_miou_m", drop},
+                      {"drop_met", drop <= 5}};
+    }
+    if (!skip_speed) {
+      synth::GenerateOptions gen = quality;
+      gen.frames = speed_frames;
+      gen.width = speed_width;
+      gen.height = speed_height;
+      gen.write_mesh = false;
+      core::Timer t;
+      const Sequence s = Prepare(gen, root / "speed", noise, reuse);
+      auto& sp = out["speed"];
+      sp["frames"] = s.frames.size();
+      sp["width"] = speed_width;
+      sp["height"] = speed_height;
+      sp["prepare_seconds"] = t.Seconds();
+      const int threads = core::ThreadCount();
+      core::SetThreadCount(1);
+      for (auto [name, mode, search] : {std::tuple{"adjacent_kdtree", AssociationMode::kAdjacent, NeighbourSearch::kKdTree},
+                                        std::tuple{"adjacent_voxel", AssociationMode::kAdjacent, NeighbourSearch::kVoxelHash},
+                                        std::tuple{"accumulated", AssociationMode::kAccumulated, NeighbourSearch::kKdTree}}) {
+        PointmapAssociationOptions o;
+        o.mode = mode;
+        o.search = search;
+        const nlohmann::json r = RunPointmap(s, o);
+        sp["one_core_ms_per_frame"][name] = r["figures"]["ms_per_frame"];
+      }
+      core::SetThreadCount(std::min(2, std::max(1, threads)));
+      sdk::AssociationResult result;
+      const nlohmann::json r = RunPointmap(s, {}, &result);
+      sp["two_cores_sequence_seconds"] = r["seconds"];
+      sp["two_cores_miou_m"] = r["miou_m"];
+      sp["two_cores_sequence_seconds_met"] = r["seconds"].get<double>() <= 10.0;
+      sp["one_core_frame_pair_ms_met"] = sp["one_core_ms_per_frame"]["accumulated"].get<double>() <= 30.0 &&
+                                          sp["one_core_ms_per_frame"]["adjacent_kdtree"].get<double>() <= 30.0;
+      std::size_t output_bytes = 0;
+      for (const auto& m : result.masks) output_bytes += m.labels.pixels.size() * sizeof(sdk::label_t);
+      sp["output_masks_mb"] = output_bytes / 1048576.0;
+      std::size_t input_bytes = 0;
+      for (std::size_t i = 0; i < s.frames.size(); ++i) {
+        input_bytes += s.frames[i].rgb.pixels.size() + s.frames[i].depth.pixels.size() * 4 +
+                       s.masks[i].labels.pixels.size() * 4 + s.pointmaps[i].xyz.size() * 4 +
+                       s.pointmaps[i].confidence.size() * 4 + s.gt[i].pixels.size() * 4;
+      }
+      sp["inputs_in_memory_mb"] = input_bytes / 1048576.0;
+      sp["peak_memory_mb"] = core::PeakMemoryBytes() / 1048576.0;
+      core::SetThreadCount(threads);
+    }
+    if (temporary) fs::remove_all(root);
+    if (json_output) {
+      std::printf("%s\n", out.dump(2).c_str());
+    } else {
+      std::printf("%s\n", out.dump(1).c_str());
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_association: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

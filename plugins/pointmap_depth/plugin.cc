@@ -1,0 +1,46 @@
+// The pointmap_depth plugin: world points from depth, intrinsics and pose (confidence 0 where depth
+// is missing; depth at its own resolution is sampled along each colour pixel's ray).
+#include "ccgs/sdk/plugin.h"
+#include "plugins/association_common/depth_pointmap.h"
+
+namespace ccgs::association {
+namespace {
+
+DepthPointmapOptions ReadOptions(sdk::PluginOptions& o) {
+  DepthPointmapOptions opt;
+  opt.min_depth = o.GetDouble("min_depth", opt.min_depth);
+  opt.max_depth = o.GetDouble("max_depth", opt.max_depth);
+  opt.Check();
+  return opt;
+}
+
+class DepthPointmapProvider : public sdk::PointmapProvider {
+ public:
+  explicit DepthPointmapProvider(sdk::PluginOptions& options) : options_(ReadOptions(options)) {}
+  sdk::Status Compute(std::span<const sdk::Frame> frames, const sdk::ProgressCallback& progress,
+                      std::vector<sdk::Pointmap>* out) override {
+    return sdk::Guard([&] {
+      out->clear();
+      out->reserve(frames.size());
+      for (std::size_t i = 0; i < frames.size(); ++i) {
+        out->push_back(DepthToPointmap(frames[i], options_));
+        if (!sdk::ReportProgress(progress, {"pointmaps", static_cast<std::int64_t>(i + 1),
+                                            static_cast<std::int64_t>(frames.size()), {}})) {
+          break;
+        }
+      }
+      return sdk::Status::Ok();
+    });
+  }
+
+ private:
+  DepthPointmapOptions options_;
+};
+
+}  // namespace
+}  // namespace ccgs::association
+
+CCGS_PLUGIN(ccgs::sdk::PointmapProvider, ccgs::association::DepthPointmapProvider, "org.ccgs.pointmap.depth",
+            "1.0.0", "Back-projects depth with intrinsics and pose into world points (RGB-D datasets)",
+            "min_depth=0.05: metres; readings at or below are missing (confidence 0)\n"
+            "max_depth=0: metres; readings beyond are missing; 0 = no limit")

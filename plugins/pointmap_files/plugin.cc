@@ -1,0 +1,45 @@
+// The pointmap_files plugin: per-frame .npy pointmaps (DUSt3R / MASt3R form); see pointmap_files.h.
+#include <stdexcept>
+
+#include "ccgs/sdk/plugin.h"
+#include "plugins/pointmap_files/pointmap_files.h"
+
+namespace ccgs::association {
+namespace {
+
+class FilesPointmapProvider : public sdk::PointmapProvider {
+ public:
+  explicit FilesPointmapProvider(sdk::PluginOptions& o) {
+    options_.dir = o.GetString("dir", "");
+    options_.min_confidence = o.GetDouble("min_confidence", 0.0);
+    if (options_.dir.empty()) throw std::invalid_argument("option 'dir' is required: the folder of <frame>.npy pointmaps");
+    if (!std::filesystem::is_directory(options_.dir)) {
+      throw std::invalid_argument("option 'dir': '" + options_.dir.string() + "' is not a folder");
+    }
+  }
+  sdk::Status Compute(std::span<const sdk::Frame> frames, const sdk::ProgressCallback& progress,
+                      std::vector<sdk::Pointmap>* out) override {
+    return sdk::Guard([&] {
+      out->clear();
+      for (std::size_t i = 0; i < frames.size(); ++i) {
+        out->push_back(ReadFramePointmap(frames[i], options_));
+        if (!sdk::ReportProgress(progress, {"pointmaps", static_cast<std::int64_t>(i + 1),
+                                            static_cast<std::int64_t>(frames.size()), {}})) {
+          break;
+        }
+      }
+      return sdk::Status::Ok();
+    });
+  }
+
+ private:
+  PointmapFilesOptions options_;
+};
+
+}  // namespace
+}  // namespace ccgs::association
+
+CCGS_PLUGIN(ccgs::sdk::PointmapProvider, ccgs::association::FilesPointmapProvider, "org.ccgs.pointmap.files", "1.0.0",
+            "Reads per-frame .npy pointmaps (H x W x 3 world points, optional _conf.npy), as DUSt3R/MASt3R give",
+            "dir=(required): folder of <frame name>.npy (or <index>.npy) and optional <name>_conf.npy\n"
+            "min_confidence=0: confidences at or below become 0 (point unused)")

@@ -1,0 +1,97 @@
+#include "plugins/pointmap_files/pointmap_files.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+
+#include "framework/core/check.h"
+#include "framework/core/log.h"
+#include "framework/io/npy.h"
+
+namespace ccgs::association {
+namespace {
+
+namespace fs = std::filesystem;
+
+class PointmapFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("ccgs_pointmap_files_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    frame_.index = 3;
+    frame_.name = "frame_0003";
+    frame_.camera.width = 4;
+    frame_.camera.height = 2;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  // Point of pixel (x, y) is (x, y, 10 + x + y).
+  void WritePoints(const std::string& stem, int w, int h) {
+    std::vector<float> xyz;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) xyz.insert(xyz.end(), {float(x), float(y), float(10 + x + y)});
+    }
+    io::WriteNpy(dir_ / (stem + ".npy"), xyz, {h, w, 3});
+  }
+  fs::path dir_;
+  sdk::Frame frame_;
+};
+
+TEST_F(PointmapFiles, ReadsPointsAndConfidenceByFrameName) {
+  WritePoints("frame_0003", 4, 2);
+  io::WriteNpy(dir_ / "frame_0003_conf.npy", std::vector<float>{0, 1, 2, 3, 4, 5, 6, 7}, {2, 4});
+  const sdk::Pointmap pm = ReadFramePointmap(frame_, {dir_, 1.5});
+  ASSERT_EQ(pm.width, 4);
+  ASSERT_EQ(pm.height, 2);
+  EXPECT_EQ(pm.frame, 3);
+  EXPECT_FLOAT_EQ(pm.xyz[(1 * 4 + 2) * 3 + 2], 13.0f);
+  EXPECT_FLOAT_EQ(pm.confidence[1], 0.0f);  // 1 <= min_confidence
+  EXPECT_FLOAT_EQ(pm.confidence[7], 7.0f);
+}
+
+TEST_F(PointmapFiles, FallsBackToIndexAndResizesWithAWarning) {
+  WritePoints("3", 2, 1);  // half the frame's resolution
+  std::vector<std::string> warnings;
+  core::LogSink old = core::SetLogSink([&](core::LogLevel, const std::string& m) { warnings.push_back(m); });
+  const sdk::Pointmap pm = ReadFramePointmap(frame_, {dir_, 0});
+  core::SetLogSink(old);
+  ASSERT_EQ(pm.width, 4);
+  EXPECT_FLOAT_EQ(pm.xyz[0 * 3], 0.0f);
+  EXPECT_FLOAT_EQ(pm.xyz[3 * 3], 1.0f);  // pixel 3 of the frame samples pixel 1 of the file
+  EXPECT_FLOAT_EQ(pm.confidence[5], 1.0f);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("resized"), std::string::npos);
+}
+
+TEST_F(PointmapFiles, NonFinitePointsGetZeroConfidence) {
+  std::vector<float> xyz(4 * 2 * 3, 1.0f);
+  xyz[0] = std::nanf("");
+  xyz[5 * 3 + 2] = INFINITY;
+  io::WriteNpy(dir_ / "frame_0003.npy", xyz, {2, 4, 3});
+  std::vector<std::string> warnings;
+  core::LogSink old = core::SetLogSink([&](core::LogLevel, const std::string& m) { warnings.push_back(m); });
+  const sdk::Pointmap pm = ReadFramePointmap(frame_, {dir_, 0});
+  core::SetLogSink(old);
+  EXPECT_EQ(pm.confidence[0], 0.0f);
+  EXPECT_EQ(pm.confidence[5], 0.0f);
+  EXPECT_EQ(pm.confidence[1], 1.0f);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("2 points are NaN or infinite"), std::string::npos);
+}
+
+TEST_F(PointmapFiles, BadFilesNameTheFile) {
+  EXPECT_THROW(ReadFramePointmap(frame_, {dir_, 0}), ccgs::InputError);
+  io::WriteNpy(dir_ / "frame_0003.npy", std::vector<float>(8, 0.0f), {2, 4});
+  try {
+    ReadFramePointmap(frame_, {dir_, 0});
+    FAIL() << "no error";
+  } catch (const ccgs::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("frame_0003.npy: expected shape (H, W, 3)"), std::string::npos) << e.what();
+  }
+  WritePoints("frame_0003", 4, 2);
+  io::WriteNpy(dir_ / "frame_0003_conf.npy", std::vector<float>(3, 1.0f), {3});
+  EXPECT_THROW(ReadFramePointmap(frame_, {dir_, 0}), ccgs::InputError);
+}
+
+}  // namespace
+}  // namespace ccgs::association

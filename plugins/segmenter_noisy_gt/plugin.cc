@@ -1,0 +1,84 @@
+// The segmenter_noisy_gt plugin, a benchmark tool named as such: it reads ground-truth instance
+// images and hands out SAM-like inconsistent masks (random per-frame ids, splits, merges, part
+// masks, boundary jitter, drops), so association can be measured under realistic segmenter noise.
+//
+// Ground truth for a frame named N is the first file that exists of
+//   <gt_dir>/N.png, and for Replica-style names rgb_<i>: <gt_dir>/semantic_instance_<i>.png
+// (a dataset folder itself may be given: its semantic_instance/ subfolder is used).
+#include <filesystem>
+#include <stdexcept>
+
+#include "ccgs/sdk/plugin.h"
+#include "framework/core/check.h"
+#include "framework/core/log.h"
+#include "framework/io/image_io.h"
+#include "plugins/association_common/mask_set.h"
+#include "plugins/association_common/noisy_masks.h"
+
+namespace ccgs::association {
+namespace {
+
+namespace fs = std::filesystem;
+
+class NoisyGtSegmenter : public sdk::Segmenter {
+ public:
+  explicit NoisyGtSegmenter(sdk::PluginOptions& o) {
+    gt_dir_ = o.GetString("gt_dir", "");
+    if (gt_dir_.empty()) throw std::invalid_argument("option 'gt_dir' is required: the folder of ground-truth instance PNGs");
+    if (fs::is_directory(gt_dir_ / "semantic_instance")) gt_dir_ /= "semantic_instance";
+    if (!fs::is_directory(gt_dir_)) throw std::invalid_argument("option 'gt_dir': '" + gt_dir_.string() + "' is not a folder");
+    noise_.seed = static_cast<std::uint64_t>(o.GetInt("seed", 1));
+    noise_.split_rate = o.GetDouble("split_rate", noise_.split_rate);
+    noise_.part_rate = o.GetDouble("part_rate", noise_.part_rate);
+    noise_.merge_rate = o.GetDouble("merge_rate", noise_.merge_rate);
+    noise_.drop_rate = o.GetDouble("drop_rate", noise_.drop_rate);
+    noise_.boundary_px = static_cast<int>(o.GetInt("boundary_px", noise_.boundary_px));
+    noise_.min_area = static_cast<int>(o.GetInt("min_area", noise_.min_area));
+    noise_.Check();
+  }
+
+  sdk::Status Segment(const sdk::Frame& frame, sdk::MaskSet* out) override {
+    return sdk::Guard([&] {
+      sdk::LabelImage gt = io::ReadLabelPng(GroundTruthFile(frame));
+      const int w = frame.camera.width > 0 ? frame.camera.width : frame.rgb.width;
+      const int h = frame.camera.height > 0 ? frame.camera.height : frame.rgb.height;
+      if (gt.width != w || gt.height != h) {
+        CCGS_WARN(DescribeFrame(frame) << ": ground truth is " << gt.width << "x" << gt.height << ", resized to "
+                                       << w << "x" << h << " (nearest neighbour)");
+        gt = io::ResizeLabels(gt, w, h);
+      }
+      *out = MakeMaskSet(frame.index, MakeNoisyMasks(gt, noise_, frame.index));
+      return sdk::Status::Ok();
+    });
+  }
+
+ private:
+  fs::path GroundTruthFile(const sdk::Frame& frame) const {
+    std::vector<fs::path> candidates = {gt_dir_ / (frame.name + ".png")};
+    if (frame.name.rfind("rgb_", 0) == 0) candidates.push_back(gt_dir_ / ("semantic_instance_" + frame.name.substr(4) + ".png"));
+    for (const auto& c : candidates) {
+      if (fs::exists(c)) return c;
+    }
+    CCGS_CHECK_INPUT(false, DescribeFrame(frame) << ": no ground-truth instance image; looked for "
+                                                 << candidates.front().string());
+    return {};
+  }
+
+  fs::path gt_dir_;
+  MaskNoiseOptions noise_;
+};
+
+}  // namespace
+}  // namespace ccgs::association
+
+CCGS_PLUGIN(ccgs::sdk::Segmenter, ccgs::association::NoisyGtSegmenter, "org.ccgs.segmenter.noisy_gt", "1.0.0",
+            "Benchmark tool: SAM-like inconsistent masks made from ground-truth instance images",
+            "gt_dir=(required): folder of ground-truth id PNGs (<frame>.png or semantic_instance_<i>.png), or "
+            "a dataset folder with semantic_instance/\n"
+            "seed=1: noise seed (each frame draws its own noise from it)\n"
+            "split_rate=0.15: chance a mask is cut in two\n"
+            "part_rate=0.15: chance a nested part mask is carved out of a mask\n"
+            "merge_rate=0.15: chance per touching pair that two masks come as one\n"
+            "drop_rate=0.05: chance a mask is missing\n"
+            "boundary_px=2: masks are eroded or dilated by up to this many pixels\n"
+            "min_area=64: masks smaller than this many pixels are dropped")

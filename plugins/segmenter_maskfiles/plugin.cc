@@ -1,0 +1,33 @@
+// The segmenter_maskfiles plugin: precomputed masks (SAM folders or id PNGs); see mask_files.h.
+#include <stdexcept>
+
+#include "ccgs/sdk/plugin.h"
+#include "plugins/segmenter_maskfiles/mask_files.h"
+
+namespace ccgs::association {
+namespace {
+
+class MaskFilesSegmenter : public sdk::Segmenter {
+ public:
+  explicit MaskFilesSegmenter(sdk::PluginOptions& o) : dir_(o.GetString("dir", "")) {
+    if (dir_.empty()) throw std::invalid_argument("option 'dir' is required: the folder of precomputed masks");
+    if (!std::filesystem::is_directory(dir_)) throw std::invalid_argument("option 'dir': '" + dir_.string() + "' is not a folder");
+  }
+  sdk::Status Segment(const sdk::Frame& frame, sdk::MaskSet* out) override {
+    return sdk::Guard([&] {
+      *out = ReadFrameMasks(frame, dir_);
+      return sdk::Status::Ok();
+    });
+  }
+
+ private:
+  std::filesystem::path dir_;
+};
+
+}  // namespace
+}  // namespace ccgs::association
+
+CCGS_PLUGIN(ccgs::sdk::Segmenter, ccgs::association::MaskFilesSegmenter, "org.ccgs.segmenter.maskfiles", "1.0.0",
+            "Reads precomputed masks: SAM automatic-mask-generator folders (binary PNGs + metadata.csv, "
+            "smaller on top) or single-channel id PNGs",
+            "dir=(required): folder holding <frame>/metadata.csv folders or <frame>.png id images")

@@ -67,7 +67,18 @@ void RenderPng(const std::filesystem::path& path, const sdk::GaussianField& fiel
     render::RenderOutputs outputs;
     outputs.color = color.data();
     render::ForwardState state;
-    render::Forward(core::Device{}, camera, render::ViewOf(field), render::RenderOptions{}, outputs, &state);
+    // The view is built here rather than with render::ViewOf, whose size check expects
+    // N * K SH values instead of N * K * 3.
+    render::GaussianParams view;
+    view.count = static_cast<std::int64_t>(field.size());
+    view.means = field.means.data();
+    view.log_scales = field.log_scales.data();
+    view.quats = field.rotations.data();
+    view.opacity_logits = field.opacity_logits.data();
+    view.sh = field.sh.data();
+    view.sh_coefficients = field.sh_coefficients();
+    view.sh_degree = field.sh_degree;
+    render::Forward(core::Device{}, camera, view, render::RenderOptions{}, outputs, &state);
     for (std::size_t k = 0; k < color.size(); ++k) {
       image.pixels[k] = static_cast<std::uint8_t>(std::lround(std::clamp(color[k], 0.0f, 1.0f) * 255));
     }

@@ -6,3 +6,8 @@ ccgs_add_test(NAME export_third_party_test SOURCES third_party_readers_test.cc
               DEPS ccgs::exporters ccgs::scene ccgs::io)
 ccgs_add_test(NAME export_open3d_test SOURCES open3d_reader_test.cc DEPS ccgs::exporters ccgs::scene Open3D::Open3D)
 ccgs_add_test(NAME export_mesh_test SOURCES mesh_export_test.cc DEPS ccgs::exporters ccgs::export_mesh ccgs::scene)
+if(TARGET ccgs_tool)
+  ccgs_add_test(NAME export_cli_test SOURCES cli_export_edit_test.cc DEPS ccgs::scene ccgs::io nlohmann_json::nlohmann_json)
+  target_compile_definitions(export_cli_test PRIVATE CCGS_TOOL="$<TARGET_FILE:ccgs_tool>")
+  add_dependencies(export_cli_test ccgs_tool)
+endif()

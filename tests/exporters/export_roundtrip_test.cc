@@ -170,6 +170,25 @@ TEST(ExportRoundTrip, WithoutAxisConversionValuesAreCopied) {
   fs::remove_all(dir);
 }
 
+TEST(ExportRoundTrip, UnlabelledGaussiansCanBeLeftOut) {
+  const fs::path dir = FreshDir("nounlabelled");
+  const scene::SceneGraph scene = TestScene(500);
+  ASSERT_GT(scene.unlabelled().count(), 0u);
+  ExportOptions options;
+  options.out_dir = dir;
+  options.include_unlabelled = false;
+  ExportScene(scene, {"ply", "glb"}, options);
+  const auto back = scene::ReadFieldPly(dir / "scene.ply");
+  EXPECT_EQ(back.size(), scene.field().size() - scene.unlabelled().count());
+  EXPECT_EQ(std::count(back.labels.begin(), back.labels.end(), 0), 0);
+  tinygltf::TinyGLTF loader;
+  tinygltf::Model model;
+  std::string err, warn;
+  ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &err, &warn, (dir / "scene.glb").string())) << err;
+  EXPECT_EQ(model.nodes.size(), scene.objects().size() + 1);
+  fs::remove_all(dir);
+}
+
 TEST(ExportErrors, EmptyFieldUnknownFormatAndUnwritableFolder) {
   const fs::path dir = FreshDir("errors");
   ExportOptions options;

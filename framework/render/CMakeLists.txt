@@ -1,11 +1,11 @@
 # The differentiable Gaussian splatting rasteriser: CPU back end always, CUDA when the toolkit is
 # present. Depends on the SDK and framework/core only (it is part of the compute core).
 set(render_cuda_sources)
-if(CCGS_HAVE_CUDA AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/rasterizer_cuda.cu")
-  set(render_cuda_sources rasterizer_cuda.cu)
+if(CCGS_HAVE_CUDA)
+  set(render_cuda_sources rasterizer_cuda.cu adam_cuda.cu)
 endif()
 ccgs_add_library(NAME render
-  SOURCES device_array.cc rasterizer.cc rasterizer_cpu.cc
+  SOURCES adam.cc device_array.cc rasterizer.cc rasterizer_cpu.cc
   CUDA_SOURCES ${render_cuda_sources}
   PUBLIC_DEPS ccgs::core ccgs::sdk Eigen3::Eigen)
 if(CCGS_HAVE_CUDA)

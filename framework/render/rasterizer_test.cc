@@ -525,3 +525,22 @@ TEST(RenderCamera, FromSdkInvertsThePose) {
   EXPECT_NEAR(p[1], 0.0, 1e-5);
   EXPECT_GT(p[2], 0.0);
 }
+
+TEST(RasterizerForward, EmptySceneRendersTheBackground) {
+  const RenderCamera camera = TestCamera(20, 10);
+  SceneBuffers<double> scene;
+  scene.feature_dim = 2;
+  RenderOptions options;
+  options.background = {0.5f, 0.25f, 1.0f};
+  ForwardStateT<double> state;
+  const Images<double> im = Render(camera, scene, options, &state);
+  EXPECT_EQ(state.intersection_count, 0);
+  for (std::size_t p = 0; p < im.alpha.size(); ++p) {
+    ASSERT_EQ(im.alpha[p], 0.0);
+    ASSERT_EQ(im.depth[p], 0.0);
+    ASSERT_EQ(im.color[p * 3 + 1], 0.25);
+    ASSERT_EQ(im.features[p * 2], 0.0);
+  }
+  const Gradients<double> g = AnalyticGradients(camera, scene, options, RandomWeights(camera, 2, 1));
+  EXPECT_TRUE(g.means.empty());
+}

@@ -237,7 +237,7 @@ void WriteSplatGltf(const std::filesystem::path& path, const scene::SceneGraph& 
   // attribute's region.
   auto write_bin = [&](std::ostream& out) {
     const std::streamoff bin_start = out.tellp();
-    constexpr std::size_t kChunk = 4096;
+    constexpr std::size_t kChunk = 1 << 15;
     std::vector<char> chunk(kChunk * 16);
     const std::size_t sh_per = static_cast<std::size_t>(field.sh_coefficients()) * 3;
     std::vector<float> sh(kChunk * sh_per);

@@ -9,3 +9,7 @@ ccgs_add_test(NAME optimizer_ccgs_test
   SOURCES losses_test.cc densify_test.cc trainer_test.cc
   DEPS ccgs::optimizer_ccgs_core)
 
+if(CCGS_BUILD_BENCHMARKS)
+  ccgs_add_program(NAME bench_optimizer SOURCES bench_optimizer.cc
+                   DEPS ccgs::optimizer_ccgs_core ccgs::io ccgs::synth nlohmann_json::nlohmann_json)
+endif()

@@ -1,0 +1,102 @@
+// `ccgs eval field FIELD --dataset DIR [--json]`: scores a Gaussian segmentation field on a
+// dataset's held-out frames — PSNR and SSIM of the re-rendered views, mIoU_s and mIoU_m of the
+// rendered segmentation against the instance masks, mIoU_3D (gamma in scene units) and Chamfer
+// distance against the labelled ground-truth point cloud — and optionally writes the renders.
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "framework/cli/command.h"
+#include "framework/core/atomic_file.h"
+#include "framework/core/check.h"
+#include "framework/core/timer.h"
+#include "framework/eval/field_evaluation.h"
+#include "framework/io/dataset.h"
+#include "framework/io/image_io.h"
+#include "framework/scene/field_ply.h"
+
+namespace ccgs::cli {
+namespace fs = std::filesystem;
+namespace {
+
+struct EvalFieldArgs {
+  std::string field;
+  std::string dataset;
+  std::string size;
+  int test_every = 8;
+  double gamma = 0.5;
+  std::string renders;
+  bool json = false;
+};
+
+CommandAction Setup(CLI::App& command, const GlobalOptions&) {
+  auto args = std::make_shared<EvalFieldArgs>();
+  command.add_option("FIELD", args->field, "Field file (field.ply written by ccgs run)")->required();
+  command.add_option("--dataset", args->dataset, "Dataset folder with the held-out frames and ground truth")
+      ->required();
+  command.add_option("--size", args->size, "Working resolution WxH (default: native)");
+  command.add_option("--test-every", args->test_every,
+                     "Score every n-th frame, as the run held out (0 = every frame)")
+      ->capture_default_str();
+  command.add_option("--gamma", args->gamma,
+                     "mIoU_3D: Gaussians farther than this (scene units) from the ground truth get no category")
+      ->capture_default_str();
+  command.add_option("--renders", args->renders, "Write each scored view's RGB and segmentation PNGs here");
+  command.add_flag("--json", args->json, "Print the scores as JSON");
+  return [args]() {
+    core::Timer timer;
+    CCGS_CHECK_INPUT(args->gamma > 0, "--gamma must be positive, got " << args->gamma);
+    io::DatasetOptions options;
+    options.path = args->dataset;
+    options.test_every = args->test_every;
+    if (!args->size.empty()) {
+      char x = 0;
+      std::istringstream size(args->size);
+      CCGS_CHECK_INPUT((size >> options.width >> x >> options.height) && x == 'x' && options.width > 0 &&
+                           options.height > 0 && size.peek() == EOF,
+                       "--size '" << args->size << "': expected WxH, e.g. 320x240");
+    }
+    const auto dataset = io::OpenDataset(options);
+    const sdk::GaussianField field = scene::ReadFieldPly(args->field);
+    eval::FieldEvaluationOptions eval_options;
+    eval_options.miou3d.gamma = args->gamma;
+    const bool keep = !args->renders.empty();
+    const eval::DatasetFieldEvaluation result = eval::EvaluateFieldOnDataset(field, *dataset, eval_options, keep);
+    if (keep) {
+      const fs::path dir(args->renders);
+      core::EnsureWritableDirectory(dir);
+      for (std::size_t i = 0; i < result.frames.size(); ++i) {
+        const auto& render = result.renders[i];
+        sdk::ImageRgb8 rgb(render.width, render.height, 3);
+        for (std::size_t p = 0; p < rgb.pixels.size(); ++p) {
+          rgb.pixels[p] = static_cast<std::uint8_t>(std::lround(render.pixels[p] * 255.f));
+        }
+        const std::string& name = result.frames[i].name;
+        io::WriteImagePng(dir / (name + "_rgb.png"), rgb);
+        io::WriteImagePng(dir / (name + "_segmentation.png"), io::ColourizeLabels(result.segmentations[i]));
+      }
+    }
+    const sdk::Figures figures = eval::FieldScoreFigures(result.scores);
+    if (args->json) {
+      nlohmann::json out;
+      out["field"] = args->field;
+      out["dataset"] = args->dataset;
+      out["gamma"] = args->gamma;
+      for (const auto& [name, value] : figures) out[name] = value;
+      out["seconds"] = timer.Seconds();
+      std::printf("%s\n", out.dump(2).c_str());
+    } else {
+      std::printf("field %s on %d views of %s\n", args->field.c_str(), result.scores.views, args->dataset.c_str());
+      for (const auto& [name, value] : figures) std::printf("  %-22s %.4f\n", name.c_str(), value);
+    }
+    return 0;
+  };
+}
+
+}  // namespace
+
+CCGS_REGISTER_COMMAND(eval_field, "eval field",
+                      "Scores a field: PSNR/SSIM of held-out views, mIoU_s/mIoU_m, mIoU_3D, Chamfer", Setup);
+
+}  // namespace ccgs::cli

@@ -1,0 +1,41 @@
+#include "framework/eval/field_evaluation.h"
+
+namespace ccgs::eval {
+
+DatasetFieldEvaluation EvaluateFieldOnDataset(const sdk::GaussianField& field, const io::Dataset& dataset,
+                                              const FieldEvaluationOptions& options, bool keep_renders) {
+  DatasetFieldEvaluation out;
+  const io::Split split = dataset.FrameIndices(io::Split::kTest).empty() ? io::Split::kAll : io::Split::kTest;
+  const std::vector<int> indices = dataset.FrameIndices(split);
+  out.frames = dataset.LoadFrames(split);
+  std::vector<sdk::MaskSet> masks;
+  if (dataset.HasInstanceMasks()) {
+    for (int i : indices) masks.push_back(dataset.LoadInstanceMasks(i));
+  }
+  sdk::SegmentedPointCloud cloud;
+  if (dataset.HasPointCloud()) cloud = dataset.LoadPointCloud();
+  out.scores = EvaluateField(field, out.frames, masks, dataset.HasPointCloud() ? &cloud : nullptr, options,
+                             keep_renders ? &out.renders : nullptr, keep_renders ? &out.segmentations : nullptr);
+  return out;
+}
+
+sdk::Figures FieldScoreFigures(const FieldScores& s) {
+  sdk::Figures f = {{"views", static_cast<double>(s.views)},
+                    {"psnr", s.psnr},
+                    {"ssim", s.ssim},
+                    {"gaussians", static_cast<double>(s.gaussians)}};
+  if (s.has_masks) {
+    f.push_back({"miou_s", 100 * s.miou_s});
+    f.push_back({"miou_m", 100 * s.miou_m});
+  }
+  if (s.has_cloud) {
+    f.push_back({"miou_3d", 100 * s.miou_3d});
+    f.push_back({"chamfer", s.chamfer.chamfer});
+    f.push_back({"chamfer_field_to_gt", s.chamfer.field_to_gt});
+    f.push_back({"chamfer_gt_to_field", s.chamfer.gt_to_field});
+    f.push_back({"far_gaussians", static_cast<double>(s.far_gaussians)});
+  }
+  return f;
+}
+
+}  // namespace ccgs::eval

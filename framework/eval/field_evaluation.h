@@ -1,0 +1,27 @@
+// Scoring a field against a dataset's held-out frames and ground truth, for `ccgs eval field`,
+// `ccgs ablate` and the benchmark: the frames of the test split (all frames when the dataset holds
+// none out), the instance masks and the labelled point cloud when the dataset has them.
+#pragma once
+
+#include <vector>
+
+#include "ccgs/sdk/status.h"
+#include "framework/eval/field_metrics.h"
+#include "framework/io/dataset.h"
+
+namespace ccgs::eval {
+
+struct DatasetFieldEvaluation {
+  FieldScores scores;
+  std::vector<sdk::Frame> frames;             // the frames scored
+  std::vector<sdk::Image<float>> renders;     // when asked for
+  std::vector<sdk::LabelImage> segmentations; // when asked for
+};
+
+DatasetFieldEvaluation EvaluateFieldOnDataset(const sdk::GaussianField& field, const io::Dataset& dataset,
+                                              const FieldEvaluationOptions& options = {}, bool keep_renders = false);
+
+// The scores as named figures (PSNR in dB, SSIM in [0, 1], mIoUs in percent, Chamfer in scene units).
+sdk::Figures FieldScoreFigures(const FieldScores& scores);
+
+}  // namespace ccgs::eval

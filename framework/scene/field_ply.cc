@@ -133,7 +133,12 @@ sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata) {
   const std::size_t sh_per = static_cast<std::size_t>(k) * 3;
   // Scatters a column into component c of a [n * per] array.
   auto scatter = [&](const std::string& name, std::vector<float>& to, std::size_t per, std::size_t c) {
-    const std::vector<float> values = vertex.GetFloat(name);
+    const io::PlyProperty& property = vertex.Property(name);
+    std::vector<float> converted;
+    if (property.type() != io::PlyType::kFloat32 || property.is_list) converted = vertex.GetFloat(name);
+    const std::vector<float>& values = converted.empty() ? vertex.Get<float>(name) : converted;
+    CCGS_CHECK_INPUT(values.size() == n, path.string() << ": column '" << name << "' has " << values.size()
+                                                       << " values for " << n << " rows");
     for (std::size_t r = 0; r < n; ++r) to[r * per + c] = values[r];
   };
   field.means.resize(n * 3);

@@ -10,6 +10,10 @@
 #include <type_traits>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
 #include "framework/render/gaussian_impl.h"
@@ -72,21 +76,39 @@ struct TileScratch {
   Vec2<T> Mean(int k) const { return {mx[k], my[k]}; }
   Sym2<T> Conic(int k) const { return {qa[k], qb[k], qc[k]}; }
 
-  // Marks which of the Gaussians [begin, end) may contribute at pixel (px, py): a branch-free,
-  // vectorisable pre-test against the conservative SigmaCutoff. The exact per-element test
-  // (AlphaFromSigma) still decides; this only saves evaluating it where it must fail.
-  void PreTest(int begin, int end, T px, T py, std::int32_t* pass) const {
+  // Bit j is set when Gaussian begin + j (end - begin <= 64) may contribute at pixel (px, py): a
+  // branch-free, vectorised pre-test against the conservative SigmaCutoff. The exact
+  // per-element test (AlphaFromSigma) still decides; this only saves evaluating it where it
+  // must fail (most entries of a tile list miss most of the tile's pixels).
+  std::uint64_t PreTest(int begin, int end, T px, T py) const {
     const T* __restrict ax = mx.data();
     const T* __restrict ay = my.data();
     const T* __restrict a = qa.data();
     const T* __restrict b = qb.data();
     const T* __restrict c = qc.data();
     const T* __restrict cut = cutoff.data();
-    for (int k = begin; k < end; ++k) {
+    std::uint64_t mask = 0;
+    int k = begin;
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<T, float>) {
+      const __m128 vpx = _mm_set1_ps(px), vpy = _mm_set1_ps(py), half = _mm_set1_ps(0.5f), zero = _mm_setzero_ps();
+      for (; k + 4 <= end; k += 4) {
+        const __m128 dx = _mm_sub_ps(_mm_loadu_ps(ax + k), vpx);
+        const __m128 dy = _mm_sub_ps(_mm_loadu_ps(ay + k), vpy);
+        const __m128 quad = _mm_add_ps(_mm_mul_ps(_mm_mul_ps(_mm_loadu_ps(a + k), dx), dx),
+                                       _mm_mul_ps(_mm_mul_ps(_mm_loadu_ps(c + k), dy), dy));
+        const __m128 sigma = _mm_add_ps(_mm_mul_ps(half, quad), _mm_mul_ps(_mm_mul_ps(_mm_loadu_ps(b + k), dx), dy));
+        const __m128 ok = _mm_and_ps(_mm_cmpge_ps(sigma, zero), _mm_cmple_ps(sigma, _mm_loadu_ps(cut + k)));
+        mask |= static_cast<std::uint64_t>(_mm_movemask_ps(ok)) << (k - begin);
+      }
+    }
+#endif
+    for (; k < end; ++k) {
       const T dx = ax[k] - px, dy = ay[k] - py;
       const T sigma = T(0.5) * (a[k] * dx * dx + c[k] * dy * dy) + b[k] * dx * dy;
-      pass[k - begin] = (sigma >= T(0)) & (sigma <= cut[k]);
+      mask |= static_cast<std::uint64_t>((sigma >= T(0)) & (sigma <= cut[k])) << (k - begin);
     }
+    return mask;
   }
 };
 
@@ -138,7 +160,6 @@ void BlendTileForward(const TileScratch<T>& tile, int count, int channels, int x
                       std::int32_t* last_contributor) {
   const int C = kFixedChannels > 0 ? kFixedChannels : channels;
   const int D = C - kFeatureOffset;
-  std::int32_t pass[kChunk];
   for (int py = y0; py < std::min(height, y0 + kTileSize); ++py)
     for (int px = x0; px < std::min(width, x0 + kTileSize); ++px) {
       T acc[kFixedChannels > 0 ? kFixedChannels : kMaxChannels];
@@ -149,9 +170,8 @@ void BlendTileForward(const TileScratch<T>& tile, int count, int channels, int x
       const T fx = T(px), fy = T(py);
       for (int base = 0; base < count && !done; base += kChunk) {
         const int stop = std::min(count, base + kChunk);
-        tile.PreTest(base, stop, fx, fy, pass);
-        for (int k = base; k < stop; ++k) {
-          if (!pass[k - base]) continue;
+        for (std::uint64_t mask = tile.PreTest(base, stop, fx, fy); mask != 0; mask &= mask - 1) {
+          const int k = base + __builtin_ctzll(mask);  // front to back
           T alpha, vis;
           if (!AlphaFromSigma(tile.opacity[k], GaussianSigma(tile.Mean(k), tile.Conic(k), fx, fy), &alpha, &vis))
             continue;
@@ -187,7 +207,6 @@ void BlendTileBackward(TileScratch<T>& tile, int channels, int x0, int y0, int w
   constexpr int kArray = kFixedChannels > 0 ? kFixedChannels : kMaxChannels;
   const int C = kFixedChannels > 0 ? kFixedChannels : channels;
   const int D = C - kFeatureOffset;
-  std::int32_t pass[kChunk];
   for (int py = y0; py < std::min(height, y0 + kTileSize); ++py)
     for (int px = x0; px < std::min(width, x0 + kTileSize); ++px) {
       const std::size_t pix = static_cast<std::size_t>(py) * width + px;
@@ -208,9 +227,10 @@ void BlendTileBackward(TileScratch<T>& tile, int channels, int x0, int y0, int w
       const T fx = T(px), fy = T(py);
       for (int top = last; top > 0; top -= kChunk) {
         const int base = std::max(0, top - kChunk);
-        tile.PreTest(base, top, fx, fy, pass);
-        for (int k = top - 1; k >= base; --k) {
-          if (!pass[k - base]) continue;
+        for (std::uint64_t mask = tile.PreTest(base, top, fx, fy); mask != 0;) {
+          const int bit = 63 - __builtin_clzll(mask);  // back to front
+          mask &= ~(std::uint64_t(1) << bit);
+          const int k = base + bit;
           T alpha, vis;
           if (!AlphaFromSigma(tile.opacity[k], GaussianSigma(tile.Mean(k), tile.Conic(k), fx, fy), &alpha, &vis))
             continue;

@@ -79,12 +79,13 @@ struct BlendBackwardWalk {
 // weight * v_out_c).
 template <typename T>
 CCGS_INLINE T BlendStepBackward(BlendBackwardWalk<T>* walk, T alpha, T value_dot, T t_final, T v_t_final, T* weight) {
-  walk->trans = walk->trans / (T(1) - alpha);
+  const T inv_one_minus_alpha = T(1) / (T(1) - alpha);  // alpha <= 0.99
+  walk->trans = walk->trans * inv_one_minus_alpha;
   *weight = alpha * walk->trans;
   walk->behind = walk->last_alpha * walk->last_dot + (T(1) - walk->last_alpha) * walk->behind;
   walk->last_alpha = alpha;
   walk->last_dot = value_dot;
-  return walk->trans * (value_dot - walk->behind) - t_final / (T(1) - alpha) * v_t_final;
+  return walk->trans * (value_dot - walk->behind) - t_final * inv_one_minus_alpha * v_t_final;
 }
 
 // 3DGS's densification signal from the pixel-space mean gradient: 3DGS differentiates w.r.t.

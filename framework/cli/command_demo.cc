@@ -38,7 +38,13 @@ std::string SceneConfigText(const DemoArgs& args, int width, int height) {
        << "dataset:\n  path: scene\n  width: " << width << "\n  height: " << height
        << "\n  test_every: " << args.test_every << "\n"
        << "output: result\n"
-       << "segmenter:\n  plugin: org.ccgs.segmenter." << args.segmenter << "\n"
+       << "segmenter:\n  plugin: org.ccgs.segmenter." << args.segmenter << "\n";
+  if (args.segmenter == "noisy_gt") {
+    // The benchmark segmenter perturbs the generator's ground-truth instance images.
+    yaml << "  options:\n    gt_dir: " << fs::absolute(fs::path(args.out) / "scene").lexically_normal().string()
+         << "\n    seed: " << args.seed << "\n";
+  }
+  yaml
        << "pointmap:\n  plugin: org.ccgs.pointmap.depth\n"
        << "associator:\n  plugin: org.ccgs.associator.pointmap\n"
        << "optimizer:\n  plugin: org.ccgs.optimizer.ccgs\n  options:\n    device: " << args.device << "\n";

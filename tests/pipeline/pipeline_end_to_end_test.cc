@@ -1,0 +1,143 @@
+// `ccgs run` on a generated room with the in-tree plugins, as a user runs it: checks the outputs'
+// contents (consistent masks against ground truth, P^s, the field file, summary.json) and that a
+// failing run leaves nothing half-written.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "framework/eval/mask_metrics.h"
+#include "framework/io/dataset.h"
+#include "framework/io/image_io.h"
+#include "framework/io/ply.h"
+#include "framework/scene/field_ply.h"
+#include "framework/synth/generate.h"
+
+namespace fs = std::filesystem;
+using namespace ccgs;
+
+namespace {
+
+struct Outcome {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+Outcome RunTool(const std::string& arguments, const fs::path& dir) {
+  const fs::path err_file = dir / "stderr.txt";
+  const std::string command = std::string(CCGS_TOOL) + " " + arguments + " 2>" + err_file.string();
+  Outcome o;
+  FILE* pipe = popen(command.c_str(), "r");
+  char buffer[4096];
+  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) o.out.append(buffer, n);
+  const int status = pclose(pipe);
+  o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream err(err_file);
+  o.err.assign(std::istreambuf_iterator<char>(err), {});
+  return o;
+}
+
+class PipelineEndToEnd : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / "ccgs_pipeline_e2e";
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    synth::GenerateOptions options;
+    options.frames = 16;
+    options.width = 128;
+    options.height = 96;
+    synth::GenerateRoom(options, (dir_ / "scene").string());
+  }
+  static std::string Config(const std::string& optimizer_options) {
+    return "dataset: {path: scene, test_every: 8}\n"
+           "output: result\n"
+           "segmenter:\n  plugin: org.ccgs.segmenter.noisy_gt\n  options: {gt_dir: " +
+           (dir_ / "scene").string() +
+           "}\n"
+           "pointmap: {plugin: org.ccgs.pointmap.depth}\n"
+           "associator: {plugin: org.ccgs.associator.pointmap}\n"
+           "optimizer:\n  plugin: org.ccgs.optimizer.ccgs\n  options: {" +
+           optimizer_options + "}\n";
+  }
+  static fs::path dir_;
+};
+fs::path PipelineEndToEnd::dir_;
+
+}  // namespace
+
+TEST_F(PipelineEndToEnd, RunWritesConsistentMasksCloudFieldAndSummary) {
+  const fs::path config = dir_ / "scene.yaml";
+  std::ofstream(config) << Config("iterations: 150, max_initial_gaussians: 20000, device: cpu");
+  const Outcome o = RunTool("run --quiet --json " + config.string(), dir_);
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+
+  const auto summary = nlohmann::json::parse(o.out);
+  std::vector<std::string> stages;
+  for (const auto& s : summary["stages"]) stages.push_back(s["stage"]);
+  EXPECT_EQ(stages, (std::vector<std::string>{"load", "segment", "pointmap", "associate", "optimise", "write"}));
+  EXPECT_EQ(summary["stages"][0]["figures"]["frames"], 14);  // 16 frames, 0 and 8 held out
+  const fs::path result = dir_ / "result";
+  EXPECT_EQ(nlohmann::json::parse(std::ifstream(result / "summary.json"))["stages"].size(), stages.size());
+
+  // Consistent masks: one id image per training frame, scored against the generator's ground truth.
+  io::DatasetOptions options;
+  options.path = (dir_ / "scene").string();
+  options.test_every = 8;
+  const auto dataset = io::OpenDataset(options);
+  eval::MaskMetricAccumulator accumulator;
+  int images = 0;
+  for (int i : dataset->FrameIndices(io::Split::kTrain)) {
+    const fs::path mask = result / "masks" / (dataset->FilesAt(i).name + ".png");
+    ASSERT_TRUE(fs::exists(mask)) << mask;
+    ASSERT_TRUE(fs::exists(result / "masks" / "preview" / (dataset->FilesAt(i).name + ".png")));
+    accumulator.AddView(io::ReadLabelPng(mask), dataset->LoadInstanceMasks(i).labels);
+    ++images;
+  }
+  EXPECT_EQ(images, 14);
+  const eval::MaskScores scores = accumulator.Finish();
+  // Noisy per-frame ids made consistent: the multi-view score stays close to the per-view one.
+  EXPECT_GT(scores.miou_m, 0.4) << "mIoU_s " << scores.miou_s;
+  EXPECT_LT(scores.miou_s - scores.miou_m, 0.15);
+
+  // P^s carries labels that exist in the consistent masks.
+  const sdk::SegmentedPointCloud cloud = io::ReadSegmentedPointCloudPly(result / "segmented_cloud.ply");
+  ASSERT_GT(cloud.size(), 1000u);
+  std::set<sdk::label_t> cloud_labels(cloud.labels.begin(), cloud.labels.end());
+  EXPECT_GE(cloud_labels.size(), 5u);
+
+  // The field: labelled Gaussians whose labels come from P^s.
+  const sdk::GaussianField field = scene::ReadFieldPly(result / "field.ply");
+  ASSERT_GT(field.size(), 500u);
+  std::set<sdk::label_t> field_labels(field.labels.begin(), field.labels.end());
+  EXPECT_GE(field_labels.size(), 5u);
+  for (sdk::label_t l : field_labels) {
+    if (l != sdk::kNoObject) EXPECT_TRUE(cloud_labels.count(l)) << "field label " << l << " not in P^s";
+  }
+}
+
+TEST_F(PipelineEndToEnd, BadOptionFailsFastNamingItAndWritesNothing) {
+  const fs::path config = dir_ / "bad.yaml";
+  fs::remove_all(dir_ / "result_bad");
+  std::string text = Config("iteratoins: 10");
+  text.replace(text.find("output: result"), 14, "output: result_bad");
+  std::ofstream(config) << text;
+  const Outcome o = RunTool("run --quiet " + config.string(), dir_);
+  EXPECT_EQ(o.exit_code, 1);
+  EXPECT_NE(o.err.find("unknown option 'iteratoins'"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("org.ccgs.optimizer.ccgs"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir_ / "result_bad" / "field.ply"));
+  EXPECT_FALSE(fs::exists(dir_ / "result_bad" / "summary.json"));
+}
+
+TEST_F(PipelineEndToEnd, MissingDatasetNamesTheFolder) {
+  const fs::path config = dir_ / "missing.yaml";
+  std::ofstream(config) << "dataset: no_such_folder\noutput: out\n";
+  const Outcome o = RunTool("run " + config.string(), dir_);
+  EXPECT_EQ(o.exit_code, 1);
+  EXPECT_NE(o.err.find("no_such_folder"), std::string::npos) << o.err;
+}

@@ -60,7 +60,7 @@ double OnSphere(const TriangleMesh& mesh, const Sphere& s, double tolerance) {
 TEST(MeshExport, PoissonMeshesLieOnTheObjectsInEveryFormat) {
   const fs::path dir = testing::FreshDir("mesh");
   const scene::SceneGraph scene = SphereScene(1500);
-  for (const char* extension : {"obj", "glb", "fbx", "ply"}) {
+  for (const char* extension : {"obj", "gltf", "fbx", "ply"}) {
     ExportOptions options;
     options.out_dir = dir / extension;
     options.mesh.extension = extension;
@@ -80,6 +80,7 @@ TEST(MeshExport, PoissonMeshesLieOnTheObjectsInEveryFormat) {
     }
   }
   EXPECT_TRUE(fs::exists(dir / "obj" / "object_1_mesh.mtl"));
+  EXPECT_TRUE(fs::exists(dir / "gltf" / "object_1_mesh.bin"));
   if (!HasFailure()) fs::remove_all(dir);
 }
 

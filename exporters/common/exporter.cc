@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "framework/core/check.h"
+#include "framework/core/parallel_for.h"
 
 namespace ccgs::exporters {
 
@@ -43,6 +44,13 @@ std::vector<const scene::ObjectNode*> SceneNodes(const scene::SceneGraph& scene,
   for (const auto& node : scene.objects()) nodes.push_back(&node);
   if (options.include_unlabelled && scene.unlabelled().count() > 0) nodes.push_back(&scene.unlabelled());
   return nodes;
+}
+
+std::vector<ExportedFile> ForEachObject(const scene::SceneGraph& scene,
+                                        const std::function<ExportedFile(const scene::ObjectNode&)>& write) {
+  std::vector<ExportedFile> files(scene.objects().size());
+  core::ParallelFor(static_cast<std::int64_t>(files.size()), [&](std::int64_t o) { files[o] = write(scene.objects()[o]); });
+  return files;
 }
 
 std::array<std::uint8_t, 3> DcToRgb8(const float* dc) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,11 @@ std::string ObjectStem(sdk::label_t id);
 std::vector<std::uint32_t> SceneIndices(const scene::SceneGraph& scene, const ExportOptions& options);
 // Nodes of the whole-scene file: every object, then the unlabelled node when included and non-empty.
 std::vector<const scene::ObjectNode*> SceneNodes(const scene::SceneGraph& scene, const ExportOptions& options);
+
+// Calls write(node) for every object in parallel (core::ParallelFor) and returns the files in
+// object order; the first exception is rethrown.
+std::vector<ExportedFile> ForEachObject(const scene::SceneGraph& scene,
+                                        const std::function<ExportedFile(const scene::ObjectNode&)>& write);
 
 inline float Sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 // Diffuse colour of an SH DC term (0.5 + C0 * dc), clamped and quantised to 0..255.

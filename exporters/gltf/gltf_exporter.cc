@@ -138,11 +138,12 @@ class GltfExporter : public Exporter {
     WriteSplatGltf(path, scene, SceneNodes(scene, options), options, binary_);
     files.push_back({name(), path, sdk::kNoObject, true});
     if (options.per_object) {
-      for (const auto& node : scene.objects()) {
+      const auto objects = ForEachObject(scene, [&](const scene::ObjectNode& node) {
         const auto object_path = options.out_dir / (ObjectStem(node.id) + ext);
         WriteSplatGltf(object_path, scene, {&node}, options, binary_);
-        files.push_back({name(), object_path, node.id, false});
-      }
+        return ExportedFile{name(), object_path, node.id, false};
+      });
+      files.insert(files.end(), objects.begin(), objects.end());
     }
     return files;
   }

@@ -23,11 +23,12 @@ class PlySplatExporter : public Exporter {
       files.push_back({name(), path, sdk::kNoObject, true});
     }
     if (options.per_object) {
-      for (const auto& node : scene.objects()) {
+      const auto objects = ForEachObject(scene, [&](const scene::ObjectNode& node) {
         const auto path = options.out_dir / (ObjectStem(node.id) + ".ply");
         scene::WriteFieldPly(path, scene.field(), ply, nullptr, &node.gaussians);
-        files.push_back({name(), path, node.id, false});
-      }
+        return ExportedFile{name(), path, node.id, false};
+      });
+      files.insert(files.end(), objects.begin(), objects.end());
     }
     return files;
   }

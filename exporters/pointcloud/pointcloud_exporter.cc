@@ -97,11 +97,12 @@ class PointCloudExporter : public Exporter {
     write_(scene_path, scene.field(), SceneIndices(scene, options));
     files.push_back({name_, scene_path, sdk::kNoObject, true});
     if (options.per_object) {
-      for (const auto& node : scene.objects()) {
+      const auto objects = ForEachObject(scene, [&](const scene::ObjectNode& node) {
         const auto path = options.out_dir / (ObjectStem(node.id) + suffix_ + "." + extension_);
         write_(path, scene.field(), node.gaussians);
-        files.push_back({name_, path, node.id, false});
-      }
+        return ExportedFile{name_, path, node.id, false};
+      });
+      files.insert(files.end(), objects.begin(), objects.end());
     }
     return files;
   }

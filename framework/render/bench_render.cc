@@ -192,11 +192,11 @@ int main(int argc, char** argv) {
           const std::clock_t c0 = std::clock();
           core::Timer t;
           Forward(device, camera, params, RenderOptions{}, outputs, &state);
-          if (device.is_cuda()) color.ToHost();  // synchronise before reading the clock
+          SynchronizeDevice(device);  // kernels are asynchronous: wait before reading the clock
           const double f = t.Milliseconds();
           t.Restart();
           Backward(params, state, og, grads);
-          if (device.is_cuda()) v_means2d.ToHost();
+          SynchronizeDevice(device);
           const double b = t.Milliseconds();
           if (it > 0) {
             fwd.push_back(f);

@@ -80,4 +80,14 @@ void ZeroDeviceBytes(core::Device device, void* pointer, std::size_t bytes) {
 #endif
 }
 
+void SynchronizeDevice(core::Device device) {
+  if (!device.is_cuda()) return;
+#if defined(CCGS_HAVE_CUDA)
+  CheckCuda(cudaSetDevice(device.index), "set device", 0);
+  CheckCuda(cudaDeviceSynchronize(), "synchronise", 0);
+#else
+  NoCuda();
+#endif
+}
+
 }  // namespace ccgs::render

@@ -19,6 +19,9 @@ void FreeDeviceBytes(core::Device device, void* pointer);
 void CopyDeviceBytes(void* dst, core::Device dst_device, const void* src, core::Device src_device,
                std::size_t bytes);
 void ZeroDeviceBytes(core::Device device, void* pointer, std::size_t bytes);
+// Waits until the device has finished all work queued so far (a no-op on the CPU), e.g. before
+// reading a clock.
+void SynchronizeDevice(core::Device device);
 
 template <typename T>
 class DeviceArray {

@@ -15,7 +15,7 @@ if(NOT CCGS_WITH_CUDA STREQUAL "OFF")
     endif()
     enable_language(CUDA)
     find_package(CUDAToolkit REQUIRED)
-    set(CMAKE_CUDA_STANDARD 20)
+    set(CMAKE_CUDA_STANDARD 17)  # CMake 3.25 cannot pass a C++20 dialect to nvcc 13; kernels need C++17
     set(CMAKE_CUDA_STANDARD_REQUIRED ON)
     set(CCGS_HAVE_CUDA ON)
   elseif(CCGS_WITH_CUDA STREQUAL "ON")

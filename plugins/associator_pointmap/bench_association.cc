@@ -11,6 +11,8 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -94,12 +96,24 @@ std::vector<sdk::LabelImage> Oracle(const Sequence& s) {
   return out;
 }
 
+// CPU time of the whole process: on a machine shared with other work, wall time overstates what
+// the association needs; CPU time does not count the time other processes held the cores.
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 json RunPointmap(const Sequence& s, const PointmapAssociationOptions& options, sdk::AssociationResult* keep = nullptr) {
   sdk::AssociationResult r;
   const core::Timer timer;
+  const double cpu0 = ProcessCpuSeconds();
   PointmapAssociation(options).Run({s.frames, s.masks, s.pointmaps}, {}, &r);
   const double seconds = timer.Seconds();
+  const double cpu = ProcessCpuSeconds() - cpu0;
   json j = Scores(Labels(r.masks), s.gt, seconds);
+  j["cpu_seconds"] = cpu;
+  j["cpu_ms_per_frame"] = s.frames.empty() ? 0.0 : 1e3 * cpu / s.frames.size();
   for (const auto& [k, v] : r.summary.figures) j["figures"][k] = v;
   if (keep) *keep = std::move(r);
   return j;
@@ -248,15 +262,23 @@ int main(int argc, char** argv) {
         o.search = search;
         const nlohmann::json r = RunPointmap(s, o);
         sp["one_core_ms_per_frame"][name] = r["figures"]["ms_per_frame"];
+        sp["one_core_cpu_ms_per_frame"][name] = r["cpu_ms_per_frame"];
       }
       core::SetThreadCount(std::min(2, std::max(1, threads)));
       sdk::AssociationResult result;
       const nlohmann::json r = RunPointmap(s, {}, &result);
       sp["two_cores_sequence_seconds"] = r["seconds"];
+      sp["two_cores_sequence_cpu_seconds"] = r["cpu_seconds"];
       sp["two_cores_miou_m"] = r["miou_m"];
       sp["two_cores_sequence_seconds_met"] = r["seconds"].get<double>() <= 10.0;
       sp["one_core_frame_pair_ms_met"] = sp["one_core_ms_per_frame"]["accumulated"].get<double>() <= 30.0 &&
                                           sp["one_core_ms_per_frame"]["adjacent_kdtree"].get<double>() <= 30.0;
+      sp["one_core_frame_pair_cpu_ms_met"] = sp["one_core_cpu_ms_per_frame"]["accumulated"].get<double>() <= 30.0 &&
+                                              sp["one_core_cpu_ms_per_frame"]["adjacent_kdtree"].get<double>() <= 30.0;
+      sp["load_average_at_end"] = [] {
+        double load[1] = {0};
+        return getloadavg(load, 1) == 1 ? load[0] : -1.0;
+      }();
       std::size_t output_bytes = 0;
       for (const auto& m : result.masks) output_bytes += m.labels.pixels.size() * sizeof(sdk::label_t);
       sp["output_masks_mb"] = output_bytes / 1048576.0;

@@ -34,12 +34,16 @@ std::array<float, 2 * kSsimRadius + 1> SsimWindow() {
 // is symmetric, so this filter is its own adjoint (what the SSIM gradient relies on).
 void Blur(const std::vector<float>& in, int w, int h, int count, std::vector<float>* out) {
   static const auto window = SsimWindow();
-  std::vector<float> tmp(in.size());
-  out->assign(in.size(), 0.f);
+  // Scratch kept per thread: the optimiser calls this every iteration on the same image size, and
+  // fresh large buffers would be page-faulted in each time.
+  thread_local std::vector<float> scratch;
+  scratch.resize(in.size());
+  float* const tmp = scratch.data();  // the workers must see this thread's buffer
+  out->resize(in.size());
   const std::size_t plane = static_cast<std::size_t>(w) * h;
   core::ParallelFor(static_cast<std::int64_t>(count) * h, [&](std::int64_t row) {
     const float* src = in.data() + (row / h) * plane + (row % h) * w;
-    float* dst = tmp.data() + (row / h) * plane + (row % h) * w;
+    float* dst = tmp + (row / h) * plane + (row % h) * w;
     for (int x = 0; x < w; ++x) {
       float acc = 0;
       const int lo = std::max(-kSsimRadius, -x), hi = std::min(kSsimRadius, w - 1 - x);
@@ -51,10 +55,11 @@ void Blur(const std::vector<float>& in, int w, int h, int count, std::vector<flo
     const std::size_t base = (row / h) * plane;
     const int y = static_cast<int>(row % h);
     float* dst = out->data() + base + static_cast<std::size_t>(y) * w;
+    std::fill(dst, dst + w, 0.f);
     const int lo = std::max(-kSsimRadius, -y), hi = std::min(kSsimRadius, h - 1 - y);
     for (int k = lo; k <= hi; ++k) {
       const float wk = window[k + kSsimRadius];
-      const float* src = tmp.data() + base + static_cast<std::size_t>(y + k) * w;
+      const float* src = tmp + base + static_cast<std::size_t>(y + k) * w;
       for (int x = 0; x < w; ++x) dst[x] += wk * src[x];
     }
   }, 8);
@@ -94,7 +99,8 @@ double Ssim(const sdk::ImageView<float>& a, const sdk::ImageView<float>& b, std:
   const std::size_t plane = static_cast<std::size_t>(w) * h;
   const std::size_t n = plane * c;
   // Planes: x, y, x*x, y*y, x*y for every channel, plane-major.
-  std::vector<float> maps(5 * n);
+  thread_local std::vector<float> maps, blurred, partials, back;
+  maps.resize(5 * n);
   for (std::size_t p = 0; p < plane; ++p) {
     for (int ch = 0; ch < c; ++ch) {
       const float x = a.pixels[p * c + ch], y = b.pixels[p * c + ch];
@@ -106,15 +112,14 @@ double Ssim(const sdk::ImageView<float>& a, const sdk::ImageView<float>& b, std:
       maps[4 * n + o] = x * y;
     }
   }
-  std::vector<float> blurred;
   Blur(maps, w, h, 5 * c, &blurred);
   const float* mx = blurred.data();
   const float* my = mx + n;
   const float* exx = my + n;
   const float* eyy = exx + n;
   const float* exy = eyy + n;
-  std::vector<float> partials;  // d mean / d(mx, exx, exy) per pixel, blurred afterwards
-  if (grad_a) partials.assign(3 * n, 0.f);
+  // d mean / d(mx, exx, exy) per pixel, blurred afterwards.
+  if (grad_a) partials.resize(3 * n);
   const double inv_n = 1.0 / static_cast<double>(n);
   double sum = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -132,9 +137,8 @@ double Ssim(const sdk::ImageView<float>& a, const sdk::ImageView<float>& b, std:
     }
   }
   if (grad_a) {
-    std::vector<float> back;
     Blur(partials, w, h, 3 * c, &back);
-    grad_a->assign(n, 0.f);
+    grad_a->resize(n);
     for (std::size_t p = 0; p < plane; ++p) {
       for (int ch = 0; ch < c; ++ch) {
         const std::size_t o = ch * plane + p;

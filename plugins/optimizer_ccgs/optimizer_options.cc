@@ -56,6 +56,7 @@ void OptimizerOptions::Check() const {
   CCGS_CHECK_INPUT(max_screen_radius > 0, "optimizer option 'max_screen_radius' must be > 0, got " << max_screen_radius);
   CCGS_CHECK_INPUT(max_world_scale > 0, "optimizer option 'max_world_scale' must be > 0, got " << max_world_scale);
   CCGS_CHECK_INPUT(max_gaussians >= 1, "optimizer option 'max_gaussians' must be >= 1, got " << max_gaussians);
+  CCGS_CHECK_INPUT(max_growth >= 1, "optimizer option 'max_growth' must be >= 1, got " << max_growth);
   CCGS_CHECK_INPUT(max_initial_gaussians >= 1,
                    "optimizer option 'max_initial_gaussians' must be >= 1, got " << max_initial_gaussians);
   for (float c : background) {
@@ -107,6 +108,7 @@ OptimizerOptions ReadOptimizerOptions(sdk::PluginOptions& o) {
   r.max_screen_radius = o.GetDouble("max_screen_radius", r.max_screen_radius);
   r.max_world_scale = o.GetDouble("max_world_scale", r.max_world_scale);
   r.max_gaussians = o.GetInt("max_gaussians", r.max_gaussians);
+  r.max_growth = o.GetDouble("max_growth", r.max_growth);
   r.max_initial_gaussians = o.GetInt("max_initial_gaussians", r.max_initial_gaussians);
   const double bg = o.GetDouble("background", r.background[0]);
   r.background = {static_cast<float>(bg), static_cast<float>(bg), static_cast<float>(bg)};
@@ -116,7 +118,7 @@ OptimizerOptions ReadOptimizerOptions(sdk::PluginOptions& o) {
 }
 
 const char* const kOptimizerOptionsHelp =
-    "iterations=1500: training iterations (one view each); schedules scale with it\n"
+    "iterations=600: training iterations (one view each); schedules scale with it\n"
     "device=cpu: cpu | cuda | auto\n"
     "seed=1: random seed (view order, split samples, identity initialisation)\n"
     "lambda_dssim=0.2: L_img = (1-lambda) L1 + lambda D-SSIM\n"
@@ -136,11 +138,11 @@ const char* const kOptimizerOptionsHelp =
     "reference_iterations=30000: run length the schedules below are stated for\n"
     "sh_increase_interval=1000, plane_refit_interval=1000, densify_from=500, densify_until=15000,\n"
     "  densification_interval=100, opacity_reset_interval=3000: schedules, scaled to iterations with floors\n"
-    "  (SH and plane refit >= 50, densification >= 10, opacity reset >= 100 iterations)\n"
+    "  (SH and plane refit >= 50, densification >= 10, opacity reset >= 500 iterations)\n"
     "densify_grad_threshold=2e-4, percent_dense=0.01, min_opacity=0.005, max_screen_radius=20,\n"
     "  max_world_scale=0.1: 3DGS densification thresholds\n"
-    "max_gaussians=200000: no growth beyond this count\n"
-    "max_initial_gaussians=200000: P^s is subsampled to at most this many points\n"
+    "max_gaussians=150000, max_growth=2: no growth beyond this count or this multiple of the initial count\n"
+    "max_initial_gaussians=50000: P^s is subsampled to at most this many points\n"
     "background=0: grey level behind the scene\n"
     "progress_interval=10: iterations between progress events\n";
 

@@ -13,9 +13,9 @@
 namespace ccgs::optim {
 
 struct OptimizerOptions {
-  // Iterations (one training view each). 1500 keeps `ccgs demo` inside its 3-minute budget on two
+  // Iterations (one training view each). 600 keeps `ccgs demo` near its 3-minute budget on two
   // cores; the paper uses 30000.
-  int iterations = 1500;
+  int iterations = 600;
   // Where to run: cpu | cuda | auto (core::ResolveDevice).
   std::string device = "cpu";
   std::uint64_t seed = 1;
@@ -68,8 +68,9 @@ struct OptimizerOptions {
   double min_opacity = 0.005;            // prune below
   double max_screen_radius = 20.0;       // px, prune above (after the first opacity reset)
   double max_world_scale = 0.1;          // * extent, prune above (after the first opacity reset)
-  std::int64_t max_gaussians = 200000;   // densification stops growing beyond this
-  std::int64_t max_initial_gaussians = 200000;  // P^s is subsampled (evenly) to at most this
+  std::int64_t max_gaussians = 150000;   // densification stops growing beyond this
+  double max_growth = 2.0;               // ... or beyond this multiple of the initial count
+  std::int64_t max_initial_gaussians = 50000;  // P^s is subsampled (evenly) to at most this
 
   std::array<float, 3> background = {0, 0, 0};
   int progress_interval = 10;  // iterations between progress events
@@ -85,7 +86,7 @@ struct OptimizerOptions {
   int DensifyFrom() const { return Scaled(densify_from, 0); }
   int DensifyUntil() const { return Scaled(densify_until, 0); }
   int DensificationInterval() const { return Scaled(densification_interval, 10); }
-  int OpacityResetInterval() const { return Scaled(opacity_reset_interval, 100); }
+  int OpacityResetInterval() const { return Scaled(opacity_reset_interval, 500); }
 };
 
 // Reads every option from the plugin's string map (keys as the field names), then Check()s.

@@ -3,6 +3,7 @@
 // with ground-truth masks and a segmented point cloud sampled from the same planes.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>

@@ -98,6 +98,7 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
   m_classifier_b_.m.assign(classifier_.bias.size(), 0.f);
   m_classifier_b_.v.assign(classifier_.bias.size(), 0.f);
   extent_ = SceneExtent(input.frames, state_.field.means);
+  initial_count_ = state_.size();
   forward_.device = device_;
   if (options_.plane_regularization || options_.split_projection) RefitPlanes();
 }
@@ -248,13 +249,15 @@ void Trainer::AdamUpdates() {
   AdamArray(at(options_.lr_rotation), v_rotations_, &f.rotations, &state_.m_rotations);
   AdamArray(at(options_.lr_opacity), v_opacity_, &f.opacity_logits, &state_.m_opacity);
   AdamArray(at(options_.lr_identity), v_identity_, &f.identity, &state_.m_identity);
-  // SH: the DC coefficient and the rest have different rates.
+  // SH: the DC coefficient and the rest have different rates. Coefficients above the active degree
+  // have zero gradients and zero moments, so Adam would leave them as they are: skip them.
   const int k = f.sh_coefficients();
+  const int active = sdk::ShCoefficientCount(active_sh_degree());
   const auto dc = at(options_.lr_sh_dc), rest = at(options_.lr_sh_rest);
   const std::int64_t n = state_.size();
   core::ParallelForRange(n, 1024, [&](std::int64_t begin, std::int64_t end) {
     for (std::int64_t i = begin; i < end; ++i) {
-      for (int j = 0; j < k * 3; ++j) {
+      for (int j = 0; j < active * 3; ++j) {
         const std::size_t e = static_cast<std::size_t>(i) * k * 3 + j;
         render::AdamUpdate(j < 3 ? dc : rest, v_sh_[e], &f.sh[e], &state_.m_sh.m[e], &state_.m_sh.v[e]);
       }
@@ -280,7 +283,8 @@ void Trainer::Schedules() {
       dopts.prune_large = it > reset;
       dopts.max_screen_radius = options_.max_screen_radius;
       dopts.max_world_scale = options_.max_world_scale;
-      dopts.max_gaussians = options_.max_gaussians;
+      dopts.max_gaussians = std::min<std::int64_t>(
+          options_.max_gaussians, static_cast<std::int64_t>(options_.max_growth * static_cast<double>(initial_count_)));
       const DensifyResult r = Densify(&state_, dopts, &rng_);
       densify_totals_.cloned += r.cloned;
       densify_totals_.split += r.split;

@@ -73,6 +73,7 @@ class Trainer {
   std::vector<sdk::label_t> classes_;
   int background_class_ = -1;
   double extent_ = 1;
+  std::int64_t initial_count_ = 0;
   GaussianState state_;
   Classifier classifier_;
   AdamMoments m_classifier_w_, m_classifier_b_;

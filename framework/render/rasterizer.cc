@@ -84,7 +84,7 @@ GaussianParams ViewOf(const sdk::GaussianField& field, int active_sh_degree) {
   const std::size_t n = field.size();
   const int k = field.sh_coefficients();
   CCGS_CHECK_INPUT(field.means.size() == n * 3 && field.log_scales.size() == n * 3 &&
-                       field.rotations.size() == n * 4 && field.sh.size() == n * k &&
+                       field.rotations.size() == n * 4 && field.sh.size() == n * k * 3 &&
                        (field.identity.empty() || field.identity.size() == n * field.identity_dim),
                    "GaussianField: buffer sizes disagree with " << n << " Gaussians (means "
                        << field.means.size() << ", log_scales " << field.log_scales.size() << ", rotations "

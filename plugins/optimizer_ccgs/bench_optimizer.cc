@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -53,13 +54,19 @@ nlohmann::json TimeConfig(std::int64_t count, int w, int h, int iterations) {
   trainer.Step();
   trainer.Step();
   core::Timer timer;
+  const std::clock_t cpu = std::clock();
   for (int i = 0; i < iterations; ++i) trainer.Step();
   const double per = timer.Seconds() / iterations;
+  // Process CPU time over the thread count: what the wall time would be on idle cores (the wall
+  // time itself is inflated when other work shares the machine).
+  const double cpu_per = static_cast<double>(std::clock() - cpu) / CLOCKS_PER_SEC / iterations;
   nlohmann::json r;
   r["gaussians"] = trainer.gaussian_count();
   r["width"] = w;
   r["height"] = h;
   r["seconds_per_iteration"] = per;
+  r["cpu_seconds_per_iteration"] = cpu_per;
+  r["cpu_seconds_per_iteration_per_thread"] = cpu_per / core::ThreadCount();
   r["state_bytes"] = trainer.bytes();
   r["peak_memory_bytes_so_far"] = core::PeakMemoryBytes();
   return r;

@@ -4,7 +4,7 @@
 #include "framework/render/rasterizer_cpu.h"
 
 #include <algorithm>
-#include <atomic>
+#include <cmath>
 #include <memory>
 #include <mutex>
 #include <type_traits>
@@ -23,10 +23,46 @@ namespace ccgs::render {
 namespace {
 
 constexpr std::int64_t kGaussianGrain = 256;
+
+// Bit j is set when entry begin + j (end - begin <= 64) of the SoA arrays may contribute at pixel
+// (px, py): a branch-free, vectorised pre-test against the conservative SigmaCutoff. The exact
+// per-element test (AlphaFromSigma) still decides; this only saves evaluating it where it must
+// fail (most entries of a tile list miss most of the tile's pixels).
 template <typename T>
-void AtomicAdd(T* target, T value) {
-  std::atomic_ref<T>(*target).fetch_add(value, std::memory_order_relaxed);
+inline __attribute__((always_inline)) std::uint64_t PreTest(const T* __restrict ax, const T* __restrict ay,
+                                                            const T* __restrict a, const T* __restrict b,
+                                                            const T* __restrict c, const T* __restrict cut, int begin,
+                                                            int end, T px, T py) {
+  std::uint64_t mask = 0;
+  int k = begin;
+#if defined(__SSE2__)
+  if constexpr (std::is_same_v<T, float>) {
+    const __m128 vpx = _mm_set1_ps(px), vpy = _mm_set1_ps(py), half = _mm_set1_ps(0.5f), zero = _mm_setzero_ps();
+    for (; k + 4 <= end; k += 4) {
+      const __m128 dx = _mm_sub_ps(_mm_loadu_ps(ax + k), vpx);
+      const __m128 dy = _mm_sub_ps(_mm_loadu_ps(ay + k), vpy);
+      const __m128 quad = _mm_add_ps(_mm_mul_ps(_mm_mul_ps(_mm_loadu_ps(a + k), dx), dx),
+                                     _mm_mul_ps(_mm_mul_ps(_mm_loadu_ps(c + k), dy), dy));
+      const __m128 sigma = _mm_add_ps(_mm_mul_ps(half, quad), _mm_mul_ps(_mm_mul_ps(_mm_loadu_ps(b + k), dx), dy));
+      const __m128 ok = _mm_and_ps(_mm_cmpge_ps(sigma, zero), _mm_cmple_ps(sigma, _mm_loadu_ps(cut + k)));
+      mask |= static_cast<std::uint64_t>(_mm_movemask_ps(ok)) << (k - begin);
+    }
+  }
+#endif
+  for (; k < end; ++k) {
+    const T dx = ax[k] - px, dy = ay[k] - py;
+    const T sigma = T(0.5) * (a[k] * dx * dx + c[k] * dy * dy) + b[k] * dx * dy;
+    mask |= static_cast<std::uint64_t>((sigma >= T(0)) & (sigma <= cut[k])) << (k - begin);
+  }
+  return mask;
 }
+
+// Pixels of a tile are handled in kSubSize x kSubSize blocks; each block pre-tests only the
+// entries whose cutoff ellipse may reach it.
+constexpr int kSubSize = 4;
+constexpr int kSubPerRow = kTileSize / kSubSize;
+constexpr int kSubCount = kSubPerRow * kSubPerRow;
+static_assert(kTileSize % kSubSize == 0);
 
 // A tile's Gaussians copied into contiguous arrays, front to back (what a CUDA block stages in
 // shared memory), plus the tile-local gradient sums of the backward pass.
@@ -41,6 +77,10 @@ struct TileScratch {
   std::vector<T> v_opacity;
   std::vector<T> v_values;  // [n, C]
   std::vector<char> touched;
+  std::vector<int> rects;                         // [n, 4] sub-block columns and rows each entry meets
+  int sub_begin[kSubCount + 1];                   // sub-block q lists positions [sub_begin[q], sub_begin[q + 1])
+  std::vector<std::int32_t> sub_ids;              // tile-list entry of each position
+  std::vector<T> smx, smy, sqa, sqb, sqc, scut;  // SoA copies per position
 
   void Gather(const ForwardStateT<T>& s, const T* features, int feature_dim, std::int32_t begin,
               std::int32_t end) {
@@ -76,39 +116,61 @@ struct TileScratch {
   Vec2<T> Mean(int k) const { return {mx[k], my[k]}; }
   Sym2<T> Conic(int k) const { return {qa[k], qb[k], qc[k]}; }
 
-  // Bit j is set when Gaussian begin + j (end - begin <= 64) may contribute at pixel (px, py): a
-  // branch-free, vectorised pre-test against the conservative SigmaCutoff. The exact
-  // per-element test (AlphaFromSigma) still decides; this only saves evaluating it where it
-  // must fail (most entries of a tile list miss most of the tile's pixels).
-  std::uint64_t PreTest(int begin, int end, T px, T py) const {
-    const T* __restrict ax = mx.data();
-    const T* __restrict ay = my.data();
-    const T* __restrict a = qa.data();
-    const T* __restrict b = qb.data();
-    const T* __restrict c = qc.data();
-    const T* __restrict cut = cutoff.data();
-    std::uint64_t mask = 0;
-    int k = begin;
-#if defined(__SSE2__)
-    if constexpr (std::is_same_v<T, float>) {
-      const __m128 vpx = _mm_set1_ps(px), vpy = _mm_set1_ps(py), half = _mm_set1_ps(0.5f), zero = _mm_setzero_ps();
-      for (; k + 4 <= end; k += 4) {
-        const __m128 dx = _mm_sub_ps(_mm_loadu_ps(ax + k), vpx);
-        const __m128 dy = _mm_sub_ps(_mm_loadu_ps(ay + k), vpy);
-        const __m128 quad = _mm_add_ps(_mm_mul_ps(_mm_mul_ps(_mm_loadu_ps(a + k), dx), dx),
-                                       _mm_mul_ps(_mm_mul_ps(_mm_loadu_ps(c + k), dy), dy));
-        const __m128 sigma = _mm_add_ps(_mm_mul_ps(half, quad), _mm_mul_ps(_mm_mul_ps(_mm_loadu_ps(b + k), dx), dy));
-        const __m128 ok = _mm_and_ps(_mm_cmpge_ps(sigma, zero), _mm_cmple_ps(sigma, _mm_loadu_ps(cut + k)));
-        mask |= static_cast<std::uint64_t>(_mm_movemask_ps(ok)) << (k - begin);
+  // The entries of each sub-block of the tile at (x0, y0), in tile-list order (front to back),
+  // with their SoA copies: an entry is listed where the bounding box of its ellipse
+  // sigma <= cutoff (widened to cover float rounding of sigma) meets the block. A superset of
+  // what PreTest passes, so it only removes entries that would fail it.
+  void BuildSubBlocks(int n, int x0, int y0) {
+    rects.resize(static_cast<std::size_t>(n) * 4);
+    int counts[kSubCount + 1] = {};
+    for (int k = 0; k < n; ++k) {
+      int* r = rects.data() + 4 * k;
+      r[0] = 0, r[1] = kSubPerRow - 1, r[2] = 0, r[3] = kSubPerRow - 1;  // block columns, rows (inclusive)
+      const double a = qa[k], b = qb[k], c = qc[k], cut = cutoff[k];
+      if (!(cut >= 0)) {
+        r[0] = 1, r[1] = 0;  // never passes PreTest
+        continue;
       }
+      const double det = a * c - b * b, tr = a + c;
+      // Bounded only for a well-conditioned positive-definite conic, where float sigma is
+      // accurate to far better than the widening; otherwise the entry goes to every block.
+      if (a > 0 && c > 0 && det > 0 && tr * tr < 1e4 * det) {
+        const double rx = std::sqrt(2 * cut * c / det) * 1.01 + 0.01;
+        const double ry = std::sqrt(2 * cut * a / det) * 1.01 + 0.01;
+        const double lx = (mx[k] - rx - x0) / kSubSize, hx = (mx[k] + rx - x0) / kSubSize;
+        const double ly = (my[k] - ry - y0) / kSubSize, hy = (my[k] + ry - y0) / kSubSize;
+        r[0] = static_cast<int>(std::floor(std::clamp(lx, -1.0, double(kSubPerRow))));
+        r[1] = static_cast<int>(std::floor(std::clamp(hx, -1.0, double(kSubPerRow))));
+        r[2] = static_cast<int>(std::floor(std::clamp(ly, -1.0, double(kSubPerRow))));
+        r[3] = static_cast<int>(std::floor(std::clamp(hy, -1.0, double(kSubPerRow))));
+        r[0] = std::max(r[0], 0), r[1] = std::min(r[1], kSubPerRow - 1);
+        r[2] = std::max(r[2], 0), r[3] = std::min(r[3], kSubPerRow - 1);
+      }
+      for (int by = r[2]; by <= r[3]; ++by)
+        for (int bx = r[0]; bx <= r[1]; ++bx) ++counts[by * kSubPerRow + bx];
     }
-#endif
-    for (; k < end; ++k) {
-      const T dx = ax[k] - px, dy = ay[k] - py;
-      const T sigma = T(0.5) * (a[k] * dx * dx + c[k] * dy * dy) + b[k] * dx * dy;
-      mask |= static_cast<std::uint64_t>((sigma >= T(0)) & (sigma <= cut[k])) << (k - begin);
+    int total = 0;
+    for (int q = 0; q < kSubCount; ++q) {
+      sub_begin[q] = total;
+      total += counts[q];
+      counts[q] = sub_begin[q];
     }
-    return mask;
+    sub_begin[kSubCount] = total;
+    for (auto* v : {&smx, &smy, &sqa, &sqb, &sqc, &scut}) v->resize(total);
+    sub_ids.resize(total);
+    for (int k = 0; k < n; ++k) {
+      const int* r = rects.data() + 4 * k;
+      for (int by = r[2]; by <= r[3]; ++by)
+        for (int bx = r[0]; bx <= r[1]; ++bx) {
+          const int j = counts[by * kSubPerRow + bx]++;
+          sub_ids[j] = k;
+          smx[j] = mx[k], smy[j] = my[k], sqa[j] = qa[k], sqb[j] = qb[k], sqc[j] = qc[k], scut[j] = cutoff[k];
+        }
+    }
+  }
+  // PreTest over positions [begin, end) of the sub-block lists.
+  std::uint64_t SubPreTest(int begin, int end, T px, T py) const {
+    return PreTest(smx.data(), smy.data(), sqa.data(), sqb.data(), sqc.data(), scut.data(), begin, end, px, py);
   }
 };
 
@@ -168,10 +230,12 @@ void BlendTileForward(const TileScratch<T>& tile, int count, int channels, int x
       int last = 0;
       bool done = false;
       const T fx = T(px), fy = T(py);
-      for (int base = 0; base < count && !done; base += kChunk) {
-        const int stop = std::min(count, base + kChunk);
-        for (std::uint64_t mask = tile.PreTest(base, stop, fx, fy); mask != 0; mask &= mask - 1) {
-          const int k = base + __builtin_ctzll(mask);  // front to back
+      const int q = ((py - y0) / kSubSize) * kSubPerRow + (px - x0) / kSubSize;
+      const int list_end = tile.sub_begin[q + 1];
+      for (int base = tile.sub_begin[q]; base < list_end && !done; base += kChunk) {
+        const int stop = std::min(list_end, base + kChunk);
+        for (std::uint64_t mask = tile.SubPreTest(base, stop, fx, fy); mask != 0; mask &= mask - 1) {
+          const int k = tile.sub_ids[base + __builtin_ctzll(mask)];  // front to back
           T alpha, vis;
           if (!AlphaFromSigma(tile.opacity[k], GaussianSigma(tile.Mean(k), tile.Conic(k), fx, fy), &alpha, &vis))
             continue;
@@ -225,18 +289,33 @@ void BlendTileBackward(TileScratch<T>& tile, int channels, int x0, int y0, int w
       const T v_t_final = bg[0] * v_out[0] + bg[1] * v_out[1] + bg[2] * v_out[2] - v_alpha_out;
       BlendBackwardWalk<T> walk{t_final, T(0), T(0), T(0)};
       const T fx = T(px), fy = T(py);
-      for (int top = last; top > 0; top -= kChunk) {
-        const int base = std::max(0, top - kChunk);
-        for (std::uint64_t mask = tile.PreTest(base, top, fx, fy); mask != 0;) {
+      const int q = ((py - y0) / kSubSize) * kSubPerRow + (px - x0) / kSubSize;
+      const int list_begin = tile.sub_begin[q];
+      // Positions of the block's list in front of the last contributor (entries < last).
+      const int list_top = static_cast<int>(
+          std::lower_bound(tile.sub_ids.data() + list_begin, tile.sub_ids.data() + tile.sub_begin[q + 1], last) -
+          tile.sub_ids.data());
+      for (int top = list_top; top > list_begin; top -= kChunk) {
+        const int base = std::max(list_begin, top - kChunk);
+        for (std::uint64_t mask = tile.SubPreTest(base, top, fx, fy); mask != 0;) {
           const int bit = 63 - __builtin_clzll(mask);  // back to front
           mask &= ~(std::uint64_t(1) << bit);
-          const int k = base + bit;
+          const int k = tile.sub_ids[base + bit];
           T alpha, vis;
           if (!AlphaFromSigma(tile.opacity[k], GaussianSigma(tile.Mean(k), tile.Conic(k), fx, fy), &alpha, &vis))
             continue;
           const T* v = tile.values.data() + static_cast<std::size_t>(k) * C;
           T value_dot = T(0);
-          for (int c = 0; c < C; ++c) value_dot += v[c] * v_out[c];
+          if constexpr (kFixedChannels > 0 && kFixedChannels % 4 == 0) {
+            // Four interleaved partial sums: one SIMD multiply-add per 4 channels instead of a
+            // serial chain of C dependent adds.
+            T part[4] = {T(0), T(0), T(0), T(0)};
+            for (int c = 0; c < C; c += 4)
+              for (int l = 0; l < 4; ++l) part[l] += v[c + l] * v_out[c + l];
+            value_dot = (part[0] + part[1]) + (part[2] + part[3]);
+          } else {
+            for (int c = 0; c < C; ++c) value_dot += v[c] * v_out[c];
+          }
           T w;
           const T v_alpha = BlendStepBackward(&walk, alpha, value_dot, t_final, v_t_final, &w);
           T* v_v = tile.v_values.data() + static_cast<std::size_t>(k) * C;
@@ -325,6 +404,7 @@ void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const R
     const std::int32_t begin = s->tile_ranges.data()[2 * t], end = s->tile_ranges.data()[2 * t + 1];
     tile.Gather(*s, g.features, D, begin, end);
     const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
+    tile.BuildSubBlocks(end - begin, x0, y0);
     T* ft = s->final_transmittance.data();
     std::int32_t* lc = s->last_contributor.data();
     switch (C) {
@@ -350,65 +430,104 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
   const int tiles_x = s.camera.tiles_x(), tiles_y = s.camera.tiles_y();
   const T bg[3] = {T(s.options.background[0]), T(s.options.background[1]), T(s.options.background[2])};
 
-  // Per-Gaussian sums over all pixels (tiles add into them atomically, once per tile). The float
-  // path keeps them in the state's workspace across calls; double (tests only) allocates.
-  std::vector<T> local_sums;
-  T* sum_mean2d;
-  T* sum_conic;
-  T* sum_opacity;
-  T* sum_values;
+  // Per-Gaussian sums over all pixels. Each concurrently running chunk of tiles adds into its own
+  // slab (no atomics, no sharing of cache lines between threads); the slabs are summed into the
+  // first afterwards. The float path keeps the slabs in the state's workspace across calls (no
+  // page faults in steady state); double (tests only) allocates.
   const std::size_t un = static_cast<std::size_t>(n);
+  const std::size_t slab_size = un * (6 + C);
+  std::vector<std::unique_ptr<std::vector<T>>> local_slabs;
+  std::vector<std::unique_ptr<std::vector<T>>>* slabs = &local_slabs;
   if constexpr (std::is_same_v<T, float>) {
     CCGS_CHECK(s.workspace, "render::Backward: the state was not filled by render::Forward");
-    RenderWorkspace& ws = *s.workspace;
-    ws.sum_mean2d.Resize(un * 2);
-    ws.sum_conic.Resize(un * 3);
-    ws.sum_opacity.Resize(un);
-    ws.sum_values.Resize(un * C);
-    for (auto* a : {&ws.sum_mean2d, &ws.sum_conic, &ws.sum_opacity, &ws.sum_values}) a->SetZero();
-    sum_mean2d = ws.sum_mean2d.data();
-    sum_conic = ws.sum_conic.data();
-    sum_opacity = ws.sum_opacity.data();
-    sum_values = ws.sum_values.data();
-  } else {
-    local_sums.assign(un * (6 + C), T(0));
-    sum_mean2d = local_sums.data();
-    sum_conic = sum_mean2d + un * 2;
-    sum_opacity = sum_conic + un * 3;
-    sum_values = sum_opacity + un;
+    slabs = &s.workspace->cpu_slabs;
   }
+  std::mutex slab_mutex;
+  std::vector<int> free_slabs;
+  int slabs_used = 0;
+  auto take_slab = [&]() -> T* {
+    std::lock_guard<std::mutex> lock(slab_mutex);
+    int id;
+    if (!free_slabs.empty()) {
+      id = free_slabs.back();
+      free_slabs.pop_back();
+      return (*slabs)[id]->data();
+    }
+    id = slabs_used++;
+    if (id >= static_cast<int>(slabs->size())) slabs->push_back(std::make_unique<std::vector<T>>());
+    std::vector<T>& slab = *(*slabs)[id];
+    slab.assign(slab_size, T(0));  // keeps the capacity of earlier calls
+    return slab.data();
+  };
+  auto give_slab = [&](T* data) {
+    std::lock_guard<std::mutex> lock(slab_mutex);
+    for (int id = 0; id < slabs_used; ++id)
+      if ((*slabs)[id]->data() == data) free_slabs.push_back(id);
+  };
 
   // 1. Blend backward, one tile per work item.
-  ForEachTile<T>(tiles_x * tiles_y, [&](std::int64_t t, TileScratch<T>& tile) {
-    const std::int32_t begin = s.tile_ranges.data()[2 * t], end = s.tile_ranges.data()[2 * t + 1];
-    if (end == begin) return;
-    tile.Gather(s, g.features, D, begin, end);
-    tile.ZeroGradients(end - begin, C);
-    const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
-    switch (C) {
-      case kFeatureOffset:
-        BlendTileBackward<T, kFeatureOffset>(tile, C, x0, y0, width, height, bg, s, og);
-        break;
-      case kFeatureOffset + 16:
-        BlendTileBackward<T, kFeatureOffset + 16>(tile, C, x0, y0, width, height, bg, s, og);
-        break;
-      default:
-        BlendTileBackward<T, 0>(tile, C, x0, y0, width, height, bg, s, og);
+  core::ParallelForRange(tiles_x * tiles_y, 1, [&](std::int64_t chunk_begin, std::int64_t chunk_end) {
+    std::unique_ptr<TileScratch<T>> scratch = Pool<T>().Take();
+    TileScratch<T>& tile = *scratch;
+    T* slab = take_slab();
+    T* sum_mean2d = slab;
+    T* sum_conic = sum_mean2d + un * 2;
+    T* sum_opacity = sum_conic + un * 3;
+    T* sum_values = sum_opacity + un;
+    for (std::int64_t t = chunk_begin; t < chunk_end; ++t) {
+      const std::int32_t begin = s.tile_ranges.data()[2 * t], end = s.tile_ranges.data()[2 * t + 1];
+      if (end == begin) continue;
+      tile.Gather(s, g.features, D, begin, end);
+      tile.ZeroGradients(end - begin, C);
+      const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
+      tile.BuildSubBlocks(end - begin, x0, y0);
+      switch (C) {
+        case kFeatureOffset:
+          BlendTileBackward<T, kFeatureOffset>(tile, C, x0, y0, width, height, bg, s, og);
+          break;
+        case kFeatureOffset + 16:
+          BlendTileBackward<T, kFeatureOffset + 16>(tile, C, x0, y0, width, height, bg, s, og);
+          break;
+        default:
+          BlendTileBackward<T, 0>(tile, C, x0, y0, width, height, bg, s, og);
+      }
+      const std::int32_t* ids = s.sorted_ids.data() + begin;
+      for (int k = 0; k < end - begin; ++k) {
+        if (!tile.touched[k]) continue;
+        const std::int64_t i = ids[k];
+        sum_mean2d[2 * i] += tile.v_mean2d[k].x;
+        sum_mean2d[2 * i + 1] += tile.v_mean2d[k].y;
+        sum_conic[3 * i] += tile.v_conic[k].a;
+        sum_conic[3 * i + 1] += tile.v_conic[k].b;
+        sum_conic[3 * i + 2] += tile.v_conic[k].c;
+        sum_opacity[i] += tile.v_opacity[k];
+        const T* v_v = tile.v_values.data() + static_cast<std::size_t>(k) * C;
+        T* sv = sum_values + i * C;
+        for (int c = 0; c < C; ++c) sv[c] += v_v[c];
+      }
     }
-    const std::int32_t* ids = s.sorted_ids.data() + begin;
-    for (int k = 0; k < end - begin; ++k) {
-      if (!tile.touched[k]) continue;
-      const std::int64_t i = ids[k];
-      AtomicAdd(&sum_mean2d[2 * i], tile.v_mean2d[k].x);
-      AtomicAdd(&sum_mean2d[2 * i + 1], tile.v_mean2d[k].y);
-      AtomicAdd(&sum_conic[3 * i], tile.v_conic[k].a);
-      AtomicAdd(&sum_conic[3 * i + 1], tile.v_conic[k].b);
-      AtomicAdd(&sum_conic[3 * i + 2], tile.v_conic[k].c);
-      AtomicAdd(&sum_opacity[i], tile.v_opacity[k]);
-      for (int c = 0; c < C; ++c)
-        AtomicAdd(&sum_values[i * C + c], tile.v_values[static_cast<std::size_t>(k) * C + c]);
-    }
+    give_slab(slab);
+    Pool<T>().Give(std::move(scratch));
   });
+  if (slabs_used == 0) take_slab();  // no tiles: one zero slab
+  T* total = (*slabs)[0]->data();
+  if (slabs_used > 1) {
+    constexpr std::int64_t kReduceGrain = 1 << 14;
+    const std::int64_t blocks = (static_cast<std::int64_t>(slab_size) + kReduceGrain - 1) / kReduceGrain;
+    core::ParallelFor(blocks, [&](std::int64_t b) {
+      const std::size_t lo = static_cast<std::size_t>(b * kReduceGrain);
+      const std::size_t hi = std::min(slab_size, lo + kReduceGrain);
+      for (int id = 1; id < slabs_used; ++id) {
+        const T* __restrict part = (*slabs)[id]->data();
+        T* __restrict dst = total;
+        for (std::size_t e = lo; e < hi; ++e) dst[e] += part[e];
+      }
+    });
+  }
+  const T* sum_mean2d = total;
+  const T* sum_conic = sum_mean2d + un * 2;
+  const T* sum_opacity = sum_conic + un * 3;
+  const T* sum_values = sum_opacity + un;
 
   // 2. Per Gaussian: through colour (SH), opacity (sigmoid), projection and covariance.
   const CameraView<T> cam = ToCameraView<T>(s.camera);

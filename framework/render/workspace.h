@@ -4,6 +4,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <vector>
 
 #include "framework/render/device_array.h"
 #include "framework/render/rasterizer.h"
@@ -23,6 +25,9 @@ struct RenderWorkspace {
   DeviceArray<unsigned char> temp;         // CUB scratch (CUDA)
   // Backward sums over pixels, per Gaussian: [N, 2], [N, 3], [N], [N, C].
   DeviceArray<float> sum_mean2d, sum_conic, sum_opacity, sum_values;
+  // CPU: one slab of backward sums per concurrently running chunk of tiles ([2N | 3N | N | CN]),
+  // reduced into the first after the blend, so tiles never add atomically.
+  std::vector<std::unique_ptr<std::vector<float>>> cpu_slabs;
 };
 
 // The state's workspace, created (or recreated) on the state's device.

@@ -33,6 +33,7 @@ void PointmapAssociationOptions::Check() const {
   if (!(join_fraction > 0 && join_fraction <= 1)) fail("join_fraction", "must be in (0, 1]");
   if (!(split_share > 0 && split_share <= 1)) fail("split_share", "must be in (0, 1]");
   if (!(split_cover > 0 && split_cover <= 1)) fail("split_cover", "must be in (0, 1]");
+  if (min_absorbed < 1) fail("min_absorbed", "must be >= 1");
   if (merge_min_frames < 0) fail("merge_min_frames", "must be >= 0 (0 disables merging)");
   if (!(new_part_fraction > 0 && new_part_fraction <= 1)) fail("new_part_fraction", "must be in (0, 1]");
   if (!(merge_fraction > 0 && merge_fraction <= 1)) fail("merge_fraction", "must be in (0, 1]");
@@ -41,8 +42,6 @@ void PointmapAssociationOptions::Check() const {
 
 namespace {
 
-// Fewest samples of an object a mask must cover to count as absorbing it.
-constexpr int kMinAbsorbed = 8;
 // Fewest unlanded samples that make a provisional new part.
 constexpr int kMinNewPart = 16;
 
@@ -225,7 +224,7 @@ FrameResult MatchAgainstField(const PointmapAssociationOptions& opt, const sdk::
     sdk::label_t best = sdk::kNoObject;
     for (int c = 0; c < cols; ++c) {
       const int overlap = o.at(m, c);
-      if (overlap >= kMinAbsorbed && overlap >= opt.split_share * f.mask_size[m] &&
+      if (overlap >= opt.min_absorbed && overlap >= opt.split_share * f.mask_size[m] &&
           overlap >= opt.split_cover * o.column_visible[c]) {
         absorbed_by[m].push_back(o.columns[c]);
         if (overlap > best_overlap) best_overlap = overlap, best = o.columns[c];
@@ -244,7 +243,7 @@ FrameResult MatchAgainstField(const PointmapAssociationOptions& opt, const sdk::
     absorbed_pairs.erase(std::unique(absorbed_pairs.begin(), absorbed_pairs.end()), absorbed_pairs.end());
     for (std::uint64_t key : absorbed_pairs) ++state->evidence[key].together;
     std::unordered_map<sdk::label_t, bool> visible;
-    for (int c = 0; c < cols; ++c) visible[o.columns[c]] = o.column_visible[c] >= kMinAbsorbed;
+    for (int c = 0; c < cols; ++c) visible[o.columns[c]] = o.column_visible[c] >= opt.min_absorbed;
     auto is_visible = [&](sdk::label_t id) {
       const auto it = visible.find(id);
       return it != visible.end() && it->second;
@@ -295,7 +294,7 @@ FrameResult MatchAgainstField(const PointmapAssociationOptions& opt, const sdk::
     }
     for (int m = 0; m < masks; ++m) {
       const int landed = f.mask_size[m] - unlanded[m];
-      if (landed < kMinAbsorbed || unlanded[m] < kMinNewPart || unlanded[m] < opt.new_part_fraction * f.mask_size[m]) continue;
+      if (landed < opt.min_absorbed || unlanded[m] < kMinNewPart || unlanded[m] < opt.new_part_fraction * f.mask_size[m]) continue;
       const sdk::label_t part = ids->Next(frame);
       state->merges.Grow(part);
       r.new_part[m] = part;
@@ -398,6 +397,7 @@ PointmapAssociationOptions ReadPointmapAssociationOptions(sdk::PluginOptions& o)
   opt.join_fraction = o.GetDouble("join_fraction", opt.join_fraction);
   opt.split_share = o.GetDouble("split_share", opt.split_share);
   opt.split_cover = o.GetDouble("split_cover", opt.split_cover);
+  opt.min_absorbed = static_cast<int>(o.GetInt("min_absorbed", opt.min_absorbed));
   opt.merge_min_frames = static_cast<int>(o.GetInt("merge_min_frames", opt.merge_min_frames));
   opt.merge_fraction = o.GetDouble("merge_fraction", opt.merge_fraction);
   opt.new_part_fraction = o.GetDouble("new_part_fraction", opt.new_part_fraction);

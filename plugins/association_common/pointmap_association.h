@@ -50,8 +50,10 @@ struct PointmapAssociationOptions {
   // Accumulated mode: a mask covering at least split_cover of an object's visible pixels, with that
   // object making at least split_share of the mask, absorbs it; a mask absorbing two or more
   // objects is split between them (or they are merged, see below). split_share 1 disables.
-  double split_share = 0.05;
+  double split_share = 0.01;
   double split_cover = 0.5;
+  // ... and at least this many of its samples (fewer: too little seen to judge).
+  int min_absorbed = 8;
   // Two ids absorbed by one mask in at least merge_min_frames frames, and in at least merge_fraction
   // of the frames in which both were visible, become one id. 0 (the default) disables: on the
   // generated room under default noise, merging lowered mIoU_m (bench_association --assoc).

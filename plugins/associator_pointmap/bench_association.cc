@@ -15,6 +15,7 @@
 #include <ctime>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 
 #include "framework/core/check.h"
@@ -27,7 +28,9 @@
 #include "plugins/association_common/depth_pointmap.h"
 #include "plugins/association_common/mask_set.h"
 #include "plugins/association_common/noisy_masks.h"
+#include "plugins/association_common/label_field.h"
 #include "plugins/association_common/pointmap_association.h"
+#include "plugins/association_common/rgbd_segmentation.h"
 #include "plugins/association_common/video2d_association.h"
 
 namespace ccgs::association {
@@ -128,6 +131,74 @@ json RunVideo2d(const Sequence& s, double max_cost) {
   return Scores(Labels(r.masks), s.gt, timer.Seconds());
 }
 
+// Without ground truth: how often a pixel's id agrees with the majority id of its voxel over the
+// whole sequence (1 = every 3D point keeps one id in every view).
+double LabelPurity(const std::vector<sdk::MaskSet>& masks, const std::vector<sdk::Pointmap>& pointmaps, float voxel) {
+  LabelField field(voxel);
+  auto each = [&](auto&& body) {
+    for (std::size_t f = 0; f < masks.size(); ++f) {
+      const auto& l = masks[f].labels.pixels;
+      for (std::size_t p = 0; p < l.size(); p += 3) {
+        if (l[p] != sdk::kNoObject && pointmaps[f].confidence[p] > 0) body(&pointmaps[f].xyz[p * 3], l[p]);
+      }
+    }
+  };
+  each([&](const float* xyz, sdk::label_t l) { field.Add(xyz, nullptr, l); });
+  LabelUnion none;
+  std::int64_t agree = 0, total = 0;
+  each([&](const float* xyz, sdk::label_t l) {
+    ++total;
+    agree += field.MajorityLabel(field.Find(xyz), none) == l;
+  });
+  return total ? static_cast<double>(agree) / total : 0.0;
+}
+
+json Unsupervised(const std::vector<sdk::MaskSet>& masks, const std::vector<sdk::Pointmap>& pointmaps, double seconds) {
+  std::set<sdk::label_t> ids;
+  std::size_t per_frame = 0;
+  for (const auto& m : masks) {
+    per_frame += m.masks.size();
+    for (const auto& info : m.masks) ids.insert(info.id);
+  }
+  return {{"objects", ids.size()}, {"masks_per_frame", masks.empty() ? 0.0 : double(per_frame) / masks.size()},
+          {"label_purity_3d", LabelPurity(masks, pointmaps, 0.03f)}, {"seconds", seconds}};
+}
+
+// Real RGB-D data without ground truth: segmenter_rgbd masks, depth pointmaps, every associator.
+json RunRealData(const std::string& path) {
+  io::DatasetOptions options;
+  options.path = path;
+  auto dataset = io::OpenDataset(options);
+  Sequence s;
+  s.frames = dataset->LoadFrames();
+  s.masks.resize(s.frames.size());
+  core::Timer t;
+  core::ParallelFor(static_cast<std::int64_t>(s.frames.size()), [&](std::int64_t i) {
+    s.masks[i] = MakeMaskSet(s.frames[i].index, SegmentRgbd(s.frames[i], {}));
+  });
+  json out;
+  out["path"] = path;
+  out["frames"] = s.frames.size();
+  out["width"] = s.frames.empty() ? 0 : s.frames[0].camera.width;
+  out["segment_seconds"] = t.Seconds();
+  for (const auto& f : s.frames) s.pointmaps.push_back(DepthToPointmap(f, {}));
+  out["methods"]["none"] = Unsupervised(s.masks, s.pointmaps, 0);
+  sdk::AssociationResult r;
+  t.Restart();
+  Video2dAssociation({}).Run({s.frames, s.masks, {}}, {}, &r);
+  out["methods"]["video2d"] = Unsupervised(r.masks, s.pointmaps, t.Seconds());
+  PointmapAssociationOptions adjacent;
+  adjacent.mode = AssociationMode::kAdjacent;
+  t.Restart();
+  PointmapAssociation(adjacent).Run({s.frames, s.masks, s.pointmaps}, {}, &r);
+  out["methods"]["pointmap_adjacent"] = Unsupervised(r.masks, s.pointmaps, t.Seconds());
+  t.Restart();
+  PointmapAssociation({}).Run({s.frames, s.masks, s.pointmaps}, {}, &r);
+  out["methods"]["pointmap_accumulated"] = Unsupervised(r.masks, s.pointmaps, t.Seconds());
+  for (const auto& [k, v] : r.summary.figures) out["methods"]["pointmap_accumulated"]["figures"][k] = v;
+  return out;
+}
+
 }  // namespace
 }  // namespace ccgs::association
 
@@ -145,6 +216,8 @@ int main(int argc, char** argv) {
   MaskNoiseOptions noise;
   std::vector<std::string> custom;
   bool detail = false;
+  std::string real_data;
+  app.add_option("--real-data", real_data, "also run on a real RGB-D sequence (no ground truth), e.g. sevenscenes-50");
   app.add_option("--assoc", custom, "key=value options of an extra accumulated-mode run 'pointmap_custom'");
   app.add_flag("--detail", detail, "per ground-truth object: the ids the default method gave it");
   app.add_option("--frames", quality.frames, "quality sequence length");
@@ -181,6 +254,16 @@ int main(int argc, char** argv) {
       q["methods"]["none"] = Scores(Labels(s.masks), s.gt, 0);
       q["methods"]["oracle"] = Scores(Oracle(s), s.gt, 0);
       q["methods"]["video2d"] = RunVideo2d(s, Video2dAssociationOptions{}.max_cost);
+      {
+        // segmenter_rgbd on the same frames: its per-view quality and what association makes of it.
+        Sequence rgbd = s;
+        core::ParallelFor(static_cast<std::int64_t>(rgbd.frames.size()), [&](std::int64_t i) {
+          rgbd.masks[i] = MakeMaskSet(rgbd.frames[i].index, SegmentRgbd(rgbd.frames[i], {}));
+        });
+        q["methods"]["rgbd_none"] = Scores(Labels(rgbd.masks), rgbd.gt, 0);
+        q["methods"]["rgbd_video2d"] = RunVideo2d(rgbd, Video2dAssociationOptions{}.max_cost);
+        q["methods"]["rgbd_pointmap_accumulated"] = RunPointmap(rgbd, {});
+      }
       // The baseline at its best threshold, so the comparison is fair to it.
       double best_video = -1, best_cost = 0;
       for (double c : {0.3, 0.5, 0.7, 0.8, 0.9}) {
@@ -292,6 +375,7 @@ int main(int argc, char** argv) {
       sp["peak_memory_mb"] = core::PeakMemoryBytes() / 1048576.0;
       core::SetThreadCount(threads);
     }
+    if (!real_data.empty()) out["real_data"] = RunRealData(real_data);
     if (temporary) fs::remove_all(root);
     if (json_output) {
       std::printf("%s\n", out.dump(2).c_str());

@@ -8,6 +8,7 @@
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
 #include "framework/eval/mask_metrics.h"
+#include "framework/render/rasterizer.h"
 #include "framework/eval/point_index.h"
 #include "framework/eval/linear_assignment.h"
 
@@ -251,31 +252,6 @@ ChamferResult Chamfer(std::span<const float> gaussian_means, std::span<const flo
   return result;
 }
 
-render::GaussianParams FieldParams(const sdk::GaussianField& field, int active_sh_degree) {
-  const std::size_t n = field.size();
-  const int k = field.sh_coefficients();
-  CCGS_CHECK(field.means.size() == n * 3 && field.log_scales.size() == n * 3 && field.rotations.size() == n * 4 &&
-                 field.sh.size() == n * k * 3 &&
-                 (field.identity.empty() || field.identity.size() == n * field.identity_dim),
-             "Gaussian field: buffer sizes disagree with " << n << " Gaussians (means " << field.means.size()
-                 << ", log_scales " << field.log_scales.size() << ", rotations " << field.rotations.size() << ", sh "
-                 << field.sh.size() << " for " << k << " coefficients x 3, identity " << field.identity.size() << ")");
-  render::GaussianParams view;
-  view.count = static_cast<std::int64_t>(n);
-  view.means = field.means.data();
-  view.log_scales = field.log_scales.data();
-  view.quats = field.rotations.data();
-  view.opacity_logits = field.opacity_logits.data();
-  view.sh = field.sh.data();
-  view.sh_coefficients = k;
-  view.sh_degree = active_sh_degree < 0 ? field.sh_degree : std::min(active_sh_degree, field.sh_degree);
-  if (!field.identity.empty() && field.identity_dim > 0) {
-    view.features = field.identity.data();
-    view.feature_dim = field.identity_dim;
-  }
-  return view;
-}
-
 void RenderField(const sdk::GaussianField& field, const sdk::Camera& camera, sdk::Image<float>* rgb,
                  sdk::LabelImage* labels, float alpha_threshold) {
   const int w = camera.width, h = camera.height;
@@ -291,7 +267,7 @@ void RenderField(const sdk::GaussianField& field, const sdk::Camera& camera, sdk
   outputs.features = segment ? features.data() : nullptr;
   outputs.alpha = alpha.data();
   render::ForwardState state;
-  render::Forward(core::Device{}, render::RenderCamera::FromSdk(camera), FieldParams(field), render::RenderOptions{},
+  render::Forward(core::Device{}, render::RenderCamera::FromSdk(camera), render::ViewOf(field), render::RenderOptions{},
                   outputs, &state);
   if (rgb) {
     *rgb = sdk::Image<float>(w, h, 3);

@@ -9,7 +9,6 @@
 #include <vector>
 
 #include "ccgs/sdk/types.h"
-#include "framework/render/rasterizer.h"
 
 namespace ccgs::eval {
 
@@ -56,9 +55,6 @@ struct ChamferResult {
 
 // Symmetric Chamfer distance (unsquared, mean of the two directions).
 ChamferResult Chamfer(std::span<const float> gaussian_means, std::span<const float> gt_xyz);
-
-// The rasteriser's view of a field's buffers (sh as [N, K, 3]); checks the sizes, naming them.
-render::GaussianParams FieldParams(const sdk::GaussianField& field, int active_sh_degree = -1);
 
 // Renders `field` from `camera` on the CPU: colour in [0, 1] (3 channels, clamped) and, when
 // `labels` is given and the field has a classifier, the segmentation (argmax of the classifier

@@ -115,6 +115,38 @@ InitialField InitializeField(const sdk::SegmentedPointCloud& cloud, const std::v
   return out;
 }
 
+sdk::SegmentedPointCloud CloudFromFrames(std::span<const sdk::Frame> frames, std::span<const sdk::MaskSet> masks,
+                                         std::int64_t max_points) {
+  std::int64_t valid = 0;
+  for (const auto& f : frames) {
+    for (float z : f.depth.pixels) valid += z > 0 ? 1 : 0;
+  }
+  CCGS_CHECK_INPUT(valid > 0, "optimiser: the segmented point cloud is empty and no frame has depth to build one from");
+  const int stride = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(valid) / std::max<std::int64_t>(1, max_points)))));
+  sdk::SegmentedPointCloud cloud;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const sdk::Frame& f = frames[i];
+    if (f.depth.empty()) continue;
+    const sdk::Camera& dc = f.depth_camera.width > 0 ? f.depth_camera : f.camera;
+    const auto& m = f.camera.cam_to_world;
+    const double sx = static_cast<double>(f.rgb.width) / f.depth.width, sy = static_cast<double>(f.rgb.height) / f.depth.height;
+    for (int v = 0; v < f.depth.height; v += stride) {
+      for (int u = 0; u < f.depth.width; u += stride) {
+        const float z = f.depth.at(u, v)[0];
+        if (!(z > 0)) continue;
+        const double xc = (u - dc.cx) / dc.fx * z, yc = (v - dc.cy) / dc.fy * z;
+        for (int r = 0; r < 3; ++r) {
+          cloud.xyz.push_back(static_cast<float>(m[r * 4] * xc + m[r * 4 + 1] * yc + m[r * 4 + 2] * z + m[r * 4 + 3]));
+        }
+        const int pu = std::min(f.rgb.width - 1, static_cast<int>(u * sx)), pv = std::min(f.rgb.height - 1, static_cast<int>(v * sy));
+        for (int c = 0; c < 3; ++c) cloud.rgb.push_back(f.rgb.at(pu, pv)[c]);
+        cloud.labels.push_back(i < masks.size() && !masks[i].labels.empty() ? masks[i].labels.at(pu, pv)[0] : sdk::kNoObject);
+      }
+    }
+  }
+  return cloud;
+}
+
 double SceneExtent(std::span<const sdk::Frame> frames, const std::vector<float>& xyz) {
   double radius = 0;
   if (frames.size() >= 2) {

@@ -31,6 +31,12 @@ struct InitialField {
 InitialField InitializeField(const sdk::SegmentedPointCloud& cloud, const std::vector<sdk::label_t>& classes,
                              int sh_degree, int identity_dim, std::int64_t max_points, std::uint64_t seed);
 
+// A stand-in for P^s when the associator gives none (a 2D-only association such as video2d): the
+// frames' depth back-projected on an even pixel grid (about max_points in all), coloured from the
+// image and labelled from each frame's consistent mask. Throws InputError when no frame has depth.
+sdk::SegmentedPointCloud CloudFromFrames(std::span<const sdk::Frame> frames, std::span<const sdk::MaskSet> masks,
+                                         std::int64_t max_points);
+
 // 3DGS's scene extent: 1.1 x the largest distance of a camera centre from their mean; falls back to
 // half the cloud's bounding-box diagonal when the cameras do not spread.
 double SceneExtent(std::span<const sdk::Frame> frames, const std::vector<float>& xyz);

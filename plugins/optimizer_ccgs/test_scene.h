@@ -11,7 +11,6 @@
 #include "ccgs/sdk/types.h"
 #include "framework/render/rasterizer.h"
 #include "framework/render/sh_impl.h"
-#include "framework/eval/field_metrics.h"
 
 namespace ccgs::optim::testing {
 
@@ -62,7 +61,7 @@ inline TestScene MakeTestScene(int width, int height, int views, float spacing =
       add(-1.5f, y, z, 0, 3, t, 0.25f, 0.3f * t);
     }
   // Cameras near the origin looking down +z, yawing a little.
-  const render::GaussianParams truth = eval::FieldParams(g, 0);
+  const render::GaussianParams truth = render::ViewOf(g, 0);
   render::ForwardState state;
   for (int v = 0; v < views; ++v) {
     const double yaw = -0.25 + 0.5 * v / std::max(1, views - 1);
@@ -80,16 +79,20 @@ inline TestScene MakeTestScene(int width, int height, int views, float spacing =
                         0, 0, 0, 1};
     const auto rcam = render::RenderCamera::FromSdk(cam);
     std::vector<float> color(static_cast<std::size_t>(width) * height * 3), feat(static_cast<std::size_t>(width) * height * 3),
-        alpha(static_cast<std::size_t>(width) * height);
+        alpha(static_cast<std::size_t>(width) * height), depth(alpha.size());
     render::RenderOutputs out;
     out.color = color.data();
     out.features = feat.data();
     out.alpha = alpha.data();
+    out.depth = depth.data();
     render::Forward(core::Device{}, rcam, truth, render::RenderOptions{}, out, &state);
     frame.rgb = sdk::ImageRgb8(width, height, 3);
     for (std::size_t p = 0; p < color.size(); ++p) {
       frame.rgb.pixels[p] = static_cast<std::uint8_t>(std::lround(std::clamp(color[p], 0.f, 1.f) * 255.f));
     }
+    frame.depth = sdk::DepthImage(width, height, 1, 0.f);
+    for (std::size_t p = 0; p < alpha.size(); ++p) frame.depth.pixels[p] = alpha[p] > 0.5f ? depth[p] / alpha[p] : 0.f;
+    frame.depth_camera = frame.camera;
     sdk::MaskSet masks;
     masks.frame = v;
     masks.labels = sdk::LabelImage(width, height, 1, sdk::kNoObject);

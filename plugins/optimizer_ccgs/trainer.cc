@@ -11,7 +11,6 @@
 #include "framework/core/timer.h"
 #include "framework/render/adam_impl.h"
 #include "framework/render/rasterize_impl.h"
-#include "framework/eval/field_metrics.h"
 #include "plugins/optimizer_ccgs/initialize.h"
 #include "plugins/optimizer_ccgs/losses_impl.h"
 
@@ -51,8 +50,16 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
   CCGS_CHECK_INPUT(input.masks.empty() || input.masks.size() == input.frames.size(),
                    "optimiser: " << input.masks.size() << " mask sets for " << input.frames.size()
                                  << " frames (one per training view, or none)");
-  classes_ = CollectClasses(options_.l2d_ignore_unlabelled ? std::span<const sdk::MaskSet>() : input.masks,
-                            *input.cloud);
+  // Without P^s (a 2D-only association) the frames' depth stands in for it.
+  sdk::SegmentedPointCloud fallback;
+  const sdk::SegmentedPointCloud* cloud = input.cloud;
+  if (cloud->size() == 0) {
+    fallback = CloudFromFrames(input.frames, input.masks, options_.max_initial_gaussians);
+    cloud = &fallback;
+    CCGS_WARN("optimiser: no segmented point cloud given; initialised from " << fallback.size()
+                                                                             << " depth points labelled by the masks");
+  }
+  classes_ = CollectClasses(options_.l2d_ignore_unlabelled ? std::span<const sdk::MaskSet>() : input.masks, *cloud);
   if (options_.l2d_ignore_unlabelled) {
     // Mask ids the cloud lacks still need a class.
     std::vector<sdk::label_t> extra = CollectClasses(input.masks, sdk::SegmentedPointCloud{});
@@ -87,7 +94,7 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
       }
     }
   }
-  InitialField init = InitializeField(*input.cloud, classes_, options_.sh_degree, options_.identity_dim,
+  InitialField init = InitializeField(*cloud, classes_, options_.sh_degree, options_.identity_dim,
                                       options_.max_initial_gaussians, options_.seed);
   state_.field = std::move(init.field);
   state_.ResetAuxiliary();
@@ -138,7 +145,7 @@ void Trainer::Render(const View& view) {
   render::RenderOutputs outputs;
   outputs.color = color_.data();
   outputs.features = features_.data();
-  render::Forward(device_, view.camera, eval::FieldParams(state_.field, active_sh_degree()), ropts, outputs, &forward_);
+  render::Forward(device_, view.camera, render::ViewOf(state_.field, active_sh_degree()), ropts, outputs, &forward_);
 }
 
 void Trainer::Step() {
@@ -190,7 +197,7 @@ void Trainer::Step() {
   gg.v_sh = v_sh_.data();
   gg.v_features = v_identity_.data();
   gg.v_means2d = v_means2d_.data();
-  render::Backward(eval::FieldParams(state_.field, active_sh_degree()), forward_, og, gg);
+  render::Backward(render::ViewOf(state_.field, active_sh_degree()), forward_, og, gg);
 
   // L_3d on a random sample of Gaussians (all when l3d_samples is 0 or exceeds N).
   if (options_.w_3d > 0 && n > 0) {

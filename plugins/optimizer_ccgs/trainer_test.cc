@@ -4,6 +4,7 @@
 
 #include "framework/core/check.h"
 #include "framework/eval/field_metrics.h"
+#include "plugins/optimizer_ccgs/initialize.h"
 #include "plugins/optimizer_ccgs/test_scene.h"
 
 namespace ccgs::optim {
@@ -100,6 +101,29 @@ TEST(Trainer, ProgressCanStopEarlyAndSummaryHasFigures) {
   EXPECT_EQ(iterations, 30);
   EXPECT_EQ(gaussians, static_cast<double>(field.size()));
   EXPECT_GT(peak, 0);
+}
+
+TEST(Trainer, WithoutACloudStartsFromDepthLabelledByTheMasks) {
+  const auto scene = testing::MakeTestScene(32, 24, 2, 0.15f, 0.0f);
+  const sdk::SegmentedPointCloud cloud = CloudFromFrames(scene.frames, scene.masks, 500);
+  ASSERT_GT(cloud.size(), 100u);
+  EXPECT_LT(cloud.size(), 1000u);
+  // Every point lies on the plane of its label (floor y = 1, back z = 4, side x = -1.5).
+  int on_plane = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const float* x = cloud.xyz.data() + i * 3;
+    const double d = cloud.labels[i] == 1 ? std::abs(x[1] - 1.f) : cloud.labels[i] == 2 ? std::abs(x[2] - 4.f)
+                                                                                          : std::abs(x[0] + 1.5f);
+    on_plane += d < 0.15 ? 1 : 0;  // blended depth of large, grazing Gaussians is a little off
+  }
+  EXPECT_GT(on_plane, 0.8 * cloud.size());  // pixels at plane junctions mix two depths
+  sdk::SegmentedPointCloud empty;
+  sdk::OptimizationInput input = InputOf(scene);
+  input.cloud = &empty;
+  Trainer trainer(SmallRun(5), input);
+  EXPECT_GT(trainer.gaussian_count(), 100);
+  for (int i = 0; i < 5; ++i) trainer.Step();
+  EXPECT_GT(trainer.losses().l1, 0);
 }
 
 TEST(Trainer, RejectsMismatchedMasksAndCuda) {

@@ -6,6 +6,7 @@
 #include <set>
 #include <string>
 
+#include "ccgs/sdk/options.h"
 #include "framework/core/check.h"
 #include "framework/core/log.h"
 #include "framework/eval/mask_metrics.h"
@@ -268,6 +269,27 @@ TEST(Video2dAssociation, CarriesIdsBetweenOverlappingFramesOnly) {
   Video2dAssociationOptions few;
   few.max_objects = 2;
   EXPECT_THROW(Video2dAssociation(few).Run({s.room.frames, s.masks, {}}, {}, &r), ccgs::InputError);
+}
+
+TEST(PointmapAssociation, PluginOptionsAreReadAndChecked) {
+  sdk::PluginOptions good(std::map<std::string, std::string>{{"mode", "adjacent"}, {"search", "voxel"}, {"max_cost", "0.3"}, {"refine", "false"}});
+  const PointmapAssociationOptions o = ReadPointmapAssociationOptions(good);
+  EXPECT_EQ(o.mode, AssociationMode::kAdjacent);
+  EXPECT_EQ(o.search, NeighbourSearch::kVoxelHash);
+  EXPECT_DOUBLE_EQ(o.max_cost, 0.3);
+  EXPECT_FALSE(o.refine);
+  EXPECT_NO_THROW(good.CheckAllUsed());
+  sdk::PluginOptions defaults;
+  const PointmapAssociationOptions d = ReadPointmapAssociationOptions(defaults);
+  EXPECT_EQ(d.mode, AssociationMode::kAccumulated);
+  EXPECT_DOUBLE_EQ(d.max_cost, 0.5);
+  sdk::PluginOptions bad_mode(std::map<std::string, std::string>{{"mode", "sideways"}});
+  EXPECT_THROW(ReadPointmapAssociationOptions(bad_mode), std::invalid_argument);
+  sdk::PluginOptions bad_cost(std::map<std::string, std::string>{{"max_cost", "2"}});
+  EXPECT_THROW(ReadPointmapAssociationOptions(bad_cost), std::invalid_argument);
+  sdk::PluginOptions unknown(std::map<std::string, std::string>{{"voxel", "0.1"}});
+  ReadPointmapAssociationOptions(unknown);
+  EXPECT_THROW(unknown.CheckAllUsed(), std::invalid_argument);
 }
 
 TEST(LabelField, MajorityVotesAndMerges) {

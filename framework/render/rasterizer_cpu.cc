@@ -126,25 +126,25 @@ struct TileScratch {
     for (int k = 0; k < n; ++k) {
       int* r = rects.data() + 4 * k;
       r[0] = 0, r[1] = kSubPerRow - 1, r[2] = 0, r[3] = kSubPerRow - 1;  // block columns, rows (inclusive)
-      const double a = qa[k], b = qb[k], c = qc[k], cut = cutoff[k];
-      if (!(cut >= 0)) {
+      const T a = qa[k], b = qb[k], c = qc[k], cut = cutoff[k];
+      if (!(cut >= T(0))) {
         r[0] = 1, r[1] = 0;  // never passes PreTest
         continue;
       }
-      const double det = a * c - b * b, tr = a + c;
-      // Bounded only for a well-conditioned positive-definite conic, where float sigma is
-      // accurate to far better than the widening; otherwise the entry goes to every block.
-      if (a > 0 && c > 0 && det > 0 && tr * tr < 1e4 * det) {
-        const double rx = std::sqrt(2 * cut * c / det) * 1.01 + 0.01;
-        const double ry = std::sqrt(2 * cut * a / det) * 1.01 + 0.01;
-        const double lx = (mx[k] - rx - x0) / kSubSize, hx = (mx[k] + rx - x0) / kSubSize;
-        const double ly = (my[k] - ry - y0) / kSubSize, hy = (my[k] + ry - y0) / kSubSize;
-        r[0] = static_cast<int>(std::floor(std::clamp(lx, -1.0, double(kSubPerRow))));
-        r[1] = static_cast<int>(std::floor(std::clamp(hx, -1.0, double(kSubPerRow))));
-        r[2] = static_cast<int>(std::floor(std::clamp(ly, -1.0, double(kSubPerRow))));
-        r[3] = static_cast<int>(std::floor(std::clamp(hy, -1.0, double(kSubPerRow))));
-        r[0] = std::max(r[0], 0), r[1] = std::min(r[1], kSubPerRow - 1);
-        r[2] = std::max(r[2], 0), r[3] = std::min(r[3], kSubPerRow - 1);
+      // Bounded only for a well-conditioned positive-definite conic, where float sigma (and this
+      // determinant) is accurate to far better than the widening; otherwise the entry goes to
+      // every block.
+      const T det = a * c - b * b, tr = a + c;
+      if (a > T(0) && c > T(0) && det > T(0) && tr * tr < T(1e4) * det) {
+        constexpr T kLo = T(-1), kHi = T(kSubPerRow), kInv = T(1) / T(kSubSize);
+        const T scale = T(2) * cut / det;
+        const T rx = std::sqrt(scale * c) * T(1.01) + T(0.01);
+        const T ry = std::sqrt(scale * a) * T(1.01) + T(0.01);
+        const T fx = mx[k] - T(x0), fy = my[k] - T(y0);
+        r[0] = std::max(0, static_cast<int>(std::floor(std::clamp((fx - rx) * kInv, kLo, kHi))));
+        r[1] = std::min(kSubPerRow - 1, static_cast<int>(std::floor(std::clamp((fx + rx) * kInv, kLo, kHi))));
+        r[2] = std::max(0, static_cast<int>(std::floor(std::clamp((fy - ry) * kInv, kLo, kHi))));
+        r[3] = std::min(kSubPerRow - 1, static_cast<int>(std::floor(std::clamp((fy + ry) * kInv, kLo, kHi))));
       }
       for (int by = r[2]; by <= r[3]; ++by)
         for (int bx = r[0]; bx <= r[1]; ++bx) ++counts[by * kSubPerRow + bx];

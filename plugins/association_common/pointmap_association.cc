@@ -557,6 +557,7 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
                {"ms_per_frame", processed ? 1e3 * seconds / processed : 0.0}};
   if (state) {
     s.figures.push_back({"field_voxels", static_cast<double>(state->field.size())});
+    s.figures.push_back({"field_mb", state->field.memory_bytes() / 1048576.0});
     s.figures.push_back({"joined_fragments", static_cast<double>(state->joins)});
     s.figures.push_back({"split_masks", static_cast<double>(state->splits)});
     s.figures.push_back({"merged_ids", static_cast<double>(state->merged)});

@@ -412,15 +412,14 @@ TEST(RasterizerForward, GaussiansBehindOrBesideTheCameraAreCulled) {
   for (double v : g.opacity_logits) EXPECT_EQ(v, 0.0);
 }
 
-TEST(RasterizerForward, TiledRenderEqualsPerPixelReference) {
-  // Reference: every pixel blends, in (depth, index) order, every Gaussian whose tile rectangle
-  // holds the pixel's tile. The tile lists must reproduce it exactly.
-  const RenderCamera camera = TestCamera(70, 45);  // partial tiles at the right and bottom edges
-  const SceneBuffers<double> scene = RandomScene<double>(camera, 200, 1, 3, 42, 1.0, 6.0, 4.0);
+// Largest colour difference between a render and the per-pixel reference: every pixel blends, in
+// (depth, index) order, every Gaussian whose tile rectangle holds the pixel's tile, in T.
+template <typename T>
+double WorstAgainstPerPixelReference(const RenderCamera& camera, const SceneBuffers<T>& scene) {
   RenderOptions options;
   options.background = {0.375f, 0.375f, 0.375f};
-  ForwardStateT<double> state;
-  const Images<double> im = Render(camera, scene, options, &state);
+  ForwardStateT<T> state;
+  const Images<T> im = Render(camera, scene, options, &state);
   std::int64_t touched = 0;
   for (std::int64_t i = 0; i < scene.count; ++i) touched += state.tiles_touched.data()[i];
   EXPECT_EQ(state.intersection_count, touched);
@@ -432,25 +431,44 @@ TEST(RasterizerForward, TiledRenderEqualsPerPixelReference) {
   for (int py = 0; py < camera.height; ++py)
     for (int px = 0; px < camera.width; ++px) {
       const int tx = px / kTileSize, ty = py / kTileSize;
-      double trans = 1, acc[3] = {0, 0, 0};
+      T trans = 1, acc[3] = {0, 0, 0};
       for (int i : order) {
         const int r = state.radii.data()[i];
         if (r == 0) continue;
-        const Vec2<double> m{state.means2d.data()[2 * i], state.means2d.data()[2 * i + 1]};
+        const Vec2<T> m{state.means2d.data()[2 * i], state.means2d.data()[2 * i + 1]};
         int x0, y0, x1, y1;
         TileRect(m, r, camera.tiles_x(), camera.tiles_y(), kTileSize, &x0, &y0, &x1, &y1);
         if (tx < x0 || tx >= x1 || ty < y0 || ty >= y1) continue;
-        const Sym2<double> q{state.conics.data()[3 * i], state.conics.data()[3 * i + 1], state.conics.data()[3 * i + 2]};
-        double alpha, vis;
-        if (!GaussianAlpha(m, q, state.opacities.data()[i], double(px), double(py), &alpha, &vis)) continue;
-        if (trans * (1 - alpha) < kMinTransmittance) break;
+        const Sym2<T> q{state.conics.data()[3 * i], state.conics.data()[3 * i + 1], state.conics.data()[3 * i + 2]};
+        T alpha, vis;
+        if (!GaussianAlpha(m, q, state.opacities.data()[i], T(px), T(py), &alpha, &vis)) continue;
+        if (trans * (1 - alpha) < T(kMinTransmittance)) break;
         for (int c = 0; c < 3; ++c) acc[c] += alpha * trans * state.colors.data()[3 * i + c];
         trans *= 1 - alpha;
       }
       const std::size_t p = static_cast<std::size_t>(py) * camera.width + px;
-      for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(im.color[p * 3 + c] - (acc[c] + trans * 0.375)));
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, std::abs(double(im.color[p * 3 + c]) - double(acc[c] + trans * T(0.375))));
     }
-  EXPECT_LT(worst, 1e-12);
+  return worst;
+}
+
+TEST(RasterizerForward, TiledRenderEqualsPerPixelReference) {
+  // The tile lists (and the CPU's per-block entry lists) must reproduce the reference exactly.
+  const RenderCamera camera = TestCamera(70, 45);  // partial tiles at the right and bottom edges
+  EXPECT_LT(WorstAgainstPerPixelReference(camera, RandomScene<double>(camera, 200, 1, 3, 42, 1.0, 6.0, 4.0)), 1e-12);
+}
+
+TEST(RasterizerForward, ElongatedFloatGaussiansMatchThePerPixelReference) {
+  // Strongly anisotropic footprints in float: the per-block culling of the CPU back end must not
+  // drop a contributor (one at the 1/255 edge would change a channel by ~4e-3).
+  const RenderCamera camera = TestCamera(70, 45);
+  SceneBuffers<float> scene = RandomScene<float>(camera, 300, 1, 3, 7, 1.0, 6.0, 3.0);
+  for (std::int64_t i = 0; i < scene.count; ++i) {
+    scene.log_scales[3 * i] += 1.5f + 0.5f * float(i % 3);
+    scene.log_scales[3 * i + 1] -= 1.0f;
+  }
+  EXPECT_LT(WorstAgainstPerPixelReference(camera, scene), 1e-5);
 }
 
 TEST(RasterizerForward, PublicFloatApiMatchesAndReusesState) {

@@ -3,6 +3,10 @@
 // fall below 1e-4) and the backward of one Gaussian's alpha at one pixel.
 #pragma once
 
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
 #include "framework/render/math_impl.h"
 
 namespace ccgs::render {
@@ -19,12 +23,39 @@ CCGS_INLINE T GaussianSigma(const Vec2<T>& mean2d, const Sym2<T>& conic, T px, T
   return T(0.5) * (conic.a * dx * dx + conic.c * dy * dy) + conic.b * dx * dy;
 }
 
+// exp(x) for the falloff, x <= 0. Host float: inline (Cody-Waite reduction, degree-6 Taylor
+// polynomial, within 2 ulp of expf), so the CPU blend loops keep their registers instead of
+// calling libm for every Gaussian-pixel pair; device code and double use Exp.
+template <typename T>
+CCGS_INLINE T FalloffExp(T x) {
+#if !defined(__CUDA_ARCH__)
+  if constexpr (std::is_same_v<T, float>) {
+    x = x > -87.0f ? x : -87.0f;  // below, exp underflows to where every alpha test fails anyway
+    const float kMagic = 12582912.0f;                    // 1.5 * 2^23: adding rounds to an integer
+    const float n = (x * 1.44269504f + kMagic) - kMagic;  // round(x / ln 2)
+    const float r = (x - n * 0.693145752f) - n * 1.42860677e-6f;  // ln 2 split hi + lo
+    float p = 1.0f / 720.0f;
+    p = p * r + 1.0f / 120.0f;
+    p = p * r + 1.0f / 24.0f;
+    p = p * r + 1.0f / 6.0f;
+    p = p * r + 0.5f;
+    p = p * r + 1.0f;
+    p = p * r + 1.0f;
+    const std::int32_t bits = (static_cast<std::int32_t>(n) + 127) << 23;  // 2^n, n in [-126, 0]
+    float scale;
+    std::memcpy(&scale, &bits, sizeof(scale));
+    return p * scale;
+  }
+#endif
+  return Exp(x);
+}
+
 // The alpha for falloff exponent sigma. Returns false when the Gaussian is skipped at this pixel
 // (the same test in forward and backward). *vis is the unclamped falloff exp(-sigma).
 template <typename T>
 CCGS_INLINE bool AlphaFromSigma(T opacity, T sigma, T* alpha, T* vis) {
   if (sigma < T(0)) return false;
-  *vis = Exp(-sigma);
+  *vis = FalloffExp(-sigma);
   *alpha = Min(T(kMaxAlpha), opacity * *vis);
   return *alpha >= T(kMinAlpha);
 }

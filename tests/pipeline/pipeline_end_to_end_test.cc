@@ -3,6 +3,7 @@
 // failing run leaves nothing half-written.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -44,7 +45,8 @@ Outcome RunTool(const std::string& arguments, const fs::path& dir) {
 class PipelineEndToEnd : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / "ccgs_pipeline_e2e";
+    // One folder per process: ctest runs the cases of this suite in parallel processes.
+    dir_ = fs::temp_directory_path() / ("ccgs_pipeline_e2e_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     synth::GenerateOptions options;
@@ -53,6 +55,7 @@ class PipelineEndToEnd : public ::testing::Test {
     options.height = 96;
     synth::GenerateRoom(options, (dir_ / "scene").string());
   }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
   static std::string Config(const std::string& optimizer_options) {
     return "dataset: {path: scene, test_every: 8}\n"
            "output: result\n"

@@ -12,6 +12,7 @@
 #include "framework/core/check.h"
 #include "framework/core/progress.h"
 #include "framework/core/timer.h"
+#include "framework/eval/field_evaluation.h"
 #include "framework/eval/mask_metrics.h"
 #include "framework/synth/generate.h"
 
@@ -74,6 +75,20 @@ pipeline::StageRecord EvaluateMasks(const RunReport& report) {
             {"gt_objects", double(scores.gt_objects)}}}};
 }
 
+// PSNR/SSIM of the held-out views, rendered segmentation, mIoU_3D and Chamfer against the
+// generator's labelled point cloud; the held-out renders go to result/renders/ for people to look at.
+pipeline::StageRecord EvaluateField(const RunReport& report, const pipeline::SceneConfig& config) {
+  core::Timer timer;
+  const eval::DatasetFieldEvaluation evaluation =
+      eval::EvaluateFieldOnDataset(report.result.field, *report.dataset, {}, /*keep_renders=*/true);
+  eval::WriteEvaluationRenders(evaluation, fs::path(config.output) / "renders");
+  const eval::FieldScores& s = evaluation.scores;
+  char brief[200];
+  std::snprintf(brief, sizeof brief, "field: PSNR %.2f dB, SSIM %.3f on %d held-out views; mIoU_3D %.1f, Chamfer %.4f",
+                s.psnr, s.ssim, s.views, 100 * s.miou_3d, s.chamfer.chamfer);
+  return {"evaluate", "", timer.Seconds(), {brief, eval::FieldScoreFigures(s)}};
+}
+
 CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   auto args = std::make_shared<DemoArgs>();
   command.add_option("--out", args->out, "Output folder (scene/, result/, scene.yaml)")->capture_default_str();
@@ -124,6 +139,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     RunReport report = RunPipeline(config, global);
     report.steps.insert(report.steps.begin(), generate_step);
     report.steps.push_back(EvaluateMasks(report));
+    if (report.result.has_field && !report.stopped_early) report.steps.push_back(EvaluateField(report, config));
 
     const nlohmann::json summary = SummaryJson(config, report, total.Seconds());
     WriteSummary(config, summary);

@@ -63,20 +63,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
     eval_options.miou3d.gamma = args->gamma;
     const bool keep = !args->renders.empty();
     const eval::DatasetFieldEvaluation result = eval::EvaluateFieldOnDataset(field, *dataset, eval_options, keep);
-    if (keep) {
-      const fs::path dir(args->renders);
-      core::EnsureWritableDirectory(dir);
-      for (std::size_t i = 0; i < result.frames.size(); ++i) {
-        const auto& render = result.renders[i];
-        sdk::ImageRgb8 rgb(render.width, render.height, 3);
-        for (std::size_t p = 0; p < rgb.pixels.size(); ++p) {
-          rgb.pixels[p] = static_cast<std::uint8_t>(std::lround(render.pixels[p] * 255.f));
-        }
-        const std::string& name = result.frames[i].name;
-        io::WriteImagePng(dir / (name + "_rgb.png"), rgb);
-        io::WriteImagePng(dir / (name + "_segmentation.png"), io::ColourizeLabels(result.segmentations[i]));
-      }
-    }
+    if (keep) eval::WriteEvaluationRenders(result, args->renders);
     const sdk::Figures figures = eval::FieldScoreFigures(result.scores);
     if (args->json) {
       nlohmann::json out;

@@ -1,5 +1,12 @@
 #include "framework/eval/field_evaluation.h"
 
+#include <algorithm>
+#include <cmath>
+
+#include "framework/core/atomic_file.h"
+#include "framework/core/check.h"
+#include "framework/io/image_io.h"
+
 namespace ccgs::eval {
 
 DatasetFieldEvaluation EvaluateFieldOnDataset(const sdk::GaussianField& field, const io::Dataset& dataset,
@@ -36,6 +43,22 @@ sdk::Figures FieldScoreFigures(const FieldScores& s) {
     f.push_back({"far_gaussians", static_cast<double>(s.far_gaussians)});
   }
   return f;
+}
+
+void WriteEvaluationRenders(const DatasetFieldEvaluation& evaluation, const std::filesystem::path& dir) {
+  CCGS_CHECK(evaluation.renders.size() == evaluation.frames.size(),
+             "WriteEvaluationRenders: the evaluation was made without keep_renders");
+  core::EnsureWritableDirectory(dir);
+  for (std::size_t i = 0; i < evaluation.frames.size(); ++i) {
+    const auto& render = evaluation.renders[i];
+    sdk::ImageRgb8 rgb(render.width, render.height, 3);
+    for (std::size_t p = 0; p < rgb.pixels.size(); ++p) {
+      rgb.pixels[p] = static_cast<std::uint8_t>(std::lround(std::clamp(render.pixels[p], 0.0f, 1.0f) * 255.f));
+    }
+    const std::string& name = evaluation.frames[i].name;
+    io::WriteImagePng(dir / (name + "_rgb.png"), rgb);
+    io::WriteImagePng(dir / (name + "_segmentation.png"), io::ColourizeLabels(evaluation.segmentations[i]));
+  }
 }
 
 }  // namespace ccgs::eval

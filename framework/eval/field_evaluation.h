@@ -3,6 +3,7 @@
 // none out), the instance masks and the labelled point cloud when the dataset has them.
 #pragma once
 
+#include <filesystem>
 #include <vector>
 
 #include "ccgs/sdk/status.h"
@@ -20,6 +21,10 @@ struct DatasetFieldEvaluation {
 
 DatasetFieldEvaluation EvaluateFieldOnDataset(const sdk::GaussianField& field, const io::Dataset& dataset,
                                               const FieldEvaluationOptions& options = {}, bool keep_renders = false);
+
+// Writes each scored view's render and segmentation as <frame>_rgb.png and <frame>_segmentation.png
+// into `dir` (created; atomic writes). Needs an evaluation made with keep_renders.
+void WriteEvaluationRenders(const DatasetFieldEvaluation& evaluation, const std::filesystem::path& dir);
 
 // The scores as named figures (PSNR in dB, SSIM in [0, 1], mIoUs in percent, Chamfer in scene units).
 sdk::Figures FieldScoreFigures(const FieldScores& scores);

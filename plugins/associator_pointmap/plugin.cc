@@ -1,26 +1,12 @@
 // The associator_pointmap plugin: the CCGS pointmap association (accumulated-field mode by default,
 // the paper's adjacent-frame mode selectable) behind the sdk::Associator interface.
 #include "ccgs/sdk/plugin.h"
+#include "plugins/association_common/associator_plugin.h"
 #include "plugins/association_common/pointmap_association.h"
 
 namespace ccgs::association {
 namespace {
-
-class PointmapAssociator : public sdk::Associator {
- public:
-  explicit PointmapAssociator(sdk::PluginOptions& options) : association_(ReadPointmapAssociationOptions(options)) {}
-  sdk::Status Associate(const sdk::AssociationInput& input, const sdk::ProgressCallback& progress,
-                        sdk::AssociationResult* out) override {
-    return sdk::Guard([&] {
-      association_.Run(input, progress, out);
-      return sdk::Status::Ok();
-    });
-  }
-
- private:
-  PointmapAssociation association_;
-};
-
+using PointmapAssociator = AssociatorPlugin<PointmapAssociation, &ReadPointmapAssociationOptions>;
 }  // namespace
 }  // namespace ccgs::association
 

@@ -1,5 +1,6 @@
 // The associator_video2d plugin: the 2D baseline (Hungarian on mask IoU between consecutive frames).
 #include "ccgs/sdk/plugin.h"
+#include "plugins/association_common/associator_plugin.h"
 #include "plugins/association_common/video2d_association.h"
 
 namespace ccgs::association {
@@ -12,20 +13,7 @@ Video2dAssociationOptions ReadOptions(sdk::PluginOptions& o) {
   return opt;
 }
 
-class Video2dAssociator : public sdk::Associator {
- public:
-  explicit Video2dAssociator(sdk::PluginOptions& options) : association_(ReadOptions(options)) {}
-  sdk::Status Associate(const sdk::AssociationInput& input, const sdk::ProgressCallback& progress,
-                        sdk::AssociationResult* out) override {
-    return sdk::Guard([&] {
-      association_.Run(input, progress, out);
-      return sdk::Status::Ok();
-    });
-  }
-
- private:
-  Video2dAssociation association_;
-};
+using Video2dAssociator = AssociatorPlugin<Video2dAssociation, &ReadOptions>;
 
 }  // namespace
 }  // namespace ccgs::association

@@ -141,12 +141,8 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     report.steps.push_back(EvaluateMasks(report));
     if (report.result.has_field && !report.stopped_early) report.steps.push_back(EvaluateField(report, config));
 
-    const nlohmann::json summary = SummaryJson(config, report, total.Seconds());
-    WriteSummary(config, summary);
-    if (args->json) {
-      std::printf("%s\n", summary.dump(2).c_str());
-    } else {
-      std::printf("%s", pipeline::FormatSummary(report.steps, total.Seconds()).c_str());
+    FinishRun(config, report, total.Seconds(), args->json);
+    if (!args->json) {
       std::printf("outputs in %s (repeat with: ccgs run %s)\n", config.output.c_str(), config_path.string().c_str());
     }
     return 0;

@@ -21,14 +21,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     core::Timer total;
     const pipeline::SceneConfig config = pipeline::LoadSceneConfig(args->config);
     const RunReport report = RunPipeline(config, global);
-    const nlohmann::json summary = SummaryJson(config, report, total.Seconds());
-    WriteSummary(config, summary);
-    if (args->json) {
-      std::printf("%s\n", summary.dump(2).c_str());
-    } else {
-      std::printf("%s", pipeline::FormatSummary(report.steps, total.Seconds()).c_str());
-      if (report.stopped_early) std::printf("stopped early: outputs hold what was done so far\n");
-    }
+    FinishRun(config, report, total.Seconds(), args->json);
     return 0;
   };
 }

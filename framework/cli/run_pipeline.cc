@@ -1,6 +1,7 @@
 #include "framework/cli/run_pipeline.h"
 
 #include <csignal>
+#include <cstdio>
 
 #include "exporters/registry/registry.h"
 #include "framework/cli/plugin_loading.h"
@@ -94,6 +95,17 @@ nlohmann::json SummaryJson(const pipeline::SceneConfig& config, const RunReport&
           {"stopped_early", report.stopped_early},
           {"total_seconds", total_seconds},
           {"peak_memory_bytes", core::PeakMemoryBytes()}};
+}
+
+void FinishRun(const pipeline::SceneConfig& config, const RunReport& report, double total_seconds, bool json) {
+  const nlohmann::json summary = SummaryJson(config, report, total_seconds);
+  WriteSummary(config, summary);
+  if (json) {
+    std::printf("%s\n", summary.dump(2).c_str());
+    return;
+  }
+  std::printf("%s", pipeline::FormatSummary(report.steps, total_seconds).c_str());
+  if (report.stopped_early) std::printf("stopped early: outputs hold what was done so far\n");
 }
 
 void WriteSummary(const pipeline::SceneConfig& config, const nlohmann::json& summary) {

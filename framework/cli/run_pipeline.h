@@ -24,6 +24,10 @@ struct RunReport {
 
 RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& global);
 
+// Ends a run: writes summary.json into the output folder and prints the summary (JSON, or the
+// table followed by a note when the run stopped early).
+void FinishRun(const pipeline::SceneConfig& config, const RunReport& report, double total_seconds, bool json);
+
 // summary.json's content: the config, every step with its figures, files, totals.
 nlohmann::json SummaryJson(const pipeline::SceneConfig& config, const RunReport& report, double total_seconds);
 // Writes summary.json into the config's output folder (atomically).

@@ -132,7 +132,7 @@ const char* const kOptimizerOptionsHelp =
     "plane_knn=10: same-class neighbours per plane fit\n"
     "l3d_samples=16384: Gaussians sampled per iteration for L_3d (0 = all)\n"
     "lr_position_init=1.6e-4, lr_position_final=1.6e-6: position rate (x scene extent), exponential decay\n"
-    "lr_sh_dc=1e-2, lr_sh_rest=5e-4: SH rates (4x 3DGS, for short runs)\n"
+    "lr_sh_dc=2e-2, lr_sh_rest=1e-3: SH rates (8x 3DGS, for short runs)\n"
     "lr_opacity=0.05, lr_scaling=5e-3, lr_rotation=1e-3: 3DGS rates\n"
     "lr_identity=2.5e-3, lr_classifier=5e-4: identity encoding and classifier rates\n"
     "sh_degree=3: final SH degree\n"

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
 #include "framework/cli/run_pipeline.h"
 #include "framework/core/atomic_file.h"
@@ -108,11 +109,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   command.add_flag("--json", args->json, "Print the summary as JSON");
   return [&global, args]() {
     core::Timer total;
-    int width = 0, height = 0;
-    char x = 0;
-    std::istringstream size(args->size);
-    CCGS_CHECK_INPUT((size >> width >> x >> height) && x == 'x' && width >= 16 && height >= 16,
-                     "--size '" << args->size << "': expected WxH, e.g. 320x240");
+    const auto [width, height] = ParseImageSize(args->size, "--size", 16);
     const fs::path out(args->out);
     core::EnsureWritableDirectory(out);
 

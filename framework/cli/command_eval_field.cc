@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
@@ -51,11 +52,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
     options.path = args->dataset;
     options.test_every = args->test_every;
     if (!args->size.empty()) {
-      char x = 0;
-      std::istringstream size(args->size);
-      CCGS_CHECK_INPUT((size >> options.width >> x >> options.height) && x == 'x' && options.width > 0 &&
-                           options.height > 0 && size.peek() == EOF,
-                       "--size '" << args->size << "': expected WxH, e.g. 320x240");
+      const ImageSize size = ParseImageSize(args->size, "--size");
+      options.width = size.width;
+      options.height = size.height;
     }
     const auto dataset = io::OpenDataset(options);
     const sdk::GaussianField field = scene::ReadFieldPly(args->field);

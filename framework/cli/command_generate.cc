@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
 #include "framework/core/check.h"
 #include "framework/core/progress.h"
@@ -36,10 +37,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       ->capture_default_str();
   command.add_flag("--json", args->json, "Print the summary as JSON");
   return [&global, args, options]() {
-    char x = 0;
-    std::istringstream size(args->size);
-    CCGS_CHECK_INPUT((size >> options->width >> x >> options->height) && x == 'x' && size.peek() == EOF,
-                     "--size '" << args->size << "': expected WxH, e.g. 320x240");
+    const ImageSize size = ParseImageSize(args->size, "--size");
+    options->width = size.width;
+    options->height = size.height;
     options->mesh_y_up = !args->mesh_z_up;
     options->Check();
     core::ProgressReporter reporter(global.quiet || args->json ? core::ProgressReporter::Style::kSilent

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
 #include "framework/core/check.h"
 #include "framework/io/dataset.h"
@@ -37,11 +38,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
     options.max_frames = args->max_frames;
     options.test_every = args->test_every;
     if (!args->size.empty()) {
-      char x = 0;
-      std::istringstream size(args->size);
-      CCGS_CHECK_INPUT((size >> options.width >> x >> options.height) && x == 'x' && options.width > 0 &&
-                           options.height > 0 && size.peek() == EOF,
-                       "--size '" << args->size << "': expected WxH, e.g. 320x240");
+      const ImageSize size = ParseImageSize(args->size, "--size");
+      options.width = size.width;
+      options.height = size.height;
     }
     const io::DatasetInfo info = io::OpenDataset(options)->Info();
     if (args->json) {

@@ -24,6 +24,31 @@ nlohmann::json FiguresJson(const sdk::Figures& figures) {
   return j;
 }
 
+// summary.json's content: the config, every step with its figures, files, totals.
+nlohmann::json SummaryJson(const pipeline::SceneConfig& config, const RunReport& report, double total_seconds) {
+  nlohmann::json steps = nlohmann::json::array();
+  for (const auto& s : report.steps) {
+    steps.push_back({{"stage", s.stage},
+                     {"plugin", s.plugin},
+                     {"seconds", s.seconds},
+                     {"brief", s.summary.brief},
+                     {"figures", FiguresJson(s.summary.figures)}});
+  }
+  return {{"config", config.source.string()},
+          {"dataset", report.dataset ? report.dataset->path() : config.dataset.path},
+          {"output", config.output},
+          {"stages", steps},
+          {"files", report.files},
+          {"stopped_early", report.stopped_early},
+          {"total_seconds", total_seconds},
+          {"peak_memory_bytes", core::PeakMemoryBytes()}};
+}
+
+void WriteSummary(const pipeline::SceneConfig& config, const nlohmann::json& summary) {
+  core::WriteStreamAtomically(std::filesystem::path(config.output) / "summary.json",
+                              [&](std::ostream& out) { out << summary.dump(2) << "\n"; }, false);
+}
+
 }  // namespace
 
 RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& global) {
@@ -78,25 +103,6 @@ RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& 
   return report;
 }
 
-nlohmann::json SummaryJson(const pipeline::SceneConfig& config, const RunReport& report, double total_seconds) {
-  nlohmann::json steps = nlohmann::json::array();
-  for (const auto& s : report.steps) {
-    steps.push_back({{"stage", s.stage},
-                     {"plugin", s.plugin},
-                     {"seconds", s.seconds},
-                     {"brief", s.summary.brief},
-                     {"figures", FiguresJson(s.summary.figures)}});
-  }
-  return {{"config", config.source.string()},
-          {"dataset", report.dataset ? report.dataset->path() : config.dataset.path},
-          {"output", config.output},
-          {"stages", steps},
-          {"files", report.files},
-          {"stopped_early", report.stopped_early},
-          {"total_seconds", total_seconds},
-          {"peak_memory_bytes", core::PeakMemoryBytes()}};
-}
-
 void FinishRun(const pipeline::SceneConfig& config, const RunReport& report, double total_seconds, bool json) {
   const nlohmann::json summary = SummaryJson(config, report, total_seconds);
   WriteSummary(config, summary);
@@ -106,11 +112,6 @@ void FinishRun(const pipeline::SceneConfig& config, const RunReport& report, dou
   }
   std::printf("%s", pipeline::FormatSummary(report.steps, total_seconds).c_str());
   if (report.stopped_early) std::printf("stopped early: outputs hold what was done so far\n");
-}
-
-void WriteSummary(const pipeline::SceneConfig& config, const nlohmann::json& summary) {
-  core::WriteStreamAtomically(std::filesystem::path(config.output) / "summary.json",
-                              [&](std::ostream& out) { out << summary.dump(2) << "\n"; }, false);
 }
 
 }  // namespace ccgs::cli

@@ -28,9 +28,4 @@ RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& 
 // table followed by a note when the run stopped early).
 void FinishRun(const pipeline::SceneConfig& config, const RunReport& report, double total_seconds, bool json);
 
-// summary.json's content: the config, every step with its figures, files, totals.
-nlohmann::json SummaryJson(const pipeline::SceneConfig& config, const RunReport& report, double total_seconds);
-// Writes summary.json into the config's output folder (atomically).
-void WriteSummary(const pipeline::SceneConfig& config, const nlohmann::json& summary);
-
 }  // namespace ccgs::cli

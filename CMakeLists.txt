@@ -6,7 +6,7 @@ project(ccgs VERSION 0.1.0 DESCRIPTION "Consistent and compact 3D Gaussian segme
 set(CCGS_WITH_CUDA "AUTO" CACHE STRING "Build the CUDA back end: AUTO (when nvcc is found), ON or OFF")
 set_property(CACHE CCGS_WITH_CUDA PROPERTY STRINGS AUTO ON OFF)
 option(CCGS_COMPUTE_CORE_ONLY
-       "Build only the SDK, framework/core and framework/render with their tests and benchmarks (Eigen headers at most; no OpenCV, Open3D, assimp or Boost)"
+       "Build only the compute core: SDK, framework/core, render and eval metrics, and the optimiser's training loop, with their tests and benchmarks (header-only dependencies; no OpenCV, Open3D, assimp or Boost)"
        OFF)
 option(CCGS_BUILD_TESTS "Build the tests" ON)
 option(CCGS_BUILD_BENCHMARKS "Build the benchmark programs" ON)
@@ -52,6 +52,9 @@ if(NOT CCGS_COMPUTE_CORE_ONLY)
   if(CCGS_BUILD_TESTS)
     add_subdirectory(tests)
   endif()
+else()
+  # The optimiser's training loop, its tests and benchmark are part of the compute core.
+  add_subdirectory(plugins/optimizer_ccgs)
 endif()
 
 message(STATUS "ccgs ${PROJECT_VERSION}: CUDA back end ${CCGS_HAVE_CUDA}, compute core only ${CCGS_COMPUTE_CORE_ONLY}")

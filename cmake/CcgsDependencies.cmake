@@ -1,5 +1,6 @@
-# Finds every third-party dependency in one place. The compute core (SDK, core, render) needs only
-# Eigen headers and, for tests, GoogleTest; everything else is looked up for the full build alone.
+# Finds every third-party dependency in one place. The compute core (SDK, core, render, eval's
+# metrics and the optimiser's training loop) needs only headers (Eigen, nanoflann, nlohmann-json)
+# and, for tests, GoogleTest; everything else is looked up for the full build alone.
 
 # CUDA: AUTO enables it when a CUDA compiler is found.
 set(CCGS_HAVE_CUDA OFF)
@@ -52,6 +53,23 @@ if(CCGS_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
+# Header-only libraries the compute core's optimiser and benchmarks use: the installed package, or a
+# header folder given by the cache variable (for machines without the Debian packages).
+function(ccgs_header_dependency package target include_var description)
+  set(${include_var} "" CACHE PATH "${description}")
+  if(${include_var})
+    add_library(ccgs_header_${package} INTERFACE)
+    target_include_directories(ccgs_header_${package} SYSTEM INTERFACE "${${include_var}}")
+    add_library(${target} ALIAS ccgs_header_${package})
+  else()
+    find_package(${package} REQUIRED)
+  endif()
+endfunction()
+ccgs_header_dependency(nanoflann nanoflann::nanoflann CCGS_NANOFLANN_INCLUDE_DIR
+                       "Folder holding nanoflann.hpp (when no nanoflann package is installed)")
+ccgs_header_dependency(nlohmann_json nlohmann_json::nlohmann_json CCGS_JSON_INCLUDE_DIR
+                       "Folder holding nlohmann/json.hpp (when no nlohmann_json package is installed)")
+
 if(NOT CCGS_COMPUTE_CORE_ONLY)
   find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
@@ -59,8 +77,6 @@ if(NOT CCGS_COMPUTE_CORE_ONLY)
   find_package(assimp REQUIRED)
   find_package(TinyGLTF REQUIRED)
   find_package(CLI11 REQUIRED)
-  find_package(nlohmann_json REQUIRED)
   find_package(yaml-cpp REQUIRED)
-  find_package(nanoflann REQUIRED)
   find_package(TBB REQUIRED)
 endif()

@@ -1,9 +1,11 @@
-# The host framework, one library per concern. The compute core (core, render) builds alone.
+# The host framework, one library per concern. The compute core (core, render, eval) builds alone.
 add_subdirectory(core)
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt")
   add_subdirectory(render)
 endif()
-if(NOT CCGS_COMPUTE_CORE_ONLY)
+if(CCGS_COMPUTE_CORE_ONLY)
+  add_subdirectory(eval)  # the metrics the optimiser uses; the dataset evaluation needs io
+else()
   foreach(concern plugin io synth scene eval pipeline cli)
     if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${concern}/CMakeLists.txt")
       add_subdirectory(${concern})

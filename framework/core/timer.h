@@ -3,6 +3,10 @@
 
 #include <chrono>
 #include <cstdint>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
 
 namespace ccgs::core {
 
@@ -17,6 +21,26 @@ class Timer {
 
  private:
   std::chrono::steady_clock::time_point start_;
+};
+
+// Seconds per named stage, summed over calls, in first-seen order: the per-stage split of an
+// iteration that benchmarks report.
+class StageTimes {
+ public:
+  void Add(std::string_view stage, double seconds) {
+    for (auto& [name, total] : totals_) {
+      if (name == stage) {
+        total += seconds;
+        return;
+      }
+    }
+    totals_.emplace_back(std::string(stage), seconds);
+  }
+  const std::vector<std::pair<std::string, double>>& totals() const { return totals_; }
+  void Clear() { totals_.clear(); }
+
+ private:
+  std::vector<std::pair<std::string, double>> totals_;
 };
 
 // Peak resident set size of this process so far, in bytes (0 where unknown).

@@ -2,6 +2,9 @@
 # Every .cc here is part of the library; every *_test.cc is its own test binary.
 file(GLOB eval_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cc")
 list(FILTER eval_sources EXCLUDE REGEX "_test\\.cc$")
+if(NOT TARGET ccgs_io)  # compute-core build: the evaluation on datasets needs io
+  list(FILTER eval_sources EXCLUDE REGEX "field_evaluation\\.cc$")
+endif()
 set(eval_deps ccgs::core ccgs::sdk Eigen3::Eigen)
 foreach(optional ccgs_io ccgs_render)
   if(TARGET ${optional})
@@ -12,6 +15,9 @@ if(eval_sources)
   ccgs_add_library(NAME eval SOURCES ${eval_sources} PUBLIC_DEPS ${eval_deps}
                    PRIVATE_DEPS nanoflann::nanoflann)
   file(GLOB eval_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc")
+  if(NOT TARGET ccgs_io)
+    list(FILTER eval_tests EXCLUDE REGEX "field_evaluation_test\\.cc$")
+  endif()
   foreach(test_source ${eval_tests})
     get_filename_component(test_name ${test_source} NAME_WE)
     ccgs_add_test(NAME eval_${test_name} SOURCES ${test_source} DEPS ccgs::eval)

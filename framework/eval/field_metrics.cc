@@ -8,6 +8,7 @@
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
 #include "framework/eval/mask_metrics.h"
+#include "framework/render/image_loss.h"
 #include "framework/render/rasterizer.h"
 #include "framework/eval/point_index.h"
 #include "framework/eval/linear_assignment.h"
@@ -15,56 +16,6 @@
 namespace ccgs::eval {
 
 namespace {
-
-constexpr int kSsimRadius = 5;  // 11x11 window
-constexpr double kSsimSigma = 1.5;
-constexpr float kC1 = 0.01f * 0.01f;
-constexpr float kC2 = 0.03f * 0.03f;
-
-std::array<float, 2 * kSsimRadius + 1> SsimWindow() {
-  std::array<float, 2 * kSsimRadius + 1> w{};
-  double sum = 0;
-  for (int i = -kSsimRadius; i <= kSsimRadius; ++i) sum += std::exp(-(i * i) / (2 * kSsimSigma * kSsimSigma));
-  for (int i = -kSsimRadius; i <= kSsimRadius; ++i) {
-    w[i + kSsimRadius] = static_cast<float>(std::exp(-(i * i) / (2 * kSsimSigma * kSsimSigma)) / sum);
-  }
-  return w;
-}
-
-// Separable Gaussian blur of `count` planes of size w x h (plane-major) with zero padding. The window
-// is symmetric, so this filter is its own adjoint (what the SSIM gradient relies on).
-void Blur(const std::vector<float>& in, int w, int h, int count, std::vector<float>* out) {
-  static const auto window = SsimWindow();
-  // Scratch kept per thread: the optimiser calls this every iteration on the same image size, and
-  // fresh large buffers would be page-faulted in each time.
-  thread_local std::vector<float> scratch;
-  scratch.resize(in.size());
-  float* const tmp = scratch.data();  // the workers must see this thread's buffer
-  out->resize(in.size());
-  const std::size_t plane = static_cast<std::size_t>(w) * h;
-  core::ParallelFor(static_cast<std::int64_t>(count) * h, [&](std::int64_t row) {
-    const float* src = in.data() + (row / h) * plane + (row % h) * w;
-    float* dst = tmp + (row / h) * plane + (row % h) * w;
-    for (int x = 0; x < w; ++x) {
-      float acc = 0;
-      const int lo = std::max(-kSsimRadius, -x), hi = std::min(kSsimRadius, w - 1 - x);
-      for (int k = lo; k <= hi; ++k) acc += window[k + kSsimRadius] * src[x + k];
-      dst[x] = acc;
-    }
-  }, 8);
-  core::ParallelFor(static_cast<std::int64_t>(count) * h, [&](std::int64_t row) {
-    const std::size_t base = (row / h) * plane;
-    const int y = static_cast<int>(row % h);
-    float* dst = out->data() + base + static_cast<std::size_t>(y) * w;
-    std::fill(dst, dst + w, 0.f);
-    const int lo = std::max(-kSsimRadius, -y), hi = std::min(kSsimRadius, h - 1 - y);
-    for (int k = lo; k <= hi; ++k) {
-      const float wk = window[k + kSsimRadius];
-      const float* src = tmp + base + static_cast<std::size_t>(y + k) * w;
-      for (int x = 0; x < w; ++x) dst[x] += wk * src[x];
-    }
-  }, 8);
-}
 
 void CheckSameShape(const sdk::ImageView<float>& a, const sdk::ImageView<float>& b, const char* what) {
   CCGS_CHECK(a.width == b.width && a.height == b.height && a.channels == b.channels,
@@ -96,59 +47,22 @@ sdk::Image<float> ToFloatImage(const sdk::ImageView<std::uint8_t>& image) {
 
 double Ssim(const sdk::ImageView<float>& a, const sdk::ImageView<float>& b, std::vector<float>* grad_a) {
   CheckSameShape(a, b, "SSIM");
-  const int w = a.width, h = a.height, c = a.channels;
-  const std::size_t plane = static_cast<std::size_t>(w) * h;
-  const std::size_t n = plane * c;
-  // Planes: x, y, x*x, y*y, x*y for every channel, plane-major.
-  thread_local std::vector<float> maps, blurred, partials, back;
-  maps.resize(5 * n);
-  for (std::size_t p = 0; p < plane; ++p) {
-    for (int ch = 0; ch < c; ++ch) {
-      const float x = a.pixels[p * c + ch], y = b.pixels[p * c + ch];
-      const std::size_t o = ch * plane + p;
-      maps[o] = x;
-      maps[n + o] = y;
-      maps[2 * n + o] = x * x;
-      maps[3 * n + o] = y * y;
-      maps[4 * n + o] = x * y;
-    }
-  }
-  Blur(maps, w, h, 5 * c, &blurred);
-  const float* mx = blurred.data();
-  const float* my = mx + n;
-  const float* exx = my + n;
-  const float* eyy = exx + n;
-  const float* exy = eyy + n;
-  // d mean / d(mx, exx, exy) per pixel, blurred afterwards.
-  if (grad_a) partials.resize(3 * n);
-  const double inv_n = 1.0 / static_cast<double>(n);
-  double sum = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const float a1 = 2 * mx[i] * my[i] + kC1;
-    const float a2 = 2 * (exy[i] - mx[i] * my[i]) + kC2;
-    const float b1 = mx[i] * mx[i] + my[i] * my[i] + kC1;
-    const float b2 = exx[i] - mx[i] * mx[i] + eyy[i] - my[i] * my[i] + kC2;
-    const float s = a1 * a2 / (b1 * b2);
-    sum += s;
-    if (grad_a) {
-      const float inv = 1.0f / (b1 * b2);
-      partials[i] = static_cast<float>(inv_n * (2 * my[i] * (a2 - a1) * inv - s * 2 * mx[i] * (b2 - b1) * inv));
-      partials[n + i] = static_cast<float>(inv_n * (-s / b2));
-      partials[2 * n + i] = static_cast<float>(inv_n * (2 * a1 * inv));
-    }
-  }
+  // The image loss with lambda = 1 is 1 - SSIM: its sums give SSIM, its gradient is -dSSIM/da.
+  render::ImageLossInputs in;
+  in.width = a.width;
+  in.height = a.height;
+  in.channels = a.channels;
+  in.rendered = a.pixels;
+  in.target = b.pixels;
+  // Scratch kept per thread: the optimiser's tests and the evaluation call this on one image size.
+  thread_local render::ImageLossWorkspace workspace;
+  render::ImageLossSums sums;
+  if (grad_a) grad_a->resize(static_cast<std::size_t>(in.count()));
+  render::ImageLoss(core::Device{}, in, 1.f, grad_a ? grad_a->data() : nullptr, &sums, &workspace);
   if (grad_a) {
-    Blur(partials, w, h, 3 * c, &back);
-    grad_a->resize(n);
-    for (std::size_t p = 0; p < plane; ++p) {
-      for (int ch = 0; ch < c; ++ch) {
-        const std::size_t o = ch * plane + p;
-        const float x = a.pixels[p * c + ch], y = b.pixels[p * c + ch];
-        (*grad_a)[p * c + ch] = back[o] + 2 * x * back[n + o] + y * back[2 * n + o];
-      }
-    }
+    for (float& g : *grad_a) g = -g;
   }
-  return sum * inv_n;
+  return sums.ssim / static_cast<double>(in.count());
 }
 
 Miou3dResult Miou3d(std::span<const float> gaussian_means, std::span<const sdk::label_t> gaussian_labels,

@@ -26,6 +26,7 @@
 
 #include "ccgs/sdk/types.h"
 #include "framework/core/device.h"
+#include "framework/core/timer.h"
 #include "framework/render/device_array.h"
 
 namespace ccgs::render {
@@ -165,6 +166,9 @@ struct ForwardStateT {
 
   // Back-end scratch reused across calls so that steady-state iterations do not allocate.
   std::shared_ptr<RenderWorkspace> workspace;
+  // When set, the CUDA back end waits for each stage and adds its time here (project, sort,
+  // blend_forward, backward); null = no synchronisation.
+  core::StageTimes* profile = nullptr;
 
   // Bytes held by the state's arrays (not counting the workspace).
   std::size_t bytes() const;

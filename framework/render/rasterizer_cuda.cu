@@ -12,16 +12,11 @@
 #include <cstdint>
 
 #include "framework/core/check.h"
+#include "framework/render/cuda_helpers.cuh"
 #include "framework/render/gaussian_impl.h"
 #include "framework/render/rasterizer_cpu.h"
+#include "framework/render/stage_clock.h"
 #include "framework/render/workspace.h"
-
-#define CCGS_CUDA_CHECK(expr)                                                                   \
-  do {                                                                                          \
-    const cudaError_t ccgs_cuda_error_ = (expr);                                                \
-    CCGS_CHECK(ccgs_cuda_error_ == cudaSuccess,                                                 \
-               "CUDA error in " << #expr << ": " << cudaGetErrorString(ccgs_cuda_error_));      \
-  } while (0)
 
 namespace ccgs::render {
 
@@ -331,12 +326,14 @@ void ForwardCuda(core::Device device, const RenderCamera& camera, const Gaussian
   const int tiles_x = camera.tiles_x(), tiles_y = camera.tiles_y();
   const int tile_count = tiles_x * tiles_y;
   const CameraView<float> cam = ToCameraView<float>(camera);
+  StageClock clock(s->profile, device);
 
   // 1. Projection.
   const ProjectionBuffers<float> proj{s->means2d.data(),   s->conics.data(), s->depths.data(),       s->radii.data(),
                                       s->opacities.data(), s->colors.data(), s->tiles_touched.data()};
   if (n > 0) ProjectKernel<<<Blocks(n), kThreads>>>(n, cam, g, options.low_pass, tiles_x, tiles_y, proj);
   CCGS_CUDA_CHECK(cudaGetLastError());
+  clock.Lap("project");
 
   // 2. Tile lists: prefix sum of the tiles each Gaussian touches, keys, radix sort, ranges.
   std::int32_t m = 0;
@@ -371,6 +368,7 @@ void ForwardCuda(core::Device device, const RenderCamera& camera, const Gaussian
     TileRangesKernel<<<Blocks(m), kThreads>>>(m, ws.keys_sorted.data(), s->tile_ranges.data());
     CCGS_CUDA_CHECK(cudaGetLastError());
   }
+  clock.Lap("sort");
 
   // 3. Blend.
   const BlendInputs in = MakeBlendInputs(*s, g);
@@ -384,12 +382,14 @@ void ForwardCuda(core::Device device, const RenderCamera& camera, const Gaussian
     BlendForwardKernel<-1><<<tile_count, kBlock>>>(in, outputs, ft, lc);
   }
   CCGS_CUDA_CHECK(cudaGetLastError());
+  clock.Lap("blend_forward");
 }
 
 void BackwardCuda(const GaussianParams& g, const ForwardState& s, const OutputGradients& og,
                   const GaussianGradients& out) {
   CCGS_CUDA_CHECK(cudaSetDevice(s.device.index));
   RenderWorkspace& ws = WorkspaceOf(s);
+  StageClock clock(s.profile, s.device);
   CheckDevicePointer(og.v_color, "output_gradients.v_color");
   CheckDevicePointer(og.v_features, "output_gradients.v_features");
   CheckDevicePointer(out.v_means, "gradients.v_means");
@@ -423,6 +423,7 @@ void BackwardCuda(const GaussianParams& g, const ForwardState& s, const OutputGr
                                                     s.radii.data(), s.opacities.data(), chain, out);
     CCGS_CUDA_CHECK(cudaGetLastError());
   }
+  clock.Lap("backward");
 }
 
 }  // namespace ccgs::render

@@ -1,15 +1,33 @@
 # The CCGS optimiser: its logic as a library the tests and the benchmark link directly, and the
-# plugin module that wraps it.
+# plugin module that wraps it. The library is part of the compute core (it builds with
+# CCGS_COMPUTE_CORE_ONLY): the training step runs on the CPU, or on CUDA when the toolkit is present.
+set(optimizer_cuda_sources)
+if(CCGS_HAVE_CUDA)
+  set(optimizer_cuda_sources training_ops_cuda.cu)
+endif()
 ccgs_add_library(NAME optimizer_ccgs_core
-  SOURCES optimizer_options.cc losses.cc planes.cc initialize.cc gaussian_state.cc densify.cc trainer.cc
+  SOURCES optimizer_options.cc losses.cc planes.cc initialize.cc gaussian_state.cc densify.cc training_ops.cc
+          trainer.cc
+  CUDA_SOURCES ${optimizer_cuda_sources}
   PUBLIC_DEPS ccgs::sdk ccgs::core ccgs::render ccgs::eval)
+if(optimizer_cuda_sources)
+  target_compile_definitions(ccgs_optimizer_ccgs_core PRIVATE CCGS_OPTIM_CUDA=1)
+  set_target_properties(ccgs_optimizer_ccgs_core PROPERTIES CUDA_STANDARD 17)
+endif()
 ccgs_add_plugin(NAME optimizer_ccgs SOURCES optimizer_plugin.cc DEPS ccgs::optimizer_ccgs_core)
 
 ccgs_add_test(NAME optimizer_ccgs_test
-  SOURCES losses_test.cc densify_test.cc trainer_test.cc
+  SOURCES losses_test.cc densify_test.cc trainer_test.cc training_ops_test.cc
   DEPS ccgs::optimizer_ccgs_core)
 
 if(CCGS_BUILD_BENCHMARKS)
-  ccgs_add_program(NAME bench_optimizer SOURCES bench_optimizer.cc
-                   DEPS ccgs::optimizer_ccgs_core ccgs::io ccgs::synth nlohmann_json::nlohmann_json)
+  # The generated-room fit (--room) needs the dataset and generator libraries of the full build.
+  set(bench_deps ccgs::optimizer_ccgs_core nlohmann_json::nlohmann_json)
+  if(TARGET ccgs_io AND TARGET ccgs_synth)
+    list(APPEND bench_deps ccgs::io ccgs::synth)
+  endif()
+  ccgs_add_program(NAME bench_optimizer SOURCES bench_optimizer.cc DEPS ${bench_deps})
+  if(TARGET ccgs_io AND TARGET ccgs_synth)
+    target_compile_definitions(bench_optimizer PRIVATE CCGS_BENCH_ROOM=1)
+  endif()
 endif()

@@ -38,4 +38,39 @@ struct GaussianState {
   void CheckConsistent() const;
 };
 
+// Visits every per-Gaussian array of `s` as f(name, array, row length, zeroed on copy): the one list
+// that keeps rows together (Keep, AppendCopies) and that the CUDA trainer mirrors on the device.
+template <typename F>
+void VisitArrays(GaussianState& s, F&& f) {
+  const int k_sh = s.field.sh_coefficients() * 3;
+  const int d = s.field.identity_dim;
+  f("means", s.field.means, 3, false);
+  f("log_scales", s.field.log_scales, 3, false);
+  f("rotations", s.field.rotations, 4, false);
+  f("opacity_logits", s.field.opacity_logits, 1, false);
+  f("sh", s.field.sh, k_sh, false);
+  f("identity", s.field.identity, d, false);
+  f("labels", s.field.labels, 1, false);
+  f("targets", s.targets, 1, false);
+  f("plane points", s.planes.points, 3, false);
+  f("plane normals", s.planes.normals, 3, false);
+  f("plane valid", s.planes.valid, 1, false);
+  f("means moments m", s.m_means.m, 3, true);
+  f("means moments v", s.m_means.v, 3, true);
+  f("log_scales moments m", s.m_log_scales.m, 3, true);
+  f("log_scales moments v", s.m_log_scales.v, 3, true);
+  f("rotations moments m", s.m_rotations.m, 4, true);
+  f("rotations moments v", s.m_rotations.v, 4, true);
+  f("opacity moments m", s.m_opacity.m, 1, true);
+  f("opacity moments v", s.m_opacity.v, 1, true);
+  f("sh moments m", s.m_sh.m, k_sh, true);
+  f("sh moments v", s.m_sh.v, k_sh, true);
+  f("identity moments m", s.m_identity.m, d, true);
+  f("identity moments v", s.m_identity.v, d, true);
+  f("grad_accum", s.grad_accum, 1, true);
+  f("grad_count", s.grad_count, 1, true);
+  f("max_radii", s.max_radii, 1, true);
+}
+
+
 }  // namespace ccgs::optim

@@ -1,12 +1,14 @@
-// The optimiser's losses on the CPU, each with its gradient: the image loss (L1 + D-SSIM), the
+// The optimiser's losses as host calls, each with its gradient: the image loss (L1 + D-SSIM), the
 // identity cross-entropy used for L_2d (rendered features against the consistent masks) and L_3d
-// (each Gaussian's identity against its P^s label), both through one linear classifier.
+// (each Gaussian's identity against its P^s label), both through one linear classifier. They run
+// the CPU back end of the training ops (training_ops.h), which the trainer calls on its device.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
 #include "ccgs/sdk/types.h"
+#include "plugins/optimizer_ccgs/training_ops_impl.h"
 
 namespace ccgs::optim {
 
@@ -27,6 +29,9 @@ struct Classifier {
   int classes = 0;
   std::vector<float> weights;  // [K, D]
   std::vector<float> bias;     // [K]
+
+  // The ops' view of these host arrays (checks their sizes), with gradient targets.
+  ClassifierBuffers Buffers(float* v_weights = nullptr, float* v_bias = nullptr) const;
 };
 
 // Mean cross-entropy of softmax(classifier(features[i])) against targets[i] over the samples whose

@@ -1,6 +1,6 @@
 // Per-element maths of the optimiser's segmentation losses, one body for the CPU back end and a
-// later CUDA back end (CCGS_HOST_DEVICE, raw pointers): the identity classifier's logits and the
-// softmax cross-entropy with its gradients.
+// CUDA back end (CCGS_HOST_DEVICE, raw pointers): the identity classifier's logits and the softmax
+// cross-entropy with its gradient w.r.t. the logits (training_ops_impl.h builds on them).
 #pragma once
 
 #include "framework/core/host_device.h"
@@ -42,30 +42,6 @@ CCGS_INLINE T SoftmaxCrossEntropyInPlace(T* logits, int classes, int target) {
     if (k == target) loss = -render::Log(render::Max(logits[k], T(1e-30)));
   }
   logits[target] -= T(1);
-  return loss;
-}
-
-// One sample's loss and gradients: v_s[D] = scale * W^T g (overwritten), v_weights[K, D] and
-// v_bias[K] accumulate scale * g s^T and scale * g. `scratch` holds K values. Returns the
-// unscaled loss.
-template <typename T>
-CCGS_INLINE T ClassifierCrossEntropy(const T* weights, const T* bias, const T* s, int dim, int classes,
-                                     int target, T scale, T* scratch, T* v_s, T* v_weights, T* v_bias) {
-  ClassifierLogits(weights, bias, s, dim, classes, scratch);
-  const T loss = SoftmaxCrossEntropyInPlace(scratch, classes, target);
-  if (v_s) {
-    for (int d = 0; d < dim; ++d) v_s[d] = T(0);
-  }
-  for (int k = 0; k < classes; ++k) {
-    const T g = scale * scratch[k];
-    const T* w = weights + k * dim;
-    T* vw = v_weights ? v_weights + k * dim : nullptr;
-    for (int d = 0; d < dim; ++d) {
-      if (v_s) v_s[d] += g * w[d];
-      if (vw) vw[d] += g * s[d];
-    }
-    if (v_bias) v_bias[k] += g;
-  }
   return loss;
 }
 

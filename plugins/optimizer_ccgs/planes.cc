@@ -1,12 +1,12 @@
 #include "plugins/optimizer_ccgs/planes.h"
 
 #include <algorithm>
-#include <mutex>
 
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
 #include "framework/eval/point_index.h"
 #include "framework/render/plane_impl.h"
+#include "plugins/optimizer_ccgs/training_ops.h"
 
 namespace ccgs::optim {
 
@@ -50,32 +50,19 @@ LocalPlanes FitLocalPlanes(const float* means, std::int64_t count, const std::in
   return planes;
 }
 
+std::int64_t LocalPlanes::valid_count() const {
+  return std::count(valid.begin(), valid.end(), std::uint8_t{1});
+}
+
 double PlaneLoss(const float* means, std::int64_t count, const LocalPlanes& planes, double weight, float* v_means) {
   CCGS_CHECK(static_cast<std::int64_t>(planes.size()) == count,
              "plane loss: " << planes.size() << " planes for " << count << " Gaussians");
-  std::int64_t valid = 0;
-  for (std::uint8_t v : planes.valid) valid += v;
+  const std::int64_t valid = planes.valid_count();
   if (valid == 0) return 0.0;
-  const float scale = static_cast<float>(weight / static_cast<double>(valid));
-  std::mutex merge;
-  double total = 0;
-  core::ParallelForRange(count, 4096, [&](std::int64_t begin, std::int64_t end) {
-    double local = 0;
-    for (std::int64_t i = begin; i < end; ++i) {
-      if (!planes.valid[i]) continue;
-      const render::Plane<float> plane{render::Load3(planes.points.data() + i * 3),
-                                       render::Load3(planes.normals.data() + i * 3)};
-      const float d = render::PointPlaneDistance(plane, render::Load3(means + i * 3));
-      local += render::Abs(d);
-      if (v_means && d != 0.f) {
-        const float g = d > 0 ? scale : -scale;
-        for (int c = 0; c < 3; ++c) v_means[i * 3 + c] += g * planes.normals[i * 3 + c];
-      }
-    }
-    std::lock_guard<std::mutex> lock(merge);
-    total += local;
-  });
-  return total / static_cast<double>(valid);
+  double sum = 0;
+  PlaneLoss(core::Device{}, means, count, planes.points.data(), planes.normals.data(), planes.valid.data(),
+            static_cast<float>(weight / static_cast<double>(valid)), v_means, &sum);
+  return sum / static_cast<double>(valid);
 }
 
 }  // namespace ccgs::optim

@@ -1,7 +1,8 @@
-// The piecewise-plane constraint on the CPU: a local plane per Gaussian, fitted through its k
+// The piecewise-plane constraint: a local plane per Gaussian, fitted through its k
 // nearest Gaussians of the same class (refitted every few iterations and held fixed in between),
 // and L_plane = mean |distance of each centre to its plane| with its gradient w.r.t. the centres.
-// The per-element maths (plane fit, distance, projection) is render/plane_impl.h.
+// The per-element maths (plane fit, distance, projection) is render/plane_impl.h; the fit runs on
+// the CPU (the CUDA trainer overlaps it with training), the loss on either back end (training_ops.h).
 #pragma once
 
 #include <cstdint>
@@ -14,6 +15,7 @@ struct LocalPlanes {
   std::vector<float> normals;         // [N, 3] unit normal
   std::vector<std::uint8_t> valid;    // [N] 0 = no plane (class too small, unlabelled, degenerate)
   std::size_t size() const { return valid.size(); }
+  std::int64_t valid_count() const;  // Gaussians with a plane
 };
 
 // Fits every Gaussian's plane through its k nearest neighbours (itself included) among the Gaussians

@@ -3,48 +3,47 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <chrono>
+#include <future>
 #include <sstream>
 
 #include "framework/core/check.h"
 #include "framework/core/log.h"
 #include "framework/core/parallel_for.h"
 #include "framework/core/timer.h"
-#include "framework/render/adam_impl.h"
-#include "framework/render/rasterize_impl.h"
+#include "framework/render/stage_clock.h"
 #include "plugins/optimizer_ccgs/initialize.h"
 #include "plugins/optimizer_ccgs/losses_impl.h"
+#include "plugins/optimizer_ccgs/training_ops.h"
 
 namespace ccgs::optim {
 
 namespace {
-
-// Adam over a flat array, threaded.
-void AdamArray(const render::AdamStep<float>& step, const std::vector<float>& grad, std::vector<float>* param,
-               AdamMoments* moments) {
-  const std::int64_t n = static_cast<std::int64_t>(param->size());
-  float* p = param->data();
-  float* m = moments->m.data();
-  float* v = moments->v.data();
-  const float* g = grad.data();
-  core::ParallelForRange(n, 16384, [&](std::int64_t begin, std::int64_t end) {
-    for (std::int64_t i = begin; i < end; ++i) render::AdamUpdate(step, g[i], p + i, m + i, v + i);
-  });
-}
 
 double ExponentialRate(double init, double final_rate, int step, int max_steps) {
   const double t = std::clamp(static_cast<double>(step) / std::max(1, max_steps), 0.0, 1.0);
   return std::exp(std::log(init) * (1 - t) + std::log(final_rate) * t);
 }
 
+template <typename T>
+void Upload(render::DeviceArray<T>* array, core::Device device, const std::vector<T>& host) {
+  array->SetDevice(device);
+  array->CopyFromHost(host);
+}
+
 }  // namespace
+
+// A plane refit running on a CPU thread while the device trains (CUDA back end).
+struct Trainer::PendingRefit {
+  std::future<LocalPlanes> planes;
+  std::int64_t count = 0;  // Gaussians when the snapshot was taken
+};
 
 Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& input)
     : options_(options), rng_(options.seed) {
   options_.Check();
-  // Only the CPU back end exists so far: "auto" settles on it, an explicit CUDA request is refused.
-  device_ = options_.device == "auto" ? core::Device{} : core::ResolveDevice(options_.device);
-  CCGS_CHECK_INPUT(!device_.is_cuda(), "optimiser: device '" << options_.device
-                                           << "': the optimiser has no CUDA back end yet; use device=cpu or auto");
+  device_ = core::ResolveDevice(options_.device);
+  mirror_ = DeviceMirror(device_);
   CCGS_CHECK_INPUT(input.cloud != nullptr, "optimiser: no segmented point cloud given");
   CCGS_CHECK_INPUT(!input.frames.empty(), "optimiser: no training frames given");
   CCGS_CHECK_INPUT(input.masks.empty() || input.masks.size() == input.frames.size(),
@@ -70,6 +69,7 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
   }
   background_class_ = ClassIndex(classes_, sdk::kNoObject);
   views_.resize(input.frames.size());
+  std::vector<std::int32_t> classes;
   for (std::size_t i = 0; i < input.frames.size(); ++i) {
     const sdk::Frame& frame = input.frames[i];
     View& view = views_[i];
@@ -79,76 +79,218 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
                                           << "x" << frame.rgb.channels << " image for a " << frame.camera.width
                                           << "x" << frame.camera.height << " camera");
     view.camera = render::RenderCamera::FromSdk(frame.camera);
-    view.rgb.resize(frame.rgb.pixels.size());
-    for (std::size_t p = 0; p < view.rgb.size(); ++p) view.rgb[p] = frame.rgb.pixels[p] / 255.f;
+    Upload(&view.rgb, device_, frame.rgb.pixels);
     if (!input.masks.empty()) {
       const sdk::LabelImage& labels = input.masks[i].labels;
       CCGS_CHECK_INPUT(labels.width == frame.rgb.width && labels.height == frame.rgb.height && labels.channels == 1,
                        "optimiser: masks of frame '" << frame.name << "' are " << labels.width << "x" << labels.height
                                                      << "x" << labels.channels << ", the image is "
                                                      << frame.rgb.width << "x" << frame.rgb.height);
-      view.classes.resize(labels.pixels.size());
+      classes.resize(labels.pixels.size());
+      view.labelled_pixels = 0;
       for (std::size_t p = 0; p < labels.pixels.size(); ++p) {
         const sdk::label_t l = labels.pixels[p];
-        view.classes[p] = (l == sdk::kNoObject && options_.l2d_ignore_unlabelled) ? -1 : ClassIndex(classes_, l);
+        classes[p] = (l == sdk::kNoObject && options_.l2d_ignore_unlabelled) ? -1 : ClassIndex(classes_, l);
+        view.labelled_pixels += classes[p] >= 0 ? 1 : 0;
       }
+      Upload(&view.classes, device_, classes);
     }
   }
   InitialField init = InitializeField(*cloud, classes_, options_.sh_degree, options_.identity_dim,
                                       options_.max_initial_gaussians, options_.seed);
-  state_.field = std::move(init.field);
-  state_.ResetAuxiliary();
-  state_.targets = std::move(init.targets);
+  host_.field = std::move(init.field);
+  host_.ResetAuxiliary();
+  host_.targets = std::move(init.targets);
   classifier_ = std::move(init.classifier);
   m_classifier_w_.m.assign(classifier_.weights.size(), 0.f);
   m_classifier_w_.v.assign(classifier_.weights.size(), 0.f);
   m_classifier_b_.m.assign(classifier_.bias.size(), 0.f);
   m_classifier_b_.v.assign(classifier_.bias.size(), 0.f);
-  extent_ = SceneExtent(input.frames, state_.field.means);
-  initial_count_ = state_.size();
-  forward_.device = device_;
-  if (options_.plane_regularization || options_.split_projection) RefitPlanes();
+  extent_ = SceneExtent(input.frames, host_.field.means);
+  initial_count_ = host_.size();
+  for (auto* a : {&color_, &features_, &v_color_, &v_features_image_, &v_means_, &v_log_scales_, &v_rotations_,
+                  &v_opacity_, &v_sh_, &v_identity_, &v_means2d_, &v_classifier_w_, &v_classifier_b_,
+                  &sample_features_, &sample_grads_})
+    a->SetDevice(device_);
+  for (auto* a : {&candidates_, &sample_rows_, &sample_targets_}) a->SetDevice(device_);
+  sums_.SetDevice(device_);
+  sums_.Resize(1);
+  sums_.SetZero();
+  if (options_.plane_regularization || options_.split_projection) {
+    host_.planes = FitLocalPlanes(host_.field.means.data(), host_.size(), host_.targets.data(), options_.plane_knn,
+                                  background_class_);
+  }
+  StateChangedOnHost();
+}
+
+Trainer::~Trainer() {
+  if (pending_refit_ && pending_refit_->planes.valid()) pending_refit_->planes.wait();
 }
 
 int Trainer::active_sh_degree() const {
   return std::min(options_.sh_degree, iteration_ / options_.ShIncreaseInterval());
 }
 
+template <typename T>
+T* Trainer::On(const std::vector<T>& host) const {
+  return device_.is_cuda() ? mirror_.Of(host) : const_cast<T*>(host.data());
+}
+
+void Trainer::UploadState() {
+  if (device_.is_cuda()) {
+    VisitArrays(host_, [&](const char*, auto& array, int, bool) { mirror_.Upload(array); });
+    for (const std::vector<float>* a : {&classifier_.weights, &classifier_.bias, &m_classifier_w_.m,
+                                        &m_classifier_w_.v, &m_classifier_b_.m, &m_classifier_b_.v})
+      mirror_.Upload(*a);
+  }
+  device_current_ = true;
+}
+
+void Trainer::DownloadState() const {
+  if (host_current_) return;
+  VisitArrays(host_, [&](const char*, auto& array, int, bool) { mirror_.Download(&array); });
+  for (std::vector<float>* a : {&classifier_.weights, &classifier_.bias, &m_classifier_w_.m, &m_classifier_w_.v,
+                                &m_classifier_b_.m, &m_classifier_b_.v})
+    mirror_.Download(a);
+  host_current_ = true;
+}
+
+void Trainer::StateChangedOnHost() {
+  std::vector<std::int32_t> candidates;
+  candidates.reserve(host_.targets.size());
+  for (std::size_t i = 0; i < host_.targets.size(); ++i) {
+    if (host_.targets[i] >= 0) candidates.push_back(static_cast<std::int32_t>(i));
+  }
+  candidates_.CopyFromHost(candidates);
+  plane_count_ = host_.planes.valid_count();
+  device_current_ = false;
+}
+
+const GaussianState& Trainer::state() const {
+  DownloadState();
+  return host_;
+}
+
+GaussianState& Trainer::mutable_state() {
+  FinishPlaneRefit(true);
+  DownloadState();
+  StateChangedOnHost();
+  return host_;
+}
+
+const Classifier& Trainer::classifier() const {
+  DownloadState();
+  return classifier_;
+}
+
+void Trainer::set_profile(core::StageTimes* times) { profile_ = times; }
+
+void Trainer::SetPlanes(LocalPlanes planes) {
+  host_.planes = std::move(planes);
+  plane_count_ = host_.planes.valid_count();
+  if (device_.is_cuda() && device_current_) {
+    mirror_.Upload(host_.planes.points);
+    mirror_.Upload(host_.planes.normals);
+    mirror_.Upload(host_.planes.valid);
+  }
+}
+
 void Trainer::RefitPlanes() {
-  state_.planes = FitLocalPlanes(state_.field.means.data(), state_.size(), state_.targets.data(), options_.plane_knn,
-                                 background_class_);
+  FinishPlaneRefit(true);
+  DownloadState();
+  SetPlanes(FitLocalPlanes(host_.field.means.data(), host_.size(), host_.targets.data(), options_.plane_knn,
+                           background_class_));
+}
+
+void Trainer::StartPlaneRefit() {
+  if (!device_.is_cuda()) {
+    // The CPU trains on the same cores: nothing to overlap with.
+    RefitPlanes();
+    return;
+  }
+  if (pending_refit_) return;  // the previous refit is still running
+  // A snapshot of the centres; the classes change only on the host.
+  std::vector<float> means;
+  mirror_.CopyToHost(host_.field.means, &means);
+  auto pending = std::make_unique<PendingRefit>();
+  pending->count = host_.size();
+  pending->planes = std::async(std::launch::async, [means = std::move(means), targets = host_.targets,
+                                                    k = options_.plane_knn, skip = background_class_] {
+    return FitLocalPlanes(means.data(), static_cast<std::int64_t>(targets.size()), targets.data(), k, skip);
+  });
+  pending_refit_ = std::move(pending);
+}
+
+void Trainer::FinishPlaneRefit(bool wait) {
+  if (!pending_refit_) return;
+  std::future<LocalPlanes>& f = pending_refit_->planes;
+  if (!wait && f.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+  LocalPlanes planes = f.get();
+  const bool current = pending_refit_->count == host_.size();
+  pending_refit_.reset();
+  // Rows only move in densification, which waits for the refit first: the count always matches.
+  CCGS_CHECK(current, "optimiser: a plane refit finished for " << planes.size() << " Gaussians, the state has "
+                                                                << host_.size());
+  SetPlanes(std::move(planes));
 }
 
 std::size_t Trainer::bytes() const {
-  std::size_t total = forward_.bytes();
+  std::size_t total = forward_.bytes() + mirror_.bytes();
   auto add = [&](const auto& v) { total += v.size() * sizeof(v[0]); };
-  const sdk::GaussianField& f = state_.field;
-  add(f.means), add(f.log_scales), add(f.rotations), add(f.opacity_logits), add(f.sh), add(f.identity);
-  add(f.labels), add(state_.targets), add(state_.planes.points), add(state_.planes.normals);
-  for (const AdamMoments* m : {&state_.m_means, &state_.m_log_scales, &state_.m_rotations, &state_.m_opacity,
-                               &state_.m_sh, &state_.m_identity}) {
-    add(m->m), add(m->v);
-  }
-  add(color_), add(features_), add(v_color_), add(v_features_image_), add(v_means_), add(v_log_scales_);
-  add(v_rotations_), add(v_opacity_), add(v_sh_), add(v_identity_), add(v_means2d_);
-  for (const View& v : views_) add(v.rgb), add(v.classes);
+  VisitArrays(host_, [&](const char*, const auto& array, int, bool) { add(array); });
+  for (const auto* a : {&color_, &features_, &v_color_, &v_features_image_, &v_means_, &v_log_scales_,
+                        &v_rotations_, &v_opacity_, &v_sh_, &v_identity_, &v_means2d_, &sample_features_,
+                        &sample_grads_})
+    total += a->bytes();
+  total += image_workspace_.moments.bytes() + image_workspace_.temp.bytes() + image_workspace_.blurred.bytes();
+  total += identity_workspace_.logit_grads.bytes();
+  for (const View& v : views_) total += v.rgb.bytes() + v.classes.bytes();
   return total;
 }
 
-void Trainer::Render(const View& view) {
-  const int d = options_.identity_dim;
-  const std::size_t pixels = static_cast<std::size_t>(view.camera.width) * view.camera.height;
-  color_.resize(pixels * 3);
-  features_.resize(pixels * d);
-  render::RenderOptions ropts;
-  ropts.background = options_.background;
-  render::RenderOutputs outputs;
-  outputs.color = color_.data();
-  outputs.features = features_.data();
-  render::Forward(device_, view.camera, render::ViewOf(state_.field, active_sh_degree()), ropts, outputs, &forward_);
+render::GaussianParams Trainer::Params() const {
+  const sdk::GaussianField& f = host_.field;
+  render::GaussianParams g;
+  g.count = host_.size();
+  g.means = On(f.means);
+  g.log_scales = On(f.log_scales);
+  g.quats = On(f.rotations);
+  g.opacity_logits = On(f.opacity_logits);
+  g.sh = On(f.sh);
+  g.sh_coefficients = f.sh_coefficients();
+  g.sh_degree = std::min(active_sh_degree(), f.sh_degree);
+  g.features = On(f.identity);
+  g.feature_dim = f.identity_dim;
+  return g;
+}
+
+ClassifierBuffers Trainer::ClassifierOnDevice() {
+  return {classifier_.dim, classifier_.classes, On(classifier_.weights), On(classifier_.bias),
+          v_classifier_w_.data(), v_classifier_b_.data()};
+}
+
+const IterationLosses& Trainer::losses() const {
+  if (losses_current_) return losses_;
+  LossSums s;
+  render::CopyDeviceBytes(&s, core::Device{}, sums_.data(), device_, sizeof(LossSums));
+  const double lambda = options_.lambda_dssim;
+  auto mean = [](double sum, double count) { return count > 0 ? sum / count : 0.0; };
+  losses_ = {};
+  losses_.l1 = mean(s.image.abs_difference, normalisers_.image);
+  losses_.ssim = lambda > 0 ? mean(s.image.ssim, normalisers_.image) : 1.0;
+  losses_.image = (1 - lambda) * losses_.l1 + lambda * (1 - losses_.ssim);
+  losses_.l2d = mean(s.l2d, normalisers_.l2d);
+  losses_.l3d = mean(s.l3d, normalisers_.l3d);
+  losses_.plane = mean(s.plane, normalisers_.plane);
+  losses_.total = losses_.image + (options_.plane_regularization ? options_.w_plane * losses_.plane : 0) +
+                  options_.w_2d * losses_.l2d + options_.w_3d * losses_.l3d;
+  losses_current_ = true;
+  return losses_;
 }
 
 void Trainer::Step() {
+  if (!device_current_) UploadState();
+  FinishPlaneRefit(false);
   if (order_.empty() || iteration_ % static_cast<int>(views_.size()) == 0) {
     order_.resize(views_.size());
     std::iota(order_.begin(), order_.end(), 0);
@@ -156,36 +298,61 @@ void Trainer::Step() {
   }
   const View& view = views_[order_[iteration_ % views_.size()]];
   const int w = view.camera.width, h = view.camera.height, d = options_.identity_dim;
-  const std::int64_t n = state_.size();
+  const std::int64_t n = host_.size();
   const std::size_t pixels = static_cast<std::size_t>(w) * h;
-  Render(view);
+  sdk::GaussianField& f = host_.field;
+  const render::GaussianParams params = Params();
 
-  // Image loss.
-  const ImageLoss image = ImageLossAndGradient(sdk::ImageView<float>(w, h, 3, color_.data()),
-                                               sdk::ImageView<float>(w, h, 3, view.rgb.data()), options_.lambda_dssim,
-                                               &v_color_);
-  losses_ = {};
-  losses_.image = image.total;
-  losses_.l1 = image.l1;
-  losses_.ssim = image.ssim;
-  v_classifier_w_.assign(classifier_.weights.size(), 0.f);
-  v_classifier_b_.assign(classifier_.bias.size(), 0.f);
-  // L_2d on the rendered identity features.
-  v_features_image_.assign(pixels * d, 0.f);
-  if (!view.classes.empty() && options_.w_2d > 0) {
-    losses_.l2d = IdentityCrossEntropy(features_.data(), static_cast<std::int64_t>(pixels), view.classes.data(),
-                                       classifier_, options_.w_2d, v_features_image_.data(), v_classifier_w_.data(),
-                                       v_classifier_b_.data());
+  // Render colour and identity features.
+  color_.Resize(pixels * 3);
+  features_.Resize(pixels * d);
+  render::RenderOptions ropts;
+  ropts.background = options_.background;
+  render::RenderOutputs outputs;
+  outputs.color = color_.data();
+  outputs.features = features_.data();
+  forward_.profile = profile_;
+  render::Forward(device_, view.camera, params, ropts, outputs, &forward_);
+  render::StageClock clock(profile_, device_);
+
+  // L_img and L_2d on the rendered images.
+  LossSums* sums = sums_.data();
+  sums_.SetZero();
+  render::ImageLossInputs image;
+  image.width = w;
+  image.height = h;
+  image.channels = 3;
+  image.rendered = color_.data();
+  image.target_bytes = view.rgb.data();
+  v_color_.Resize(pixels * 3);
+  render::ImageLoss(device_, image, static_cast<float>(options_.lambda_dssim), v_color_.data(), &sums->image,
+                    &image_workspace_);
+  normalisers_ = {};
+  normalisers_.image = static_cast<double>(image.count());
+  v_classifier_w_.Resize(classifier_.weights.size());
+  v_classifier_b_.Resize(classifier_.bias.size());
+  v_classifier_w_.SetZero();
+  v_classifier_b_.SetZero();
+  const ClassifierBuffers classifier = ClassifierOnDevice();
+  v_features_image_.Resize(pixels * d);
+  if (!view.classes.empty() && options_.w_2d > 0 && view.labelled_pixels > 0) {
+    IdentityLoss(device_, features_.data(), static_cast<std::int64_t>(pixels), view.classes.data(), classifier,
+                 static_cast<float>(options_.w_2d / static_cast<double>(view.labelled_pixels)),
+                 v_features_image_.data(), &sums->l2d, &identity_workspace_);
+    normalisers_.l2d = static_cast<double>(view.labelled_pixels);
+  } else {
+    v_features_image_.SetZero();
   }
+  clock.Lap("losses");
 
   // Backward through the rasteriser.
-  v_means_.resize(n * 3);
-  v_log_scales_.resize(n * 3);
-  v_rotations_.resize(n * 4);
-  v_opacity_.resize(n);
-  v_sh_.resize(state_.field.sh.size());
-  v_identity_.resize(n * d);
-  v_means2d_.resize(n * 2);
+  v_means_.Resize(n * 3);
+  v_log_scales_.Resize(n * 3);
+  v_rotations_.Resize(n * 4);
+  v_opacity_.Resize(n);
+  v_sh_.Resize(f.sh.size());
+  v_identity_.Resize(n * d);
+  v_means2d_.Resize(n * 2);
   render::OutputGradients og;
   og.v_color = v_color_.data();
   og.v_features = v_features_image_.data();
@@ -197,50 +364,44 @@ void Trainer::Step() {
   gg.v_sh = v_sh_.data();
   gg.v_features = v_identity_.data();
   gg.v_means2d = v_means2d_.data();
-  render::Backward(render::ViewOf(state_.field, active_sh_degree()), forward_, og, gg);
+  render::Backward(params, forward_, og, gg);
+  clock.Lap("backward");
 
-  // L_3d on a random sample of Gaussians (all when l3d_samples is 0 or exceeds N).
-  if (options_.w_3d > 0 && n > 0) {
-    const std::int64_t samples = options_.l3d_samples == 0 ? n : std::min<std::int64_t>(n, options_.l3d_samples);
-    sample_ids_.resize(samples);
-    if (samples == n) {
-      std::iota(sample_ids_.begin(), sample_ids_.end(), 0);
-    } else {
-      std::uniform_int_distribution<std::int64_t> pick(0, n - 1);
-      for (auto& id : sample_ids_) id = pick(rng_);
-    }
-    sample_features_.resize(samples * d);
-    sample_targets_.resize(samples);
-    sample_grads_.resize(samples * d);
-    for (std::int64_t j = 0; j < samples; ++j) {
-      const std::int64_t i = sample_ids_[j];
-      std::copy_n(state_.field.identity.data() + i * d, d, sample_features_.data() + j * d);
-      sample_targets_[j] = state_.targets[i];
-    }
-    losses_.l3d = IdentityCrossEntropy(sample_features_.data(), samples, sample_targets_.data(), classifier_,
-                                       options_.w_3d, sample_grads_.data(), v_classifier_w_.data(),
-                                       v_classifier_b_.data());
-    for (std::int64_t j = 0; j < samples; ++j) {
-      const std::int64_t i = sample_ids_[j];
-      for (int c = 0; c < d; ++c) v_identity_[i * d + c] += sample_grads_[j * d + c];
-    }
+  // L_3d on a random sample of the labelled Gaussians (all of them when l3d_samples is 0 or
+  // exceeds their number), added to the identity gradients.
+  const std::int64_t labelled = static_cast<std::int64_t>(candidates_.size());
+  const std::int64_t samples =
+      options_.l3d_samples == 0 ? labelled : std::min<std::int64_t>(labelled, options_.l3d_samples);
+  if (options_.w_3d > 0 && samples > 0) {
+    sample_rows_.Resize(samples);
+    sample_targets_.Resize(samples);
+    sample_features_.Resize(samples * d);
+    sample_grads_.Resize(samples * d);
+    const std::uint64_t seed = options_.seed * 0x2545f4914f6cdd1dull + static_cast<std::uint64_t>(iteration_);
+    GatherSample(device_, seed, candidates_.data(), labelled, samples, On(f.identity), On(host_.targets), d,
+                 sample_rows_.data(), sample_features_.data(), sample_targets_.data());
+    IdentityLoss(device_, sample_features_.data(), samples, sample_targets_.data(), classifier,
+                 static_cast<float>(options_.w_3d / static_cast<double>(samples)), sample_grads_.data(), &sums->l3d,
+                 &identity_workspace_);
+    ScatterAddRows(device_, sample_rows_.data(), samples, sample_grads_.data(), d, v_identity_.data());
+    normalisers_.l3d = static_cast<double>(samples);
   }
   // L_plane on the centres.
-  if (options_.plane_regularization && options_.w_plane > 0) {
-    losses_.plane = PlaneLoss(state_.field.means.data(), n, state_.planes, options_.w_plane, v_means_.data());
+  if (options_.plane_regularization && options_.w_plane > 0 && plane_count_ > 0) {
+    PlaneLoss(device_, On(f.means), n, On(host_.planes.points), On(host_.planes.normals), On(host_.planes.valid),
+              static_cast<float>(options_.w_plane / static_cast<double>(plane_count_)), v_means_.data(),
+              &sums->plane);
+    normalisers_.plane = static_cast<double>(plane_count_);
   }
-  losses_.total = losses_.image + options_.w_plane * losses_.plane * (options_.plane_regularization ? 1 : 0) +
-                  options_.w_2d * losses_.l2d + options_.w_3d * losses_.l3d;
+  clock.Lap("losses");
 
-  // Densification statistics (before the parameters move).
-  const std::int32_t* radii = forward_.radii.data();
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (radii[i] <= 0) continue;
-    state_.grad_accum[i] += render::ScreenGradientNorm(v_means2d_[i * 2], v_means2d_[i * 2 + 1], w, h);
-    state_.grad_count[i] += 1.f;
-    state_.max_radii[i] = std::max(state_.max_radii[i], static_cast<float>(radii[i]));
-  }
+  // Densification statistics (before the parameters move), then Adam.
+  AccumulateScreenGradients(device_, forward_.radii.data(), v_means2d_.data(), n, w, h, On(host_.grad_accum),
+                            On(host_.grad_count), On(host_.max_radii));
   AdamUpdates();
+  clock.Lap("optimizer");
+  losses_current_ = false;
+  host_current_ = !device_.is_cuda();
   ++iteration_;
   Schedules();
 }
@@ -250,28 +411,34 @@ void Trainer::AdamUpdates() {
   auto at = [&](double lr) { return render::MakeAdamStep<float>(static_cast<float>(lr), step); };
   const double lr_pos = extent_ * ExponentialRate(options_.lr_position_init, options_.lr_position_final, iteration_,
                                                   options_.iterations);
-  sdk::GaussianField& f = state_.field;
-  AdamArray(at(lr_pos), v_means_, &f.means, &state_.m_means);
-  AdamArray(at(options_.lr_scaling), v_log_scales_, &f.log_scales, &state_.m_log_scales);
-  AdamArray(at(options_.lr_rotation), v_rotations_, &f.rotations, &state_.m_rotations);
-  AdamArray(at(options_.lr_opacity), v_opacity_, &f.opacity_logits, &state_.m_opacity);
-  AdamArray(at(options_.lr_identity), v_identity_, &f.identity, &state_.m_identity);
-  // SH: the DC coefficient and the rest have different rates. Coefficients above the active degree
+  sdk::GaussianField& f = host_.field;
+  auto group = [&](std::vector<float>& param, AdamMoments& moments, const render::DeviceArray<float>& grad,
+                   double lr) {
+    AdamGroup g;
+    g.param = On(param);
+    g.m = On(moments.m);
+    g.v = On(moments.v);
+    g.grad = grad.data();
+    g.count = static_cast<std::int64_t>(param.size());
+    g.primary = g.secondary = at(lr);
+    return g;
+  };
+  // SH: the DC coefficient and the rest have different rates; coefficients above the active degree
   // have zero gradients and zero moments, so Adam would leave them as they are: skip them.
-  const int k = f.sh_coefficients();
-  const int active = sdk::ShCoefficientCount(active_sh_degree());
-  const auto dc = at(options_.lr_sh_dc), rest = at(options_.lr_sh_rest);
-  const std::int64_t n = state_.size();
-  core::ParallelForRange(n, 1024, [&](std::int64_t begin, std::int64_t end) {
-    for (std::int64_t i = begin; i < end; ++i) {
-      for (int j = 0; j < active * 3; ++j) {
-        const std::size_t e = static_cast<std::size_t>(i) * k * 3 + j;
-        render::AdamUpdate(j < 3 ? dc : rest, v_sh_[e], &f.sh[e], &state_.m_sh.m[e], &state_.m_sh.v[e]);
-      }
-    }
-  });
-  AdamArray(at(options_.lr_classifier), v_classifier_w_, &classifier_.weights, &m_classifier_w_);
-  AdamArray(at(options_.lr_classifier), v_classifier_b_, &classifier_.bias, &m_classifier_b_);
+  AdamGroup sh = group(f.sh, host_.m_sh, v_sh_, options_.lr_sh_dc);
+  sh.row_stride = f.sh_coefficients() * 3;
+  sh.row_active = sdk::ShCoefficientCount(active_sh_degree()) * 3;
+  sh.row_primary = 3;
+  sh.secondary = at(options_.lr_sh_rest);
+  const AdamGroup groups[] = {group(f.means, host_.m_means, v_means_, lr_pos),
+                              group(f.log_scales, host_.m_log_scales, v_log_scales_, options_.lr_scaling),
+                              group(f.rotations, host_.m_rotations, v_rotations_, options_.lr_rotation),
+                              group(f.opacity_logits, host_.m_opacity, v_opacity_, options_.lr_opacity),
+                              group(f.identity, host_.m_identity, v_identity_, options_.lr_identity),
+                              sh,
+                              group(classifier_.weights, m_classifier_w_, v_classifier_w_, options_.lr_classifier),
+                              group(classifier_.bias, m_classifier_b_, v_classifier_b_, options_.lr_classifier)};
+  AdamGroups(device_, groups, static_cast<int>(std::size(groups)));
 }
 
 void Trainer::Schedules() {
@@ -279,8 +446,13 @@ void Trainer::Schedules() {
   const int from = options_.DensifyFrom(), until = options_.DensifyUntil();
   const int interval = options_.DensificationInterval();
   const int reset = options_.OpacityResetInterval();
+  render::StageClock clock(profile_, device_);
   if (it < until) {
     if (it > from && it % interval == 0) {
+      // Rows are about to move: the refit in flight must land first.
+      FinishPlaneRefit(true);
+      clock.Lap("plane_refit_wait");
+      DownloadState();
       DensifyOptions dopts;
       dopts.grad_threshold = options_.densify_grad_threshold;
       dopts.percent_dense = options_.percent_dense;
@@ -292,26 +464,36 @@ void Trainer::Schedules() {
       dopts.max_world_scale = options_.max_world_scale;
       dopts.max_gaussians = std::min<std::int64_t>(
           options_.max_gaussians, static_cast<std::int64_t>(options_.max_growth * static_cast<double>(initial_count_)));
-      const DensifyResult r = Densify(&state_, dopts, &rng_);
+      const DensifyResult r = Densify(&host_, dopts, &rng_);
       densify_totals_.cloned += r.cloned;
       densify_totals_.split += r.split;
       densify_totals_.pruned += r.pruned;
+      StateChangedOnHost();
+      clock.Lap("densify");
     }
-    if (it % reset == 0) ResetOpacity(&state_);
+    if (it % reset == 0) {
+      DownloadState();
+      ResetOpacity(&host_);
+      StateChangedOnHost();
+      clock.Lap("densify");
+    }
   }
   if ((options_.plane_regularization || options_.split_projection) &&
       it % options_.PlaneRefitInterval() == 0) {
-    RefitPlanes();
+    if (!device_current_) UploadState();  // the refit reads the device's centres
+    StartPlaneRefit();
+    clock.Lap("plane_refit");
   }
 }
 
 sdk::GaussianField Trainer::Field() const {
-  sdk::GaussianField field = state_.field;
+  DownloadState();
+  sdk::GaussianField field = host_.field;
   const int d = classifier_.dim, k = classifier_.classes;
   field.classifier_weights = classifier_.weights;
   field.classifier_bias = classifier_.bias;
   field.class_labels = classes_;
-  const std::int64_t n = state_.size();
+  const std::int64_t n = host_.size();
   core::ParallelForRange(n, 4096, [&](std::int64_t begin, std::int64_t end) {
     std::vector<float> logits(k);
     for (std::int64_t i = begin; i < end; ++i) {
@@ -369,7 +551,7 @@ void RunOptimization(const OptimizerOptions& options, const sdk::OptimizationInp
                       {"state_bytes", static_cast<double>(trainer.bytes())},
                       {"peak_memory_bytes", static_cast<double>(core::PeakMemoryBytes())}};
   std::ostringstream brief;
-  brief << trainer.iteration() << " iterations in " << seconds << " s, " << trainer.gaussian_count()
+  brief << trainer.iteration() << " iterations on " << trainer.device().ToString() << " in " << seconds << " s, " << trainer.gaussian_count()
         << " Gaussians, loss " << l.total << (stopped ? " (stopped early)" : "");
   summary->brief = brief.str();
 }

@@ -1,9 +1,12 @@
 // The CCGS optimisation loop, one iteration at a time: render a training view, L_img + L_2d on the
 // rendered colour and identity features, L_3d on the Gaussians' own identities, L_plane on their
 // centres, backward through the rasteriser, Adam on every parameter group, and the schedules (SH
-// degree, plane refits, densification, opacity resets). The arithmetic is in shared *_impl.h
-// headers and the rasteriser's back ends; this class holds the state on the host (the CPU back
-// end). RunOptimization picks the back end from options.device.
+// degree, plane refits, densification, opacity resets). One loop for both back ends: every
+// per-iteration operation is a device-dispatched op (render::Forward/Backward, render::ImageLoss,
+// training_ops.h) over buffers in the memory of the trainer's device. On the CPU the state lives
+// in host arrays; on CUDA it lives on the device (DeviceMirror) and comes back to the host only
+// for densification, the plane refit (run on a CPU thread, overlapped with training) and the
+// final field. RunOptimization picks the back end from options.device.
 #pragma once
 
 #include <cstdint>
@@ -14,10 +17,13 @@
 #include "ccgs/sdk/gaussian_optimizer.h"
 #include "framework/core/device.h"
 #include "framework/render/rasterizer.h"
+#include "framework/core/timer.h"
 #include "plugins/optimizer_ccgs/densify.h"
+#include "plugins/optimizer_ccgs/device_mirror.h"
 #include "plugins/optimizer_ccgs/gaussian_state.h"
 #include "plugins/optimizer_ccgs/losses.h"
 #include "plugins/optimizer_ccgs/optimizer_options.h"
+#include "plugins/optimizer_ccgs/training_ops.h"
 
 namespace ccgs::optim {
 
@@ -35,37 +41,57 @@ class Trainer {
  public:
   // Copies what it needs from `input` (frames and masks must stay valid only during construction).
   Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& input);
+  ~Trainer();
 
   // One iteration (iteration() counts from 0 before the first).
   void Step();
   int iteration() const { return iteration_; }
-  const IterationLosses& losses() const { return losses_; }
-  std::int64_t gaussian_count() const { return state_.size(); }
+  // The last iteration's losses (on CUDA this waits for the device).
+  const IterationLosses& losses() const;
+  std::int64_t gaussian_count() const { return host_.size(); }
   double extent() const { return extent_; }
-  const GaussianState& state() const { return state_; }
-  GaussianState& mutable_state() { return state_; }
-  const Classifier& classifier() const { return classifier_; }
+  core::Device device() const { return device_; }
+  // The state on the host (on CUDA brought back from the device first).
+  const GaussianState& state() const;
+  // For edits by tests: the host state, copied back to the device before the next step.
+  GaussianState& mutable_state();
+  const Classifier& classifier() const;
   const std::vector<sdk::label_t>& classes() const { return classes_; }
   int active_sh_degree() const;
   const DensifyResult& densify_totals() const { return densify_totals_; }
-  // Bytes held by the state, the render buffers and the training images.
+  // Bytes held by the state, the render buffers and the training images (host and device).
   std::size_t bytes() const;
+  // Adds each stage's time to `times` from now on (synchronising the device between stages);
+  // null stops profiling.
+  void set_profile(core::StageTimes* times);
 
   // The field as it stands: labels = classifier argmax of each identity, classifier attached.
   sdk::GaussianField Field() const;
-  // Refits every Gaussian's plane (done on the schedule; exposed for tests).
+  // Refits every Gaussian's plane now, synchronously (done on the schedule; exposed for tests).
   void RefitPlanes();
 
  private:
   struct View {
     render::RenderCamera camera;
-    std::vector<float> rgb;             // [H, W, 3] in [0, 1]
-    std::vector<std::int32_t> classes;  // [H, W] class index, -1 = ignore; empty without masks
+    render::DeviceArray<std::uint8_t> rgb;       // [H, W, 3]
+    render::DeviceArray<std::int32_t> classes;   // [H, W] class index, -1 = ignore; empty without masks
+    std::int64_t labelled_pixels = 0;             // pixels with a class >= 0
   };
+  struct PendingRefit;
 
-  void Render(const View& view);
+  // The device copy of a host array of the state (the array itself on the CPU).
+  template <typename T>
+  T* On(const std::vector<T>& host) const;
+  render::GaussianParams Params() const;
+  ClassifierBuffers ClassifierOnDevice();
+  void UploadState();        // host -> device (CUDA), after the host state changed
+  void DownloadState() const;  // device -> host (CUDA), before the host state is read
+  void StateChangedOnHost();   // after a host edit: candidates, plane count, device copy
   void AdamUpdates();
   void Schedules();
+  void StartPlaneRefit();
+  void FinishPlaneRefit(bool wait);
+  void SetPlanes(LocalPlanes planes);
 
   OptimizerOptions options_;
   core::Device device_;
@@ -74,23 +100,39 @@ class Trainer {
   int background_class_ = -1;
   double extent_ = 1;
   std::int64_t initial_count_ = 0;
-  GaussianState state_;
-  Classifier classifier_;
-  AdamMoments m_classifier_w_, m_classifier_b_;
+  // The state's home on the CPU, its host copy on CUDA (current when host_current_).
+  mutable GaussianState host_;
+  mutable Classifier classifier_;
+  mutable AdamMoments m_classifier_w_, m_classifier_b_;
+  mutable DeviceMirror mirror_;
+  mutable bool host_current_ = true;
+  bool device_current_ = false;
+  std::int64_t plane_count_ = 0;  // Gaussians with a plane
+  std::unique_ptr<PendingRefit> pending_refit_;
   std::mt19937_64 rng_;
   std::vector<int> order_;
   int iteration_ = 0;
-  IterationLosses losses_;
   DensifyResult densify_totals_;
+  core::StageTimes* profile_ = nullptr;
 
-  // Buffers reused across iterations.
+  // The last step's loss sums on the device and what divides them.
+  render::DeviceArray<LossSums> sums_;
+  struct Normalisers {
+    double image = 1, l2d = 0, l3d = 0, plane = 0;
+  } normalisers_;
+  mutable IterationLosses losses_;
+  mutable bool losses_current_ = true;
+
+  // Buffers on the device, reused across iterations.
   render::ForwardState forward_;
-  std::vector<float> color_, features_, v_color_, v_features_image_;
-  std::vector<float> v_means_, v_log_scales_, v_rotations_, v_opacity_, v_sh_, v_identity_, v_means2d_;
-  std::vector<float> v_classifier_w_, v_classifier_b_;
-  std::vector<std::int32_t> sample_targets_;
-  std::vector<float> sample_features_, sample_grads_;
-  std::vector<std::int64_t> sample_ids_;
+  render::ImageLossWorkspace image_workspace_;
+  IdentityLossWorkspace identity_workspace_;
+  render::DeviceArray<float> color_, features_, v_color_, v_features_image_;
+  render::DeviceArray<float> v_means_, v_log_scales_, v_rotations_, v_opacity_, v_sh_, v_identity_, v_means2d_;
+  render::DeviceArray<float> v_classifier_w_, v_classifier_b_;
+  render::DeviceArray<std::int32_t> candidates_;  // Gaussians with a class (L_3d draws among them)
+  render::DeviceArray<std::int32_t> sample_rows_, sample_targets_;
+  render::DeviceArray<float> sample_features_, sample_grads_;
 };
 
 // The optimiser stage: resolves the device, runs options.iterations steps with progress (a false

@@ -126,14 +126,16 @@ TEST(Trainer, WithoutACloudStartsFromDepthLabelledByTheMasks) {
   EXPECT_GT(trainer.losses().l1, 0);
 }
 
-TEST(Trainer, RejectsMismatchedMasksAndCuda) {
+TEST(Trainer, RejectsMismatchedMasksAndAnUnusableDevice) {
   const auto scene = testing::MakeTestScene(32, 24, 2, 0.15f, 0.0f);
   sdk::OptimizationInput input = InputOf(scene);
   input.masks = std::span<const sdk::MaskSet>(scene.masks.data(), 1);
   EXPECT_THROW(Trainer(SmallRun(1), input), ccgs::InputError);
-  OptimizerOptions cuda = SmallRun(1);
-  cuda.device = "cuda";
-  EXPECT_THROW(Trainer(cuda, InputOf(scene)), ccgs::InputError);
+  OptimizerOptions bad = SmallRun(1);
+  bad.device = "cuda:" + std::to_string(core::CudaDeviceCount());  // one past the last GPU (or none)
+  EXPECT_THROW(Trainer(bad, InputOf(scene)), ccgs::InputError);
+  bad.device = "gpu";
+  EXPECT_THROW(Trainer(bad, InputOf(scene)), ccgs::InputError);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "framework/render/device_array.h"
 
+#include <atomic>
 #include <cstring>
 #include <new>
 
@@ -13,6 +14,17 @@ namespace ccgs::render {
 namespace {
 
 constexpr std::align_val_t kHostAlignment{64};
+
+// CUDA memory held through these functions (every DeviceArray), now and at most.
+std::atomic<std::int64_t> g_cuda_bytes{0};
+std::atomic<std::int64_t> g_cuda_peak_bytes{0};
+
+void CountCudaBytes(std::int64_t delta) {
+  const std::int64_t now = g_cuda_bytes.fetch_add(delta) + delta;
+  std::int64_t peak = g_cuda_peak_bytes.load();
+  while (now > peak && !g_cuda_peak_bytes.compare_exchange_weak(peak, now)) {
+  }
+}
 
 #if defined(CCGS_HAVE_CUDA)
 void CheckCuda(cudaError_t error, const char* what, std::size_t bytes) {
@@ -34,13 +46,14 @@ void* AllocateDeviceBytes(core::Device device, std::size_t bytes) {
   CheckCuda(cudaSetDevice(device.index), "set device", bytes);
   void* p = nullptr;
   CheckCuda(cudaMalloc(&p, bytes), "allocation", bytes);
+  CountCudaBytes(static_cast<std::int64_t>(bytes));
   return p;
 #else
   NoCuda();
 #endif
 }
 
-void FreeDeviceBytes(core::Device device, void* pointer) {
+void FreeDeviceBytes(core::Device device, void* pointer, std::size_t bytes) {
   if (!pointer) return;
   if (!device.is_cuda()) {
     ::operator delete(pointer, kHostAlignment);
@@ -48,8 +61,13 @@ void FreeDeviceBytes(core::Device device, void* pointer) {
   }
 #if defined(CCGS_HAVE_CUDA)
   cudaFree(pointer);  // no throw from destructors
+  CountCudaBytes(-static_cast<std::int64_t>(bytes == 0 ? 1 : bytes));
 #endif
 }
+
+std::int64_t CudaBytesInUse() { return g_cuda_bytes.load(); }
+std::int64_t CudaPeakBytes() { return g_cuda_peak_bytes.load(); }
+void ResetCudaPeakBytes() { g_cuda_peak_bytes.store(g_cuda_bytes.load()); }
 
 void CopyDeviceBytes(void* dst, core::Device dst_device, const void* src, core::Device src_device,
                std::size_t bytes) {

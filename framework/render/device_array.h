@@ -15,7 +15,12 @@ namespace ccgs::render {
 // Raw memory of a device. Allocate returns 64-byte aligned memory; Copy works between any two
 // devices (host <-> CUDA, CUDA <-> CUDA, host <-> host).
 void* AllocateDeviceBytes(core::Device device, std::size_t bytes);
-void FreeDeviceBytes(core::Device device, void* pointer);
+void FreeDeviceBytes(core::Device device, void* pointer, std::size_t bytes);
+// CUDA memory held through AllocateDeviceBytes (every DeviceArray) now, and the most held since the
+// start or the last reset: the GPU memory figure benchmarks report (the CUDA context not included).
+std::int64_t CudaBytesInUse();
+std::int64_t CudaPeakBytes();
+void ResetCudaPeakBytes();
 void CopyDeviceBytes(void* dst, core::Device dst_device, const void* src, core::Device src_device,
                std::size_t bytes);
 void ZeroDeviceBytes(core::Device device, void* pointer, std::size_t bytes);
@@ -60,7 +65,7 @@ class DeviceArray {
     if (size_ > 0) ZeroDeviceBytes(device_, data_, size_ * sizeof(T));
   }
   void Release() {
-    if (data_) FreeDeviceBytes(device_, data_);
+    if (data_) FreeDeviceBytes(device_, data_, capacity_ * sizeof(T));
     data_ = nullptr;
     size_ = capacity_ = 0;
   }

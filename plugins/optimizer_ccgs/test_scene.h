@@ -22,9 +22,10 @@ struct TestScene {
 };
 
 // `spacing` sets the ground-truth Gaussian density (smaller = more Gaussians), `views` the number of
-// cameras, `noise` the std-dev of the point cloud's position noise (scene units).
+// cameras, `noise` the std-dev of the point cloud's position noise (scene units). The views are
+// rendered on `device` (CUDA makes large benchmark scenes quick to build).
 inline TestScene MakeTestScene(int width, int height, int views, float spacing = 0.05f, float noise = 0.01f,
-                               unsigned seed = 7) {
+                               unsigned seed = 7, core::Device device = {}) {
   TestScene scene;
   sdk::GaussianField& g = scene.truth;
   g.sh_degree = 0;
@@ -61,7 +62,28 @@ inline TestScene MakeTestScene(int width, int height, int views, float spacing =
       add(-1.5f, y, z, 0, 3, t, 0.25f, 0.3f * t);
     }
   // Cameras near the origin looking down +z, yawing a little.
-  const render::GaussianParams truth = render::ViewOf(g, 0);
+  render::GaussianParams truth = render::ViewOf(g, 0);
+  // The truth's buffers on the rendering device.
+  render::DeviceArray<float> means(device), log_scales(device), quats(device), opacity(device), sh(device),
+      identity(device);
+  means.CopyFromHost(g.means);
+  log_scales.CopyFromHost(g.log_scales);
+  quats.CopyFromHost(g.rotations);
+  opacity.CopyFromHost(g.opacity_logits);
+  sh.CopyFromHost(g.sh);
+  identity.CopyFromHost(g.identity);
+  truth.means = means.data();
+  truth.log_scales = log_scales.data();
+  truth.quats = quats.data();
+  truth.opacity_logits = opacity.data();
+  truth.sh = sh.data();
+  truth.features = identity.data();
+  const std::size_t pixels = static_cast<std::size_t>(width) * height;
+  render::DeviceArray<float> color_out(device), feat_out(device), alpha_out(device), depth_out(device);
+  color_out.Resize(pixels * 3);
+  feat_out.Resize(pixels * 3);
+  alpha_out.Resize(pixels);
+  depth_out.Resize(pixels);
   render::ForwardState state;
   for (int v = 0; v < views; ++v) {
     const double yaw = -0.25 + 0.5 * v / std::max(1, views - 1);
@@ -78,14 +100,14 @@ inline TestScene MakeTestScene(int width, int height, int views, float spacing =
     cam.cam_to_world = {cy, 0, sy, 0.3 * std::sin(v * 1.3), 0, 1, 0, -0.1 * (v % 3), -sy, 0, cy, -0.5 + 0.1 * (v % 4),
                         0, 0, 0, 1};
     const auto rcam = render::RenderCamera::FromSdk(cam);
-    std::vector<float> color(static_cast<std::size_t>(width) * height * 3), feat(static_cast<std::size_t>(width) * height * 3),
-        alpha(static_cast<std::size_t>(width) * height), depth(alpha.size());
     render::RenderOutputs out;
-    out.color = color.data();
-    out.features = feat.data();
-    out.alpha = alpha.data();
-    out.depth = depth.data();
-    render::Forward(core::Device{}, rcam, truth, render::RenderOptions{}, out, &state);
+    out.color = color_out.data();
+    out.features = feat_out.data();
+    out.alpha = alpha_out.data();
+    out.depth = depth_out.data();
+    render::Forward(device, rcam, truth, render::RenderOptions{}, out, &state);
+    const std::vector<float> color = color_out.ToHost(), feat = feat_out.ToHost(), alpha = alpha_out.ToHost(),
+                             depth = depth_out.ToHost();
     frame.rgb = sdk::ImageRgb8(width, height, 3);
     for (std::size_t p = 0; p < color.size(); ++p) {
       frame.rgb.pixels[p] = static_cast<std::uint8_t>(std::lround(std::clamp(color[p], 0.f, 1.f) * 255.f));

@@ -1,5 +1,6 @@
 #include "framework/render/image_loss.h"
 
+#include <algorithm>
 #include <mutex>
 
 #include "framework/core/check.h"
@@ -9,14 +10,22 @@ namespace ccgs::render {
 
 namespace {
 
-// Blurs `planes` w x h planes of `in` into `out` (rows into `temp`, then columns).
+// Blurs `planes` w x h planes of `in` into `out` (rows into `temp`, then columns). The same taps,
+// zero padding and per-output summation order (k ascending) as BlurRowAt / BlurColumnAt, so the
+// results equal the CUDA back end's; the loops run k outermost so that the compiler vectorises
+// along the row.
 void BlurPlanes(const float* in, int w, int h, int planes, float* temp, float* out) {
   const std::int64_t rows = static_cast<std::int64_t>(planes) * h;
   core::ParallelForRange(rows, 16, [&](std::int64_t begin, std::int64_t end) {
     for (std::int64_t r = begin; r < end; ++r) {
       const float* src = in + r * w;
       float* dst = temp + r * w;
-      for (int x = 0; x < w; ++x) dst[x] = BlurRowAt(src, w, x);
+      std::fill(dst, dst + w, 0.f);
+      for (int k = -kSsimRadius; k <= kSsimRadius; ++k) {
+        const float tap = SsimTap(k);
+        const int x0 = std::max(0, -k), x1 = std::min(w, w - k);
+        for (int x = x0; x < x1; ++x) dst[x] += tap * src[x + k];
+      }
     }
   });
   core::ParallelForRange(rows, 16, [&](std::int64_t begin, std::int64_t end) {
@@ -24,7 +33,12 @@ void BlurPlanes(const float* in, int w, int h, int planes, float* temp, float* o
       const float* plane = temp + (r / h) * static_cast<std::int64_t>(w) * h;
       const int y = static_cast<int>(r % h);
       float* dst = out + r * w;
-      for (int x = 0; x < w; ++x) dst[x] = BlurColumnAt(plane, w, h, x, y);
+      std::fill(dst, dst + w, 0.f);
+      for (int k = std::max(-kSsimRadius, -y); k <= std::min(kSsimRadius, h - 1 - y); ++k) {
+        const float tap = SsimTap(k);
+        const float* src = plane + static_cast<std::int64_t>(y + k) * w;
+        for (int x = 0; x < w; ++x) dst[x] += tap * src[x];
+      }
     }
   });
 }

@@ -327,6 +327,7 @@ void Trainer::Step() {
   v_color_.Resize(pixels * 3);
   render::ImageLoss(device_, image, static_cast<float>(options_.lambda_dssim), v_color_.data(), &sums->image,
                     &image_workspace_);
+  clock.Lap("image_loss");
   normalisers_ = {};
   normalisers_.image = static_cast<double>(image.count());
   v_classifier_w_.Resize(classifier_.weights.size());
@@ -343,7 +344,7 @@ void Trainer::Step() {
   } else {
     v_features_image_.SetZero();
   }
-  clock.Lap("losses");
+  clock.Lap("identity_loss");
 
   // Backward through the rasteriser.
   v_means_.Resize(n * 3);
@@ -386,6 +387,7 @@ void Trainer::Step() {
     ScatterAddRows(device_, sample_rows_.data(), samples, sample_grads_.data(), d, v_identity_.data());
     normalisers_.l3d = static_cast<double>(samples);
   }
+  clock.Lap("identity_loss");
   // L_plane on the centres.
   if (options_.plane_regularization && options_.w_plane > 0 && plane_count_ > 0) {
     PlaneLoss(device_, On(f.means), n, On(host_.planes.points), On(host_.planes.normals), On(host_.planes.valid),
@@ -393,7 +395,7 @@ void Trainer::Step() {
               &sums->plane);
     normalisers_.plane = static_cast<double>(plane_count_);
   }
-  clock.Lap("losses");
+  clock.Lap("plane_loss");
 
   // Densification statistics (before the parameters move), then Adam.
   AccumulateScreenGradients(device_, forward_.radii.data(), v_means2d_.data(), n, w, h, On(host_.grad_accum),

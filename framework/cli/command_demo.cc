@@ -105,7 +105,8 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       ->check(CLI::IsMember({"noisy_gt", "rgbd"}));
   command.add_option("--test-every", args->test_every, "Hold out every n-th frame")->capture_default_str();
   command.add_option("--iterations", args->iterations, "Optimiser iterations (0 = the plugin's default)");
-  command.add_option("--device", args->device, "cpu, cuda or auto")->capture_default_str();
+  command.add_option("--device", args->device,
+                     "Where the optimiser runs: cpu, cuda, cuda:N or auto (CUDA when a usable GPU is present)")->capture_default_str();
   command.add_flag("--json", args->json, "Print the summary as JSON");
   return [&global, args]() {
     core::Timer total;

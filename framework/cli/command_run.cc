@@ -12,14 +12,19 @@ namespace {
 CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   struct Args {
     std::string config;
+    std::string device;
     bool json = false;
   };
   auto args = std::make_shared<Args>();
   command.add_option("CONFIG", args->config, "Scene config file (YAML)")->required();
+  command.add_option("--device", args->device,
+                     "Where the optimiser runs: cpu, cuda, cuda:N or auto (CUDA when a usable GPU is present); "
+                     "overrides the config's optimizer option 'device'");
   command.add_flag("--json", args->json, "Print the summary as JSON");
   return [&global, args]() {
     core::Timer total;
-    const pipeline::SceneConfig config = pipeline::LoadSceneConfig(args->config);
+    pipeline::SceneConfig config = pipeline::LoadSceneConfig(args->config);
+    if (!args->device.empty() && config.optimizer) config.optimizer->options["device"] = args->device;
     const RunReport report = RunPipeline(config, global);
     FinishRun(config, report, total.Seconds(), args->json);
     return 0;

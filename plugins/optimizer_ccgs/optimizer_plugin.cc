@@ -1,13 +1,18 @@
 // The optimizer plugin "org.ccgs.optimizer.ccgs": the CCGS piecewise-plane constrained Gaussian
 // segmentation field optimiser behind the SDK's GaussianOptimizer interface.
 #include "ccgs/sdk/plugin.h"
+#include "framework/core/device.h"
 #include "plugins/optimizer_ccgs/trainer.h"
 
 namespace ccgs::optim {
 
 class CcgsOptimizer final : public sdk::GaussianOptimizer {
  public:
-  explicit CcgsOptimizer(sdk::PluginOptions& options) : options_(ReadOptimizerOptions(options)) {}
+  // The device is resolved here, so that a GPU this machine lacks fails when the plugin is created,
+  // before any stage runs.
+  explicit CcgsOptimizer(sdk::PluginOptions& options) : options_(ReadOptimizerOptions(options)) {
+    core::ResolveDevice(options_.device);
+  }
 
   sdk::Status Optimize(const sdk::OptimizationInput& input, const sdk::ProgressCallback& progress,
                        sdk::GaussianField* field, sdk::StageSummary* summary) override {

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "framework/core/device.h"
 #include "framework/eval/mask_metrics.h"
 #include "framework/io/dataset.h"
 #include "framework/io/image_io.h"
@@ -143,4 +144,22 @@ TEST_F(PipelineEndToEnd, MissingDatasetNamesTheFolder) {
   const Outcome o = RunTool("run " + config.string(), dir_);
   EXPECT_EQ(o.exit_code, 1);
   EXPECT_NE(o.err.find("no_such_folder"), std::string::npos) << o.err;
+}
+
+TEST_F(PipelineEndToEnd, DeviceFlagOverridesTheConfigAndAnUnusableDeviceFailsFirst) {
+  const fs::path config = dir_ / "device.yaml";
+  fs::remove_all(dir_ / "result_device");
+  std::string text = Config("iterations: 10, device: cpu");
+  text.replace(text.find("output: result"), 14, "output: result_device");
+  std::ofstream(config) << text;
+  // A device that does not exist here (one past the GPUs this machine has, or "gpu"): refused before
+  // any stage runs, naming the value, and nothing is written.
+  const std::string missing = "cuda:" + std::to_string(core::CudaDeviceCount());
+  for (const std::string& device : {missing, std::string("gpu")}) {
+    const Outcome o = RunTool("run --quiet --device " + device + " " + config.string(), dir_);
+    EXPECT_EQ(o.exit_code, 1) << device;
+    EXPECT_NE(o.err.find("device"), std::string::npos) << o.err;
+    EXPECT_NE(o.err.find("'" + device + "'"), std::string::npos) << o.err;
+    EXPECT_FALSE(fs::exists(dir_ / "result_device" / "summary.json"));
+  }
 }

@@ -3,6 +3,7 @@
 // iterations reuse their allocations: Resize only reallocates when the array must grow.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <utility>
@@ -52,12 +53,15 @@ class DeviceArray {
       device_ = device;
     }
   }
-  // Sets the size; contents are unspecified after growth (kept when shrinking or equal).
+  // Sets the size; contents are unspecified after growth (kept when shrinking or equal). The first
+  // allocation is exact; an array that must grow again gets 50% headroom, so that sizes which
+  // drift upwards (tile lists as Gaussians move) settle after a few reallocations.
   void Resize(std::size_t size) {
     if (size > capacity_) {
+      const std::size_t capacity = capacity_ == 0 ? size : std::max(size, capacity_ + capacity_ / 2);
       Release();
-      data_ = static_cast<T*>(AllocateDeviceBytes(device_, size * sizeof(T)));
-      capacity_ = size;
+      data_ = static_cast<T*>(AllocateDeviceBytes(device_, capacity * sizeof(T)));
+      capacity_ = capacity;
     }
     size_ = size;
   }

@@ -266,6 +266,25 @@ TEST(TrainingOpsParity, OneTrainerStepMatchesOnCpuAndCuda) {
   EXPECT_LT(RelativeMaxError(f_cpu.opacity_logits, f_cuda.opacity_logits), 1e-3);
 }
 
+TEST(TrainingOpsParity, SteadyStateCudaStepsAllocateNothing) {
+  CCGS_REQUIRE_GPU();
+  const auto scene = testing::MakeTestScene(64, 48, 3, 0.08f, 0.01f);
+  OptimizerOptions o;
+  o.device = "cuda";
+  o.iterations = 1000;  // schedules of a longer run: no densification or refit in the steps below
+  o.densify_from = o.densify_until = 0;
+  Trainer t(o, InputOf(scene));
+  for (int i = 0; i < 3; ++i) t.Step();  // every view size and buffer seen once
+  (void)t.losses();
+  render::ResetCudaPeakBytes();
+  const std::int64_t held = render::CudaBytesInUse();
+  for (int i = 0; i < 6; ++i) t.Step();
+  (void)t.losses();
+  EXPECT_EQ(render::CudaBytesInUse(), held);
+  EXPECT_EQ(render::CudaPeakBytes(), held);  // not even a temporary allocation
+  EXPECT_GT(held, 0);
+}
+
 TEST(TrainingOpsParity, ShortFitWithDensificationReachesTheSameQualityOnCpuAndCuda) {
   CCGS_REQUIRE_GPU();
   const auto scene = testing::MakeTestScene(64, 48, 6, 0.08f, 0.01f);

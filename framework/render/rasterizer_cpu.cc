@@ -65,22 +65,20 @@ constexpr int kSubCount = kSubPerRow * kSubPerRow;
 static_assert(kTileSize % kSubSize == 0);
 
 // A tile's Gaussians copied into contiguous arrays, front to back (what a CUDA block stages in
-// shared memory), plus the tile-local gradient sums of the backward pass.
+// shared memory), and its 4x4 sub-block lists. Forward builds one per tile and keeps it in the
+// state's workspace; Backward of the same state blends over the same lists.
 template <typename T>
-struct TileScratch {
+struct TileList {
   std::vector<T> mx, my, qa, qb, qc;  // projected mean and conic, structure of arrays
   std::vector<T> opacity;
   std::vector<T> cutoff;
   std::vector<T> values;  // [n, C]
-  std::vector<Vec2<T>> v_mean2d;
-  std::vector<Sym2<T>> v_conic;
-  std::vector<T> v_opacity;
-  std::vector<T> v_values;  // [n, C]
-  std::vector<char> touched;
   std::vector<int> rects;                         // [n, 4] sub-block columns and rows each entry meets
   int sub_begin[kSubCount + 1];                   // sub-block q lists positions [sub_begin[q], sub_begin[q + 1])
   std::vector<std::int32_t> sub_ids;              // tile-list entry of each position
   std::vector<T> smx, smy, sqa, sqb, sqc, scut;  // SoA copies per position
+
+  int size() const { return static_cast<int>(mx.size()); }
 
   void Gather(const ForwardStateT<T>& s, const T* features, int feature_dim, std::int32_t begin,
               std::int32_t end) {
@@ -105,13 +103,6 @@ struct TileScratch {
       v[kDepthChannel] = s.depths.data()[g];
       for (int d = 0; d < feature_dim; ++d) v[kFeatureOffset + d] = features[g * feature_dim + d];
     }
-  }
-  void ZeroGradients(int n, int channels) {
-    v_mean2d.assign(n, Vec2<T>{T(0), T(0)});
-    v_conic.assign(n, Sym2<T>{T(0), T(0), T(0)});
-    v_opacity.assign(n, T(0));
-    v_values.assign(static_cast<std::size_t>(n) * channels, T(0));
-    touched.assign(n, 0);
   }
   Vec2<T> Mean(int k) const { return {mx[k], my[k]}; }
   Sym2<T> Conic(int k) const { return {qa[k], qb[k], qc[k]}; }
@@ -174,42 +165,50 @@ struct TileScratch {
   }
 };
 
-// Tile scratch kept between calls: fresh buffers each call would be page-faulted in again every
-// iteration (they reach megabytes for long tile lists). A chunk of tiles borrows one.
+// The tile-local gradient sums of the backward pass, added into the chunk's slab once the tile is done.
 template <typename T>
-class ScratchPool {
- public:
-  std::unique_ptr<TileScratch<T>> Take() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (free_.empty()) return std::make_unique<TileScratch<T>>();
-    std::unique_ptr<TileScratch<T>> s = std::move(free_.back());
-    free_.pop_back();
-    return s;
+struct TileGradients {
+  std::vector<Vec2<T>> v_mean2d;
+  std::vector<Sym2<T>> v_conic;
+  std::vector<T> v_opacity;
+  std::vector<T> v_values;  // [n, C]
+  std::vector<char> touched;
+
+  void Zero(int n, int channels) {
+    v_mean2d.assign(n, Vec2<T>{T(0), T(0)});
+    v_conic.assign(n, Sym2<T>{T(0), T(0), T(0)});
+    v_opacity.assign(n, T(0));
+    v_values.assign(static_cast<std::size_t>(n) * channels, T(0));
+    touched.assign(n, 0);
   }
-  void Give(std::unique_ptr<TileScratch<T>> s) {
+};
+
+// Gradient scratch kept between calls: fresh buffers each call would be page-faulted in again
+// every iteration (they reach megabytes for long tile lists). A chunk of tiles borrows one.
+template <typename T>
+class GradientPool {
+ public:
+  std::unique_ptr<TileGradients<T>> Take() {
     std::lock_guard<std::mutex> lock(mutex_);
-    free_.push_back(std::move(s));
+    if (free_.empty()) return std::make_unique<TileGradients<T>>();
+    std::unique_ptr<TileGradients<T>> g = std::move(free_.back());
+    free_.pop_back();
+    return g;
+  }
+  void Give(std::unique_ptr<TileGradients<T>> g) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    free_.push_back(std::move(g));
   }
 
  private:
   std::mutex mutex_;
-  std::vector<std::unique_ptr<TileScratch<T>>> free_;
+  std::vector<std::unique_ptr<TileGradients<T>>> free_;
 };
 
 template <typename T>
-ScratchPool<T>& Pool() {
-  static ScratchPool<T>* pool = new ScratchPool<T>();  // never destroyed: workers may outlive statics
+GradientPool<T>& Pool() {
+  static GradientPool<T>* pool = new GradientPool<T>();  // never destroyed: workers may outlive statics
   return *pool;
-}
-
-// Runs body(tile, scratch) for every tile, one scratch per chunk of tiles.
-template <typename T, typename Body>
-void ForEachTile(int tile_count, const Body& body) {
-  core::ParallelForRange(tile_count, 1, [&](std::int64_t begin, std::int64_t end) {
-    std::unique_ptr<TileScratch<T>> scratch = Pool<T>().Take();
-    for (std::int64_t t = begin; t < end; ++t) body(t, *scratch);
-    Pool<T>().Give(std::move(scratch));
-  });
 }
 
 constexpr int kChunk = 64;  // Gaussians pre-tested at a time per pixel
@@ -217,7 +216,7 @@ constexpr int kChunk = 64;  // Gaussians pre-tested at a time per pixel
 // Forward blend of one tile. kFixedChannels > 0 fixes C at compile time (vectorised channel
 // loops for the common layouts); 0 takes `channels` at run time.
 template <typename T, int kFixedChannels>
-void BlendTileForward(const TileScratch<T>& tile, int count, int channels, int x0, int y0, int width, int height,
+void BlendTileForward(const TileList<T>& tile, int count, int channels, int x0, int y0, int width, int height,
                       const T* bg, const RenderOutputsT<T>& outputs, T* final_transmittance,
                       std::int32_t* last_contributor) {
   const int C = kFixedChannels > 0 ? kFixedChannels : channels;
@@ -266,8 +265,8 @@ void BlendTileForward(const TileScratch<T>& tile, int count, int channels, int x
 // Backward blend of one tile: each pixel walks its list back to front from its last contributor,
 // recovering the transmittance by division, and adds into the tile-local gradient sums.
 template <typename T, int kFixedChannels>
-void BlendTileBackward(TileScratch<T>& tile, int channels, int x0, int y0, int width, int height, const T* bg,
-                       const ForwardStateT<T>& s, const OutputGradientsT<T>& og) {
+void BlendTileBackward(const TileList<T>& tile, TileGradients<T>& grad, int channels, int x0, int y0, int width,
+                       int height, const T* bg, const ForwardStateT<T>& s, const OutputGradientsT<T>& og) {
   constexpr int kArray = kFixedChannels > 0 ? kFixedChannels : kMaxChannels;
   const int C = kFixedChannels > 0 ? kFixedChannels : channels;
   const int D = C - kFeatureOffset;
@@ -318,11 +317,11 @@ void BlendTileBackward(TileScratch<T>& tile, int channels, int x0, int y0, int w
           }
           T w;
           const T v_alpha = BlendStepBackward(&walk, alpha, value_dot, t_final, v_t_final, &w);
-          T* v_v = tile.v_values.data() + static_cast<std::size_t>(k) * C;
+          T* v_v = grad.v_values.data() + static_cast<std::size_t>(k) * C;
           for (int c = 0; c < C; ++c) v_v[c] += w * v_out[c];
-          GaussianAlphaBackward(tile.Mean(k), tile.Conic(k), tile.opacity[k], fx, fy, vis, v_alpha, &tile.v_mean2d[k],
-                                &tile.v_conic[k], &tile.v_opacity[k]);
-          tile.touched[k] = 1;
+          GaussianAlphaBackward(tile.Mean(k), tile.Conic(k), tile.opacity[k], fx, fy, vis, v_alpha, &grad.v_mean2d[k],
+                                &grad.v_conic[k], &grad.v_opacity[k]);
+          grad.touched[k] = 1;
         }
       }
     }
@@ -376,10 +375,53 @@ void BinAndSort(ForwardStateT<T>* s) {
 }  // namespace
 
 template <typename T>
+struct CpuTileLists {
+  std::vector<TileList<T>> tiles;  // [tiles_y * tiles_x]
+};
+
+namespace {
+
+// The tile lists of the state's workspace (created with the workspace on first use).
+template <typename T>
+CpuTileLists<T>& TileListsOf(ForwardStateT<T>* s) {
+  if constexpr (std::is_same_v<T, float>) {
+    EnsureWorkspace(s);
+  } else if (!s->workspace) {
+    s->workspace = std::make_shared<RenderWorkspace>(core::Device{});
+  }
+  RenderWorkspace& w = *s->workspace;
+  std::shared_ptr<CpuTileLists<T>>* lists;
+  if constexpr (std::is_same_v<T, float>) {
+    lists = &w.cpu_tile_lists;
+  } else {
+    lists = &w.cpu_tile_lists_double;
+  }
+  if (!*lists) *lists = std::make_shared<CpuTileLists<T>>();
+  return **lists;
+}
+
+// The lists the Forward that filled `s` built.
+template <typename T>
+const CpuTileLists<T>& ForwardTileLists(const ForwardStateT<T>& s) {
+  const CpuTileLists<T>* lists = nullptr;
+  if (s.workspace) {
+    if constexpr (std::is_same_v<T, float>) {
+      lists = s.workspace->cpu_tile_lists.get();
+    } else {
+      lists = s.workspace->cpu_tile_lists_double.get();
+    }
+  }
+  CCGS_CHECK(lists && lists->tiles.size() == static_cast<std::size_t>(s.camera.tiles_x()) * s.camera.tiles_y(),
+             "render::Backward: the state was not filled by render::Forward on the CPU");
+  return *lists;
+}
+
+}  // namespace
+
+template <typename T>
 void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const RenderOptions& options,
                 const RenderOutputsT<T>& outputs, ForwardStateT<T>* s) {
   PrepareForwardState(core::Device{}, camera, g, options, s);
-  if constexpr (std::is_same_v<T, float>) EnsureWorkspace(s);
   const std::int64_t n = g.count;
 
   const CameraView<T> cam = ToCameraView<T>(camera);
@@ -400,22 +442,27 @@ void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const R
   const int D = g.feature_dim;
   const int C = kFeatureOffset + D;
   const T bg[3] = {T(options.background[0]), T(options.background[1]), T(options.background[2])};
-  ForEachTile<T>(tiles_x * tiles_y, [&](std::int64_t t, TileScratch<T>& tile) {
-    const std::int32_t begin = s->tile_ranges.data()[2 * t], end = s->tile_ranges.data()[2 * t + 1];
-    tile.Gather(*s, g.features, D, begin, end);
-    const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
-    tile.BuildSubBlocks(end - begin, x0, y0);
-    T* ft = s->final_transmittance.data();
-    std::int32_t* lc = s->last_contributor.data();
-    switch (C) {
-      case kFeatureOffset:
-        BlendTileForward<T, kFeatureOffset>(tile, end - begin, C, x0, y0, width, height, bg, outputs, ft, lc);
-        break;
-      case kFeatureOffset + 16:
-        BlendTileForward<T, kFeatureOffset + 16>(tile, end - begin, C, x0, y0, width, height, bg, outputs, ft, lc);
-        break;
-      default:
-        BlendTileForward<T, 0>(tile, end - begin, C, x0, y0, width, height, bg, outputs, ft, lc);
+  CpuTileLists<T>& lists = TileListsOf(s);
+  lists.tiles.resize(static_cast<std::size_t>(tiles_x) * tiles_y);  // keeps the buffers of earlier calls
+  core::ParallelForRange(tiles_x * tiles_y, 1, [&](std::int64_t chunk_begin, std::int64_t chunk_end) {
+    for (std::int64_t t = chunk_begin; t < chunk_end; ++t) {
+      TileList<T>& tile = lists.tiles[t];
+      const std::int32_t begin = s->tile_ranges.data()[2 * t], end = s->tile_ranges.data()[2 * t + 1];
+      tile.Gather(*s, g.features, D, begin, end);
+      const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
+      tile.BuildSubBlocks(end - begin, x0, y0);
+      T* ft = s->final_transmittance.data();
+      std::int32_t* lc = s->last_contributor.data();
+      switch (C) {
+        case kFeatureOffset:
+          BlendTileForward<T, kFeatureOffset>(tile, end - begin, C, x0, y0, width, height, bg, outputs, ft, lc);
+          break;
+        case kFeatureOffset + 16:
+          BlendTileForward<T, kFeatureOffset + 16>(tile, end - begin, C, x0, y0, width, height, bg, outputs, ft, lc);
+          break;
+        default:
+          BlendTileForward<T, 0>(tile, end - begin, C, x0, y0, width, height, bg, outputs, ft, lc);
+      }
     }
   });
 }
@@ -465,10 +512,11 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
       if ((*slabs)[id]->data() == data) free_slabs.push_back(id);
   };
 
-  // 1. Blend backward, one tile per work item.
+  // 1. Blend backward, one tile per work item, over the lists Forward built.
+  const CpuTileLists<T>& lists = ForwardTileLists(s);
   core::ParallelForRange(tiles_x * tiles_y, 1, [&](std::int64_t chunk_begin, std::int64_t chunk_end) {
-    std::unique_ptr<TileScratch<T>> scratch = Pool<T>().Take();
-    TileScratch<T>& tile = *scratch;
+    std::unique_ptr<TileGradients<T>> scratch = Pool<T>().Take();
+    TileGradients<T>& grad = *scratch;
     T* slab = take_slab();
     T* sum_mean2d = slab;
     T* sum_conic = sum_mean2d + un * 2;
@@ -477,31 +525,30 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
     for (std::int64_t t = chunk_begin; t < chunk_end; ++t) {
       const std::int32_t begin = s.tile_ranges.data()[2 * t], end = s.tile_ranges.data()[2 * t + 1];
       if (end == begin) continue;
-      tile.Gather(s, g.features, D, begin, end);
-      tile.ZeroGradients(end - begin, C);
+      const TileList<T>& tile = lists.tiles[t];
+      grad.Zero(end - begin, C);
       const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
-      tile.BuildSubBlocks(end - begin, x0, y0);
       switch (C) {
         case kFeatureOffset:
-          BlendTileBackward<T, kFeatureOffset>(tile, C, x0, y0, width, height, bg, s, og);
+          BlendTileBackward<T, kFeatureOffset>(tile, grad, C, x0, y0, width, height, bg, s, og);
           break;
         case kFeatureOffset + 16:
-          BlendTileBackward<T, kFeatureOffset + 16>(tile, C, x0, y0, width, height, bg, s, og);
+          BlendTileBackward<T, kFeatureOffset + 16>(tile, grad, C, x0, y0, width, height, bg, s, og);
           break;
         default:
-          BlendTileBackward<T, 0>(tile, C, x0, y0, width, height, bg, s, og);
+          BlendTileBackward<T, 0>(tile, grad, C, x0, y0, width, height, bg, s, og);
       }
       const std::int32_t* ids = s.sorted_ids.data() + begin;
       for (int k = 0; k < end - begin; ++k) {
-        if (!tile.touched[k]) continue;
+        if (!grad.touched[k]) continue;
         const std::int64_t i = ids[k];
-        sum_mean2d[2 * i] += tile.v_mean2d[k].x;
-        sum_mean2d[2 * i + 1] += tile.v_mean2d[k].y;
-        sum_conic[3 * i] += tile.v_conic[k].a;
-        sum_conic[3 * i + 1] += tile.v_conic[k].b;
-        sum_conic[3 * i + 2] += tile.v_conic[k].c;
-        sum_opacity[i] += tile.v_opacity[k];
-        const T* v_v = tile.v_values.data() + static_cast<std::size_t>(k) * C;
+        sum_mean2d[2 * i] += grad.v_mean2d[k].x;
+        sum_mean2d[2 * i + 1] += grad.v_mean2d[k].y;
+        sum_conic[3 * i] += grad.v_conic[k].a;
+        sum_conic[3 * i + 1] += grad.v_conic[k].b;
+        sum_conic[3 * i + 2] += grad.v_conic[k].c;
+        sum_opacity[i] += grad.v_opacity[k];
+        const T* v_v = grad.v_values.data() + static_cast<std::size_t>(k) * C;
         T* sv = sum_values + i * C;
         for (int c = 0; c < C; ++c) sv[c] += v_v[c];
       }

@@ -1,6 +1,7 @@
 // The scratch a back end keeps in ForwardState between calls, so that steady-state iterations
-// reuse their buffers (no allocation, no page faults): the CUDA sort buffers and, for both back
-// ends, the per-Gaussian gradient sums of the backward pass. Internal to framework/render.
+// reuse their buffers (no allocation, no page faults): the CUDA sort buffers, for both back ends
+// the per-Gaussian gradient sums of the backward pass, and the CPU tile lists Forward builds and
+// Backward blends over again. Internal to framework/render.
 #pragma once
 
 #include <cstdint>
@@ -11,6 +12,9 @@
 #include "framework/render/rasterizer.h"
 
 namespace ccgs::render {
+
+template <typename T>
+struct CpuTileLists;  // rasterizer_cpu.cc
 
 struct RenderWorkspace {
   explicit RenderWorkspace(core::Device device)
@@ -28,6 +32,11 @@ struct RenderWorkspace {
   // CPU: one slab of backward sums per concurrently running chunk of tiles ([2N | 3N | N | CN]),
   // reduced into the first after the blend, so tiles never add atomically.
   std::vector<std::unique_ptr<std::vector<float>>> cpu_slabs;
+  // CPU: every tile's gathered list and 4x4 sub-block lists as the last Forward built them, so
+  // that Backward of the same state does not build them again. One per scalar type of the state
+  // (double states exist for the finite-difference tests).
+  std::shared_ptr<CpuTileLists<float>> cpu_tile_lists;
+  std::shared_ptr<CpuTileLists<double>> cpu_tile_lists_double;
 };
 
 // The state's workspace, created (or recreated) on the state's device.

@@ -48,12 +48,7 @@ sdk::Image<float> ToFloatImage(const sdk::ImageView<std::uint8_t>& image) {
 double Ssim(const sdk::ImageView<float>& a, const sdk::ImageView<float>& b, std::vector<float>* grad_a) {
   CheckSameShape(a, b, "SSIM");
   // The image loss with lambda = 1 is 1 - SSIM: its sums give SSIM, its gradient is -dSSIM/da.
-  render::ImageLossInputs in;
-  in.width = a.width;
-  in.height = a.height;
-  in.channels = a.channels;
-  in.rendered = a.pixels;
-  in.target = b.pixels;
+  const render::ImageLossInputs in = render::ImageLossInputsOf(a, b, "SSIM");
   // Scratch kept per thread: the optimiser's tests and the evaluation call this on one image size.
   thread_local render::ImageLossWorkspace workspace;
   render::ImageLossSums sums;

@@ -58,6 +58,21 @@ double ParallelSum(std::int64_t n, const Body& body) {
 
 }  // namespace
 
+ImageLossInputs ImageLossInputsOf(const sdk::ImageView<float>& rendered, const sdk::ImageView<float>& target,
+                                  const char* what) {
+  CCGS_CHECK(rendered.width == target.width && rendered.height == target.height &&
+                 rendered.channels == target.channels,
+             what << ": images differ in shape (" << rendered.width << "x" << rendered.height << "x" << rendered.channels
+                  << " vs " << target.width << "x" << target.height << "x" << target.channels << ")");
+  ImageLossInputs in;
+  in.width = rendered.width;
+  in.height = rendered.height;
+  in.channels = rendered.channels;
+  in.rendered = rendered.pixels;
+  in.target = target.pixels;
+  return in;
+}
+
 void ImageLoss(core::Device device, const ImageLossInputs& in, float lambda, float* grad, ImageLossSums* sums,
                ImageLossWorkspace* ws) {
   CCGS_CHECK(in.width > 0 && in.height > 0 && in.channels > 0 && in.rendered && (in.target || in.target_bytes),

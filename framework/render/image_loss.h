@@ -5,6 +5,7 @@
 
 #include <cstdint>
 
+#include "ccgs/sdk/types.h"
 #include "framework/core/device.h"
 #include "framework/render/device_array.h"
 #include "framework/render/image_loss_impl.h"
@@ -23,6 +24,10 @@ struct ImageLossSums {
   double abs_difference = 0;
   double ssim = 0;
 };
+
+// The inputs for two host images of one shape (checked; the message names `what`).
+ImageLossInputs ImageLossInputsOf(const sdk::ImageView<float>& rendered, const sdk::ImageView<float>& target,
+                                  const char* what);
 
 // Every pointer of `in`, `grad` ([H, W, C], overwritten; null = loss only) and `sums` (added to)
 // is in the memory of `device`. With lambda 0 SSIM is not computed and sums->ssim is not touched.

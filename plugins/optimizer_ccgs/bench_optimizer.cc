@@ -46,13 +46,7 @@ std::vector<std::string> Split(const std::string& s) {
   return out;
 }
 
-sdk::OptimizationInput InputOf(const optim::testing::TestScene& scene) {
-  sdk::OptimizationInput input;
-  input.frames = scene.frames;
-  input.masks = scene.masks;
-  input.cloud = &scene.cloud;
-  return input;
-}
+using optim::testing::InputOf;
 
 // Truth spacing of the test scene (its planes cover 21 m^2) so that the cloud (every other truth
 // Gaussian) holds about `count` points.

@@ -10,16 +10,7 @@ namespace ccgs::optim {
 
 ImageLoss ImageLossAndGradient(const sdk::ImageView<float>& rendered, const sdk::ImageView<float>& target,
                                double lambda_dssim, std::vector<float>* grad) {
-  CCGS_CHECK(rendered.width == target.width && rendered.height == target.height &&
-                 rendered.channels == target.channels,
-             "image loss: rendered " << rendered.width << "x" << rendered.height << " vs target " << target.width
-                                     << "x" << target.height);
-  render::ImageLossInputs in;
-  in.width = rendered.width;
-  in.height = rendered.height;
-  in.channels = rendered.channels;
-  in.rendered = rendered.pixels;
-  in.target = target.pixels;
+  const render::ImageLossInputs in = render::ImageLossInputsOf(rendered, target, "image loss");
   if (grad) grad->resize(static_cast<std::size_t>(in.count()));
   render::ImageLossWorkspace workspace;
   render::ImageLossSums sums;

@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "ccgs/sdk/gaussian_optimizer.h"
 #include "ccgs/sdk/types.h"
 #include "framework/render/rasterizer.h"
 #include "framework/render/sh_impl.h"
@@ -137,6 +138,15 @@ inline TestScene MakeTestScene(int width, int height, int views, float spacing =
     scene.cloud.labels.push_back(g.labels[i]);
   }
   return scene;
+}
+
+// The optimiser's input over a test scene (which must outlive it).
+inline sdk::OptimizationInput InputOf(const TestScene& scene) {
+  sdk::OptimizationInput input;
+  input.frames = scene.frames;
+  input.masks = scene.masks;
+  input.cloud = &scene.cloud;
+  return input;
 }
 
 }  // namespace ccgs::optim::testing

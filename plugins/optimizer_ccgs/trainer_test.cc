@@ -10,13 +10,7 @@
 namespace ccgs::optim {
 namespace {
 
-sdk::OptimizationInput InputOf(const testing::TestScene& scene) {
-  sdk::OptimizationInput input;
-  input.frames = scene.frames;
-  input.masks = scene.masks;
-  input.cloud = &scene.cloud;
-  return input;
-}
+using testing::InputOf;
 
 OptimizerOptions SmallRun(int iterations) {
   OptimizerOptions o;

@@ -229,13 +229,7 @@ TEST(TrainingOpsParity, LossesStatisticsAndAdamMatchOnCpuAndCuda) {
   EXPECT_LT(RelativeMaxError(cpu.param, cuda.param), 1e-3);
 }
 
-sdk::OptimizationInput InputOf(const testing::TestScene& scene) {
-  sdk::OptimizationInput input;
-  input.frames = scene.frames;
-  input.masks = scene.masks;
-  input.cloud = &scene.cloud;
-  return input;
-}
+using testing::InputOf;
 
 TEST(TrainingOpsParity, OneTrainerStepMatchesOnCpuAndCuda) {
   CCGS_REQUIRE_GPU();

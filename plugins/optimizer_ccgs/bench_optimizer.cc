@@ -136,6 +136,7 @@ nlohmann::json ReplicaRun(core::Device device, int views, int iterations, std::i
   core::Timer timer;
   sdk::GaussianField field;
   sdk::StageSummary summary;
+  core::StageTimes stages;
   optim::RunOptimization(o, input,
                          [&](const sdk::ProgressEvent& e) {
                            std::fprintf(stderr, "replica: %lld/%lld iterations, %.0f Gaussians, %.1f s\n",
@@ -143,7 +144,7 @@ nlohmann::json ReplicaRun(core::Device device, int views, int iterations, std::i
                                         e.figures.back().second, timer.Seconds());
                            return true;
                          },
-                         &field, &summary);
+                         &field, &summary, &stages);
   const double seconds = timer.Seconds();
   double psnr = 0;
   render::ForwardState state;
@@ -167,6 +168,9 @@ nlohmann::json ReplicaRun(core::Device device, int views, int iterations, std::i
   r["seconds_end_to_end"] = seconds;
   for (const auto& [k, v] : summary.figures) r["fit"][k] = v;
   r["gpu_peak_bytes"] = render::CudaPeakBytes() - gpu_before;
+  // Seconds per stage over the whole run (the stages are timed by waiting for the device after
+  // each, which adds a little to the end-to-end time).
+  for (const auto& [stage, total] : stages.totals()) r["seconds_by_stage"][stage] = total;
   r["heldout_psnr"] = psnr;
   return r;
 }

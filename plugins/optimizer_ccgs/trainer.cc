@@ -508,9 +508,11 @@ sdk::GaussianField Trainer::Field() const {
 }
 
 void RunOptimization(const OptimizerOptions& options, const sdk::OptimizationInput& input,
-                     const sdk::ProgressCallback& progress, sdk::GaussianField* field, sdk::StageSummary* summary) {
+                     const sdk::ProgressCallback& progress, sdk::GaussianField* field, sdk::StageSummary* summary,
+                     core::StageTimes* profile) {
   core::Timer timer;
   Trainer trainer(options, input);
+  trainer.set_profile(profile);
   const double setup_seconds = timer.Seconds();
   bool stopped = false;
   for (int i = 0; i < options.iterations; ++i) {

@@ -137,7 +137,9 @@ class Trainer {
 
 // The optimiser stage: resolves the device, runs options.iterations steps with progress (a false
 // return from `progress` stops early), fills the field and summary.
+// With `profile`, every stage's time is added to it (see Trainer::set_profile).
 void RunOptimization(const OptimizerOptions& options, const sdk::OptimizationInput& input,
-                     const sdk::ProgressCallback& progress, sdk::GaussianField* field, sdk::StageSummary* summary);
+                     const sdk::ProgressCallback& progress, sdk::GaussianField* field, sdk::StageSummary* summary,
+                     core::StageTimes* profile = nullptr);
 
 }  // namespace ccgs::optim

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <random>
+#include <vector>
 
 #include "plugins/optimizer_ccgs/gaussian_state.h"
 
@@ -29,7 +30,23 @@ struct DensifyResult {
   std::int64_t pruned = 0;
 };
 
-// One densification step on `state` (statistics reset afterwards).
+// What one densification step does, as data: the rows of the densified state and where each comes
+// from, so that a back end can move the rows of every array in its own memory.
+struct DensifyPlan {
+  std::vector<std::int64_t> sources;  // [N'] row of the current state each new row copies
+  std::vector<std::uint8_t> added;    // [N'] 1 = a clone or split child (moments, statistics start at 0)
+  std::vector<std::int64_t> child_rows;   // [C] new rows that are split children
+  std::vector<float> child_means;         // [C, 3] their sampled (and projected) centres
+  std::vector<float> child_log_scales;    // [C, 3] their shrunk scales
+  DensifyResult result;
+};
+
+// Plans a step from the statistics, scales, rotations, opacities, centres and planes of `state`
+// (no other array is read).
+DensifyPlan PlanDensify(const GaussianState& state, const DensifyOptions& options, std::mt19937_64* rng);
+// Carries the plan out on the host arrays (every array of VisitArrays; statistics reset).
+void ApplyDensifyPlan(const DensifyPlan& plan, GaussianState* state);
+// One densification step on `state`: PlanDensify then ApplyDensifyPlan.
 DensifyResult Densify(GaussianState* state, const DensifyOptions& options, std::mt19937_64* rng);
 
 // Sets every opacity to at most `max_opacity` and clears the opacity moments.

@@ -121,11 +121,15 @@ DensifyPlan PlanDensify(const GaussianState& s, const DensifyOptions& options, s
   return plan;
 }
 
-void ApplyDensifyPlan(const DensifyPlan& plan, GaussianState* state) {
+void ApplyDensifyPlan(const DensifyPlan& plan, GaussianState* state, const std::function<bool(const char*)>& carry) {
   GaussianState& s = *state;
   const std::size_t rows = plan.sources.size();
-  VisitArrays(s, [&](const char*, auto& array, int stride, bool zeroed) {
+  VisitArrays(s, [&](const char* name, auto& array, int stride, bool zeroed) {
     using Array = std::remove_reference_t<decltype(array)>;
+    if (carry && !carry(name)) {
+      array.resize(rows * stride);
+      return;
+    }
     Array out(rows * stride);
     for (std::size_t j = 0; j < rows; ++j) {
       if (zeroed && plan.added[j]) continue;  // fresh moments and statistics
@@ -133,9 +137,11 @@ void ApplyDensifyPlan(const DensifyPlan& plan, GaussianState* state) {
     }
     array = std::move(out);
   });
-  for (std::size_t c = 0; c < plan.child_rows.size(); ++c) {
-    std::copy_n(plan.child_means.data() + c * 3, 3, s.field.means.data() + plan.child_rows[c] * 3);
-    std::copy_n(plan.child_log_scales.data() + c * 3, 3, s.field.log_scales.data() + plan.child_rows[c] * 3);
+  if (!carry) {
+    for (std::size_t c = 0; c < plan.child_rows.size(); ++c) {
+      std::copy_n(plan.child_means.data() + c * 3, 3, s.field.means.data() + plan.child_rows[c] * 3);
+      std::copy_n(plan.child_log_scales.data() + c * 3, 3, s.field.log_scales.data() + plan.child_rows[c] * 3);
+    }
   }
   s.ResetStatistics();
 }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <random>
 #include <vector>
 
@@ -44,8 +45,11 @@ struct DensifyPlan {
 // Plans a step from the statistics, scales, rotations, opacities, centres and planes of `state`
 // (no other array is read).
 DensifyPlan PlanDensify(const GaussianState& state, const DensifyOptions& options, std::mt19937_64* rng);
-// Carries the plan out on the host arrays (every array of VisitArrays; statistics reset).
-void ApplyDensifyPlan(const DensifyPlan& plan, GaussianState* state);
+// Carries the plan out on the host arrays (every array of VisitArrays; statistics reset). With
+// `carry`, only the arrays it accepts (by VisitArrays name) are carried; the others are only resized
+// (for a back end that moves them in its own memory).
+void ApplyDensifyPlan(const DensifyPlan& plan, GaussianState* state,
+                      const std::function<bool(const char* name)>& carry = nullptr);
 // One densification step on `state`: PlanDensify then ApplyDensifyPlan.
 DensifyResult Densify(GaussianState* state, const DensifyOptions& options, std::mt19937_64* rng);
 

@@ -8,6 +8,7 @@
 
 #include "framework/core/check.h"
 #include "framework/render/device_array.h"
+#include "plugins/optimizer_ccgs/training_ops.h"
 
 namespace ccgs::optim {
 
@@ -40,6 +41,18 @@ class DeviceMirror {
   template <typename T>
   void Download(std::vector<T>* host) {
     CopyToHost(*host, host);
+  }
+  // Replaces the device copy of `host` by `rows` rows of `stride` elements gathered from it with
+  // GatherRows (sources and added in device memory).
+  template <typename T>
+  void GatherRowsOf(const std::vector<T>& host, int stride, bool zero_added, const std::int64_t* sources,
+                    const std::uint8_t* added, std::int64_t rows) {
+    Entry& e = Find(&host, false);
+    render::DeviceArray<unsigned char> out(device_);
+    out.Resize(static_cast<std::size_t>(rows) * stride * sizeof(T));
+    GatherRows(device_, e.bytes.data(), out.data(), stride * sizeof(T), sources, added, zero_added, rows);
+    e.bytes = std::move(out);
+    e.count = static_cast<std::size_t>(rows) * stride;
   }
   std::size_t bytes() const {
     std::size_t total = 0;

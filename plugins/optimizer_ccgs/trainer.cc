@@ -6,6 +6,7 @@
 #include <chrono>
 #include <future>
 #include <sstream>
+#include <string_view>
 
 #include "framework/core/check.h"
 #include "framework/core/log.h"
@@ -454,7 +455,6 @@ void Trainer::Schedules() {
       // Rows are about to move: the refit in flight must land first.
       FinishPlaneRefit(true);
       clock.Lap("plane_refit_wait");
-      DownloadState();
       DensifyOptions dopts;
       dopts.grad_threshold = options_.densify_grad_threshold;
       dopts.percent_dense = options_.percent_dense;
@@ -466,11 +466,12 @@ void Trainer::Schedules() {
       dopts.max_world_scale = options_.max_world_scale;
       dopts.max_gaussians = std::min<std::int64_t>(
           options_.max_gaussians, static_cast<std::int64_t>(options_.max_growth * static_cast<double>(initial_count_)));
-      const DensifyResult r = Densify(&host_, dopts, &rng_);
+      if (!device_.is_cuda()) DownloadState();
+      const DensifyResult r = device_.is_cuda() ? DensifyOnDevice(dopts) : Densify(&host_, dopts, &rng_);
       densify_totals_.cloned += r.cloned;
       densify_totals_.split += r.split;
       densify_totals_.pruned += r.pruned;
-      StateChangedOnHost();
+      if (!device_.is_cuda()) StateChangedOnHost();
       clock.Lap("densify");
     }
     if (it % reset == 0) {
@@ -486,6 +487,45 @@ void Trainer::Schedules() {
     StartPlaneRefit();
     clock.Lap("plane_refit");
   }
+}
+
+DensifyResult Trainer::DensifyOnDevice(const DensifyOptions& options) {
+  if (!device_current_) UploadState();
+  // The plan reads the statistics, scales, rotations, opacities and centres (the classes and
+  // planes are current on the host): only those come back.
+  for (std::vector<float>* a : {&host_.grad_accum, &host_.grad_count, &host_.max_radii, &host_.field.log_scales,
+                                &host_.field.rotations, &host_.field.opacity_logits, &host_.field.means})
+    mirror_.Download(a);
+  const DensifyPlan plan = PlanDensify(host_, options, &rng_);
+  const std::int64_t rows = static_cast<std::int64_t>(plan.sources.size());
+  render::DeviceArray<std::int64_t> sources(device_), child_rows(device_);
+  render::DeviceArray<std::uint8_t> added(device_);
+  render::DeviceArray<float> child_means(device_), child_log_scales(device_);
+  sources.CopyFromHost(plan.sources);
+  added.CopyFromHost(plan.added);
+  // Every array moves on the device; on the host only the classes, planes and labels (which the
+  // host keeps current), the rest is resized and stays stale until the next download.
+  VisitArrays(host_, [&](const char*, auto& array, int stride, bool zeroed) {
+    mirror_.GatherRowsOf(array, stride, zeroed, sources.data(), added.data(), rows);
+  });
+  const auto host_kept = [](const char* name) {
+    const std::string_view n(name);
+    return n == "targets" || n == "labels" || n.rfind("plane ", 0) == 0;
+  };
+  ApplyDensifyPlan(plan, &host_, host_kept);
+  child_rows.CopyFromHost(plan.child_rows);
+  child_means.CopyFromHost(plan.child_means);
+  child_log_scales.CopyFromHost(plan.child_log_scales);
+  const std::int64_t children = static_cast<std::int64_t>(plan.child_rows.size());
+  SetRows(device_, child_rows.data(), children, child_means.data(), 3, mirror_.Of(host_.field.means));
+  SetRows(device_, child_rows.data(), children, child_log_scales.data(), 3, mirror_.Of(host_.field.log_scales));
+  for (const std::vector<float>* a : {&host_.grad_accum, &host_.grad_count, &host_.max_radii})
+    render::ZeroDeviceBytes(device_, mirror_.Of(*a), a->size() * sizeof(float));
+  host_current_ = false;
+  // Candidates and the plane count from the host's classes and planes; the device copy is current.
+  StateChangedOnHost();
+  device_current_ = true;
+  return plan.result;
 }
 
 sdk::GaussianField Trainer::Field() const {

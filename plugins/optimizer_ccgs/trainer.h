@@ -89,6 +89,9 @@ class Trainer {
   void StateChangedOnHost();   // after a host edit: candidates, plane count, device copy
   void AdamUpdates();
   void Schedules();
+  // Densification with the rows moved on the device (CUDA): the plan is made on the host from the
+  // few arrays it reads.
+  DensifyResult DensifyOnDevice(const DensifyOptions& options);
   void StartPlaneRefit();
   void FinishPlaneRefit(bool wait);
   void SetPlanes(LocalPlanes planes);

@@ -1,6 +1,7 @@
 #include "plugins/optimizer_ccgs/training_ops.h"
 
 #include <algorithm>
+#include <cstring>
 #include <mutex>
 #include <vector>
 
@@ -20,6 +21,9 @@ void GatherSampleCuda(core::Device, std::uint64_t, const std::int32_t*, std::int
                       const std::int32_t*, int, std::int32_t*, float*, std::int32_t*);
 void ScatterAddRowsCuda(core::Device, const std::int32_t*, std::int64_t, const float*, int, float*);
 void AdamGroupsCuda(core::Device, const AdamGroup*, int);
+void GatherRowsCuda(core::Device, const void*, void*, std::size_t, const std::int64_t*, const std::uint8_t*, bool,
+                    std::int64_t);
+void SetRowsCuda(core::Device, const std::int64_t*, std::int64_t, const float*, int, float*);
 #define CCGS_RUN_ON_CUDA(device, call) \
   if ((device).is_cuda()) {            \
     call;                              \
@@ -137,6 +141,27 @@ void ScatterAddRows(core::Device device, const std::int32_t* rows, std::int64_t 
     float* out = target + static_cast<std::int64_t>(rows[j]) * dim;
     for (int d = 0; d < dim; ++d) out[d] += values[j * dim + d];
   }
+}
+
+void GatherRows(core::Device device, const void* in, void* out, std::size_t row_bytes, const std::int64_t* sources,
+                const std::uint8_t* added, bool zero_added, std::int64_t rows) {
+  if (rows <= 0 || row_bytes == 0) return;
+  CCGS_RUN_ON_CUDA(device, GatherRowsCuda(device, in, out, row_bytes, sources, added, zero_added, rows));
+  const auto* src = static_cast<const unsigned char*>(in);
+  auto* dst = static_cast<unsigned char*>(out);
+  core::ParallelForRange(rows, 4096, [&](std::int64_t begin, std::int64_t end) {
+    for (std::int64_t j = begin; j < end; ++j) {
+      if (zero_added && added[j]) std::memset(dst + j * row_bytes, 0, row_bytes);
+      else std::memcpy(dst + j * row_bytes, src + sources[j] * row_bytes, row_bytes);
+    }
+  });
+}
+
+void SetRows(core::Device device, const std::int64_t* rows, std::int64_t count, const float* values, int dim,
+             float* target) {
+  if (count <= 0) return;
+  CCGS_RUN_ON_CUDA(device, SetRowsCuda(device, rows, count, values, dim, target));
+  for (std::int64_t j = 0; j < count; ++j) std::copy_n(values + j * dim, dim, target + rows[j] * dim);
 }
 
 void AdamGroups(core::Device device, const AdamGroup* groups, int count) {

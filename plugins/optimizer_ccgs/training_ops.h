@@ -60,6 +60,15 @@ void GatherSample(core::Device device, std::uint64_t seed, const std::int32_t* c
 void ScatterAddRows(core::Device device, const std::int32_t* rows, std::int64_t samples, const float* values,
                     int dim, float* target);
 
+// Densification on the device: out row j = in row sources[j] (row_bytes bytes each), or zeros when
+// zero_added and added[j]; rows [rows] of sources / added.
+void GatherRows(core::Device device, const void* in, void* out, std::size_t row_bytes, const std::int64_t* sources,
+                const std::uint8_t* added, bool zero_added, std::int64_t rows);
+
+// target[rows[j], :] = values[j, :] for j in [0, count).
+void SetRows(core::Device device, const std::int64_t* rows, std::int64_t count, const float* values, int dim,
+             float* target);
+
 inline constexpr int kMaxAdamGroups = 12;
 
 // One Adam step over every group (one kernel launch on CUDA).

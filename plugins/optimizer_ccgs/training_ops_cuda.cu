@@ -80,6 +80,22 @@ __global__ void ScatterAddRowsKernel(const std::int32_t* rows, std::int64_t samp
   atomicAdd(target + static_cast<std::int64_t>(rows[j]) * dim + e % dim, values[e]);
 }
 
+// One thread per 4-byte word (or byte, for rows of other lengths) of the output.
+template <typename Word>
+__global__ void GatherRowsKernel(const Word* in, Word* out, std::int64_t row_words, const std::int64_t* sources,
+                                 const std::uint8_t* added, bool zero_added, std::int64_t rows) {
+  const std::int64_t e = ThreadIndex();
+  if (e >= rows * row_words) return;
+  const std::int64_t j = e / row_words, w = e % row_words;
+  out[e] = (zero_added && added[j]) ? Word(0) : in[sources[j] * row_words + w];
+}
+
+__global__ void SetRowsKernel(const std::int64_t* rows, std::int64_t count, const float* values, int dim,
+                              float* target) {
+  const std::int64_t e = ThreadIndex();
+  if (e < count * dim) target[rows[e / dim] * dim + e % dim] = values[e];
+}
+
 struct AdamLaunch {
   AdamGroup groups[kMaxAdamGroups];
   std::int64_t ends[kMaxAdamGroups];  // inclusive prefix sums of the group sizes
@@ -149,6 +165,30 @@ void ScatterAddRowsCuda(core::Device device, const std::int32_t* rows, std::int6
                         int dim, float* target) {
   SetDevice(device);
   ScatterAddRowsKernel<<<Blocks(samples * dim), kThreads>>>(rows, samples, values, dim, target);
+  CheckLaunch();
+}
+
+void GatherRowsCuda(core::Device device, const void* in, void* out, std::size_t row_bytes,
+                    const std::int64_t* sources, const std::uint8_t* added, bool zero_added, std::int64_t rows) {
+  SetDevice(device);
+  if (row_bytes % 4 == 0) {
+    const std::int64_t words = static_cast<std::int64_t>(row_bytes / 4);
+    GatherRowsKernel<std::uint32_t><<<Blocks(rows * words), kThreads>>>(
+        static_cast<const std::uint32_t*>(in), static_cast<std::uint32_t*>(out), words, sources, added, zero_added,
+        rows);
+  } else {
+    const std::int64_t bytes = static_cast<std::int64_t>(row_bytes);
+    GatherRowsKernel<std::uint8_t><<<Blocks(rows * bytes), kThreads>>>(
+        static_cast<const std::uint8_t*>(in), static_cast<std::uint8_t*>(out), bytes, sources, added, zero_added,
+        rows);
+  }
+  CheckLaunch();
+}
+
+void SetRowsCuda(core::Device device, const std::int64_t* rows, std::int64_t count, const float* values, int dim,
+                 float* target) {
+  SetDevice(device);
+  SetRowsKernel<<<Blocks(count * dim), kThreads>>>(rows, count, values, dim, target);
   CheckLaunch();
 }
 

@@ -118,7 +118,7 @@ OptimizerOptions ReadOptimizerOptions(sdk::PluginOptions& o) {
 }
 
 const char* const kOptimizerOptionsHelp =
-    "iterations=500: training iterations (one view each); schedules scale with it\n"
+    "iterations=700: training iterations (one view each); schedules scale with it\n"
     "device=cpu: cpu | cuda | auto\n"
     "seed=1: random seed (view order, split samples, identity initialisation)\n"
     "lambda_dssim=0.2: L_img = (1-lambda) L1 + lambda D-SSIM\n"
@@ -133,7 +133,7 @@ const char* const kOptimizerOptionsHelp =
     "l3d_samples=16384: Gaussians sampled per iteration for L_3d (0 = all)\n"
     "lr_position_init=1.6e-4, lr_position_final=1.6e-6: position rate (x scene extent), exponential decay\n"
     "lr_sh_dc=2e-2, lr_sh_rest=1e-3: SH rates (8x 3DGS, for short runs)\n"
-    "lr_opacity=0.05, lr_scaling=5e-3, lr_rotation=1e-3: 3DGS rates\n"
+    "lr_opacity=0.05, lr_rotation=1e-3: 3DGS rates; lr_scaling=1e-2: 2x 3DGS, for short runs\n"
     "lr_identity=2.5e-3, lr_classifier=5e-4: identity encoding and classifier rates\n"
     "sh_degree=3: final SH degree\n"
     "reference_iterations=30000: run length the schedules below are stated for\n"
@@ -142,7 +142,7 @@ const char* const kOptimizerOptionsHelp =
     "  (SH and plane refit >= 50, densification >= 10, opacity reset >= 500 iterations)\n"
     "densify_grad_threshold=2e-4, percent_dense=0.01, min_opacity=0.005, max_screen_radius=20,\n"
     "  max_world_scale=0.1: 3DGS densification thresholds\n"
-    "max_gaussians=150000, max_growth=2: no growth beyond this count or this multiple of the initial count\n"
+    "max_gaussians=150000, max_growth=4: no growth beyond this count or this multiple of the initial count\n"
     "max_initial_gaussians=50000: P^s is subsampled to at most this many points\n"
     "background=0: grey level behind the scene\n"
     "progress_interval=10: iterations between progress events\n";

@@ -13,9 +13,10 @@
 namespace ccgs::optim {
 
 struct OptimizerOptions {
-  // Iterations (one training view each). 500 keeps `ccgs demo` well inside its 3-minute budget on
-  // two cores; the paper uses 30000.
-  int iterations = 500;
+  // Iterations (one training view each). On the generated room at 320x240 with the defaults below,
+  // 700 reach 28.5 dB held-out PSNR (500: 28.0, too close to the 28 dB target) and keep
+  // `ccgs demo` near 2 minutes on two cores; the paper uses 30000.
+  int iterations = 700;
   // Where to run: cpu | cuda | auto (core::ResolveDevice).
   std::string device = "cpu";
   std::uint64_t seed = 1;
@@ -47,7 +48,10 @@ struct OptimizerOptions {
   double lr_sh_dc = 2e-2;
   double lr_sh_rest = 2e-2 / 20;
   double lr_opacity = 0.05;
-  double lr_scaling = 5e-3;
+  // Scale rate 2x 3DGS: the split children must shrink to the texture detail within a few hundred
+  // iterations (generated room, 500 iterations, max_growth 4, held-out PSNR: 7e-3 27.7 dB,
+  // 1e-2 28.0, 2e-2 27.7).
+  double lr_scaling = 1e-2;
   double lr_rotation = 1e-3;
   double lr_identity = 2.5e-3;
   double lr_classifier = 5e-4;
@@ -71,7 +75,13 @@ struct OptimizerOptions {
   double max_screen_radius = 20.0;       // px, prune above (after the first opacity reset)
   double max_world_scale = 0.1;          // * extent, prune above (after the first opacity reset)
   std::int64_t max_gaussians = 150000;   // densification stops growing beyond this
-  double max_growth = 2.0;               // ... or beyond this multiple of the initial count
+  // ... or beyond this multiple of the initial count. In a short run the first densifications
+  // (iterations 10-30 of 500) split nearly every Gaussian of the coarse P^s, and the sooner the
+  // children exist the longer they train. Generated room, 500 iterations, lr_scaling 5e-3,
+  // held-out PSNR: growth 2 26.9 dB, 3 27.2, 4 27.9 for 5% more CPU time per iteration; growing
+  // gradually instead (every 50 iterations from 50 to 300) reached only 27.2 at growth 4. With
+  // lr_scaling 1e-2, growth 6 gains 0.05 dB over 4 for 36% more time.
+  double max_growth = 4.0;
   std::int64_t max_initial_gaussians = 50000;  // P^s is subsampled (evenly) to at most this
 
   std::array<float, 3> background = {0, 0, 0};

@@ -31,21 +31,30 @@ CCGS_INLINE float SsimTap(int k) {
   return taps[k + kSsimRadius];
 }
 
-// The window along a row at column x (zero outside 0..w-1).
+// The window along a row at column x (zero outside 0..w-1). The tap loop has fixed bounds so that
+// it unrolls with constant taps; out-of-image taps add nothing.
 CCGS_INLINE float BlurRowAt(const float* row, int w, int x) {
-  const int lo = x - kSsimRadius < 0 ? -x : -kSsimRadius;
-  const int hi = x + kSsimRadius > w - 1 ? w - 1 - x : kSsimRadius;
   float acc = 0.f;
-  for (int k = lo; k <= hi; ++k) acc += SsimTap(k) * row[x + k];
+#if defined(__CUDACC__)
+#pragma unroll
+#endif
+  for (int k = -kSsimRadius; k <= kSsimRadius; ++k) {
+    const int xx = x + k;
+    if (xx >= 0 && xx < w) acc += SsimTap(k) * row[xx];
+  }
   return acc;
 }
 
 // The window down column x of a w x h plane at row y (zero outside 0..h-1).
 CCGS_INLINE float BlurColumnAt(const float* plane, int w, int h, int x, int y) {
-  const int lo = y - kSsimRadius < 0 ? -y : -kSsimRadius;
-  const int hi = y + kSsimRadius > h - 1 ? h - 1 - y : kSsimRadius;
   float acc = 0.f;
-  for (int k = lo; k <= hi; ++k) acc += SsimTap(k) * plane[static_cast<long long>(y + k) * w + x];
+#if defined(__CUDACC__)
+#pragma unroll
+#endif
+  for (int k = -kSsimRadius; k <= kSsimRadius; ++k) {
+    const int yy = y + k;
+    if (yy >= 0 && yy < h) acc += SsimTap(k) * plane[static_cast<long long>(yy) * w + x];
+  }
   return acc;
 }
 

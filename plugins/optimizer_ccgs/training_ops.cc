@@ -167,10 +167,21 @@ void SetRows(core::Device device, const std::int64_t* rows, std::int64_t count, 
 void AdamGroups(core::Device device, const AdamGroup* groups, int count) {
   CCGS_CHECK(count >= 0 && count <= kMaxAdamGroups, "Adam: " << count << " groups (at most " << kMaxAdamGroups << ")");
   CCGS_RUN_ON_CUDA(device, AdamGroupsCuda(device, groups, count));
+  // Row by row rather than AdamGroupUpdateAt's per-element index arithmetic: the same update of the
+  // same elements, without a division per element.
   for (int g = 0; g < count; ++g) {
     const AdamGroup& group = groups[g];
-    core::ParallelForRange(group.count, 16384, [&](std::int64_t begin, std::int64_t end) {
-      for (std::int64_t e = begin; e < end; ++e) AdamGroupUpdateAt(group, e);
+    const std::int64_t rows = group.count / group.row_stride;
+    core::ParallelForRange(rows, std::max<std::int64_t>(1, 16384 / group.row_stride),
+                           [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t r = begin; r < end; ++r) {
+        const std::int64_t base = r * group.row_stride;
+        for (int w = 0; w < group.row_active; ++w) {
+          const std::int64_t e = base + w;
+          render::AdamUpdate(w < group.row_primary ? group.primary : group.secondary, group.grad[e], group.param + e,
+                             group.m + e, group.v + e);
+        }
+      }
     });
   }
 }

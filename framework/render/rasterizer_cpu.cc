@@ -3,6 +3,8 @@
 // each element comes from the shared *_impl.h headers.
 #include "framework/render/rasterizer_cpu.h"
 
+#include "framework/render/stage_clock.h"
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -423,6 +425,7 @@ void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const R
                 const RenderOutputsT<T>& outputs, ForwardStateT<T>* s) {
   PrepareForwardState(core::Device{}, camera, g, options, s);
   const std::int64_t n = g.count;
+  StageClock clock(s->profile, core::Device{});
 
   const CameraView<T> cam = ToCameraView<T>(camera);
   const T low_pass = T(options.low_pass);
@@ -433,9 +436,11 @@ void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const R
                                   s->opacities.data(), s->colors.data(), s->tiles_touched.data()};
   core::ParallelFor(
       n, [&](std::int64_t i) { ProjectOne(i, cam, g, low_pass, tiles_x, tiles_y, proj); }, kGaussianGrain);
+  clock.Lap("project");
 
   // 2. Tile lists, front to back.
   BinAndSort(s);
+  clock.Lap("sort");
 
   // 3. Blend, one tile per work item, one pixel at a time over the tile's list.
   const int width = camera.width, height = camera.height;
@@ -465,6 +470,7 @@ void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const R
       }
     }
   });
+  clock.Lap("blend_forward");
 }
 
 template <typename T>
@@ -473,6 +479,7 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
   const std::int64_t n = s.count;
   const int D = s.feature_dim;
   const int C = kFeatureOffset + D;
+  StageClock clock(s.profile, core::Device{});
   const int width = s.camera.width, height = s.camera.height;
   const int tiles_x = s.camera.tiles_x(), tiles_y = s.camera.tiles_y();
   const T bg[3] = {T(s.options.background[0]), T(s.options.background[1]), T(s.options.background[2])};
@@ -583,6 +590,7 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
   core::ParallelFor(
       n, [&](std::int64_t i) { BackwardOne(i, cam, g, low_pass, s.radii.data(), s.opacities.data(), sums, out); },
       kGaussianGrain);
+  clock.Lap("backward");
 }
 
 template void ForwardCpu(const RenderCamera&, const GaussianParamsT<float>&, const RenderOptions&,

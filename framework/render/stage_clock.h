@@ -16,6 +16,13 @@ class StageClock {
       timer_.Restart();
     }
   }
+  // Starts the next stage now without counting the time since the last lap (work another clock
+  // timed).
+  void Restart() {
+    if (!times_) return;
+    SynchronizeDevice(device_);
+    timer_.Restart();
+  }
   void Lap(const char* stage) {
     if (!times_) return;
     SynchronizeDevice(device_);

@@ -313,7 +313,7 @@ void Trainer::Step() {
   outputs.color = color_.data();
   outputs.features = features_.data();
   forward_.profile = profile_;
-  render::Forward(device_, view.camera, params, ropts, outputs, &forward_);
+  render::Forward(device_, view.camera, params, ropts, outputs, &forward_);  // times its stages
   render::StageClock clock(profile_, device_);
 
   // L_img and L_2d on the rendered images.
@@ -366,8 +366,8 @@ void Trainer::Step() {
   gg.v_sh = v_sh_.data();
   gg.v_features = v_identity_.data();
   gg.v_means2d = v_means2d_.data();
-  render::Backward(params, forward_, og, gg);
-  clock.Lap("backward");
+  render::Backward(params, forward_, og, gg);  // times itself ("backward")
+  clock.Restart();
 
   // L_3d on a random sample of the labelled Gaussians (all of them when l3d_samples is 0 or
   // exceeds their number), added to the identity gradients.

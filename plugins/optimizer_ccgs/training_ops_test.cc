@@ -311,9 +311,12 @@ TEST(TrainingOpsParity, ShortFitWithDensificationReachesTheSameQualityOnCpuAndCu
   EXPECT_GT(grown_cuda, 0);
   // Densification decisions near the threshold can differ by rounding: counts within 5%.
   EXPECT_NEAR(static_cast<double>(n_cuda), static_cast<double>(n_cpu), 0.05 * n_cpu);
-  // Same quality within noise: 0.3 dB.
-  EXPECT_NEAR(psnr_cuda, psnr_cpu, 0.3) << "cpu " << psnr_cpu << " dB, cuda " << psnr_cuda << " dB";
-  EXPECT_GT(psnr_cpu, 20.0);
+  // Same quality within noise. The fits reach ~44 dB, where the residual is tiny and two fits whose
+  // densification diverged by rounding differ by a few per cent of MSE (measured on an H100: 44.22
+  // vs 43.80 dB, 10% of MSE); 0.6 dB allows 15%.
+  EXPECT_NEAR(psnr_cuda, psnr_cpu, 0.6) << "cpu " << psnr_cpu << " dB, cuda " << psnr_cuda << " dB";
+  EXPECT_GT(psnr_cpu, 35.0);
+  EXPECT_GT(psnr_cuda, 35.0);
 }
 
 }  // namespace

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string_view>
+
+#include "plugins/optimizer_ccgs/training_ops.h"
 
 namespace ccgs::optim {
 namespace {
@@ -95,6 +98,42 @@ TEST(Densify, RespectsTheGaussianBudget) {
   EXPECT_EQ(r.cloned, 0);
   EXPECT_EQ(r.split, 1);
   EXPECT_EQ(s.size(), 4);  // 4 + 2 children - parent - pruned
+}
+
+TEST(Densify, ThePlanMovedByRowGathersEqualsTheHostStep) {
+  // What the CUDA trainer does: PlanDensify, then every array gathered row by row (GatherRows with
+  // the plan's sources, zeros for added rows of zeroed arrays), the children's centres and scales
+  // set (SetRows), statistics zeroed; the host carries only classes, planes and labels itself.
+  GaussianState host = MakeState(), rows = MakeState();
+  std::mt19937_64 rng_host(3), rng_rows(3);
+  Densify(&host, Options(true), &rng_host);
+  const DensifyPlan plan = PlanDensify(rows, Options(true), &rng_rows);
+  const std::int64_t n = static_cast<std::int64_t>(plan.sources.size());
+  GaussianState moved = rows;
+  VisitArrays(moved, [&](const char*, auto& array, int stride, bool zeroed) {
+    auto out = array;
+    out.resize(n * stride);
+    GatherRows(core::Device{}, array.data(), out.data(), stride * sizeof(array[0]), plan.sources.data(),
+               plan.added.data(), zeroed, n);
+    array = std::move(out);
+  });
+  const std::int64_t children = static_cast<std::int64_t>(plan.child_rows.size());
+  SetRows(core::Device{}, plan.child_rows.data(), children, plan.child_means.data(), 3, moved.field.means.data());
+  SetRows(core::Device{}, plan.child_rows.data(), children, plan.child_log_scales.data(), 3,
+          moved.field.log_scales.data());
+  moved.ResetStatistics();
+  EXPECT_EQ(moved.field.means, host.field.means);
+  EXPECT_EQ(moved.field.log_scales, host.field.log_scales);
+  EXPECT_EQ(moved.field.sh, host.field.sh);
+  EXPECT_EQ(moved.m_means.m, host.m_means.m);
+  EXPECT_EQ(moved.targets, host.targets);
+  EXPECT_EQ(moved.planes.valid, host.planes.valid);
+  // The host side of that step: classes, planes and labels carried, everything else only resized.
+  GaussianState partial = MakeState();
+  ApplyDensifyPlan(plan, &partial, [](const char* name) { return std::string_view(name) == "targets"; });
+  partial.CheckConsistent();
+  EXPECT_EQ(partial.targets, host.targets);
+  EXPECT_EQ(partial.size(), host.size());
 }
 
 TEST(Densify, OpacityResetCapsOpacityAndClearsMoments) {

@@ -2,10 +2,10 @@
 # present. Depends on the SDK and framework/core only (it is part of the compute core).
 set(render_cuda_sources)
 if(CCGS_HAVE_CUDA)
-  set(render_cuda_sources rasterizer_cuda.cu adam_cuda.cu image_loss_cuda.cu)
+  set(render_cuda_sources rasterizer_cuda.cu image_loss_cuda.cu)
 endif()
 ccgs_add_library(NAME render
-  SOURCES adam.cc device_array.cc image_loss.cc rasterizer.cc rasterizer_cpu.cc
+  SOURCES device_array.cc image_loss.cc rasterizer.cc rasterizer_cpu.cc
   CUDA_SOURCES ${render_cuda_sources}
   PUBLIC_DEPS ccgs::core ccgs::sdk Eigen3::Eigen)
 if(CCGS_HAVE_CUDA)

@@ -7,10 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "framework/core/device.h"
-#include "framework/render/adam.h"
 #include "framework/render/adam_impl.h"
-#include "framework/render/device_array.h"
 #include "framework/render/plane_impl.h"
 #include "framework/render/projection_impl.h"
 #include "framework/render/sh_impl.h"
@@ -212,32 +209,4 @@ TEST(PlaneFit, UsesTheGivenIndicesAndRejectsDegenerateSets) {
   EXPECT_FALSE(FitPlane(xyz.data(), idx, 2, &plane));  // too few points
   const std::vector<double> same = {1, 2, 3, 1, 2, 3, 1, 2, 3};
   EXPECT_FALSE(FitPlane(same.data(), static_cast<const std::int32_t*>(nullptr), 3, &plane));
-}
-
-TEST(Adam, ArrayUpdateMatchesTheElementBodyOnEveryDevice) {
-  std::vector<ccgs::core::Device> devices = {ccgs::core::Device{}};
-  if (ccgs::core::CudaDeviceCount() > 0) devices.push_back({ccgs::core::DeviceType::kCuda, 0});
-  const int n = 10000;
-  std::vector<float> grad(n), p0(n);
-  for (int i = 0; i < n; ++i) {
-    grad[i] = std::sin(0.37f * i);
-    p0[i] = std::cos(0.11f * i);
-  }
-  for (const auto& device : devices) {
-    ccgs::render::DeviceArray<float> g(device), p(device), m(device), v(device);
-    g.CopyFromHost(grad);
-    p.CopyFromHost(p0);
-    m.Resize(n);
-    v.Resize(n);
-    m.SetZero();
-    v.SetZero();
-    for (int t = 1; t <= 3; ++t)
-      AdamUpdateArray(device, MakeAdamStep<float>(0.01f, t), g.data(), p.data(), m.data(), v.data(), n);
-    const std::vector<float> out = p.ToHost();
-    for (int i = 0; i < n; i += 97) {
-      float pr = p0[i], mr = 0, vr = 0;
-      for (int t = 1; t <= 3; ++t) AdamUpdate(MakeAdamStep<float>(0.01f, t), grad[i], &pr, &mr, &vr);
-      ASSERT_NEAR(out[i], pr, 1e-6f) << device.ToString() << " " << i;
-    }
-  }
 }

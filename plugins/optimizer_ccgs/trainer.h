@@ -16,8 +16,8 @@
 
 #include "ccgs/sdk/gaussian_optimizer.h"
 #include "framework/core/device.h"
-#include "framework/render/rasterizer.h"
 #include "framework/core/timer.h"
+#include "framework/render/rasterizer.h"
 #include "plugins/optimizer_ccgs/densify.h"
 #include "plugins/optimizer_ccgs/device_mirror.h"
 #include "plugins/optimizer_ccgs/gaussian_state.h"

@@ -117,10 +117,7 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
   sums_.SetDevice(device_);
   sums_.Resize(1);
   sums_.SetZero();
-  if (options_.plane_regularization || options_.split_projection) {
-    host_.planes = FitLocalPlanes(host_.field.means.data(), host_.size(), host_.targets.data(), options_.plane_knn,
-                                  background_class_);
-  }
+  if (options_.plane_regularization || options_.split_projection) RefitPlanes();
   StateChangedOnHost();
 }
 
@@ -466,7 +463,7 @@ void Trainer::Schedules() {
       dopts.max_world_scale = options_.max_world_scale;
       dopts.max_gaussians = std::min<std::int64_t>(
           options_.max_gaussians, static_cast<std::int64_t>(options_.max_growth * static_cast<double>(initial_count_)));
-      if (!device_.is_cuda()) DownloadState();
+      // The CPU state is the host's own: Densify works on it directly.
       const DensifyResult r = device_.is_cuda() ? DensifyOnDevice(dopts) : Densify(&host_, dopts, &rng_);
       densify_totals_.cloned += r.cloned;
       densify_totals_.split += r.split;

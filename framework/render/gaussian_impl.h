@@ -31,14 +31,20 @@ struct ProjectionBuffers {
   std::int32_t* tiles_touched;  // [N]
 };
 
-// Per-Gaussian sums of the blend backward over all pixels.
+// Per-Gaussian sums of the blend backward over all pixels, one row of BlendSumStride(C) values per
+// Gaussian: the projected mean (2), the conic (3), the opacity w.r.t. sigmoid(logit) (1), then the
+// C channel values (colour, depth, features). One row per Gaussian keeps a Gaussian's sums
+// together: the CUDA back end adds a whole row with one warp-wide atomic instruction.
+inline constexpr int kSumMean2d = 0;
+inline constexpr int kSumConic = 2;
+inline constexpr int kSumOpacity = 5;
+inline constexpr int kSumValues = 6;
+CCGS_INLINE constexpr int BlendSumStride(int channels) { return kSumValues + channels; }
+
 template <typename T>
 struct BlendGradientSums {
-  const T* v_mean2d;   // [N, 2]
-  const T* v_conic;    // [N, 3]
-  const T* v_opacity;  // [N] w.r.t. sigmoid(logit)
-  const T* v_values;   // [N, C] colour, depth, features
-  int channels;        // C
+  const T* rows;  // [N, BlendSumStride(channels)]
+  int channels;   // C
 };
 
 template <typename T>
@@ -90,7 +96,8 @@ CCGS_INLINE void BackwardOne(std::int64_t i, const CameraView<T>& cam, const Gau
     if (out.v_means2d) out.v_means2d[2 * i] = out.v_means2d[2 * i + 1] = T(0);
     return;
   }
-  const T* sv = sums.v_values + i * sums.channels;
+  const T* sg = sums.rows + i * BlendSumStride(sums.channels);
+  const T* sv = sg + kSumValues;
   const Vec3<T> mean = Load3(g.means + 3 * i);
   const Vec3<T> log_scale = Load3(g.log_scales + 3 * i);
   const T* q = g.quats + 4 * i;
@@ -103,8 +110,8 @@ CCGS_INLINE void BackwardOne(std::int64_t i, const CameraView<T>& cam, const Gau
     const int active = (g.sh_degree + 1) * (g.sh_degree + 1) * 3;
     for (int k = 0; k < K * 3; ++k) out.v_sh[i * K * 3 + k] = k < active ? v_coefs[k] : T(0);
   }
-  const Vec2<T> v_mean2d{sums.v_mean2d[2 * i], sums.v_mean2d[2 * i + 1]};
-  const Sym2<T> v_conic{sums.v_conic[3 * i], sums.v_conic[3 * i + 1], sums.v_conic[3 * i + 2]};
+  const Vec2<T> v_mean2d{sg[kSumMean2d], sg[kSumMean2d + 1]};
+  const Sym2<T> v_conic{sg[kSumConic], sg[kSumConic + 1], sg[kSumConic + 2]};
   Mat3<T> v_cov;
   ProjectGaussianBackward(cam, mean, cov, low_pass, v_mean2d, v_conic, sv[kDepthChannel], &v_mean, &v_cov);
   Vec3<T> v_log_scale;
@@ -120,7 +127,7 @@ CCGS_INLINE void BackwardOne(std::int64_t i, const CameraView<T>& cam, const Gau
   }
   if (out.v_opacity_logits) {
     const T op = opacities[i];
-    out.v_opacity_logits[i] = sums.v_opacity[i] * op * (T(1) - op);
+    out.v_opacity_logits[i] = sg[kSumOpacity] * op * (T(1) - op);
   }
   if (out.v_features)
     for (int d = 0; d < D; ++d) out.v_features[i * D + d] = sv[kFeatureOffset + d];

@@ -489,7 +489,8 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
   // first afterwards. The float path keeps the slabs in the state's workspace across calls (no
   // page faults in steady state); double (tests only) allocates.
   const std::size_t un = static_cast<std::size_t>(n);
-  const std::size_t slab_size = un * (6 + C);
+  const int stride = BlendSumStride(C);
+  const std::size_t slab_size = un * stride;
   std::vector<std::unique_ptr<std::vector<T>>> local_slabs;
   std::vector<std::unique_ptr<std::vector<T>>>* slabs = &local_slabs;
   if constexpr (std::is_same_v<T, float>) {
@@ -525,10 +526,6 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
     std::unique_ptr<TileGradients<T>> scratch = Pool<T>().Take();
     TileGradients<T>& grad = *scratch;
     T* slab = take_slab();
-    T* sum_mean2d = slab;
-    T* sum_conic = sum_mean2d + un * 2;
-    T* sum_opacity = sum_conic + un * 3;
-    T* sum_values = sum_opacity + un;
     for (std::int64_t t = chunk_begin; t < chunk_end; ++t) {
       const std::int32_t begin = s.tile_ranges.data()[2 * t], end = s.tile_ranges.data()[2 * t + 1];
       if (end == begin) continue;
@@ -548,16 +545,16 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
       const std::int32_t* ids = s.sorted_ids.data() + begin;
       for (int k = 0; k < end - begin; ++k) {
         if (!grad.touched[k]) continue;
-        const std::int64_t i = ids[k];
-        sum_mean2d[2 * i] += grad.v_mean2d[k].x;
-        sum_mean2d[2 * i + 1] += grad.v_mean2d[k].y;
-        sum_conic[3 * i] += grad.v_conic[k].a;
-        sum_conic[3 * i + 1] += grad.v_conic[k].b;
-        sum_conic[3 * i + 2] += grad.v_conic[k].c;
-        sum_opacity[i] += grad.v_opacity[k];
+        T* sg = slab + static_cast<std::size_t>(ids[k]) * stride;
+        T* sv = sg + kSumValues;
         const T* v_v = grad.v_values.data() + static_cast<std::size_t>(k) * C;
-        T* sv = sum_values + i * C;
         for (int c = 0; c < C; ++c) sv[c] += v_v[c];
+        sg[kSumMean2d] += grad.v_mean2d[k].x;
+        sg[kSumMean2d + 1] += grad.v_mean2d[k].y;
+        sg[kSumConic] += grad.v_conic[k].a;
+        sg[kSumConic + 1] += grad.v_conic[k].b;
+        sg[kSumConic + 2] += grad.v_conic[k].c;
+        sg[kSumOpacity] += grad.v_opacity[k];
       }
     }
     give_slab(slab);
@@ -578,15 +575,11 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
       }
     });
   }
-  const T* sum_mean2d = total;
-  const T* sum_conic = sum_mean2d + un * 2;
-  const T* sum_opacity = sum_conic + un * 3;
-  const T* sum_values = sum_opacity + un;
 
   // 2. Per Gaussian: through colour (SH), opacity (sigmoid), projection and covariance.
   const CameraView<T> cam = ToCameraView<T>(s.camera);
   const T low_pass = T(s.options.low_pass);
-  const BlendGradientSums<T> sums{sum_mean2d, sum_conic, sum_opacity, sum_values, C};
+  const BlendGradientSums<T> sums{total, C};
   core::ParallelFor(
       n, [&](std::int64_t i) { BackwardOne(i, cam, g, low_pass, s.radii.data(), s.opacities.data(), sums, out); },
       kGaussianGrain);

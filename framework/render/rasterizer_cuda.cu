@@ -1,8 +1,9 @@
 // CUDA back end: one thread per Gaussian for projection and the parameter backward
 // (gaussian_impl.h), a CUB radix sort of (tile << 32 | depth bits) keys for the tile lists, and one
 // 16x16 block per tile for blending, each thread a pixel walking the tile's list in batches staged
-// in shared memory. The backward reduces every Gaussian's gradient within a warp before one
-// atomic add per warp.
+// in shared memory (geometry and channel values). The backward sums each Gaussian's row of
+// gradient sums over a warp with one transposed reduction, over the block in shared memory, and
+// adds it to global memory once per tile.
 #include "framework/render/rasterizer_cuda.h"
 
 #include <cuda_runtime.h>
@@ -111,13 +112,52 @@ __device__ __forceinline__ float ChannelValue(const BlendInputs& in, std::int32_
   return in.features[static_cast<std::int64_t>(g) * d_count + (c - kFeatureOffset)];
 }
 
-// kD >= 0 fixes the feature count at compile time (registers); -1 reads it at run time.
+// The channel values of one batch of a tile's list. With the feature count fixed at compile time
+// (kD >= 0) each batch's rows are staged in shared memory by the thread that loads the Gaussian, and
+// every pixel reads them back as float4 broadcasts; otherwise they are read from global memory.
+template <int kD, int kBatch>
+struct BatchValues {
+  static constexpr bool kStaged = kD >= 0;
+  static constexpr int kArray = kStaged ? kFeatureOffset + kD : kMaxChannels;
+  static_assert(!kStaged || kArray % 4 == 0, "staged rows are read as float4");
+  float4* rows;  // [kBatch, kArray / 4] shared memory (kStaged only)
+
+  __device__ void Stage(const BlendInputs& in, int slot, std::int32_t g) const {
+    if constexpr (kStaged) {
+      float* row = reinterpret_cast<float*>(rows + slot * (kArray / 4));
+      for (int c = 0; c < kArray; ++c) row[c] = ChannelValue(in, g, c, kD);
+    }
+  }
+  // Channels [0, C) of batch entry `slot` (Gaussian g) into v.
+  __device__ __forceinline__ void Read(const BlendInputs& in, int slot, std::int32_t g, int C, float (&v)[kArray]) const {
+    if constexpr (kStaged) {
+      const float4* row = rows + slot * (kArray / 4);
+      for (int q = 0; q < kArray / 4; ++q) {
+        const float4 f = row[q];
+        v[4 * q] = f.x;
+        v[4 * q + 1] = f.y;
+        v[4 * q + 2] = f.z;
+        v[4 * q + 3] = f.w;
+      }
+    } else {
+      for (int c = 0; c < C; ++c) v[c] = ChannelValue(in, g, c, in.feature_dim);
+    }
+  }
+};
+
+template <int kD>
+using ForwardValues = BatchValues<kD, kBlock>;
+
+// kD >= 0 fixes the feature count at compile time (registers, staged values); -1 reads it at run
+// time. The depth channel is blended only when a depth image is asked for.
 template <int kD>
 __global__ void __launch_bounds__(kBlock)
     BlendForwardKernel(BlendInputs in, RenderOutputs out, float* final_transmittance, std::int32_t* last_contributor) {
-  constexpr int kArray = kD >= 0 ? kFeatureOffset + kD : kMaxChannels;
+  using Values = ForwardValues<kD>;
+  constexpr int kArray = Values::kArray;
   const int D = kD >= 0 ? kD : in.feature_dim;
   const int C = kFeatureOffset + D;
+  const bool with_depth = out.depth != nullptr;
   const int tile = blockIdx.x;
   const int px = (tile % in.tiles_x) * kTileSize + threadIdx.x % kTileSize;
   const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
@@ -127,6 +167,8 @@ __global__ void __launch_bounds__(kBlock)
   __shared__ std::int32_t s_id[kBlock];
   __shared__ float2 s_mean[kBlock];
   __shared__ float4 s_conic_opacity[kBlock];
+  __shared__ float4 s_values[Values::kStaged ? kBlock * kArray / 4 : 1];
+  const Values values{s_values};
   float acc[kArray];
   for (int c = 0; c < kArray; ++c) acc[c] = 0.0f;
   float trans = 1.0f;
@@ -141,6 +183,7 @@ __global__ void __launch_bounds__(kBlock)
       s_mean[threadIdx.x] = make_float2(in.means2d[2 * g], in.means2d[2 * g + 1]);
       s_conic_opacity[threadIdx.x] =
           make_float4(in.conics[3 * g], in.conics[3 * g + 1], in.conics[3 * g + 2], in.opacities[g]);
+      values.Stage(in, threadIdx.x, g);
     }
     __syncthreads();
     const int batch = min(kBlock, end - base);
@@ -155,8 +198,10 @@ __global__ void __launch_bounds__(kBlock)
         break;
       }
       const float w = alpha * trans;
-      const std::int32_t g = s_id[j];
-      for (int c = 0; c < C; ++c) acc[c] += w * ChannelValue(in, g, c, D);
+      float v[kArray];
+      values.Read(in, j, s_id[j], C, v);
+      for (int c = 0; c < C; ++c)
+        if (c != kDepthChannel || with_depth) acc[c] += w * v[c];
       trans = next;
       last = base - begin + j + 1;
     }
@@ -173,25 +218,60 @@ __global__ void __launch_bounds__(kBlock)
     for (int d = 0; d < D; ++d) out.features[pix * D + d] = acc[kFeatureOffset + d];
 }
 
-__device__ __forceinline__ float WarpSum(float v) {
-  for (int offset = 16; offset > 0; offset >>= 1) v += __shfl_down_sync(0xffffffffu, v, offset);
-  return v;
+// One step of TransposedWarpSum: lanes whose bit kHalf is set keep the upper half of the kHalf * 2
+// live values and send the lower half to the partner lane (bit kHalf clear), which does the
+// opposite; each adds what it receives.
+template <int kHalf, int kSlots>
+__device__ __forceinline__ void TransposeStep(float (&v)[kSlots], int lane) {
+  if constexpr (kHalf >= 1) {
+    const bool upper = (lane & kHalf) != 0;
+#pragma unroll
+    for (int i = 0; i < kHalf; ++i) {
+      const float send = upper ? v[i] : v[i + kHalf];
+      const float keep = upper ? v[i + kHalf] : v[i];
+      v[i] = keep + __shfl_xor_sync(0xffffffffu, send, kHalf);
+    }
+    TransposeStep<kHalf / 2>(v, lane);
+  }
 }
 
-struct BlendSums {
-  float* v_mean2d;   // [N, 2]
-  float* v_conic;    // [N, 3]
-  float* v_opacity;  // [N]
-  float* v_values;   // [N, C]
-};
+// Sums kSlots values (a power of two up to 32) over the warp's 32 lanes with kSlots - 1 + log2(32 /
+// kSlots) shuffles instead of 5 per value; afterwards lane L holds the warp's total of slot
+// L % kSlots. Every lane must call it.
+template <int kSlots>
+__device__ __forceinline__ float TransposedWarpSum(float (&v)[kSlots], int lane) {
+  static_assert(kSlots >= 1 && kSlots <= 32 && (kSlots & (kSlots - 1)) == 0, "a power of two up to 32");
+  TransposeStep<kSlots / 2>(v, lane);
+#pragma unroll
+  for (int offset = kSlots; offset < 32; offset *= 2) v[0] += __shfl_xor_sync(0xffffffffu, v[0], offset);
+  return v[0];
+}
 
+constexpr int PowerOfTwoAtLeast(int n) {
+  int p = 1;
+  while (p < n) p *= 2;
+  return p;
+}
+
+constexpr int kBackwardBatch = kBlock / 2;  // list entries per batch (keeps the sums in shared memory)
+
+// The blend backward, one block per tile, one thread per pixel walking its list back to front.
+// For each Gaussian of a batch, each warp sums its pixels' contributions to the Gaussian's row of
+// BlendGradientSums with one transposed warp reduction and adds the row into the batch's sums in
+// shared memory (one lane per slot); after the batch, the block adds each touched row to global
+// memory once, so a Gaussian costs one global atomic per slot per tile rather than per warp.
 template <int kD>
 __global__ void __launch_bounds__(kBlock)
     BlendBackwardKernel(BlendInputs in, const float* final_transmittance, const std::int32_t* last_contributor,
-                        OutputGradients og, BlendSums sums) {
-  constexpr int kArray = kD >= 0 ? kFeatureOffset + kD : kMaxChannels;
+                        OutputGradients og, float* sum_rows) {
+  using Values = BatchValues<kD, kBackwardBatch>;
+  constexpr int kArray = Values::kArray;
+  constexpr int kStride = BlendSumStride(kArray);  // a row of the batch's shared sums
+  constexpr int kSlots = kStride >= 32 ? 32 : PowerOfTwoAtLeast(kStride);
+  constexpr int kChunks = (kStride + 31) / 32;
   const int D = kD >= 0 ? kD : in.feature_dim;
   const int C = kFeatureOffset + D;
+  const int S = BlendSumStride(C);  // a row of the global sums
   const int tile = blockIdx.x;
   const int px = (tile % in.tiles_x) * kTileSize + threadIdx.x % kTileSize;
   const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
@@ -212,10 +292,14 @@ __global__ void __launch_bounds__(kBlock)
   const float v_t_final = in.bg[0] * v_out[0] + in.bg[1] * v_out[1] + in.bg[2] * v_out[2] - v_alpha_out;
 
   __shared__ int s_max_last;
-  __shared__ std::int32_t s_id[kBlock];
-  __shared__ float2 s_mean[kBlock];
-  __shared__ float4 s_conic_opacity[kBlock];
+  __shared__ std::int32_t s_id[kBackwardBatch];
+  __shared__ float2 s_mean[kBackwardBatch];
+  __shared__ float4 s_conic_opacity[kBackwardBatch];
+  __shared__ float4 s_values[Values::kStaged ? kBackwardBatch * kArray / 4 : 1];
+  __shared__ float s_sums[kBackwardBatch * kStride];
+  const Values values{s_values};
   if (threadIdx.x == 0) s_max_last = 0;
+  for (int e = threadIdx.x; e < kBackwardBatch * kStride; e += kBlock) s_sums[e] = 0.0f;
   __syncthreads();
   atomicMax(&s_max_last, last);
   __syncthreads();
@@ -224,58 +308,64 @@ __global__ void __launch_bounds__(kBlock)
   BlendBackwardWalk<float> walk{t_final, 0.0f, 0.0f, 0.0f};
   const float fx = static_cast<float>(px), fy = static_cast<float>(py);
   const int lane = threadIdx.x % 32;
-  for (int top = stop; top > begin; top -= kBlock) {
-    const int base = max(begin, top - kBlock);
-    __syncthreads();
+  for (int top = stop; top > begin; top -= kBackwardBatch) {
+    const int base = max(begin, top - kBackwardBatch);
+    const int batch = top - base;
+    __syncthreads();  // the previous batch's sums are flushed
     const int k = top - 1 - static_cast<int>(threadIdx.x);
-    if (k >= base) {
+    if (static_cast<int>(threadIdx.x) < batch) {
       const std::int32_t g = in.ids[k];
       s_id[threadIdx.x] = g;
       s_mean[threadIdx.x] = make_float2(in.means2d[2 * g], in.means2d[2 * g + 1]);
       s_conic_opacity[threadIdx.x] =
           make_float4(in.conics[3 * g], in.conics[3 * g + 1], in.conics[3 * g + 2], in.opacities[g]);
+      values.Stage(in, threadIdx.x, g);
     }
     __syncthreads();
-    const int batch = top - base;
     for (int j = 0; j < batch; ++j) {
       const int list_index = top - 1 - j - begin;  // position in the tile's list
       const float4 co = s_conic_opacity[j];
       const Vec2<float> mean{s_mean[j].x, s_mean[j].y};
       const Sym2<float> conic{co.x, co.y, co.z};
       float alpha = 0.0f, vis = 0.0f;
-      bool valid = inside && list_index < last &&
-                   AlphaFromSigma(co.w, GaussianSigma(mean, conic, fx, fy), &alpha, &vis);
-      // Every lane takes part in the reductions below; lanes without a contribution add zeros.
+      const bool valid = inside && list_index < last &&
+                         AlphaFromSigma(co.w, GaussianSigma(mean, conic, fx, fy), &alpha, &vis);
+      // Every lane takes part in the reduction below; lanes without a contribution add zeros.
       if (!__any_sync(0xffffffffu, valid)) continue;
       Vec2<float> v_mean2d{0.0f, 0.0f};
       Sym2<float> v_conic{0.0f, 0.0f, 0.0f};
       float v_opacity = 0.0f;
-      float v_values[kArray];
-      for (int c = 0; c < kArray; ++c) v_values[c] = 0.0f;
-      const std::int32_t g = s_id[j];
+      float w = 0.0f;
       if (valid) {
+        float v[kArray];
+        values.Read(in, j, s_id[j], C, v);
         float value_dot = 0.0f;
-        for (int c = 0; c < C; ++c) value_dot += ChannelValue(in, g, c, D) * v_out[c];
-        float w;
+        for (int c = 0; c < C; ++c) value_dot += v[c] * v_out[c];
         const float v_alpha = BlendStepBackward(&walk, alpha, value_dot, t_final, v_t_final, &w);
-        for (int c = 0; c < C; ++c) v_values[c] = w * v_out[c];
         GaussianAlphaBackward(mean, conic, co.w, fx, fy, vis, v_alpha, &v_mean2d, &v_conic, &v_opacity);
       }
-      v_mean2d.x = WarpSum(v_mean2d.x);
-      v_mean2d.y = WarpSum(v_mean2d.y);
-      v_conic.a = WarpSum(v_conic.a);
-      v_conic.b = WarpSum(v_conic.b);
-      v_conic.c = WarpSum(v_conic.c);
-      v_opacity = WarpSum(v_opacity);
-      for (int c = 0; c < C; ++c) v_values[c] = WarpSum(v_values[c]);
-      if (lane == 0) {
-        atomicAdd(&sums.v_mean2d[2 * g], v_mean2d.x);
-        atomicAdd(&sums.v_mean2d[2 * g + 1], v_mean2d.y);
-        atomicAdd(&sums.v_conic[3 * g], v_conic.a);
-        atomicAdd(&sums.v_conic[3 * g + 1], v_conic.b);
-        atomicAdd(&sums.v_conic[3 * g + 2], v_conic.c);
-        atomicAdd(&sums.v_opacity[g], v_opacity);
-        for (int c = 0; c < C; ++c) atomicAdd(&sums.v_values[static_cast<std::int64_t>(g) * C + c], v_values[c]);
+      const float geometry[kSumValues] = {v_mean2d.x, v_mean2d.y, v_conic.a, v_conic.b, v_conic.c, v_opacity};
+#pragma unroll
+      for (int chunk = 0; chunk < kChunks; ++chunk) {
+        if (chunk * 32 >= S) break;
+        float slot[kSlots];
+#pragma unroll
+        for (int i = 0; i < kSlots; ++i) {
+          const int e = chunk * 32 + i;  // slot of the row: geometry, then channel e - kSumValues
+          slot[i] = e < kSumValues ? geometry[e] : (e - kSumValues < kArray ? w * v_out[e - kSumValues] : 0.0f);
+        }
+        const float total = TransposedWarpSum<kSlots>(slot, lane);
+        const int e = chunk * 32 + lane;
+        if (lane < kSlots && e < S) atomicAdd(&s_sums[j * kStride + e], total);
+      }
+    }
+    __syncthreads();
+    for (int e = threadIdx.x; e < batch * S; e += kBlock) {
+      const int j = e / S, slot = e - j * S;
+      float* sum = &s_sums[j * kStride + slot];
+      if (*sum != 0.0f) {
+        atomicAdd(&sum_rows[static_cast<std::int64_t>(s_id[j]) * S + slot], *sum);
+        *sum = 0.0f;
       }
     }
   }
@@ -396,18 +486,11 @@ void BackwardCuda(const GaussianParams& g, const ForwardState& s, const OutputGr
   CheckDevicePointer(out.v_sh, "gradients.v_sh");
   const std::int64_t n = s.count;
   const int C = kFeatureOffset + s.feature_dim;
-  const std::size_t un = static_cast<std::size_t>(n);
-  ws.sum_mean2d.Resize(un * 2);
-  ws.sum_conic.Resize(un * 3);
-  ws.sum_opacity.Resize(un);
-  ws.sum_values.Resize(un * C);
-  ws.sum_mean2d.SetZero();
-  ws.sum_conic.SetZero();
-  ws.sum_opacity.SetZero();
-  ws.sum_values.SetZero();
+  ws.blend_sums.Resize(static_cast<std::size_t>(n) * BlendSumStride(C));
+  ws.blend_sums.SetZero();
   const int tile_count = s.camera.tiles_x() * s.camera.tiles_y();
   const BlendInputs in = MakeBlendInputs(s, g);
-  const BlendSums sums{ws.sum_mean2d.data(), ws.sum_conic.data(), ws.sum_opacity.data(), ws.sum_values.data()};
+  float* sums = ws.blend_sums.data();
   if (s.feature_dim == 0) {
     BlendBackwardKernel<0><<<tile_count, kBlock>>>(in, s.final_transmittance.data(), s.last_contributor.data(), og, sums);
   } else if (s.feature_dim == 16) {
@@ -417,8 +500,7 @@ void BackwardCuda(const GaussianParams& g, const ForwardState& s, const OutputGr
   }
   CCGS_CUDA_CHECK(cudaGetLastError());
   if (n > 0) {
-    const BlendGradientSums<float> chain{ws.sum_mean2d.data(), ws.sum_conic.data(), ws.sum_opacity.data(),
-                                         ws.sum_values.data(), C};
+    const BlendGradientSums<float> chain{sums, C};
     BackwardGaussianKernel<<<Blocks(n), kThreads>>>(n, ToCameraView<float>(s.camera), g, s.options.low_pass,
                                                     s.radii.data(), s.opacities.data(), chain, out);
     CCGS_CUDA_CHECK(cudaGetLastError());

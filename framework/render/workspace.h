@@ -19,7 +19,7 @@ struct CpuTileLists;  // rasterizer_cpu.cc
 struct RenderWorkspace {
   explicit RenderWorkspace(core::Device device)
       : offsets(device), keys(device), keys_sorted(device), ids_unsorted(device), temp(device),
-        sum_mean2d(device), sum_conic(device), sum_opacity(device), sum_values(device) {}
+        blend_sums(device) {}
   core::Device device() const { return offsets.device(); }
 
   DeviceArray<std::int32_t> offsets;       // [N] inclusive prefix sum of tiles_touched (CUDA)
@@ -27,9 +27,9 @@ struct RenderWorkspace {
   DeviceArray<std::uint64_t> keys_sorted;  // [M] (CUDA)
   DeviceArray<std::int32_t> ids_unsorted;  // [M] (CUDA)
   DeviceArray<unsigned char> temp;         // CUB scratch (CUDA)
-  // Backward sums over pixels, per Gaussian: [N, 2], [N, 3], [N], [N, C].
-  DeviceArray<float> sum_mean2d, sum_conic, sum_opacity, sum_values;
-  // CPU: one slab of backward sums per concurrently running chunk of tiles ([2N | 3N | N | CN]),
+  // Backward sums over pixels, one row per Gaussian (BlendGradientSums) (CUDA).
+  DeviceArray<float> blend_sums;
+  // CPU: one slab of backward sums per concurrently running chunk of tiles (the same rows),
   // reduced into the first after the blend, so tiles never add atomically.
   std::vector<std::unique_ptr<std::vector<float>>> cpu_slabs;
   // CPU: every tile's gathered list and 4x4 sub-block lists as the last Forward built them, so

@@ -112,26 +112,39 @@ __device__ __forceinline__ float ChannelValue(const BlendInputs& in, std::int32_
   return in.features[static_cast<std::int64_t>(g) * d_count + (c - kFeatureOffset)];
 }
 
-// The channel values of one batch of a tile's list. With the feature count fixed at compile time
-// (kD >= 0) each batch's rows are staged in shared memory by the thread that loads the Gaussian, and
-// every pixel reads them back as float4 broadcasts; otherwise they are read from global memory.
+// One batch of a tile's list staged in shared memory by the threads that load its Gaussians: id,
+// projected mean, conic and opacity, and, with the feature count fixed at compile time (kD >= 0),
+// the channel values, which every pixel then reads back as float4 broadcasts (otherwise they are
+// read from global memory).
 template <int kD, int kBatch>
-struct BatchValues {
+struct TileBatch {
   static constexpr bool kStaged = kD >= 0;
   static constexpr int kArray = kStaged ? kFeatureOffset + kD : kMaxChannels;
   static_assert(!kStaged || kArray % 4 == 0, "staged rows are read as float4");
-  float4* rows;  // [kBatch, kArray / 4] shared memory (kStaged only)
+  struct Shared {
+    std::int32_t id[kBatch];
+    float2 mean[kBatch];
+    float4 conic_opacity[kBatch];
+    float4 values[kStaged ? kBatch * kArray / 4 : 1];  // [kBatch, kArray / 4]
+  };
+  Shared* s;
 
-  __device__ void Stage(const BlendInputs& in, int slot, std::int32_t g) const {
+  __device__ void Load(const BlendInputs& in, int slot, std::int32_t g) const {
+    s->id[slot] = g;
+    s->mean[slot] = make_float2(in.means2d[2 * g], in.means2d[2 * g + 1]);
+    s->conic_opacity[slot] = make_float4(in.conics[3 * g], in.conics[3 * g + 1], in.conics[3 * g + 2], in.opacities[g]);
     if constexpr (kStaged) {
-      float* row = reinterpret_cast<float*>(rows + slot * (kArray / 4));
+      float* row = reinterpret_cast<float*>(s->values + slot * (kArray / 4));
       for (int c = 0; c < kArray; ++c) row[c] = ChannelValue(in, g, c, kD);
     }
   }
-  // Channels [0, C) of batch entry `slot` (Gaussian g) into v.
-  __device__ __forceinline__ void Read(const BlendInputs& in, int slot, std::int32_t g, int C, float (&v)[kArray]) const {
+  __device__ __forceinline__ std::int32_t Id(int slot) const { return s->id[slot]; }
+  __device__ __forceinline__ Vec2<float> Mean(int slot) const { return {s->mean[slot].x, s->mean[slot].y}; }
+  __device__ __forceinline__ float4 ConicOpacity(int slot) const { return s->conic_opacity[slot]; }
+  // Channels [0, C) of entry `slot` into v.
+  __device__ __forceinline__ void Values(const BlendInputs& in, int slot, int C, float (&v)[kArray]) const {
     if constexpr (kStaged) {
-      const float4* row = rows + slot * (kArray / 4);
+      const float4* row = s->values + slot * (kArray / 4);
       for (int q = 0; q < kArray / 4; ++q) {
         const float4 f = row[q];
         v[4 * q] = f.x;
@@ -140,21 +153,18 @@ struct BatchValues {
         v[4 * q + 3] = f.w;
       }
     } else {
-      for (int c = 0; c < C; ++c) v[c] = ChannelValue(in, g, c, in.feature_dim);
+      for (int c = 0; c < C; ++c) v[c] = ChannelValue(in, s->id[slot], c, in.feature_dim);
     }
   }
 };
-
-template <int kD>
-using ForwardValues = BatchValues<kD, kBlock>;
 
 // kD >= 0 fixes the feature count at compile time (registers, staged values); -1 reads it at run
 // time. The depth channel is blended only when a depth image is asked for.
 template <int kD>
 __global__ void __launch_bounds__(kBlock)
     BlendForwardKernel(BlendInputs in, RenderOutputs out, float* final_transmittance, std::int32_t* last_contributor) {
-  using Values = ForwardValues<kD>;
-  constexpr int kArray = Values::kArray;
+  using Batch = TileBatch<kD, kBlock>;
+  constexpr int kArray = Batch::kArray;
   const int D = kD >= 0 ? kD : in.feature_dim;
   const int C = kFeatureOffset + D;
   const bool with_depth = out.depth != nullptr;
@@ -164,11 +174,8 @@ __global__ void __launch_bounds__(kBlock)
   const bool inside = px < in.width && py < in.height;
   bool done = !inside;
   const int begin = in.ranges[2 * tile], end = in.ranges[2 * tile + 1];
-  __shared__ std::int32_t s_id[kBlock];
-  __shared__ float2 s_mean[kBlock];
-  __shared__ float4 s_conic_opacity[kBlock];
-  __shared__ float4 s_values[Values::kStaged ? kBlock * kArray / 4 : 1];
-  const Values values{s_values};
+  __shared__ typename Batch::Shared shared;
+  const Batch entries{&shared};
   float acc[kArray];
   for (int c = 0; c < kArray; ++c) acc[c] = 0.0f;
   float trans = 1.0f;
@@ -177,19 +184,12 @@ __global__ void __launch_bounds__(kBlock)
   for (int base = begin; base < end; base += kBlock) {
     if (__syncthreads_count(done) == kBlock) break;  // also the barrier before reloading
     const int k = base + threadIdx.x;
-    if (k < end) {
-      const std::int32_t g = in.ids[k];
-      s_id[threadIdx.x] = g;
-      s_mean[threadIdx.x] = make_float2(in.means2d[2 * g], in.means2d[2 * g + 1]);
-      s_conic_opacity[threadIdx.x] =
-          make_float4(in.conics[3 * g], in.conics[3 * g + 1], in.conics[3 * g + 2], in.opacities[g]);
-      values.Stage(in, threadIdx.x, g);
-    }
+    if (k < end) entries.Load(in, threadIdx.x, in.ids[k]);
     __syncthreads();
     const int batch = min(kBlock, end - base);
     for (int j = 0; !done && j < batch; ++j) {
-      const float4 co = s_conic_opacity[j];
-      const float sigma = GaussianSigma(Vec2<float>{s_mean[j].x, s_mean[j].y}, Sym2<float>{co.x, co.y, co.z}, fx, fy);
+      const float4 co = entries.ConicOpacity(j);
+      const float sigma = GaussianSigma(entries.Mean(j), Sym2<float>{co.x, co.y, co.z}, fx, fy);
       float alpha, vis;
       if (!AlphaFromSigma(co.w, sigma, &alpha, &vis)) continue;
       const float next = trans * (1.0f - alpha);
@@ -199,7 +199,7 @@ __global__ void __launch_bounds__(kBlock)
       }
       const float w = alpha * trans;
       float v[kArray];
-      values.Read(in, j, s_id[j], C, v);
+      entries.Values(in, j, C, v);
       for (int c = 0; c < C; ++c)
         if (c != kDepthChannel || with_depth) acc[c] += w * v[c];
       trans = next;
@@ -264,8 +264,8 @@ template <int kD>
 __global__ void __launch_bounds__(kBlock)
     BlendBackwardKernel(BlendInputs in, const float* final_transmittance, const std::int32_t* last_contributor,
                         OutputGradients og, float* sum_rows) {
-  using Values = BatchValues<kD, kBackwardBatch>;
-  constexpr int kArray = Values::kArray;
+  using Batch = TileBatch<kD, kBackwardBatch>;
+  constexpr int kArray = Batch::kArray;
   constexpr int kStride = BlendSumStride(kArray);  // a row of the batch's shared sums
   constexpr int kSlots = kStride >= 32 ? 32 : PowerOfTwoAtLeast(kStride);
   constexpr int kChunks = (kStride + 31) / 32;
@@ -292,12 +292,9 @@ __global__ void __launch_bounds__(kBlock)
   const float v_t_final = in.bg[0] * v_out[0] + in.bg[1] * v_out[1] + in.bg[2] * v_out[2] - v_alpha_out;
 
   __shared__ int s_max_last;
-  __shared__ std::int32_t s_id[kBackwardBatch];
-  __shared__ float2 s_mean[kBackwardBatch];
-  __shared__ float4 s_conic_opacity[kBackwardBatch];
-  __shared__ float4 s_values[Values::kStaged ? kBackwardBatch * kArray / 4 : 1];
+  __shared__ typename Batch::Shared shared;
   __shared__ float s_sums[kBackwardBatch * kStride];
-  const Values values{s_values};
+  const Batch entries{&shared};
   if (threadIdx.x == 0) s_max_last = 0;
   for (int e = threadIdx.x; e < kBackwardBatch * kStride; e += kBlock) s_sums[e] = 0.0f;
   __syncthreads();
@@ -313,19 +310,12 @@ __global__ void __launch_bounds__(kBlock)
     const int batch = top - base;
     __syncthreads();  // the previous batch's sums are flushed
     const int k = top - 1 - static_cast<int>(threadIdx.x);
-    if (static_cast<int>(threadIdx.x) < batch) {
-      const std::int32_t g = in.ids[k];
-      s_id[threadIdx.x] = g;
-      s_mean[threadIdx.x] = make_float2(in.means2d[2 * g], in.means2d[2 * g + 1]);
-      s_conic_opacity[threadIdx.x] =
-          make_float4(in.conics[3 * g], in.conics[3 * g + 1], in.conics[3 * g + 2], in.opacities[g]);
-      values.Stage(in, threadIdx.x, g);
-    }
+    if (static_cast<int>(threadIdx.x) < batch) entries.Load(in, threadIdx.x, in.ids[k]);
     __syncthreads();
     for (int j = 0; j < batch; ++j) {
       const int list_index = top - 1 - j - begin;  // position in the tile's list
-      const float4 co = s_conic_opacity[j];
-      const Vec2<float> mean{s_mean[j].x, s_mean[j].y};
+      const float4 co = entries.ConicOpacity(j);
+      const Vec2<float> mean = entries.Mean(j);
       const Sym2<float> conic{co.x, co.y, co.z};
       float alpha = 0.0f, vis = 0.0f;
       const bool valid = inside && list_index < last &&
@@ -338,7 +328,7 @@ __global__ void __launch_bounds__(kBlock)
       float w = 0.0f;
       if (valid) {
         float v[kArray];
-        values.Read(in, j, s_id[j], C, v);
+        entries.Values(in, j, C, v);
         float value_dot = 0.0f;
         for (int c = 0; c < C; ++c) value_dot += v[c] * v_out[c];
         const float v_alpha = BlendStepBackward(&walk, alpha, value_dot, t_final, v_t_final, &w);
@@ -364,7 +354,7 @@ __global__ void __launch_bounds__(kBlock)
       const int j = e / S, slot = e - j * S;
       float* sum = &s_sums[j * kStride + slot];
       if (*sum != 0.0f) {
-        atomicAdd(&sum_rows[static_cast<std::int64_t>(s_id[j]) * S + slot], *sum);
+        atomicAdd(&sum_rows[static_cast<std::int64_t>(entries.Id(j)) * S + slot], *sum);
         *sum = 0.0f;
       }
     }

@@ -125,6 +125,7 @@ struct TileBatch {
     std::int32_t id[kBatch];
     float2 mean[kBatch];
     float4 conic_opacity[kBatch];
+    float cutoff[kBatch];  // SigmaCutoff of the opacity: beyond it the pixel skips without an exp
     float4 values[kStaged ? kBatch * kArray / 4 : 1];  // [kBatch, kArray / 4]
   };
   Shared* s;
@@ -132,7 +133,9 @@ struct TileBatch {
   __device__ void Load(const BlendInputs& in, int slot, std::int32_t g) const {
     s->id[slot] = g;
     s->mean[slot] = make_float2(in.means2d[2 * g], in.means2d[2 * g + 1]);
-    s->conic_opacity[slot] = make_float4(in.conics[3 * g], in.conics[3 * g + 1], in.conics[3 * g + 2], in.opacities[g]);
+    const float opacity = in.opacities[g];
+    s->conic_opacity[slot] = make_float4(in.conics[3 * g], in.conics[3 * g + 1], in.conics[3 * g + 2], opacity);
+    s->cutoff[slot] = SigmaCutoff(opacity);
     if constexpr (kStaged) {
       float* row = reinterpret_cast<float*>(s->values + slot * (kArray / 4));
       for (int c = 0; c < kArray; ++c) row[c] = ChannelValue(in, g, c, kD);
@@ -141,6 +144,7 @@ struct TileBatch {
   __device__ __forceinline__ std::int32_t Id(int slot) const { return s->id[slot]; }
   __device__ __forceinline__ Vec2<float> Mean(int slot) const { return {s->mean[slot].x, s->mean[slot].y}; }
   __device__ __forceinline__ float4 ConicOpacity(int slot) const { return s->conic_opacity[slot]; }
+  __device__ __forceinline__ float Cutoff(int slot) const { return s->cutoff[slot]; }
   // Channels [0, C) of entry `slot` into v.
   __device__ __forceinline__ void Values(const BlendInputs& in, int slot, int C, float (&v)[kArray]) const {
     if constexpr (kStaged) {
@@ -191,7 +195,7 @@ __global__ void __launch_bounds__(kBlock)
       const float4 co = entries.ConicOpacity(j);
       const float sigma = GaussianSigma(entries.Mean(j), Sym2<float>{co.x, co.y, co.z}, fx, fy);
       float alpha, vis;
-      if (!AlphaFromSigma(co.w, sigma, &alpha, &vis)) continue;
+      if (sigma > entries.Cutoff(j) || !AlphaFromSigma(co.w, sigma, &alpha, &vis)) continue;
       const float next = trans * (1.0f - alpha);
       if (next < kMinTransmittance) {
         done = true;
@@ -318,8 +322,9 @@ __global__ void __launch_bounds__(kBlock)
       const Vec2<float> mean = entries.Mean(j);
       const Sym2<float> conic{co.x, co.y, co.z};
       float alpha = 0.0f, vis = 0.0f;
-      const bool valid = inside && list_index < last &&
-                         AlphaFromSigma(co.w, GaussianSigma(mean, conic, fx, fy), &alpha, &vis);
+      const float sigma = GaussianSigma(mean, conic, fx, fy);
+      const bool valid = inside && list_index < last && sigma <= entries.Cutoff(j) &&
+                         AlphaFromSigma(co.w, sigma, &alpha, &vis);
       // Every lane takes part in the reduction below; lanes without a contribution add zeros.
       if (!__any_sync(0xffffffffu, valid)) continue;
       Vec2<float> v_mean2d{0.0f, 0.0f};

@@ -23,10 +23,11 @@ namespace ccgs::render {
 
 namespace {
 
-constexpr int kBlock = kTileSize * kTileSize;  // threads per tile block
-constexpr int kThreads = 256;                  // threads per block of per-Gaussian kernels
+using cuda::Blocks;
+using cuda::kThreads;  // threads per block of per-Gaussian kernels
+using cuda::ThreadIndex;
 
-int Blocks(std::int64_t n) { return static_cast<int>((n + kThreads - 1) / kThreads); }
+constexpr int kBlock = kTileSize * kTileSize;  // threads per tile block
 
 int TileBits(int tile_count) {
   int bits = 0;
@@ -52,7 +53,7 @@ RenderWorkspace& WorkspaceOf(const ForwardState& state) {
 
 __global__ void ProjectKernel(std::int64_t n, CameraView<float> cam, GaussianParams g, float low_pass, int tiles_x,
                               int tiles_y, ProjectionBuffers<float> out) {
-  const std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  const std::int64_t i = ThreadIndex();
   if (i < n) ProjectOne(i, cam, g, low_pass, tiles_x, tiles_y, out);
 }
 
@@ -60,7 +61,7 @@ __global__ void ProjectKernel(std::int64_t n, CameraView<float> cam, GaussianPar
 __global__ void DuplicateKernel(std::int64_t n, const float* means2d, const std::int32_t* radii, const float* depths,
                                 const std::int32_t* offsets, int tiles_x, int tiles_y, std::uint64_t* keys,
                                 std::int32_t* ids) {
-  const std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  const std::int64_t i = ThreadIndex();
   if (i >= n || radii[i] == 0) return;
   std::int64_t at = i == 0 ? 0 : offsets[i - 1];
   int x0, y0, x1, y1;
@@ -76,7 +77,7 @@ __global__ void DuplicateKernel(std::int64_t n, const float* means2d, const std:
 }
 
 __global__ void TileRangesKernel(std::int64_t m, const std::uint64_t* keys, std::int32_t* ranges) {
-  const std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  const std::int64_t i = ThreadIndex();
   if (i >= m) return;
   const std::int32_t tile = static_cast<std::int32_t>(keys[i] >> 32);
   if (i == 0) {
@@ -369,7 +370,7 @@ __global__ void __launch_bounds__(kBlock)
 __global__ void BackwardGaussianKernel(std::int64_t n, CameraView<float> cam, GaussianParams g, float low_pass,
                                        const std::int32_t* radii, const float* opacities, BlendGradientSums<float> sums,
                                        GaussianGradients out) {
-  const std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  const std::int64_t i = ThreadIndex();
   if (i < n) BackwardOne(i, cam, g, low_pass, radii, opacities, sums, out);
 }
 

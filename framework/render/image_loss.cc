@@ -11,7 +11,7 @@ namespace ccgs::render {
 namespace {
 
 // Blurs `planes` w x h planes of `in` into `out` (rows into `temp`, then columns). The same taps,
-// zero padding and per-output summation order (k ascending) as BlurRowAt / BlurColumnAt, so the
+// zero padding and per-output summation order (k ascending) as BlurAt, so the
 // results equal the CUDA back end's; the loops run k outermost so that the compiler vectorises
 // along the row.
 void BlurPlanes(const float* in, int w, int h, int planes, float* temp, float* out) {

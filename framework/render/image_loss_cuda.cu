@@ -18,7 +18,7 @@ __global__ void MomentsKernel(ImageLossInputs in, float* moments) {
 
 __global__ void BlurRowsKernel(const float* in, int w, std::int64_t values, float* out) {
   const std::int64_t i = ThreadIndex();
-  if (i < values) out[i] = BlurRowAt(in + (i / w) * w, w, static_cast<int>(i % w));
+  if (i < values) out[i] = BlurAt(in + (i / w) * w, w, static_cast<int>(i % w), 1);
 }
 
 __global__ void BlurColumnsKernel(const float* in, int w, int h, std::int64_t values, float* out) {
@@ -26,7 +26,7 @@ __global__ void BlurColumnsKernel(const float* in, int w, int h, std::int64_t va
   if (i >= values) return;
   const std::int64_t plane = static_cast<std::int64_t>(w) * h;
   const std::int64_t within = i % plane;
-  out[i] = BlurColumnAt(in + (i / plane) * plane, w, h, static_cast<int>(within % w), static_cast<int>(within / w));
+  out[i] = BlurAt(in + (i / plane) * plane + within % w, h, static_cast<int>(within / w), w);
 }
 
 __global__ void PartialsKernel(ImageLossInputs in, const float* blurred, float scale, float* partials, double* ssim_sum) {

@@ -31,29 +31,17 @@ CCGS_INLINE float SsimTap(int k) {
   return taps[k + kSsimRadius];
 }
 
-// The window along a row at column x (zero outside 0..w-1). The tap loop has fixed bounds so that
-// it unrolls with constant taps; out-of-image taps add nothing.
-CCGS_INLINE float BlurRowAt(const float* row, int w, int x) {
+// The window at position i of a line of n values `stride` apart (zero outside 0..n-1): a row with
+// stride 1, a column of a w-wide plane with stride w. The tap loop has fixed bounds so that it
+// unrolls with constant taps; out-of-line taps add nothing.
+CCGS_INLINE float BlurAt(const float* line, int n, int i, long long stride) {
   float acc = 0.f;
 #if defined(__CUDACC__)
 #pragma unroll
 #endif
   for (int k = -kSsimRadius; k <= kSsimRadius; ++k) {
-    const int xx = x + k;
-    if (xx >= 0 && xx < w) acc += SsimTap(k) * row[xx];
-  }
-  return acc;
-}
-
-// The window down column x of a w x h plane at row y (zero outside 0..h-1).
-CCGS_INLINE float BlurColumnAt(const float* plane, int w, int h, int x, int y) {
-  float acc = 0.f;
-#if defined(__CUDACC__)
-#pragma unroll
-#endif
-  for (int k = -kSsimRadius; k <= kSsimRadius; ++k) {
-    const int yy = y + k;
-    if (yy >= 0 && yy < h) acc += SsimTap(k) * plane[static_cast<long long>(yy) * w + x];
+    const int j = i + k;
+    if (j >= 0 && j < n) acc += SsimTap(k) * line[j * stride];
   }
   return acc;
 }

@@ -57,9 +57,9 @@ class PipelineEndToEnd : public ::testing::Test {
     synth::GenerateRoom(options, (dir_ / "scene").string());
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
-  static std::string Config(const std::string& optimizer_options) {
+  static std::string Config(const std::string& optimizer_options, const std::string& output = "result") {
     return "dataset: {path: scene, test_every: 8}\n"
-           "output: result\n"
+           "output: " + output + "\n"
            "segmenter:\n  plugin: org.ccgs.segmenter.noisy_gt\n  options: {gt_dir: " +
            (dir_ / "scene").string() +
            "}\n"
@@ -120,16 +120,16 @@ TEST_F(PipelineEndToEnd, RunWritesConsistentMasksCloudFieldAndSummary) {
   std::set<sdk::label_t> field_labels(field.labels.begin(), field.labels.end());
   EXPECT_GE(field_labels.size(), 5u);
   for (sdk::label_t l : field_labels) {
-    if (l != sdk::kNoObject) EXPECT_TRUE(cloud_labels.count(l)) << "field label " << l << " not in P^s";
+    if (l != sdk::kNoObject) {
+      EXPECT_TRUE(cloud_labels.count(l)) << "field label " << l << " not in P^s";
+    }
   }
 }
 
 TEST_F(PipelineEndToEnd, BadOptionFailsFastNamingItAndWritesNothing) {
   const fs::path config = dir_ / "bad.yaml";
   fs::remove_all(dir_ / "result_bad");
-  std::string text = Config("iteratoins: 10");
-  text.replace(text.find("output: result"), 14, "output: result_bad");
-  std::ofstream(config) << text;
+  std::ofstream(config) << Config("iteratoins: 10", "result_bad");
   const Outcome o = RunTool("run --quiet " + config.string(), dir_);
   EXPECT_EQ(o.exit_code, 1);
   EXPECT_NE(o.err.find("unknown option 'iteratoins'"), std::string::npos) << o.err;
@@ -149,9 +149,7 @@ TEST_F(PipelineEndToEnd, MissingDatasetNamesTheFolder) {
 TEST_F(PipelineEndToEnd, DeviceFlagOverridesTheConfigAndAnUnusableDeviceFailsFirst) {
   const fs::path config = dir_ / "device.yaml";
   fs::remove_all(dir_ / "result_device");
-  std::string text = Config("iterations: 10, device: cpu");
-  text.replace(text.find("output: result"), 14, "output: result_device");
-  std::ofstream(config) << text;
+  std::ofstream(config) << Config("iterations: 10, device: cpu", "result_device");
   // A device that does not exist here (one past the GPUs this machine has, or "gpu"): refused before
   // any stage runs, naming the value, and nothing is written.
   const std::string missing = "cuda:" + std::to_string(core::CudaDeviceCount());

@@ -260,17 +260,21 @@ constexpr int PowerOfTwoAtLeast(int n) {
 
 constexpr int kBackwardBatch = kBlock / 2;  // list entries per batch (keeps the sums in shared memory)
 
-// The blend backward, one block per tile, one thread per pixel walking its list back to front.
-// For each Gaussian of a batch, each warp sums its pixels' contributions to the Gaussian's row of
-// BlendGradientSums with one transposed warp reduction and adds the row into the batch's sums in
-// shared memory (one lane per slot); after the batch, the block adds each touched row to global
-// memory once, so a Gaussian costs one global atomic per slot per tile rather than per warp.
-template <int kD>
-__global__ void __launch_bounds__(kBlock)
+// The blend backward, one block per tile, each thread walking kPixels vertically adjacent pixels'
+// lists back to front (a warp covers 16 x 2 kPixels pixels). For each Gaussian of a batch, each
+// thread adds its pixels' contributions to the Gaussian's row of BlendGradientSums, the warp sums
+// the row with one transposed reduction and adds it into the batch's sums in shared memory (one
+// lane per slot); after the batch, the block adds each touched slot to global memory once, so a
+// Gaussian costs one global atomic per slot per tile. Two pixels a thread halve the reductions
+// per pixel and give each thread two independent walks to overlap.
+template <int kD, int kPixels>
+__global__ void __launch_bounds__(kBlock / kPixels)
     BlendBackwardKernel(BlendInputs in, const float* final_transmittance, const std::int32_t* last_contributor,
                         OutputGradients og, float* sum_rows) {
   using Batch = TileBatch<kD, kBackwardBatch>;
   constexpr int kArray = Batch::kArray;
+  constexpr int kThreadsPerTile = kBlock / kPixels;
+  static_assert(kThreadsPerTile >= kBackwardBatch, "each entry of a batch is loaded by its own thread");
   constexpr int kStride = BlendSumStride(kArray);  // a row of the batch's shared sums
   constexpr int kSlots = kStride >= 32 ? 32 : PowerOfTwoAtLeast(kStride);
   constexpr int kChunks = (kStride + 31) / 32;
@@ -278,67 +282,95 @@ __global__ void __launch_bounds__(kBlock)
   const int C = kFeatureOffset + D;
   const int S = BlendSumStride(C);  // a row of the global sums
   const int tile = blockIdx.x;
-  const int px = (tile % in.tiles_x) * kTileSize + threadIdx.x % kTileSize;
-  const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
-  const bool inside = px < in.width && py < in.height;
-  const std::int64_t pix = inside ? static_cast<std::int64_t>(py) * in.width + px : 0;
-  const int begin = in.ranges[2 * tile];
-  const int last = inside ? last_contributor[pix] : 0;
-  const float t_final = inside ? final_transmittance[pix] : 1.0f;
-  float v_out[kArray];
-  for (int c = 0; c < kArray; ++c) v_out[c] = 0.0f;
-  float v_alpha_out = 0.0f;
-  if (inside) {
-    for (int c = 0; c < 3; ++c) v_out[c] = og.v_color ? og.v_color[pix * 3 + c] : 0.0f;
-    v_out[kDepthChannel] = og.v_depth ? og.v_depth[pix] : 0.0f;
-    for (int d = 0; d < D; ++d) v_out[kFeatureOffset + d] = og.v_features ? og.v_features[pix * D + d] : 0.0f;
-    v_alpha_out = og.v_alpha ? og.v_alpha[pix] : 0.0f;
+  const int thread = threadIdx.x;
+  const int px = (tile % in.tiles_x) * kTileSize + thread % kTileSize;
+  const int py0 = (tile / in.tiles_x) * kTileSize + (thread / kTileSize) * kPixels;
+  bool inside[kPixels];
+  std::int64_t pix[kPixels];
+  int last[kPixels];
+  float t_final[kPixels], v_t_final[kPixels];
+  float v_out[kPixels][kArray];
+  BlendBackwardWalk<float> walk[kPixels];
+  int max_last = 0;
+#pragma unroll
+  for (int q = 0; q < kPixels; ++q) {
+    const int py = py0 + q;
+    inside[q] = px < in.width && py < in.height;
+    pix[q] = inside[q] ? static_cast<std::int64_t>(py) * in.width + px : 0;
+    last[q] = inside[q] ? last_contributor[pix[q]] : 0;
+    t_final[q] = inside[q] ? final_transmittance[pix[q]] : 1.0f;
+    for (int c = 0; c < kArray; ++c) v_out[q][c] = 0.0f;
+    float v_alpha_out = 0.0f;
+    if (inside[q]) {
+      for (int c = 0; c < 3; ++c) v_out[q][c] = og.v_color ? og.v_color[pix[q] * 3 + c] : 0.0f;
+      v_out[q][kDepthChannel] = og.v_depth ? og.v_depth[pix[q]] : 0.0f;
+      for (int d = 0; d < D; ++d)
+        v_out[q][kFeatureOffset + d] = og.v_features ? og.v_features[pix[q] * D + d] : 0.0f;
+      v_alpha_out = og.v_alpha ? og.v_alpha[pix[q]] : 0.0f;
+    }
+    v_t_final[q] = in.bg[0] * v_out[q][0] + in.bg[1] * v_out[q][1] + in.bg[2] * v_out[q][2] - v_alpha_out;
+    walk[q] = BlendBackwardWalk<float>{t_final[q], 0.0f, 0.0f, 0.0f};
+    max_last = max(max_last, last[q]);
   }
-  const float v_t_final = in.bg[0] * v_out[0] + in.bg[1] * v_out[1] + in.bg[2] * v_out[2] - v_alpha_out;
 
   __shared__ int s_max_last;
   __shared__ typename Batch::Shared shared;
   __shared__ float s_sums[kBackwardBatch * kStride];
   const Batch entries{&shared};
-  if (threadIdx.x == 0) s_max_last = 0;
-  for (int e = threadIdx.x; e < kBackwardBatch * kStride; e += kBlock) s_sums[e] = 0.0f;
+  const int begin = in.ranges[2 * tile];
+  if (thread == 0) s_max_last = 0;
+  for (int e = thread; e < kBackwardBatch * kStride; e += kThreadsPerTile) s_sums[e] = 0.0f;
   __syncthreads();
-  atomicMax(&s_max_last, last);
+  atomicMax(&s_max_last, max_last);
   __syncthreads();
   const int stop = begin + s_max_last;  // nothing beyond any pixel's last contributor matters
 
-  BlendBackwardWalk<float> walk{t_final, 0.0f, 0.0f, 0.0f};
-  const float fx = static_cast<float>(px), fy = static_cast<float>(py);
-  const int lane = threadIdx.x % 32;
+  const float fx = static_cast<float>(px);
+  const int lane = thread % 32;
   for (int top = stop; top > begin; top -= kBackwardBatch) {
     const int base = max(begin, top - kBackwardBatch);
     const int batch = top - base;
     __syncthreads();  // the previous batch's sums are flushed
-    const int k = top - 1 - static_cast<int>(threadIdx.x);
-    if (static_cast<int>(threadIdx.x) < batch) entries.Load(in, threadIdx.x, in.ids[k]);
+    if (thread < batch) entries.Load(in, thread, in.ids[top - 1 - thread]);
     __syncthreads();
     for (int j = 0; j < batch; ++j) {
       const int list_index = top - 1 - j - begin;  // position in the tile's list
       const float4 co = entries.ConicOpacity(j);
       const Vec2<float> mean = entries.Mean(j);
       const Sym2<float> conic{co.x, co.y, co.z};
-      float alpha = 0.0f, vis = 0.0f;
-      const float sigma = GaussianSigma(mean, conic, fx, fy);
-      const bool valid = inside && list_index < last && sigma <= entries.Cutoff(j) &&
-                         AlphaFromSigma(co.w, sigma, &alpha, &vis);
+      const float cutoff = entries.Cutoff(j);
+      float alpha[kPixels], vis[kPixels];
+      bool valid[kPixels];
+      bool any = false;
+#pragma unroll
+      for (int q = 0; q < kPixels; ++q) {
+        const float sigma = GaussianSigma(mean, conic, fx, static_cast<float>(py0 + q));
+        alpha[q] = vis[q] = 0.0f;
+        valid[q] = inside[q] && list_index < last[q] && sigma <= cutoff &&
+                   AlphaFromSigma(co.w, sigma, &alpha[q], &vis[q]);
+        any = any || valid[q];
+      }
       // Every lane takes part in the reduction below; lanes without a contribution add zeros.
-      if (!__any_sync(0xffffffffu, valid)) continue;
+      if (!__any_sync(0xffffffffu, any)) continue;
       Vec2<float> v_mean2d{0.0f, 0.0f};
       Sym2<float> v_conic{0.0f, 0.0f, 0.0f};
       float v_opacity = 0.0f;
-      float w = 0.0f;
-      if (valid) {
+      float w[kPixels];
+      if (any) {
         float v[kArray];
         entries.Values(in, j, C, v);
-        float value_dot = 0.0f;
-        for (int c = 0; c < C; ++c) value_dot += v[c] * v_out[c];
-        const float v_alpha = BlendStepBackward(&walk, alpha, value_dot, t_final, v_t_final, &w);
-        GaussianAlphaBackward(mean, conic, co.w, fx, fy, vis, v_alpha, &v_mean2d, &v_conic, &v_opacity);
+#pragma unroll
+        for (int q = 0; q < kPixels; ++q) {
+          w[q] = 0.0f;
+          if (!valid[q]) continue;
+          float value_dot = 0.0f;
+          for (int c = 0; c < C; ++c) value_dot += v[c] * v_out[q][c];
+          const float v_alpha = BlendStepBackward(&walk[q], alpha[q], value_dot, t_final[q], v_t_final[q], &w[q]);
+          GaussianAlphaBackward(mean, conic, co.w, fx, static_cast<float>(py0 + q), vis[q], v_alpha, &v_mean2d,
+                                &v_conic, &v_opacity);
+        }
+      } else {
+        for (int q = 0; q < kPixels; ++q) w[q] = 0.0f;
       }
       const float geometry[kSumValues] = {v_mean2d.x, v_mean2d.y, v_conic.a, v_conic.b, v_conic.c, v_opacity};
 #pragma unroll
@@ -348,7 +380,13 @@ __global__ void __launch_bounds__(kBlock)
 #pragma unroll
         for (int i = 0; i < kSlots; ++i) {
           const int e = chunk * 32 + i;  // slot of the row: geometry, then channel e - kSumValues
-          slot[i] = e < kSumValues ? geometry[e] : (e - kSumValues < kArray ? w * v_out[e - kSumValues] : 0.0f);
+          if (e < kSumValues) {
+            slot[i] = geometry[e];
+          } else {
+            slot[i] = 0.0f;
+            if (e - kSumValues < kArray)
+              for (int q = 0; q < kPixels; ++q) slot[i] += w[q] * v_out[q][e - kSumValues];
+          }
         }
         const float total = TransposedWarpSum<kSlots>(slot, lane);
         const int e = chunk * 32 + lane;
@@ -356,7 +394,7 @@ __global__ void __launch_bounds__(kBlock)
       }
     }
     __syncthreads();
-    for (int e = threadIdx.x; e < batch * S; e += kBlock) {
+    for (int e = thread; e < batch * S; e += kThreadsPerTile) {
       const int j = e / S, slot = e - j * S;
       float* sum = &s_sums[j * kStride + slot];
       if (*sum != 0.0f) {
@@ -365,6 +403,30 @@ __global__ void __launch_bounds__(kBlock)
       }
     }
   }
+}
+
+// Launches the blend backward with kPixels pixels a thread.
+template <int kPixels>
+void LaunchBlendBackward(int tile_count, const BlendInputs& in, const ForwardState& s, const OutputGradients& og,
+                         float* sums) {
+  const float* ft = s.final_transmittance.data();
+  const std::int32_t* lc = s.last_contributor.data();
+  constexpr int threads = kBlock / kPixels;
+  if (s.feature_dim == 0) {
+    BlendBackwardKernel<0, kPixels><<<tile_count, threads>>>(in, ft, lc, og, sums);
+  } else if (s.feature_dim == 16) {
+    BlendBackwardKernel<16, kPixels><<<tile_count, threads>>>(in, ft, lc, og, sums);
+  } else {
+    BlendBackwardKernel<-1, kPixels><<<tile_count, threads>>>(in, ft, lc, og, sums);
+  }
+}
+
+// Two pixels a thread once the tiles fill every SM with at least 8 of its 128-thread blocks
+// (640x480 on an H100 or H200); below that, one pixel a thread keeps more warps in flight.
+int BackwardPixelsPerThread(core::Device device, int tile_count) {
+  int sms = 0;
+  CCGS_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device.index));
+  return tile_count >= 8 * sms ? 2 : 1;
 }
 
 __global__ void BackwardGaussianKernel(std::int64_t n, CameraView<float> cam, GaussianParams g, float low_pass,
@@ -487,12 +549,10 @@ void BackwardCuda(const GaussianParams& g, const ForwardState& s, const OutputGr
   const int tile_count = s.camera.tiles_x() * s.camera.tiles_y();
   const BlendInputs in = MakeBlendInputs(s, g);
   float* sums = ws.blend_sums.data();
-  if (s.feature_dim == 0) {
-    BlendBackwardKernel<0><<<tile_count, kBlock>>>(in, s.final_transmittance.data(), s.last_contributor.data(), og, sums);
-  } else if (s.feature_dim == 16) {
-    BlendBackwardKernel<16><<<tile_count, kBlock>>>(in, s.final_transmittance.data(), s.last_contributor.data(), og, sums);
+  if (BackwardPixelsPerThread(s.device, tile_count) == 2) {
+    LaunchBlendBackward<2>(tile_count, in, s, og, sums);
   } else {
-    BlendBackwardKernel<-1><<<tile_count, kBlock>>>(in, s.final_transmittance.data(), s.last_contributor.data(), og, sums);
+    LaunchBlendBackward<1>(tile_count, in, s, og, sums);
   }
   CCGS_CUDA_CHECK(cudaGetLastError());
   if (n > 0) {

@@ -1,9 +1,9 @@
 // CUDA back end: one thread per Gaussian for projection and the parameter backward
 // (gaussian_impl.h), a CUB radix sort of (tile << 32 | depth bits) keys for the tile lists, and one
-// 16x16 block per tile for blending, each thread a pixel walking the tile's list in batches staged
-// in shared memory (geometry and channel values). The backward sums each Gaussian's row of
-// gradient sums over a warp with one transposed reduction, over the block in shared memory, and
-// adds it to global memory once per tile.
+// block per 16x16 tile for blending, each thread walking one or two vertically adjacent pixels
+// through the tile's list in batches staged in shared memory (geometry and channel values). The
+// backward sums each Gaussian's row of gradient sums over a warp with one transposed reduction,
+// over the block in shared memory, and adds it to global memory once per tile.
 #include "framework/render/rasterizer_cuda.h"
 
 #include <cuda_runtime.h>
@@ -11,6 +11,7 @@
 #include <cub/device/device_radix_sort.cuh>
 #include <cub/device/device_scan.cuh>
 #include <cstdint>
+#include <type_traits>
 
 #include "framework/core/check.h"
 #include "framework/render/cuda_helpers.cuh"
@@ -106,6 +107,33 @@ struct BlendInputs {
   float bg[3];
 };
 
+// Calls launch(std::integral_constant<int, kPixels>) with the pixels a blend thread walks: two once
+// the tiles fill every SM with at least 8 of the 128-thread blocks (640x480 on an H100 or H200);
+// below that, one pixel a thread keeps more warps in flight.
+template <typename Launch>
+void WithPixelsPerThread(core::Device device, int tile_count, Launch&& launch) {
+  int sms = 0;
+  CCGS_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device.index));
+  if (tile_count >= 8 * sms) {
+    launch(std::integral_constant<int, 2>{});
+  } else {
+    launch(std::integral_constant<int, 1>{});
+  }
+}
+
+// Calls launch(std::integral_constant<int, kD>) with the feature count fixed at compile time for
+// the counts the trainer uses (0, 16), or -1 (read at run time).
+template <typename Launch>
+void WithFeatureCount(int feature_dim, Launch&& launch) {
+  if (feature_dim == 0) {
+    launch(std::integral_constant<int, 0>{});
+  } else if (feature_dim == 16) {
+    launch(std::integral_constant<int, 16>{});
+  } else {
+    launch(std::integral_constant<int, -1>{});
+  }
+}
+
 // The value of channel c of Gaussian g (colour, depth, features).
 __device__ __forceinline__ float ChannelValue(const BlendInputs& in, std::int32_t g, int c, int d_count) {
   if (c < 3) return in.colors[3 * g + c];
@@ -164,63 +192,95 @@ struct TileBatch {
 };
 
 // kD >= 0 fixes the feature count at compile time (registers, staged values); -1 reads it at run
-// time. The depth channel is blended only when a depth image is asked for.
-template <int kD>
-__global__ void __launch_bounds__(kBlock)
+// time. Each thread walks kPixels vertically adjacent pixels front to back (a warp covers 16 x 2
+// kPixels pixels): the pixels share each staged entry's loads and give the thread independent
+// walks to overlap. The depth channel is blended only when a depth image is asked for.
+template <int kD, int kPixels>
+__global__ void __launch_bounds__(kBlock / kPixels)
     BlendForwardKernel(BlendInputs in, RenderOutputs out, float* final_transmittance, std::int32_t* last_contributor) {
-  using Batch = TileBatch<kD, kBlock>;
+  constexpr int kThreadsPerTile = kBlock / kPixels;
+  using Batch = TileBatch<kD, kThreadsPerTile>;
   constexpr int kArray = Batch::kArray;
   const int D = kD >= 0 ? kD : in.feature_dim;
   const int C = kFeatureOffset + D;
   const bool with_depth = out.depth != nullptr;
   const int tile = blockIdx.x;
   const int px = (tile % in.tiles_x) * kTileSize + threadIdx.x % kTileSize;
-  const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
-  const bool inside = px < in.width && py < in.height;
-  bool done = !inside;
+  const int py0 = (tile / in.tiles_x) * kTileSize + (threadIdx.x / kTileSize) * kPixels;
   const int begin = in.ranges[2 * tile], end = in.ranges[2 * tile + 1];
   __shared__ typename Batch::Shared shared;
   const Batch entries{&shared};
-  float acc[kArray];
-  for (int c = 0; c < kArray; ++c) acc[c] = 0.0f;
-  float trans = 1.0f;
-  int last = 0;
-  const float fx = static_cast<float>(px), fy = static_cast<float>(py);
-  for (int base = begin; base < end; base += kBlock) {
-    if (__syncthreads_count(done) == kBlock) break;  // also the barrier before reloading
+  bool done[kPixels];
+  float acc[kPixels][kArray];
+  float trans[kPixels];
+  int last[kPixels];
+#pragma unroll
+  for (int q = 0; q < kPixels; ++q) {
+    done[q] = !(px < in.width && py0 + q < in.height);
+    for (int c = 0; c < kArray; ++c) acc[q][c] = 0.0f;
+    trans[q] = 1.0f;
+    last[q] = 0;
+  }
+  const float fx = static_cast<float>(px);
+  for (int base = begin; base < end; base += kThreadsPerTile) {
+    bool all_done = true;
+#pragma unroll
+    for (int q = 0; q < kPixels; ++q) all_done = all_done && done[q];
+    if (__syncthreads_count(all_done) == kThreadsPerTile) break;  // also the barrier before reloading
     const int k = base + threadIdx.x;
     if (k < end) entries.Load(in, threadIdx.x, in.ids[k]);
     __syncthreads();
-    const int batch = min(kBlock, end - base);
-    for (int j = 0; !done && j < batch; ++j) {
+    const int batch = min(kThreadsPerTile, end - base);
+    for (int j = 0; !all_done && j < batch; ++j) {
       const float4 co = entries.ConicOpacity(j);
-      const float sigma = GaussianSigma(entries.Mean(j), Sym2<float>{co.x, co.y, co.z}, fx, fy);
-      float alpha, vis;
-      if (sigma > entries.Cutoff(j) || !AlphaFromSigma(co.w, sigma, &alpha, &vis)) continue;
-      const float next = trans * (1.0f - alpha);
-      if (next < kMinTransmittance) {
-        done = true;
-        break;
+      const Vec2<float> mean = entries.Mean(j);
+      const float cutoff = entries.Cutoff(j);
+      float w[kPixels];
+      bool any = false;
+#pragma unroll
+      for (int q = 0; q < kPixels; ++q) {
+        w[q] = 0.0f;
+        if (done[q]) continue;
+        const float sigma = GaussianSigma(mean, Sym2<float>{co.x, co.y, co.z}, fx, static_cast<float>(py0 + q));
+        float alpha, vis;
+        if (sigma > cutoff || !AlphaFromSigma(co.w, sigma, &alpha, &vis)) continue;
+        const float next = trans[q] * (1.0f - alpha);
+        if (next < kMinTransmittance) {
+          done[q] = true;
+          continue;
+        }
+        w[q] = alpha * trans[q];
+        trans[q] = next;
+        last[q] = base - begin + j + 1;
+        any = true;
       }
-      const float w = alpha * trans;
-      float v[kArray];
-      entries.Values(in, j, C, v);
-      for (int c = 0; c < C; ++c)
-        if (c != kDepthChannel || with_depth) acc[c] += w * v[c];
-      trans = next;
-      last = base - begin + j + 1;
+      if (any) {
+        float v[kArray];
+        entries.Values(in, j, C, v);
+#pragma unroll
+        for (int q = 0; q < kPixels; ++q)
+          for (int c = 0; c < C; ++c)
+            if (c != kDepthChannel || with_depth) acc[q][c] += w[q] * v[c];
+      }
+      all_done = true;
+#pragma unroll
+      for (int q = 0; q < kPixels; ++q) all_done = all_done && done[q];
     }
   }
-  if (!inside) return;
-  const std::int64_t pix = static_cast<std::int64_t>(py) * in.width + px;
-  final_transmittance[pix] = trans;
-  last_contributor[pix] = last;
-  if (out.color)
-    for (int c = 0; c < 3; ++c) out.color[pix * 3 + c] = acc[c] + trans * in.bg[c];
-  if (out.depth) out.depth[pix] = acc[kDepthChannel];
-  if (out.alpha) out.alpha[pix] = 1.0f - trans;
-  if (out.features)
-    for (int d = 0; d < D; ++d) out.features[pix * D + d] = acc[kFeatureOffset + d];
+#pragma unroll
+  for (int q = 0; q < kPixels; ++q) {
+    const int py = py0 + q;
+    if (px >= in.width || py >= in.height) continue;
+    const std::int64_t pix = static_cast<std::int64_t>(py) * in.width + px;
+    final_transmittance[pix] = trans[q];
+    last_contributor[pix] = last[q];
+    if (out.color)
+      for (int c = 0; c < 3; ++c) out.color[pix * 3 + c] = acc[q][c] + trans[q] * in.bg[c];
+    if (out.depth) out.depth[pix] = acc[q][kDepthChannel];
+    if (out.alpha) out.alpha[pix] = 1.0f - trans[q];
+    if (out.features)
+      for (int d = 0; d < D; ++d) out.features[pix * D + d] = acc[q][kFeatureOffset + d];
+  }
 }
 
 // One step of TransposedWarpSum: lanes whose bit kHalf is set keep the upper half of the kHalf * 2
@@ -405,30 +465,6 @@ __global__ void __launch_bounds__(kBlock / kPixels)
   }
 }
 
-// Launches the blend backward with kPixels pixels a thread.
-template <int kPixels>
-void LaunchBlendBackward(int tile_count, const BlendInputs& in, const ForwardState& s, const OutputGradients& og,
-                         float* sums) {
-  const float* ft = s.final_transmittance.data();
-  const std::int32_t* lc = s.last_contributor.data();
-  constexpr int threads = kBlock / kPixels;
-  if (s.feature_dim == 0) {
-    BlendBackwardKernel<0, kPixels><<<tile_count, threads>>>(in, ft, lc, og, sums);
-  } else if (s.feature_dim == 16) {
-    BlendBackwardKernel<16, kPixels><<<tile_count, threads>>>(in, ft, lc, og, sums);
-  } else {
-    BlendBackwardKernel<-1, kPixels><<<tile_count, threads>>>(in, ft, lc, og, sums);
-  }
-}
-
-// Two pixels a thread once the tiles fill every SM with at least 8 of its 128-thread blocks
-// (640x480 on an H100 or H200); below that, one pixel a thread keeps more warps in flight.
-int BackwardPixelsPerThread(core::Device device, int tile_count) {
-  int sms = 0;
-  CCGS_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device.index));
-  return tile_count >= 8 * sms ? 2 : 1;
-}
-
 __global__ void BackwardGaussianKernel(std::int64_t n, CameraView<float> cam, GaussianParams g, float low_pass,
                                        const std::int32_t* radii, const float* opacities, BlendGradientSums<float> sums,
                                        GaussianGradients out) {
@@ -522,13 +558,12 @@ void ForwardCuda(core::Device device, const RenderCamera& camera, const Gaussian
   const BlendInputs in = MakeBlendInputs(*s, g);
   float* ft = s->final_transmittance.data();
   std::int32_t* lc = s->last_contributor.data();
-  if (g.feature_dim == 0) {
-    BlendForwardKernel<0><<<tile_count, kBlock>>>(in, outputs, ft, lc);
-  } else if (g.feature_dim == 16) {
-    BlendForwardKernel<16><<<tile_count, kBlock>>>(in, outputs, ft, lc);
-  } else {
-    BlendForwardKernel<-1><<<tile_count, kBlock>>>(in, outputs, ft, lc);
-  }
+  WithPixelsPerThread(device, tile_count, [&](auto pixels) {
+    constexpr int kPixels = decltype(pixels)::value;
+    WithFeatureCount(g.feature_dim, [&](auto features) {
+      BlendForwardKernel<decltype(features)::value, kPixels><<<tile_count, kBlock / kPixels>>>(in, outputs, ft, lc);
+    });
+  });
   CCGS_CUDA_CHECK(cudaGetLastError());
   clock.Lap("blend_forward");
 }
@@ -549,11 +584,14 @@ void BackwardCuda(const GaussianParams& g, const ForwardState& s, const OutputGr
   const int tile_count = s.camera.tiles_x() * s.camera.tiles_y();
   const BlendInputs in = MakeBlendInputs(s, g);
   float* sums = ws.blend_sums.data();
-  if (BackwardPixelsPerThread(s.device, tile_count) == 2) {
-    LaunchBlendBackward<2>(tile_count, in, s, og, sums);
-  } else {
-    LaunchBlendBackward<1>(tile_count, in, s, og, sums);
-  }
+  const float* ft = s.final_transmittance.data();
+  const std::int32_t* lc = s.last_contributor.data();
+  WithPixelsPerThread(s.device, tile_count, [&](auto pixels) {
+    constexpr int kPixels = decltype(pixels)::value;
+    WithFeatureCount(s.feature_dim, [&](auto features) {
+      BlendBackwardKernel<decltype(features)::value, kPixels><<<tile_count, kBlock / kPixels>>>(in, ft, lc, og, sums);
+    });
+  });
   CCGS_CUDA_CHECK(cudaGetLastError());
   if (n > 0) {
     const BlendGradientSums<float> chain{sums, C};

@@ -90,6 +90,7 @@ nlohmann::json TimeConfig(core::Device device, std::int64_t count, int w, int h,
   r["width"] = w;
   r["height"] = h;
   r["seconds_per_iteration"] = per;
+  r["tile_entries"] = trainer.tile_entries();  // of the last view: the work the blend kernels walk
   r["ms_per_iteration_by_stage"] = StageSplit(stages, iterations);
   if (!device.is_cuda()) {
     r["cpu_seconds_per_iteration"] = cpu_per;

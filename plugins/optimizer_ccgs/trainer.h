@@ -59,6 +59,8 @@ class Trainer {
   const std::vector<sdk::label_t>& classes() const { return classes_; }
   int active_sh_degree() const;
   const DensifyResult& densify_totals() const { return densify_totals_; }
+  // Gaussian-tile entries of the tile lists of the last rendered view.
+  std::int64_t tile_entries() const { return forward_.intersection_count; }
   // Bytes held by the state, the render buffers and the training images (host and device).
   std::size_t bytes() const;
   // Adds each stage's time to `times` from now on (synchronising the device between stages);

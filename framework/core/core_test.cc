@@ -1,9 +1,11 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
+#include <string>
 #include <vector>
 
 #include "ccgs/sdk/options.h"
@@ -45,7 +47,7 @@ TEST(ParallelFor, NestedCallsRunInline) {
 }
 
 TEST(AtomicFile, WritesCompleteFileAndLeavesNothingOnFailure) {
-  const fs::path dir = fs::temp_directory_path() / "ccgs_core_test_atomic";
+  const fs::path dir = fs::temp_directory_path() / ("ccgs_core_test_atomic_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path target = dir / "out.txt";

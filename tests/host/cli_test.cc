@@ -1,6 +1,7 @@
 // Drives the `ccgs` executable as a user would and checks exit codes and output.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -17,7 +18,9 @@ struct Outcome {
 };
 
 Outcome RunTool(const std::string& arguments) {
-  const std::string err_file = ::testing::TempDir() + "/ccgs_cli_test_stderr.txt";
+  // One file per process: ctest runs this file's cases as parallel processes, and a shared name
+  // let one case read another's stderr.
+  const std::string err_file = ::testing::TempDir() + "/ccgs_cli_test_stderr_" + std::to_string(::getpid()) + ".txt";
   const std::string command = std::string(CCGS_TOOL) + " " + arguments + " 2>" + err_file;
   Outcome outcome;
   FILE* pipe = popen(command.c_str(), "r");
@@ -30,6 +33,7 @@ Outcome RunTool(const std::string& arguments) {
     while (std::size_t n = fread(buffer, 1, sizeof buffer, f)) outcome.err.append(buffer, n);
     fclose(f);
   }
+  std::remove(err_file.c_str());
   return outcome;
 }
 

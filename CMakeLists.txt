@@ -11,6 +11,7 @@ option(CCGS_COMPUTE_CORE_ONLY
 option(CCGS_BUILD_TESTS "Build the tests" ON)
 option(CCGS_BUILD_BENCHMARKS "Build the benchmark programs" ON)
 option(CCGS_BUILD_SAMPLES "Build the in-tree samples" ON)
+option(CCGS_BUILD_FUZZERS "Build the libFuzzer harnesses in fuzz/ (clang; see scripts/fuzz)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -51,6 +52,9 @@ if(NOT CCGS_COMPUTE_CORE_ONLY)
   endif()
   if(CCGS_BUILD_TESTS)
     add_subdirectory(tests)
+  endif()
+  if(CCGS_BUILD_FUZZERS)
+    add_subdirectory(fuzz)
   endif()
 else()
   # The optimiser's training loop, its tests and benchmark are part of the compute core.

@@ -6,7 +6,7 @@ foreach(concern plugin io synth scene eval pipeline render)
     list(APPEND cli_deps ccgs::${concern})
   endif()
 endforeach()
-ccgs_add_program(NAME ccgs_tool OUTPUT_NAME ccgs SOURCES main.cc arguments.cc command_registry.cc plugin_loading.cc run_pipeline.cc ${command_sources}
+ccgs_add_program(NAME ccgs_tool OUTPUT_NAME ccgs SOURCES main.cc arguments.cc command_registry.cc plugin_loading.cc generate_dataset.cc run_pipeline.cc ${command_sources}
                  DEPS ${cli_deps} INSTALL)
 target_compile_definitions(ccgs_tool PRIVATE CCGS_PLUGIN_DIR_FROM_BIN="${CCGS_PLUGIN_DIR_FROM_BIN}"
                                              CCGS_VERSION="${PROJECT_VERSION}")

@@ -1,20 +1,34 @@
 #include "framework/cli/arguments.h"
 
+#include <cmath>
 #include <sstream>
 
 #include "framework/core/check.h"
 
 namespace ccgs::cli {
 
-ImageSize ParseImageSize(const std::string& text, const std::string& option, int minimum) {
+ImageSize ParseImageSize(const std::string& text, const std::string& option, int minimum, int maximum) {
   ImageSize size;
   char x = 0;
   std::istringstream stream(text);
-  CCGS_CHECK_INPUT((stream >> size.width >> x >> size.height) && x == 'x' && stream.peek() == EOF &&
-                       size.width >= minimum && size.height >= minimum,
-                   option << " '" << text << "': expected WxH with both sides at least " << minimum
-                          << ", e.g. 320x240");
+  const bool parsed = (stream >> size.width >> x >> size.height) && x == 'x' && stream.peek() == EOF;
+  if (!parsed || size.width < minimum || size.height < minimum || size.width > maximum || size.height > maximum) {
+    throw UsageError(option + " '" + text + "': expected WxH with both sides between " + std::to_string(minimum) +
+                     " and " + std::to_string(maximum) + ", e.g. 320x240");
+  }
   return size;
+}
+
+CLI::Validator PositiveFinite() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        double value = 0;
+        if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value) || value <= 0) {
+          return "expected a finite number above 0, got " + text;
+        }
+        return "";
+      },
+      "POSITIVE");
 }
 
 }  // namespace ccgs::cli

@@ -8,6 +8,8 @@
 
 #include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
+#include "framework/cli/generate_dataset.h"
+#include "framework/core/interrupt.h"
 #include "framework/cli/run_pipeline.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
@@ -32,6 +34,7 @@ struct DemoArgs {
   int iterations = 0;
   std::string device = "auto";
   bool json = false;
+  RunOptions run;
 };
 
 std::string SceneConfigText(const DemoArgs& args, int width, int height) {
@@ -78,11 +81,11 @@ pipeline::StageRecord EvaluateMasks(const RunReport& report) {
 
 // PSNR/SSIM of the held-out views, rendered segmentation, mIoU_3D and Chamfer against the
 // generator's labelled point cloud; the held-out renders go to result/renders/ for people to look at.
-pipeline::StageRecord EvaluateField(const RunReport& report, const pipeline::SceneConfig& config) {
+pipeline::StageRecord EvaluateField(const RunReport& report) {
   core::Timer timer;
   const eval::DatasetFieldEvaluation evaluation =
       eval::EvaluateFieldOnDataset(report.result.field, *report.dataset, {}, /*keep_renders=*/true);
-  eval::WriteEvaluationRenders(evaluation, fs::path(config.output) / "renders");
+  eval::WriteEvaluationRenders(evaluation, report.output->path() / "renders");
   const eval::FieldScores& s = evaluation.scores;
   char brief[200];
   std::snprintf(brief, sizeof brief, "field: PSNR %.2f dB, SSIM %.3f on %d held-out views; mIoU_3D %.1f, Chamfer %.4f",
@@ -103,14 +106,19 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
                      "noisy_gt (SAM-like inconsistent masks from ground truth) or rgbd (weight-free RGB-D)")
       ->capture_default_str()
       ->check(CLI::IsMember({"noisy_gt", "rgbd"}));
-  command.add_option("--test-every", args->test_every, "Hold out every n-th frame")->capture_default_str();
-  command.add_option("--iterations", args->iterations, "Optimiser iterations (0 = the plugin's default)");
+  command.add_option("--test-every", args->test_every, "Hold out every n-th frame")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1 << 20));
+  command.add_option("--iterations", args->iterations, "Optimiser iterations (0 = the plugin's default)")
+      ->check(CLI::Range(0, 100000000));
   command.add_option("--device", args->device,
                      "Where the optimiser runs: cpu, cuda, cuda:N or auto (CUDA when a usable GPU is present)")->capture_default_str();
   command.add_flag("--json", args->json, "Print the summary as JSON");
+  AddRunOptions(command, args->run);
   return [&global, args]() {
     core::Timer total;
-    const auto [width, height] = ParseImageSize(args->size, "--size", 16);
+    const core::InterruptScope interrupts;
+    const auto [width, height] = ParseImageSize(args->size, "--size", 16, 8192);
     const fs::path out(args->out);
     core::EnsureWritableDirectory(out);
 
@@ -120,11 +128,8 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     generate.height = height;
     generate.seed = args->seed;
     generate.preset = args->preset;
-    core::ProgressReporter reporter(global.quiet ? core::ProgressReporter::Style::kSilent
-                                                 : core::ProgressReporter::Style::kAuto);
     core::Timer timer;
-    const synth::GenerateSummary generated = synth::GenerateRoom(generate, (out / "scene").string(), reporter.Callback());
-    reporter.Finish();
+    const synth::GenerateSummary generated = GenerateDataset(generate, out / "scene", global.quiet);
     const pipeline::StageRecord generate_step{
         "generate", "", timer.Seconds(),
         {std::to_string(generated.frames) + " frames, " + std::to_string(generated.objects) + " objects",
@@ -134,12 +139,12 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     core::WriteStreamAtomically(config_path, [&](std::ostream& s) { s << SceneConfigText(*args, width, height); }, false);
     const pipeline::SceneConfig config = pipeline::LoadSceneConfig(config_path);
 
-    RunReport report = RunPipeline(config, global);
+    RunReport report = RunPipeline(config, global, args->run);
     report.steps.insert(report.steps.begin(), generate_step);
     report.steps.push_back(EvaluateMasks(report));
-    if (report.result.has_field && !report.stopped_early) report.steps.push_back(EvaluateField(report, config));
+    if (report.result.has_field && !report.stopped_early) report.steps.push_back(EvaluateField(report));
 
-    FinishRun(config, report, total.Seconds(), args->json);
+    FinishRun(config, report, total.Seconds(), args->json, args->run);
     if (!args->json) {
       std::printf("outputs in %s (repeat with: ccgs run %s)\n", config.output.c_str(), config_path.string().c_str());
     }

@@ -1,11 +1,14 @@
 // `ccgs edit FIELD --remove ID --move ID:dx,dy,dz --rotate ID:ax,ay,az,deg --extract ID --out FIELD2`:
 // the scene-graph edits on a field file. Edits apply in the order remove, move, rotate, extract.
 // With --render DIR, before.png and after.png show the field from one automatic viewpoint.
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
@@ -36,8 +39,11 @@ std::pair<sdk::label_t, std::vector<double>> ParseSpec(const std::string& spec, 
   } catch (const std::exception&) {
     numbers.clear();
   }
-  CCGS_CHECK_INPUT(id > 0 && numbers.size() == values,
-                   option << " '" << spec << "': expected ID:" << (values == 3 ? "dx,dy,dz" : "ax,ay,az,degrees"));
+  const bool finite = std::all_of(numbers.begin(), numbers.end(), [](double v) { return std::isfinite(v); });
+  if (!(id > 0 && id <= std::numeric_limits<sdk::label_t>::max() && numbers.size() == values && finite)) {
+    throw UsageError(std::string(option) + " '" + spec + "': expected ID:" +
+                     (values == 3 ? "dx,dy,dz" : "ax,ay,az,degrees") + " with a positive ID and finite numbers");
+  }
   return {static_cast<sdk::label_t>(id), numbers};
 }
 
@@ -95,6 +101,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     float point_scale = 0.01f;
     int render_width = 640, render_height = 480;
     bool json = false;
+    scene::FieldReadOptions read;
   };
   auto args = std::make_shared<Args>();
   command.add_option("FIELD", args->field, "Field file (3DGS PLY with int label), or a labelled point cloud PLY")->required();
@@ -103,20 +110,30 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   command.add_option("--move", args->move, "Move an object: ID:dx,dy,dz (repeatable)");
   command.add_option("--rotate", args->rotate, "Rotate an object about its box centre: ID:ax,ay,az,degrees (repeatable)");
   command.add_option("--extract", args->extract, "Keep only this object (applied last)");
-  command.add_option("--point-scale", args->point_scale, "Gaussian size when FIELD is a point cloud")->capture_default_str();
+  command.add_option("--point-scale", args->point_scale, "Gaussian size when FIELD is a point cloud")
+      ->capture_default_str()
+      ->check(PositiveFinite());
   command.add_option("--render", args->render_dir, "Write before.png and after.png of the field into this folder");
-  command.add_option("--render-width", args->render_width, "Width of the renders")->capture_default_str();
-  command.add_option("--render-height", args->render_height, "Height of the renders")->capture_default_str();
+  command.add_option("--render-width", args->render_width, "Width of the renders")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 8192));
+  command.add_option("--render-height", args->render_height, "Height of the renders")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 8192));
+  command.add_flag("--drop-non-finite", args->read.drop_non_finite,
+                   "Leave out Gaussians with a NaN or infinite parameter (default: refuse the file)");
   command.add_flag("--json", args->json, "Print what was done as JSON");
   return [&global, args]() {
     const core::Timer timer;
-    scene::FieldMetadata metadata;
-    sdk::GaussianField field = scene::ReadFieldOrPointCloudPly(args->field, args->point_scale, &metadata);
+    // Every command-line value is checked before the field is read.
     std::vector<std::pair<sdk::label_t, std::vector<double>>> moves, rotations;
     for (const auto& spec : args->move) moves.push_back(ParseSpec(spec, 3, "--move"));
     for (const auto& spec : args->rotate) rotations.push_back(ParseSpec(spec, 4, "--rotate"));
-    CCGS_CHECK_INPUT(!args->remove.empty() || !moves.empty() || !rotations.empty() || args->extract != sdk::kNoObject,
-                     "edit: nothing to do (give --remove, --move, --rotate or --extract)");
+    if (args->remove.empty() && moves.empty() && rotations.empty() && args->extract == sdk::kNoObject) {
+      throw UsageError("edit: nothing to do (give --remove, --move, --rotate or --extract)");
+    }
+    scene::FieldMetadata metadata;
+    sdk::GaussianField field = scene::ReadFieldOrPointCloudPly(args->field, args->point_scale, &metadata, args->read);
     render::RenderCamera camera;
     if (!args->render_dir.empty()) {
       core::EnsureWritableDirectory(args->render_dir);
@@ -138,7 +155,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     }
     for (const auto& [id, v] : rotations) {
       const double axis_norm = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-      CCGS_CHECK_INPUT(axis_norm > 0, "--rotate " << id << ": the axis is zero");
+      if (!(axis_norm > 0)) throw UsageError("--rotate " + std::to_string(id) + ": the axis is zero");
       const double half = 0.5 * v[3] * M_PI / 180.0, s = std::sin(half) / axis_norm;
       graph.RotateObject(id, {std::cos(half), v[0] * s, v[1] * s, v[2] * s});
       done.push_back({{"edit", "rotate"}, {"id", id}, {"axis", {v[0], v[1], v[2]}}, {"degrees", v[3]}});

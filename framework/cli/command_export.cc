@@ -5,9 +5,12 @@
 #include <sstream>
 
 #include "exporters/registry/registry.h"
+#include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
 #include "framework/core/check.h"
+#include "framework/core/interrupt.h"
 #include "framework/core/log.h"
+#include "framework/core/staged_output.h"
 #include "framework/core/timer.h"
 #include "framework/scene/field_ply.h"
 
@@ -37,6 +40,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     float point_scale = 0.01f;
     exporters::MeshOptions mesh;
     bool json = false;
+    scene::FieldReadOptions read;
   };
   auto args = std::make_shared<Args>();
   std::ostringstream formats;
@@ -51,24 +55,43 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   command.add_flag("--per-object", args->per_object, "Also write one file per object for each format");
   command.add_flag("--no-unlabelled", args->no_unlabelled, "Leave the unlabelled Gaussians out of the whole-scene files");
   command.add_flag("--no-y-up", args->no_y_up, "glTF: keep the field's axes (default converts to glTF's +Y up)");
-  command.add_option("--point-scale", args->point_scale, "Gaussian size when FIELD is a point cloud")->capture_default_str();
+  command.add_option("--point-scale", args->point_scale, "Gaussian size when FIELD is a point cloud")
+      ->capture_default_str()
+      ->check(PositiveFinite());
   command.add_option("--mesh-method", args->mesh.method, "mesh: poisson or ball_pivoting")->capture_default_str();
   command.add_option("--mesh-format", args->mesh.extension, "mesh: obj, fbx, gltf, glb, ply or stl")->capture_default_str();
   command.add_option("--mesh-depth", args->mesh.poisson_depth, "mesh: Poisson octree depth (4..12)")->capture_default_str();
+  command.add_flag("--drop-non-finite", args->read.drop_non_finite,
+                   "Leave out Gaussians with a NaN or infinite parameter (default: refuse the file)");
   command.add_flag("--json", args->json, "Print what was written as JSON");
   return [&global, args]() {
     const core::Timer timer;
+    const core::InterruptScope interrupts;
+    // Formats are checked before the field is read: a typo should not cost a long read.
+    for (const std::string& format : SplitList(args->formats)) {
+      if (format == "all") continue;
+      try {
+        exporters::BuiltinExporters().Get(format);
+      } catch (const InputError& e) {
+        throw UsageError(std::string("--format: ") + e.what());
+      }
+    }
+    core::StagedOutput staged(args->out, "export");
     scene::FieldMetadata metadata;
-    sdk::GaussianField field = scene::ReadFieldOrPointCloudPly(args->field, args->point_scale, &metadata);
+    sdk::GaussianField field = scene::ReadFieldOrPointCloudPly(args->field, args->point_scale, &metadata, args->read);
     const double read_seconds = timer.Seconds();
     scene::SceneGraph graph(std::move(field), metadata.class_names);
     exporters::ExportOptions options;
-    options.out_dir = args->out;
+    options.out_dir = staged.path();
     options.per_object = args->per_object;
     options.include_unlabelled = !args->no_unlabelled;
     options.gltf_y_up = !args->no_y_up;
     options.mesh = args->mesh;
-    const auto summary = exporters::ExportScene(graph, SplitList(args->formats), options);
+    auto summary = exporters::ExportScene(graph, SplitList(args->formats), options);
+    core::ThrowIfInterrupted(args->out + ": the previous export is unchanged");
+    staged.Commit();
+    for (auto& f : summary.files) f.path = staged.FinalPathOf(f.path);
+    summary.objects_json = staged.FinalPathOf(summary.objects_json);
     if (args->json) {
       nlohmann::json files = nlohmann::json::array();
       for (const auto& f : summary.files) {

@@ -18,6 +18,7 @@ struct InfoArgs {
   std::string size;  // WxH, empty = native
   int test_every = 0;
   bool json = false;
+  bool check = false;
 };
 
 const char* YesNo(bool v) { return v ? "yes" : "no"; }
@@ -25,11 +26,17 @@ const char* YesNo(bool v) { return v ? "yes" : "no"; }
 CommandAction Setup(CLI::App& command, const GlobalOptions&) {
   auto args = std::make_shared<InfoArgs>();
   command.add_option("path", args->path, "Dataset folder (Replica, ScanNet export or COLMAP model)")->required();
-  command.add_option("--stride", args->stride, "Take every k-th frame")->capture_default_str();
-  command.add_option("--max-frames", args->max_frames, "At most this many frames (0 = all)")->capture_default_str();
+  command.add_option("--stride", args->stride, "Take every k-th frame")->capture_default_str()->check(CLI::Range(1, 1 << 20));
+  command.add_option("--max-frames", args->max_frames, "At most this many frames (0 = all)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1 << 24));
   command.add_option("--size", args->size, "Working resolution WxH (intrinsics scaled to match)");
   command.add_option("--test-every", args->test_every, "Hold out every n-th frame for testing (0 = none)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1 << 20));
+  command.add_flag("--check", args->check,
+                   "Also check every frame file: a regular, decodable image of the size its camera declares "
+                   "(exit 1 naming the first bad file)");
   command.add_flag("--json", args->json, "Print the information as JSON");
   return [args]() {
     io::DatasetOptions options;
@@ -42,12 +49,15 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
       options.width = size.width;
       options.height = size.height;
     }
-    const io::DatasetInfo info = io::OpenDataset(options)->Info();
+    const auto dataset = io::OpenDataset(options);
+    if (args->check) dataset->CheckFrameFiles(/*decode=*/true);
+    const io::DatasetInfo info = dataset->Info();
     if (args->json) {
       std::printf("%s\n", io::DatasetInfoJson(info).c_str());
       return 0;
     }
     std::printf("dataset      %s\n", info.path.c_str());
+    if (args->check) std::printf("checked      every frame file of the %d frames decodes at its declared size\n", info.frame_count);
     std::printf("layout       %s\n", info.layout.c_str());
     std::printf("frames       %d (of %d in the folder", info.frame_count, info.source_frame_count);
     if (info.skipped_frames > 0) std::printf(", %d skipped for an invalid pose", info.skipped_frames);

@@ -3,6 +3,7 @@
 
 #include "framework/cli/command.h"
 #include "framework/cli/run_pipeline.h"
+#include "framework/core/interrupt.h"
 #include "framework/core/timer.h"
 #include "framework/pipeline/scene_config.h"
 
@@ -14,6 +15,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     std::string config;
     std::string device;
     bool json = false;
+    RunOptions run;
   };
   auto args = std::make_shared<Args>();
   command.add_option("CONFIG", args->config, "Scene config file (YAML)")->required();
@@ -21,12 +23,14 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
                      "Where the optimiser runs: cpu, cuda, cuda:N or auto (CUDA when a usable GPU is present); "
                      "overrides the config's optimizer option 'device'");
   command.add_flag("--json", args->json, "Print the summary as JSON");
+  AddRunOptions(command, args->run);
   return [&global, args]() {
     core::Timer total;
+    const core::InterruptScope interrupts;
     pipeline::SceneConfig config = pipeline::LoadSceneConfig(args->config);
     if (!args->device.empty() && config.optimizer) config.optimizer->options["device"] = args->device;
-    const RunReport report = RunPipeline(config, global);
-    FinishRun(config, report, total.Seconds(), args->json);
+    RunReport report = RunPipeline(config, global, args->run);
+    FinishRun(config, report, total.Seconds(), args->json, args->run);
     return 0;
   };
 }

@@ -1,5 +1,5 @@
 // The `ccgs` command-line tool: global options, --version, and every self-registered subcommand.
-// Exit codes: 0 success, 1 runtime failure, 2 usage error.
+// Exit codes: 0 success, 1 runtime failure, 2 usage error, 128 + signal when interrupted (130 for Ctrl-C).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
@@ -7,9 +7,11 @@
 #include <nlohmann/json.hpp>
 
 #include "ccgs/sdk/version.h"
+#include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
 #include "framework/core/check.h"
 #include "framework/core/device.h"
+#include "framework/core/interrupt.h"
 #include "framework/core/log.h"
 
 namespace {
@@ -97,9 +99,12 @@ int main(int argc, char** argv) {
     if (!command->parsed()) continue;
     try {
       return action();
-    } catch (const InputError& e) {
+    } catch (const core::Interrupted& e) {
+      std::fprintf(stderr, "interrupted by %s: %s\n", core::SignalName(e.signal()), e.what());
+      return 128 + e.signal();
+    } catch (const cli::UsageError& e) {
       std::fprintf(stderr, "error: %s\n", e.what());
-      return 1;
+      return 2;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "error: %s\n", e.what());
       return 1;

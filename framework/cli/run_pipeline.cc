@@ -1,12 +1,12 @@
 #include "framework/cli/run_pipeline.h"
 
-#include <csignal>
 #include <cstdio>
 
 #include "exporters/registry/registry.h"
 #include "framework/cli/plugin_loading.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
+#include "framework/core/interrupt.h"
 #include "framework/core/progress.h"
 #include "framework/core/timer.h"
 #include "framework/pipeline/run_outputs.h"
@@ -14,9 +14,6 @@
 
 namespace ccgs::cli {
 namespace {
-
-volatile std::sig_atomic_t g_interrupted = 0;
-void OnInterrupt(int) { g_interrupted = 1; }
 
 nlohmann::json FiguresJson(const sdk::Figures& figures) {
   nlohmann::json j = nlohmann::json::object();
@@ -44,57 +41,77 @@ nlohmann::json SummaryJson(const pipeline::SceneConfig& config, const RunReport&
           {"peak_memory_bytes", core::PeakMemoryBytes()}};
 }
 
-void WriteSummary(const pipeline::SceneConfig& config, const nlohmann::json& summary) {
-  core::WriteStreamAtomically(std::filesystem::path(config.output) / "summary.json",
-                              [&](std::ostream& out) { out << summary.dump(2) << "\n"; }, false);
+// The export formats a config names, checked before anything runs (an unknown name found after
+// training would waste the run).
+void CheckExportFormats(const pipeline::SceneConfig& config) {
+  if (!config.exports) return;
+  for (const std::string& format : config.exports->formats) {
+    if (format == "all") continue;
+    try {
+      exporters::BuiltinExporters().Get(format);
+    } catch (const InputError& e) {
+      throw InputError(config.source.string() + ": 'export.formats': " + e.what());
+    }
+  }
+}
+
+// After a stage loop returns: a signal turns into core::Interrupted unless the partial result is
+// to be kept, in which case the run goes on to write it (FinishRun then keeps it aside).
+void StopIfInterrupted(const pipeline::SceneConfig& config, const RunOptions& options) {
+  if (!options.keep_partial) core::ThrowIfInterrupted(config.output + ": the previous output is unchanged");
 }
 
 }  // namespace
 
-RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& global) {
+RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& global, const RunOptions& options) {
+  CheckExportFormats(config);
+  RunReport report;
+  report.output = std::make_unique<core::StagedOutput>(config.output, "run");
+  const std::filesystem::path staging = report.output->path();
+
   core::ProgressReporter reporter(global.quiet ? core::ProgressReporter::Style::kSilent
                                                : core::ProgressReporter::Style::kAuto);
-  // Ctrl-C asks the running stage to stop early and keep what it has.
-  g_interrupted = 0;
-  auto previous_handler = std::signal(SIGINT, OnInterrupt);
+  // A signal asks the running stage to stop early.
   auto progress = [&](const sdk::ProgressEvent& event) {
-    if (g_interrupted) reporter.RequestStop();
+    if (core::InterruptSignal()) reporter.RequestStop();
     return reporter.Report(event);
   };
 
-  RunReport report;
   core::Timer timer;
   report.dataset = io::OpenDataset(config.dataset);
+  report.dataset->CheckFrameFiles();
   report.frames = report.dataset->LoadFrames(io::Split::kTrain);
   report.steps.push_back({"load", "", timer.Seconds(),
                           {std::to_string(report.frames.size()) + " training frames (" + report.dataset->layout() +
                                ")",
                            {{"frames", double(report.frames.size())}}}});
+  core::ThrowIfInterrupted(config.output + ": the previous output is unchanged");
 
   const auto host = LoadPlugins(global);
   pipeline::PipelineRunner runner(*host, progress);
   report.result = runner.Run(config, report.frames);
   reporter.Finish();
-  std::signal(SIGINT, previous_handler);
+  StopIfInterrupted(config, options);
   report.stopped_early = report.result.stopped_early;
   report.steps.insert(report.steps.end(), report.result.stages.begin(), report.result.stages.end());
 
   timer.Restart();
-  report.files = pipeline::WriteRunOutputs(report.result, report.frames, config.output);
+  report.files = pipeline::WriteRunOutputs(report.result, report.frames, staging);
   report.steps.push_back(
       {"write", "", timer.Seconds(), {std::to_string(report.files.size()) + " outputs in " + config.output, {}}});
+  StopIfInterrupted(config, options);
 
   if (config.exports && report.result.has_field) {
     timer.Restart();
-    exporters::ExportOptions options;
-    options.out_dir = std::filesystem::path(config.output) / "export";
-    options.per_object = config.exports->per_object;
+    exporters::ExportOptions export_options;
+    export_options.out_dir = staging / "export";
+    export_options.per_object = config.exports->per_object;
     const scene::SceneGraph graph(report.result.field);
-    const exporters::ExportSummary exported = exporters::ExportScene(graph, config.exports->formats, options);
+    const exporters::ExportSummary exported = exporters::ExportScene(graph, config.exports->formats, export_options);
     for (const auto& f : exported.files) {
-      report.files.push_back(std::filesystem::relative(f.path, config.output).string());
+      report.files.push_back(std::filesystem::relative(f.path, staging).string());
     }
-    report.files.push_back(std::filesystem::relative(exported.objects_json, config.output).string());
+    report.files.push_back(std::filesystem::relative(exported.objects_json, staging).string());
     report.steps.push_back({"export", "", timer.Seconds(),
                             {std::to_string(exported.files.size()) + " files, " +
                                  std::to_string(graph.objects().size()) + " objects",
@@ -103,15 +120,33 @@ RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& 
   return report;
 }
 
-void FinishRun(const pipeline::SceneConfig& config, const RunReport& report, double total_seconds, bool json) {
+void FinishRun(const pipeline::SceneConfig& config, RunReport& report, double total_seconds, bool json,
+               const RunOptions& options) {
+  CCGS_CHECK(report.output, config.output << ": the run's output was already finished");
   const nlohmann::json summary = SummaryJson(config, report, total_seconds);
-  WriteSummary(config, summary);
+  core::WriteStreamAtomically(report.output->path() / "summary.json",
+                              [&](std::ostream& out) { out << summary.dump(2) << "\n"; }, false);
+  if (const int signal = core::InterruptSignal()) {
+    std::string message = config.output + ": the previous output is unchanged";
+    if (options.keep_partial) {
+      const std::filesystem::path partial = report.output->KeepAs(config.output + ".partial");
+      message += "; the partial result is in " + partial.string();
+    }
+    throw core::Interrupted(signal, message);
+  }
+  report.output->Commit();
+  report.output.reset();
   if (json) {
     std::printf("%s\n", summary.dump(2).c_str());
     return;
   }
   std::printf("%s", pipeline::FormatSummary(report.steps, total_seconds).c_str());
-  if (report.stopped_early) std::printf("stopped early: outputs hold what was done so far\n");
+}
+
+void AddRunOptions(CLI::App& command, RunOptions& options) {
+  command.add_flag("--keep-partial", options.keep_partial,
+                   "On Ctrl-C (SIGINT) or SIGTERM, keep what was done in OUTPUT.partial; the previous output in "
+                   "OUTPUT stays untouched either way");
 }
 
 }  // namespace ccgs::cli

@@ -1,7 +1,7 @@
 # Reading and writing files: images, NumPy arrays, PLY tables, and the dataset readers.
 # OpenCV is used only inside the .cc files.
 ccgs_add_library(NAME io
-  SOURCES image_io.cc npy.cc ply.cc dataset.cc dataset_replica.cc dataset_scannet.cc dataset_colmap.cc
+  SOURCES input_file.cc limits.cc image_io.cc npy.cc ply.cc dataset.cc dataset_replica.cc dataset_scannet.cc dataset_colmap.cc
   PUBLIC_DEPS ccgs::core ccgs::sdk
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 ccgs_add_test(NAME io_files_test SOURCES image_io_test.cc npy_test.cc ply_test.cc DEPS ccgs::io)

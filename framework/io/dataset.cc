@@ -11,6 +11,7 @@
 #include "framework/core/parallel_for.h"
 #include "framework/io/dataset_internal.h"
 #include "framework/io/image_io.h"
+#include "framework/io/input_file.h"
 #include "framework/io/ply.h"
 
 namespace ccgs::io {
@@ -35,7 +36,6 @@ std::vector<NumberedFile> ListNumbered(const fs::path& dir, const std::string& p
   std::vector<NumberedFile> out;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    if (!entry.is_regular_file()) continue;
     const std::string name = entry.path().filename().string();
     for (const std::string& ext : extensions) {
       if (name.size() <= prefix.size() + ext.size() || name.compare(0, prefix.size(), prefix) != 0 ||
@@ -44,6 +44,9 @@ std::vector<NumberedFile> ListNumbered(const fs::path& dir, const std::string& p
       }
       const std::string middle = name.substr(prefix.size(), name.size() - prefix.size() - ext.size());
       if (middle.empty() || !std::all_of(middle.begin(), middle.end(), ::isdigit)) continue;
+      // Named like a frame but not a file: an error, not a silently shorter sequence.
+      CheckRegularFile(entry.path());
+      CCGS_CHECK_INPUT(middle.size() <= 18, entry.path().string() << ": frame number " << middle << " is too large");
       out.push_back({std::stoll(middle), entry.path()});
     }
   }
@@ -106,6 +109,10 @@ void CheckRigid(const std::array<double, 16>& m, const std::string& where) {
                        where << ": the pose's rotation part is not orthonormal");
     }
   }
+  const double det = m[0] * (m[5] * m[10] - m[6] * m[9]) - m[1] * (m[4] * m[10] - m[6] * m[8]) +
+                     m[2] * (m[4] * m[9] - m[5] * m[8]);
+  CCGS_CHECK_INPUT(det > 0, where << ": the pose's rotation part has determinant " << det
+                                  << " (a reflection, not a rotation; it must be +1)");
 }
 
 }  // namespace internal
@@ -227,6 +234,32 @@ std::vector<sdk::Frame> Dataset::LoadFrames(Split split) const {
   core::ParallelFor(static_cast<std::int64_t>(indices.size()),
                     [&](std::int64_t k) { frames[static_cast<std::size_t>(k)] = LoadFrame(indices[static_cast<std::size_t>(k)]); });
   return frames;
+}
+
+void Dataset::CheckFrameFiles(bool decode) const {
+  const auto check = [&](const std::string& path, int width, int height, const char* what) {
+    if (path.empty()) return;
+    CheckRegularFile(path);
+    CCGS_CHECK_INPUT(RegularFileSize(path) > 0, path << ": " << what << " file is empty");
+    if (!decode) return;
+    const ImageFileInfo info = ReadImageInfo(path);
+    CCGS_CHECK_INPUT(width <= 0 || (info.width == width && info.height == height),
+                     path << ": " << what << " image is " << info.width << "x" << info.height << " but its camera says "
+                          << width << "x" << height);
+  };
+  for (int i = 0; i < size(); ++i) {
+    const std::size_t k = static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)]);
+    const FrameFiles& files = contents_.files[k];
+    const sdk::Camera& native = contents_.cameras[k];
+    check(files.rgb, native.width, native.height, "colour");
+    if (!contents_.depth_cameras.empty()) {
+      const sdk::Camera& depth = contents_.depth_cameras[k];
+      check(files.depth, contents_.depth_may_differ_in_size ? depth.width : native.width,
+            contents_.depth_may_differ_in_size ? depth.height : native.height, "depth");
+    }
+    check(files.instance, native.width, native.height, "instance mask");
+    check(files.semantic, native.width, native.height, "semantic class");
+  }
 }
 
 bool Dataset::HasInstanceMasks() const { return !contents_.files.front().instance.empty(); }

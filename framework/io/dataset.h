@@ -119,6 +119,11 @@ class Dataset {
   bool HasObjects() const { return !contents_.objects_path.empty(); }
   std::vector<ObjectInfo> LoadObjects() const;
 
+  // Checks every offered frame's files (colour, depth, ground-truth masks) before any is loaded:
+  // each must be a non-empty regular file; with `decode`, also a decodable image of the size its
+  // camera declares. Throws ccgs::InputError naming the first file at fault.
+  void CheckFrameFiles(bool decode = false) const;
+
   // Reads the first frame's images to report resolutions.
   DatasetInfo Info() const;
 

@@ -3,6 +3,7 @@
 // Only undistorted PINHOLE and SIMPLE_PINHOLE cameras are accepted. COLMAP puts the centre of the
 // top-left pixel at (0.5, 0.5); sdk::Camera puts it at (0, 0), so cx and cy are shifted by 0.5.
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -12,6 +13,8 @@
 #include "framework/io/dataset.h"
 #include "framework/io/dataset_internal.h"
 #include "framework/io/image_io.h"
+#include "framework/io/input_file.h"
+#include "framework/io/limits.h"
 
 namespace ccgs::io {
 namespace fs = std::filesystem;
@@ -43,8 +46,13 @@ int ModelParamCount(int id) {
 
 class BinaryReader {
  public:
-  explicit BinaryReader(const fs::path& path) : path_(path), in_(path, std::ios::binary) {
+  explicit BinaryReader(const fs::path& path) : path_(path), size_(RegularFileSize(path)), in_(path, std::ios::binary) {
     CCGS_CHECK_INPUT(in_, path.string() << ": cannot open for reading");
+  }
+  // Bytes not read yet: every declared count is checked against it before it is trusted.
+  std::uint64_t remaining() {
+    const std::streamoff at = in_.tellg();
+    return at < 0 || static_cast<std::uint64_t>(at) > size_ ? 0 : size_ - static_cast<std::uint64_t>(at);
   }
   template <typename T>
   T Read() {
@@ -65,12 +73,15 @@ class BinaryReader {
     return s;
   }
   void Skip(std::uint64_t bytes) {
+    // seekg past the end succeeds, so the check is ours.
+    CCGS_CHECK_INPUT(bytes <= remaining(), path_.string() << ": truncated file");
     in_.seekg(static_cast<std::streamoff>(bytes), std::ios::cur);
     CCGS_CHECK_INPUT(in_, path_.string() << ": truncated file");
   }
 
  private:
   fs::path path_;
+  std::uint64_t size_ = 0;
   std::ifstream in_;
 };
 
@@ -98,18 +109,24 @@ std::map<int, ColmapCamera> ReadCameras(const fs::path& sparse) {
     const fs::path path = sparse / "cameras.bin";
     BinaryReader in(path);
     const auto count = in.Read<std::uint64_t>();
-    CCGS_CHECK_INPUT(count < 100000, path.string() << ": implausible camera count " << count);
+    // id, model, width, height and at least 3 parameters: 48 bytes a camera.
+    CheckedByteCount(path, "the camera count", count, 48, in.remaining());
     for (std::uint64_t i = 0; i < count; ++i) {
-      const int id = static_cast<int>(in.Read<std::uint32_t>());
+      const std::uint32_t id = in.Read<std::uint32_t>();
       const int model = in.Read<std::int32_t>();
       ColmapCamera c;
       c.model = ModelName(model);
-      c.width = static_cast<int>(in.Read<std::uint64_t>());
-      c.height = static_cast<int>(in.Read<std::uint64_t>());
+      const auto width = in.Read<std::uint64_t>(), height = in.Read<std::uint64_t>();
+      CCGS_CHECK_INPUT(id <= INT_MAX, path.string() << ": camera id " << id << " is too large");
+      CCGS_CHECK_INPUT(width > 0 && height > 0, path.string() << ": camera " << id << " has size " << width << "x" << height);
+      CheckImageSize(path.string() + " (camera " + std::to_string(id) + ")", width, height);
+      c.width = static_cast<int>(width);
+      c.height = static_cast<int>(height);
       const int params = ModelParamCount(model);
       CCGS_CHECK_INPUT(params > 0, path.string() << ": camera " << id << " has unknown model id " << model);
       for (int p = 0; p < params; ++p) c.params.push_back(in.Read<double>());
-      cameras[id] = c;
+      CCGS_CHECK_INPUT(cameras.emplace(static_cast<int>(id), c).second,
+                       path.string() << ": camera " << id << " is defined twice");
     }
     return cameras;
   }
@@ -123,7 +140,10 @@ std::map<int, ColmapCamera> ReadCameras(const fs::path& sparse) {
     while (words >> v) c.params.push_back(v);
     CCGS_CHECK_INPUT(!words.fail() || words.eof(), path.string() << ": line " << n << ": malformed camera");
     CCGS_CHECK_INPUT(c.width > 0 && c.height > 0, path.string() << ": line " << n << ": malformed camera '" << line << "'");
-    cameras[id] = c;
+    CheckImageSize(path.string() + ": line " + std::to_string(n), static_cast<std::uint64_t>(c.width),
+                   static_cast<std::uint64_t>(c.height));
+    CCGS_CHECK_INPUT(cameras.emplace(id, c).second, path.string() << ": line " << n << ": camera " << id
+                                                                  << " is defined twice");
   }
   return cameras;
 }
@@ -135,16 +155,20 @@ std::vector<ColmapImage> ReadImages(const fs::path& sparse) {
     const fs::path path = sparse / "images.bin";
     BinaryReader in(path);
     const auto count = in.Read<std::uint64_t>();
-    CCGS_CHECK_INPUT(count < 10000000, path.string() << ": implausible image count " << count);
+    // id, quaternion, translation, camera id, a one-character name and the point count: 73 bytes.
+    CheckedByteCount(path, "the image count", count, 73, in.remaining());
     for (std::uint64_t i = 0; i < count; ++i) {
       ColmapImage im;
       in.Read<std::uint32_t>();  // image id
       for (double& q : im.q) q = in.Read<double>();
       for (double& t : im.t) t = in.Read<double>();
-      im.camera_id = static_cast<int>(in.Read<std::uint32_t>());
+      const std::uint32_t camera_id = in.Read<std::uint32_t>();
+      CCGS_CHECK_INPUT(camera_id <= INT_MAX, path.string() << ": camera id " << camera_id << " is too large");
+      im.camera_id = static_cast<int>(camera_id);
       im.name = in.ReadString();
       const auto points = in.Read<std::uint64_t>();
-      in.Skip(points * 24);  // x, y (double) and point3D id (int64) per point
+      // x, y (double) and point3D id (int64) per point
+      in.Skip(CheckedByteCount(path, "the 2D point count of image '" + im.name + "'", points, 24, in.remaining()));
       images.push_back(im);
     }
     return images;
@@ -243,10 +267,18 @@ Dataset::Contents ScanColmap(const std::string& root) {
     camera.cx -= 0.5;
     camera.cy -= 0.5;
     camera.cam_to_world = CamToWorld(im, images_file.string());
+    // Names come from the model file: subfolders are allowed (COLMAP keeps them), leaving
+    // images/ is not.
+    const fs::path name(im.name);
+    CCGS_CHECK_INPUT(!name.is_absolute() && std::none_of(name.begin(), name.end(), [](const fs::path& part) {
+                       return part == "..";
+                     }),
+                     images_file.string() << ": image name '" << im.name << "' leaves the images folder");
     FrameFiles f;
     f.rgb = (image_dir / im.name).string();
     f.name = fs::path(im.name).stem().string();
-    CCGS_CHECK_INPUT(fs::is_regular_file(f.rgb, ec), f.rgb << ": file not found (listed in " << images_file.string() << ")");
+    CCGS_CHECK_INPUT(fs::exists(f.rgb, ec), f.rgb << ": file not found (listed in " << images_file.string() << ")");
+    CheckRegularFile(f.rgb);
     if (has_masks) {
       const fs::path mask = mask_dir / fs::path(im.name).replace_extension(".png");
       CCGS_CHECK_INPUT(fs::is_regular_file(mask, ec), mask.string() << ": file not found (object mask of " << f.rgb << ")");

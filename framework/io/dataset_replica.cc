@@ -10,6 +10,7 @@
 #include "framework/io/dataset.h"
 #include "framework/io/dataset_internal.h"
 #include "framework/io/image_io.h"
+#include "framework/io/input_file.h"
 
 namespace ccgs::io {
 namespace fs = std::filesystem;
@@ -79,8 +80,9 @@ Dataset::Contents ScanReplica(const std::string& root) {
     f.rgb = rgb[k].path.string();
     auto need = [&](const char* folder, const char* prefix) {
       const fs::path p = dir / folder / (std::string(prefix) + std::to_string(n) + ".png");
-      CCGS_CHECK_INPUT(fs::is_regular_file(p, ec), p.string() << ": file not found (" << f.rgb << " has no "
-                                                              << folder << " partner)");
+      CCGS_CHECK_INPUT(fs::exists(p, ec), p.string() << ": file not found (" << f.rgb << " has no " << folder
+                                                     << " partner)");
+      CheckRegularFile(p);
       return p.string();
     };
     if (has_depth) f.depth = need("depth", "depth_");

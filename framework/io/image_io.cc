@@ -1,6 +1,7 @@
 #include "framework/io/image_io.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <fstream>
 #include <opencv2/core.hpp>
@@ -11,19 +12,21 @@
 
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
+#include "framework/io/input_file.h"
+#include "framework/io/limits.h"
 
 namespace ccgs::io {
 namespace fs = std::filesystem;
 namespace {
 
 std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
-  std::error_code ec;
-  CCGS_CHECK_INPUT(fs::exists(path, ec), path.string() << ": file not found");
-  CCGS_CHECK_INPUT(fs::is_regular_file(path, ec), path.string() << ": not a regular file");
+  CheckRegularFile(path);
   std::ifstream in(path, std::ios::binary);
   CCGS_CHECK_INPUT(in, path.string() << ": cannot open for reading");
   in.seekg(0, std::ios::end);
   const std::streamoff size = in.tellg();
+  CCGS_CHECK_INPUT(size <= std::streamoff{INT_MAX}, path.string() << ": image file of " << size
+                                                                  << " bytes is larger than an image decoder reads (2 GiB)");
   in.seekg(0, std::ios::beg);
   std::vector<std::uint8_t> bytes(static_cast<std::size_t>(std::max<std::streamoff>(size, 0)));
   in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
@@ -53,15 +56,51 @@ void CheckComplete(const fs::path& path, const std::vector<std::uint8_t>& b) {
   }
 }
 
+// The size a PNG or JPEG header declares, checked against the pixel limit before the decoder
+// allocates for it ({0, 0} for other formats, which OpenCV bounds with CV_IO_MAX_IMAGE_PIXELS).
+void CheckDeclaredSize(const fs::path& path, const std::vector<std::uint8_t>& b) {
+  const auto be32 = [&](std::size_t at) {
+    return (std::uint64_t{b[at]} << 24) | (std::uint64_t{b[at + 1]} << 16) | (std::uint64_t{b[at + 2]} << 8) | b[at + 3];
+  };
+  if (b.size() >= 24 && b[0] == 0x89 && b[1] == 'P' && std::equal(b.begin() + 12, b.begin() + 16, "IHDR")) {
+    CheckImageSize(path, be32(16), be32(20));
+    return;
+  }
+  if (b.size() < 4 || b[0] != 0xFF || b[1] != 0xD8) return;
+  // JPEG: walk the marker segments to the first start-of-frame.
+  std::size_t at = 2;
+  while (at + 9 < b.size()) {
+    if (b[at] != 0xFF) return;
+    const std::uint8_t marker = b[at + 1];
+    if (marker == 0xFF) {
+      ++at;
+      continue;
+    }
+    const std::size_t length = (std::size_t{b[at + 2]} << 8) | b[at + 3];
+    const bool start_of_frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (start_of_frame) {
+      const std::uint64_t height = (std::uint64_t{b[at + 5]} << 8) | b[at + 6];
+      const std::uint64_t width = (std::uint64_t{b[at + 7]} << 8) | b[at + 8];
+      CheckImageSize(path, width, height);
+      return;
+    }
+    if (length < 2) return;
+    at += 2 + length;
+  }
+}
+
 cv::Mat Decode(const fs::path& path) {
   const std::vector<std::uint8_t> bytes = ReadBytes(path);
   CheckComplete(path, bytes);
+  CheckDeclaredSize(path, bytes);
   cv::Mat mat;
   try {
     mat = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<std::uint8_t*>(bytes.data())),
                        cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {
-    CCGS_CHECK_INPUT(false, path.string() << ": cannot decode image: " << e.what());
+    CCGS_CHECK_INPUT(false, path.string() << ": cannot decode image: " << e.err);
+  } catch (const std::bad_alloc&) {
+    CCGS_CHECK_INPUT(false, path.string() << ": not enough memory to decode the image");
   }
   CCGS_CHECK_INPUT(!mat.empty(), path.string() << ": not a readable image (unknown format or corrupt data)");
   return mat;

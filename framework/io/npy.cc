@@ -8,6 +8,7 @@
 
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
+#include "framework/io/input_file.h"
 
 namespace ccgs::io {
 namespace fs = std::filesystem;
@@ -114,8 +115,7 @@ std::vector<float> NpyArray::AsFloat() const { return ConvertAll<float>(*this); 
 std::vector<double> NpyArray::AsDouble() const { return ConvertAll<double>(*this); }
 
 NpyArray ReadNpy(const fs::path& path) {
-  std::error_code ec;
-  CCGS_CHECK_INPUT(fs::is_regular_file(path, ec), path.string() << ": file not found");
+  const std::uint64_t file_size = RegularFileSize(path);
   std::ifstream in(path, std::ios::binary);
   CCGS_CHECK_INPUT(in, path.string() << ": cannot open for reading");
   char magic[8] = {};
@@ -170,19 +170,29 @@ NpyArray ReadNpy(const fs::path& path) {
     dim.erase(std::remove(dim.begin(), dim.end(), ' '), dim.end());
     if (dim.empty()) continue;
     std::int64_t d = -1;
+    std::size_t used = 0;
     try {
-      d = std::stoll(dim);
+      d = std::stoll(dim, &used);
     } catch (...) {
+      d = -1;
     }
-    CCGS_CHECK_INPUT(d >= 0, path.string() << ": bad dimension '" << dim << "' in shape " << shape);
+    CCGS_CHECK_INPUT(d >= 0 && used == dim.size(), path.string() << ": bad dimension '" << dim << "' in shape " << shape);
     array.shape.push_back(d);
   }
-  const std::size_t bytes = static_cast<std::size_t>(array.size()) * NpyItemSize(array.dtype);
+  // The element count, checked against overflow and against the bytes the file has before any
+  // allocation: a header may declare (4294967296, 4294967296, 3).
+  const std::uint64_t data_offset = static_cast<std::uint64_t>(in.tellg());
+  const std::uint64_t available = file_size > data_offset ? file_size - data_offset : 0;
+  const std::uint64_t item = NpyItemSize(array.dtype);
+  std::uint64_t elements = 1;
+  bool overflow = false;
+  for (const std::int64_t d : array.shape) overflow |= __builtin_mul_overflow(elements, static_cast<std::uint64_t>(d), &elements);
+  CCGS_CHECK_INPUT(!overflow, path.string() << ": shape " << shape << " declares more elements than fit in 64 bits");
+  const std::size_t bytes = CheckedByteCount(path, "shape " + shape, elements, item, available);
   array.data.resize(bytes);
   in.read(reinterpret_cast<char*>(array.data.data()), static_cast<std::streamsize>(bytes));
   CCGS_CHECK_INPUT(static_cast<std::size_t>(in.gcount()) == bytes,
-                   path.string() << ": truncated data: shape " << shape << " needs " << bytes << " bytes, found "
-                                 << in.gcount());
+                   path.string() << ": read failed after " << in.gcount() << " of " << bytes << " data bytes");
   return array;
 }
 

@@ -3,12 +3,18 @@
 #include <algorithm>
 #include <bit>
 #include <charconv>
+#include <climits>
+#include <cmath>
+#include <limits>
+#include <type_traits>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
+#include "framework/io/input_file.h"
+#include "framework/io/limits.h"
 
 namespace ccgs::io {
 namespace fs = std::filesystem;
@@ -66,13 +72,28 @@ std::string Where(const PlyElement& e) {
   return (e.source().empty() ? std::string() : e.source() + ": ") + "element '" + e.name() + "'";
 }
 
+// Converts a column to Out. Into an integer type every value must be finite, integral and in
+// range (a float label of 2.7, NaN or 1e20 is an error naming the row, never a silent cast).
 template <typename Out>
 std::vector<Out> ConvertProperty(const PlyElement& e, std::string_view name) {
   const PlyProperty& p = e.Property(name);
   return std::visit(
-      [](const auto& v) {
+      [&](const auto& v) {
+        using In = typename std::decay_t<decltype(v)>::value_type;
         std::vector<Out> out(v.size());
-        std::transform(v.begin(), v.end(), out.begin(), [](auto x) { return static_cast<Out>(x); });
+        for (std::size_t i = 0; i < v.size(); ++i) {
+          if constexpr (std::is_integral_v<Out>) {
+            const double x = static_cast<double>(v[i]);
+            if constexpr (!std::is_integral_v<In> || sizeof(In) >= sizeof(Out)) {
+              CCGS_CHECK_INPUT(std::isfinite(x) && x == std::floor(x) &&
+                                   x >= static_cast<double>(std::numeric_limits<Out>::min()) &&
+                                   x <= static_cast<double>(std::numeric_limits<Out>::max()),
+                               Where(e) << ": property '" << name << "' row " << i << ": " << x
+                                        << " is not an integer that fits " << PlyTypeName(PlyTypeOf<Out>()));
+            }
+          }
+          out[i] = static_cast<Out>(v[i]);
+        }
         return out;
       },
       p.values);
@@ -254,8 +275,11 @@ Header ParseHeader(const fs::path& path, std::istream& in) {
       std::string name;
       long long count = -1;
       words >> name >> count;
-      CCGS_CHECK_INPUT(!name.empty() && count >= 0, file << ": line " << line_number << ": bad element line '"
-                                                         << line << "'");
+      std::string rest;
+      CCGS_CHECK_INPUT(!name.empty() && count >= 0 && !(words >> rest),
+                       file << ": line " << line_number << ": bad element line '" << line << "'");
+      CheckLimit(path, "the row count of element '" + name + "'", static_cast<std::uint64_t>(count),
+                 Limits().max_table_rows, "CCGS_MAX_TABLE_ROWS");
       h.data.elements.emplace_back(name, static_cast<std::size_t>(count));
       h.data.elements.back().set_source(file);
     } else if (keyword == "property") {
@@ -282,6 +306,11 @@ Header ParseHeader(const fs::path& path, std::istream& in) {
         p.values = MakeValues(type);
       }
       CCGS_CHECK_INPUT(!p.name.empty(), file << ": line " << line_number << ": property without a name");
+      for (const PlyProperty& earlier : h.data.elements.back().properties()) {
+        CCGS_CHECK_INPUT(earlier.name != p.name, file << ": line " << line_number << ": property '" << p.name
+                                                      << "' appears twice in element '"
+                                                      << h.data.elements.back().name() << "'");
+      }
       h.data.elements.back().properties().push_back(std::move(p));
     } else {
       CCGS_CHECK_INPUT(false, file << ": line " << line_number << ": unknown header keyword '" << keyword << "'");
@@ -362,6 +391,11 @@ class BinaryCursor {
 class AsciiCursor {
  public:
   AsciiCursor(const std::string& file, const char* data, std::size_t size) : file_(file), p_(data), end_(data + size) {}
+  // Only whitespace left.
+  bool AtEnd() {
+    while (p_ < end_ && (*p_ == ' ' || *p_ == '\n' || *p_ == '\r' || *p_ == '\t')) ++p_;
+    return p_ == end_;
+  }
   double Next(const PlyElement& e) {
     while (p_ < end_ && (*p_ == ' ' || *p_ == '\n' || *p_ == '\r' || *p_ == '\t')) ++p_;
     CCGS_CHECK_INPUT(p_ < end_, file_ << ": truncated PLY data: element '" << e.name() << "' has too few values");
@@ -380,11 +414,25 @@ class AsciiCursor {
   const char* end_;
 };
 
+// An ASCII value in the property's type: integers must be integral and in range (a cast of 1e20
+// to int is undefined), floats must fit the float's range unless infinite in the file.
+template <typename T>
+T Checked(double v, const PlyElement& e, const PlyProperty& p, std::size_t row) {
+  if constexpr (std::is_integral_v<T>) {
+    CCGS_CHECK_INPUT(std::isfinite(v) && v == std::floor(v) && v >= static_cast<double>(std::numeric_limits<T>::min()) &&
+                         v <= static_cast<double>(std::numeric_limits<T>::max()),
+                     e.source() << ": row " << row << " of element '" << e.name() << "': " << v
+                                << " is not a valid " << PlyTypeName(PlyTypeOf<T>()) << " for property '" << p.name
+                                << "'");
+  }
+  return static_cast<T>(v);
+}
+
 template <typename Cursor, typename ReadOne>
 void ReadRowsGeneric(PlyElement& e, Cursor& cursor, ReadOne read_one) {
   for (PlyProperty& p : e.properties()) {
     if (p.is_list) p.offsets.assign(1, 0);
-    std::visit([&](auto& v) { v.reserve(p.is_list ? e.rows() * 3 : e.rows()); }, p.values);
+    std::visit([&](auto& v) { v.reserve(e.rows()); }, p.values);
   }
   for (std::size_t r = 0; r < e.rows(); ++r) {
     for (PlyProperty& p : e.properties()) {
@@ -393,14 +441,18 @@ void ReadRowsGeneric(PlyElement& e, Cursor& cursor, ReadOne read_one) {
             using T = typename std::decay_t<decltype(values)>::value_type;
             if (p.is_list) {
               const double count = read_one(cursor, p.count_type);
-              CCGS_CHECK_INPUT(count >= 0 && count < 1e8, e.source() << ": bad list length " << count
-                                                                      << " in element '" << e.name() << "'");
+              CCGS_CHECK_INPUT(count >= 0 && count < 1e8 && count == std::floor(count),
+                               e.source() << ": bad list length " << count << " in row " << r << " of element '"
+                                          << e.name() << "'");
+              CCGS_CHECK_INPUT(values.size() + static_cast<std::size_t>(count) <= UINT32_MAX,
+                               e.source() << ": list '" << p.name << "' of element '" << e.name()
+                                          << "' holds more than 2^32 values");
               for (int i = 0; i < static_cast<int>(count); ++i) {
-                values.push_back(static_cast<T>(read_one(cursor, p.type())));
+                values.push_back(Checked<T>(read_one(cursor, p.type()), e, p, r));
               }
               p.offsets.push_back(static_cast<std::uint32_t>(values.size()));
             } else {
-              values.push_back(static_cast<T>(read_one(cursor, p.type())));
+              values.push_back(Checked<T>(read_one(cursor, p.type()), e, p, r));
             }
           },
           p.values);
@@ -408,14 +460,34 @@ void ReadRowsGeneric(PlyElement& e, Cursor& cursor, ReadOne read_one) {
   }
 }
 
+// The fewest bytes the declared elements can take (lists empty, ASCII values one character and a
+// separator), checked against what the file has before any column is allocated: a 97 kB file
+// claiming 10M vertices is refused at once.
+void CheckDeclaredSizes(const fs::path& path, const PlyData& ply, std::uint64_t available) {
+  std::uint64_t needed = 0;
+  for (const PlyElement& e : ply.elements) {
+    std::uint64_t row_bytes = 0;
+    for (const PlyProperty& p : e.properties()) {
+      row_bytes += ply.format == PlyFormat::kAscii ? 2 : PlyTypeSize(p.is_list ? p.count_type : p.type());
+    }
+    std::uint64_t element_bytes = 0;
+    const bool overflow = __builtin_mul_overflow(static_cast<std::uint64_t>(e.rows()), row_bytes, &element_bytes) ||
+                          __builtin_add_overflow(needed, element_bytes, &needed);
+    CCGS_CHECK_INPUT(!overflow && needed <= available + (ply.format == PlyFormat::kAscii ? 1 : 0),
+                     path.string() << ": truncated PLY data: element '" << e.name() << "' declares " << e.rows()
+                                   << " rows (at least " << row_bytes << " bytes each), but only " << available
+                                   << " bytes follow the header");
+  }
+}
+
 PlyData ReadPlyImpl(const fs::path& path, bool header_only) {
   const std::string file = path.string();
-  std::error_code ec;
-  CCGS_CHECK_INPUT(fs::is_regular_file(path, ec), file << ": file not found");
+  const std::uint64_t file_size = RegularFileSize(path);
   std::ifstream in(path, std::ios::binary);
   CCGS_CHECK_INPUT(in, file << ": cannot open for reading");
   Header h = ParseHeader(path, in);
   if (header_only) return std::move(h.data);
+  CheckDeclaredSizes(path, h.data, file_size - h.data_offset);
   // Elements with list properties (and ASCII files) are parsed from memory; fixed-size binary
   // elements stream straight from the file into their columns.
   std::vector<std::uint8_t> body;
@@ -424,8 +496,7 @@ PlyData ReadPlyImpl(const fs::path& path, bool header_only) {
   auto load_rest = [&] {
     if (in_memory) return;
     const std::streamoff here = in.tellg();
-    const std::size_t file_size = static_cast<std::size_t>(fs::file_size(path));
-    body.resize(file_size - static_cast<std::size_t>(here));
+    body.resize(static_cast<std::size_t>(file_size) - static_cast<std::size_t>(here));
     in.read(reinterpret_cast<char*>(body.data()), static_cast<std::streamsize>(body.size()));
     CCGS_CHECK_INPUT(static_cast<std::size_t>(in.gcount()) == body.size(), file << ": read failed");
     in_memory = true;
@@ -437,6 +508,7 @@ PlyData ReadPlyImpl(const fs::path& path, bool header_only) {
     for (PlyElement& e : h.data.elements) {
       ReadRowsGeneric(e, cursor, [&](AsciiCursor& c, PlyType) { return c.Next(e); });
     }
+    CCGS_CHECK_INPUT(cursor.AtEnd(), file << ": unexpected data after the last element's rows");
   } else {
     const bool swap = h.data.format == PlyFormat::kBinaryBigEndian;
     for (PlyElement& e : h.data.elements) {
@@ -450,6 +522,10 @@ PlyData ReadPlyImpl(const fs::path& path, bool header_only) {
         ReadRowsGeneric(e, cursor, [&](BinaryCursor& c, PlyType t) { return c.ReadAs(t, e); });
       }
     }
+    const std::uint64_t used = in_memory ? h.data_offset + (file_size - h.data_offset - body.size()) + pos
+                                         : static_cast<std::uint64_t>(in.tellg());
+    CCGS_CHECK_INPUT(used == file_size, file << ": " << file_size - used
+                                             << " bytes of unexpected data after the last element's rows");
   }
   return std::move(h.data);
 }

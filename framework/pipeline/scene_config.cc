@@ -1,10 +1,14 @@
 #include "framework/pipeline/scene_config.h"
 
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
 #include <yaml-cpp/yaml.h>
 
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include "framework/core/check.h"
 
@@ -98,6 +102,65 @@ class ConfigReader {
   fs::path source_;
 };
 
+// YAML readers disagree on which of two equal keys wins (yaml-cpp keeps the first and drops the
+// other before a node tree exists), so repeated keys are found in the parser's event stream and
+// are an error naming both lines.
+class DuplicateKeyFinder : public YAML::EventHandler {
+ public:
+  explicit DuplicateKeyFinder(fs::path source) : source_(std::move(source)) {}
+
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { Value(mark, ""); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { Value(mark, ""); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t, const std::string& value) override {
+    Value(mark, value);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    Value(mark, "");
+    frames_.push_back({false});
+  }
+  void OnSequenceEnd() override { frames_.pop_back(); }
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    Value(mark, "");
+    frames_.push_back({true});
+  }
+  void OnMapEnd() override { frames_.pop_back(); }
+
+ private:
+  struct Frame {
+    bool is_map = false;
+    bool expecting_key = true;
+    std::string key;                        // the key whose value comes next
+    std::map<std::string, int> first_line;  // keys seen, with the line of the first
+  };
+
+  // A node starts: in a map it is a key or a value, alternately.
+  void Value(const YAML::Mark& mark, const std::string& scalar) {
+    if (frames_.empty() || !frames_.back().is_map) return;
+    Frame& frame = frames_.back();
+    if (!frame.expecting_key) {
+      frame.expecting_key = true;
+      return;
+    }
+    frame.expecting_key = false;
+    frame.key = scalar;
+    const int line = mark.line + 1;
+    const auto [it, inserted] = frame.first_line.emplace(scalar, line);
+    if (inserted) return;
+    std::string path;
+    for (std::size_t i = 0; i + 1 < frames_.size(); ++i) {
+      if (frames_[i].is_map) path += frames_[i].key + ".";
+    }
+    throw InputError(source_.string() + ":" + std::to_string(line) + ": '" + path + scalar +
+                     "' is given twice, on lines " + std::to_string(it->second) + " and " + std::to_string(line) +
+                     "; keep one");
+  }
+
+  fs::path source_;
+  std::vector<Frame> frames_;
+};
+
 std::string Resolve(const fs::path& base, const std::string& path) {
   if (path.empty()) return path;
   const fs::path p(path);
@@ -110,6 +173,11 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
   ConfigReader reader(source);
   YAML::Node root;
   try {
+    std::istringstream stream(text);
+    YAML::Parser parser(stream);
+    DuplicateKeyFinder finder(source);
+    while (parser.HandleNextDocument(finder)) {
+    }
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(source.string() + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);

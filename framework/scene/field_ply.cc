@@ -1,6 +1,8 @@
 #include "framework/scene/field_ply.h"
 
 #include <nlohmann/json.hpp>
+#include <charconv>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <numeric>
@@ -8,6 +10,7 @@
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/log.h"
+#include "framework/io/input_file.h"
 #include "framework/io/ply.h"
 #include "framework/scene/ply_stream.h"
 #include "framework/scene/field_from_point_cloud.h"
@@ -110,7 +113,71 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
   core::WriteStreamAtomically(sidecar_path, [&](std::ostream& out) { out << doc.dump(1) << "\n"; }, false);
 }
 
-sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata) {
+namespace {
+
+// Rows whose parameters are all finite (and whose scales stay finite after exp).
+bool FiniteRow(const sdk::GaussianField& f, std::size_t r) {
+  const auto finite = [](const float* v, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!std::isfinite(v[i])) return false;
+    }
+    return true;
+  };
+  const std::size_t sh_per = static_cast<std::size_t>(f.sh_coefficients()) * 3;
+  const std::size_t id = static_cast<std::size_t>(f.identity.empty() ? 0 : f.identity_dim);
+  for (int a = 0; a < 3; ++a) {
+    if (!(f.log_scales[r * 3 + a] < 88.0f)) return false;  // exp(88.7) is float's maximum
+  }
+  return finite(&f.means[r * 3], 3) && finite(&f.log_scales[r * 3], 3) && finite(&f.rotations[r * 4], 4) &&
+         finite(&f.opacity_logits[r], 1) && finite(&f.sh[r * sh_per], sh_per) &&
+         (id == 0 || finite(&f.identity[r * id], id));
+}
+
+void KeepRows(sdk::GaussianField& f, const std::vector<std::size_t>& rows) {
+  const auto keep = [&](auto& values, std::size_t per) {
+    if (values.empty() || per == 0) return;
+    std::size_t out = 0;
+    for (const std::size_t r : rows) {
+      std::copy_n(values.begin() + static_cast<std::ptrdiff_t>(r * per), per, values.begin() + static_cast<std::ptrdiff_t>(out * per));
+      ++out;
+    }
+    values.resize(rows.size() * per);
+  };
+  keep(f.means, 3);
+  keep(f.log_scales, 3);
+  keep(f.rotations, 4);
+  keep(f.opacity_logits, 1);
+  keep(f.sh, static_cast<std::size_t>(f.sh_coefficients()) * 3);
+  keep(f.labels, 1);
+  keep(f.identity, static_cast<std::size_t>(f.identity_dim));
+}
+
+// Refuses (or drops, when asked) Gaussians with non-finite parameters.
+void CheckFinite(sdk::GaussianField& field, const fs::path& path, const FieldReadOptions& options) {
+  std::vector<std::size_t> finite;
+  finite.reserve(field.size());
+  std::size_t first_bad = field.size();
+  for (std::size_t r = 0; r < field.size(); ++r) {
+    if (FiniteRow(field, r)) {
+      finite.push_back(r);
+    } else if (first_bad == field.size()) {
+      first_bad = r;
+    }
+  }
+  const std::size_t bad = field.size() - finite.size();
+  if (bad == 0) return;
+  CCGS_CHECK_INPUT(options.drop_non_finite,
+                   path.string() << ": " << bad << " of " << field.size()
+                                 << " Gaussians have a NaN or infinite parameter (first in row " << first_bad
+                                 << "); pass --drop-non-finite to leave them out");
+  CCGS_WARN(path.string() << ": left out " << bad << " of " << field.size()
+                          << " Gaussians with a NaN or infinite parameter");
+  KeepRows(field, finite);
+}
+
+}  // namespace
+
+sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata, const FieldReadOptions& options) {
   const io::PlyData ply = io::ReadPly(path);
   CCGS_CHECK_INPUT(ply.Has("vertex"), path.string() << ": no 'vertex' element, not a Gaussian splat PLY");
   const io::PlyElement& vertex = ply.Element("vertex");
@@ -173,6 +240,7 @@ sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata) {
 
   const fs::path sidecar_path = FieldSidecarPath(path);
   if (fs::exists(sidecar_path)) {
+    io::CheckRegularFile(sidecar_path);
     std::ifstream in(sidecar_path);
     json doc;
     try {
@@ -196,26 +264,62 @@ sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata) {
       }
       if (metadata && doc.contains("class_names")) {
         for (const auto& [key, value] : doc["class_names"].items()) {
-          metadata->class_names[std::stoi(key)] = value.get<std::string>();
+          sdk::label_t id = -1;
+          const auto [end, ec] = std::from_chars(key.data(), key.data() + key.size(), id);
+          CCGS_CHECK_INPUT(ec == std::errc() && end == key.data() + key.size() && id >= 0,
+                           sidecar_path.string() << ": 'class_names' key '" << key << "' is not an object id");
+          metadata->class_names[id] = value.get<std::string>();
         }
       }
     } catch (const json::exception& e) {
-      CCGS_CHECK_INPUT(false, sidecar_path.string() << ": " << e.what());
+      // nlohmann's text without its "[json.exception.parse_error.101] " code.
+      std::string what = e.what();
+      if (const auto end = what.find("] "); what.rfind("[json.exception.", 0) == 0 && end != std::string::npos) {
+        what = what.substr(end + 2);
+      }
+      CCGS_CHECK_INPUT(false, sidecar_path.string() << ": " << what);
     }
   }
   CheckField(field, path.string());
+  CheckFinite(field, path, options);
   return field;
 }
 
-sdk::GaussianField ReadFieldOrPointCloudPly(const fs::path& path, float point_scale, FieldMetadata* metadata) {
+sdk::GaussianField ReadFieldOrPointCloudPly(const fs::path& path, float point_scale, FieldMetadata* metadata,
+                                            const FieldReadOptions& options) {
   CCGS_CHECK_INPUT(fs::exists(path), path.string() << ": no such file");
   const io::PlyData header = io::ReadPlyHeader(path);
   CCGS_CHECK_INPUT(header.Has("vertex"), path.string() << ": no 'vertex' element");
   const io::PlyElement& vertex = header.Element("vertex");
   if (!vertex.Has("f_dc_0") && vertex.Has("x") && vertex.Has("label")) {
-    return FieldFromPointCloud(io::ReadSegmentedPointCloudPly(path), point_scale);
+    sdk::SegmentedPointCloud cloud = io::ReadSegmentedPointCloudPly(path);
+    // Non-finite points are refused (or dropped) before they reach the neighbour search that
+    // sizes the Gaussians.
+    sdk::SegmentedPointCloud finite;
+    std::size_t first_bad = cloud.size();
+    for (std::size_t r = 0; r < cloud.size(); ++r) {
+      const float* p = &cloud.xyz[r * 3];
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
+        if (first_bad == cloud.size()) first_bad = r;
+        continue;
+      }
+      finite.xyz.insert(finite.xyz.end(), p, p + 3);
+      if (!cloud.rgb.empty()) finite.rgb.insert(finite.rgb.end(), &cloud.rgb[r * 3], &cloud.rgb[r * 3] + 3);
+      finite.labels.push_back(cloud.labels[r]);
+    }
+    const std::size_t bad = cloud.size() - finite.size();
+    if (bad > 0) {
+      CCGS_CHECK_INPUT(options.drop_non_finite, path.string() << ": " << bad << " of " << cloud.size()
+                                                              << " points have a NaN or infinite coordinate (first in row "
+                                                              << first_bad << "); pass --drop-non-finite to leave them out");
+      CCGS_WARN(path.string() << ": left out " << bad << " of " << cloud.size() << " points with a NaN or infinite coordinate");
+      cloud = std::move(finite);
+    }
+    sdk::GaussianField field = FieldFromPointCloud(cloud, point_scale);
+    CheckFinite(field, path, options);
+    return field;
   }
-  return ReadFieldPly(path, metadata);
+  return ReadFieldPly(path, metadata, options);
 }
 
 }  // namespace ccgs::scene

@@ -34,6 +34,13 @@ struct FieldMetadata {
   std::map<sdk::label_t, std::string> class_names;
 };
 
+// How a reader treats Gaussians with a NaN or infinite parameter (or a scale whose exp overflows):
+// by default the file is refused, naming it and the row count; with drop_non_finite they are left
+// out with a warning that counts them. Such Gaussians are never passed on to an exporter.
+struct FieldReadOptions {
+  bool drop_non_finite = false;
+};
+
 std::filesystem::path FieldSidecarPath(const std::filesystem::path& ply_path);
 
 // Writes atomically. `indices`, when given, selects the Gaussians to write (in that order).
@@ -44,12 +51,13 @@ void WriteFieldPly(const std::filesystem::path& path, const sdk::GaussianField& 
 
 // Reads a field file (or any 3DGS PLY: a missing `label` column means every Gaussian is
 // unlabelled, with a warning). Throws ccgs::InputError naming the file and the missing column.
-sdk::GaussianField ReadFieldPly(const std::filesystem::path& path, FieldMetadata* metadata = nullptr);
+sdk::GaussianField ReadFieldPly(const std::filesystem::path& path, FieldMetadata* metadata = nullptr,
+                                const FieldReadOptions& options = {});
 
 // A field file, or a labelled point cloud PLY (x y z [red green blue] label, no 3DGS columns)
 // turned into a field with FieldFromPointCloud(cloud, point_scale): what `ccgs export` and
 // `ccgs edit` accept, so a segmented point cloud can be exported before any optimisation.
 sdk::GaussianField ReadFieldOrPointCloudPly(const std::filesystem::path& path, float point_scale,
-                                            FieldMetadata* metadata = nullptr);
+                                            FieldMetadata* metadata = nullptr, const FieldReadOptions& options = {});
 
 }  // namespace ccgs::scene

@@ -4,6 +4,7 @@
 
 #include "framework/core/check.h"
 #include "framework/core/log.h"
+#include "framework/io/limits.h"
 #include "framework/io/npy.h"
 #include "plugins/association_common/frame_samples.h"
 #include "plugins/association_common/mask_set.h"
@@ -34,6 +35,7 @@ sdk::Pointmap ReadFramePointmap(const sdk::Frame& frame, const PointmapFilesOpti
                    points_path.string() << ": expected shape (H, W, 3), got " << points.shape.size() << " dimensions");
   CCGS_CHECK_INPUT(points.dtype == io::NpyDtype::kFloat32 || points.dtype == io::NpyDtype::kFloat64,
                    points_path.string() << ": expected float32 or float64 points, got " << io::NpyDescr(points.dtype));
+  io::CheckImageSize(points_path, static_cast<std::uint64_t>(points.shape[1]), static_cast<std::uint64_t>(points.shape[0]));
   const int h = static_cast<int>(points.shape[0]), w = static_cast<int>(points.shape[1]);
   const std::vector<float> xyz = points.AsFloat();
   std::vector<float> conf(static_cast<std::size_t>(w) * h, 1.0f);

@@ -110,3 +110,12 @@ TEST(SceneConfig, MissingFileNamesIt) {
     EXPECT_EQ(std::string(e.what()), "/nonexistent/scene.yaml: cannot open the config file");
   }
 }
+
+TEST(SceneConfig, ARepeatedKeyIsAnErrorNamingBothLines) {
+  EXPECT_EQ(ErrorOf("dataset: d\noutput: a\noutput: b\n"),
+            "scene.yaml:3: 'output' is given twice, on lines 2 and 3; keep one");
+  EXPECT_EQ(ErrorOf("dataset:\n  path: d\n  stride: 2\n  stride: 3\noutput: o\n"),
+            "scene.yaml:4: 'dataset.stride' is given twice, on lines 3 and 4; keep one");
+  EXPECT_EQ(ErrorOf("dataset: d\noutput: o\noptimizer:\n  plugin: x\n  options:\n    iterations: 5\n    iterations: 9\n"),
+            "scene.yaml:7: 'optimizer.options.iterations' is given twice, on lines 6 and 7; keep one");
+}

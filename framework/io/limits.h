@@ -1,0 +1,36 @@
+// Resource limits on what an input file may declare, checked before anything is allocated, so a
+// hostile or corrupt header ends in one line naming the file instead of minutes of swapping or
+// std::bad_alloc. Each limit is generous for real data and can be raised through an environment
+// variable (read once, at first use):
+//
+//   CCGS_MAX_IMAGE_PIXELS     pixels of one image, pointmap or mask         default 268435456 (2^28)
+//   CCGS_MAX_TABLE_ROWS       rows of one PLY element (points, Gaussians)   default 268435456 (2^28)
+//   CCGS_MAX_MASKS_PER_FRAME  masks (ids) of one frame                       default 4096
+//   CCGS_MAX_FILE_ROWS        lines of one text table (CSV, COLMAP .txt)    default 16777216 (2^24)
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+namespace ccgs::io {
+
+struct ResourceLimits {
+  std::uint64_t max_image_pixels = std::uint64_t{1} << 28;
+  std::uint64_t max_table_rows = std::uint64_t{1} << 28;
+  std::uint64_t max_masks_per_frame = 4096;
+  std::uint64_t max_file_rows = std::uint64_t{1} << 24;
+};
+
+// The limits in force (defaults, raised or lowered by the environment variables above).
+const ResourceLimits& Limits();
+
+// Throws ccgs::InputError "<path>: <what> is <value>, above the limit of <limit> (raise it with
+// <variable>)" when value > limit.
+void CheckLimit(const std::filesystem::path& path, const std::string& what, std::uint64_t value, std::uint64_t limit,
+                const char* variable);
+// The image-size check every reader uses: width x height against max_image_pixels (and each side
+// against what an int holds).
+void CheckImageSize(const std::filesystem::path& path, std::uint64_t width, std::uint64_t height);
+
+}  // namespace ccgs::io

@@ -1,0 +1,529 @@
+// The bad-input catalogue: every case builds a bad file or command line in its own folder, runs
+// the `ccgs` tool there as a user would, and checks the exit code and the exact message. The same
+// table generates docs/BAD_INPUTS.md, and the test fails when that file differs from what the
+// table says, so the documentation cannot drift from the tool. After changing a case, regenerate
+// it with
+//   CCGS_WRITE_CATALOGUE=docs/BAD_INPUTS.md build/bin/bad_input_catalogue_test
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "framework/synth/generate.h"
+
+namespace fs = std::filesystem;
+using namespace ccgs;
+
+namespace {
+
+struct Case {
+  std::string group;    // heading in the document
+  std::string problem;  // what is wrong, in words
+  std::function<void(const fs::path& dir)> setup;
+  std::string command;  // arguments to ccgs, run in the case's folder
+  int exit_code;
+  std::string message;  // the whole of stderr
+};
+
+void Text(const fs::path& path, const std::string& text) {
+  fs::create_directories(path.parent_path());
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+void Bytes(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
+  fs::create_directories(path.parent_path());
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                                static_cast<std::streamsize>(bytes.size()));
+}
+
+template <typename T>
+void Put(std::vector<std::uint8_t>& out, T value) {
+  const auto* p = reinterpret_cast<const std::uint8_t*>(&value);
+  out.insert(out.end(), p, p + sizeof(T));
+}
+
+fs::path SharedScene() { return fs::temp_directory_path() / ("ccgs_catalogue_scene_" + std::to_string(::getpid())); }
+// A 40x30 colour image, for a frame of the wrong size.
+fs::path BigImage() { return SharedScene().string() + "_big.png"; }
+
+// A copy of the small generated room as ./scene (cases that damage it), or a link (cases that only read).
+void CopyScene(const fs::path& dir) { fs::copy(SharedScene(), dir / "scene", fs::copy_options::recursive); }
+void LinkScene(const fs::path& dir) { fs::create_directory_symlink(SharedScene(), dir / "scene"); }
+
+// An ASCII 3DGS field with two labelled Gaussians; `row2` replaces the second row.
+std::string FieldPly(const std::string& label_type = "int", const std::string& row2 = "1 0 0 0 0 0 0 -3 -3 -3 1 0 0 0 2") {
+  return "ply\nformat ascii 1.0\nelement vertex 2\n"
+         "property float x\nproperty float y\nproperty float z\n"
+         "property float f_dc_0\nproperty float f_dc_1\nproperty float f_dc_2\nproperty float opacity\n"
+         "property float scale_0\nproperty float scale_1\nproperty float scale_2\n"
+         "property float rot_0\nproperty float rot_1\nproperty float rot_2\nproperty float rot_3\n"
+         "property " + label_type + " label\nend_header\n"
+         "0 0 0 0 0 0 0 -3 -3 -3 1 0 0 0 1\n" + row2 + "\n";
+}
+
+// A binary little-endian PLY header with one float property per name and `rows` declared rows.
+std::string BinaryHeader(std::uint64_t rows, const std::vector<std::string>& properties) {
+  std::string h = "ply\nformat binary_little_endian 1.0\nelement vertex " + std::to_string(rows) + "\n";
+  for (const auto& p : properties) h += "property float " + p + "\n";
+  return h + "end_header\n";
+}
+
+std::string Npy(const std::string& shape, std::size_t data_bytes) {
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': " + shape + ", }";
+  while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+  header += '\n';
+  std::string out = "\x93NUMPY";
+  out += '\x01';
+  out += '\x00';
+  out += static_cast<char>(header.size() & 0xFF);
+  out += static_cast<char>(header.size() >> 8);
+  return out + header + std::string(data_bytes, '\0');
+}
+
+// A scene config running one stage on ./scene.
+std::string StageConfig(const std::string& stages) { return "dataset: scene\noutput: out\n" + stages; }
+
+const std::string kMaskStage = "segmenter: {plugin: org.ccgs.segmenter.maskfiles, options: {dir: masks}}\n";
+const std::string kPointmapStage = "pointmap: {plugin: org.ccgs.pointmap.files, options: {dir: pm}}\n";
+
+std::vector<std::uint8_t> ColmapCamerasBin(std::uint64_t count, std::uint64_t width) {
+  std::vector<std::uint8_t> b;
+  Put<std::uint64_t>(b, count);
+  Put<std::uint32_t>(b, 1);   // camera id
+  Put<std::int32_t>(b, 1);    // PINHOLE
+  Put<std::uint64_t>(b, width);
+  Put<std::uint64_t>(b, 24);
+  for (double v : {30.0, 30.0, 16.0, 12.0}) Put<double>(b, v);
+  return b;
+}
+
+void ColmapModel(const fs::path& dir, const std::string& images_txt) {
+  Text(dir / "colmap" / "sparse" / "0" / "cameras.txt", "1 PINHOLE 32 24 30 30 16 12\n");
+  Text(dir / "colmap" / "sparse" / "0" / "images.txt", images_txt);
+  fs::create_directories(dir / "colmap" / "images");
+}
+
+std::vector<Case> Cases() {
+  const auto none = [](const fs::path&) {};
+  std::vector<Case> c;
+  // ---- command lines: exit 2, naming the option as typed
+  const std::string usage = "Command-line values (exit 2)";
+  c.push_back({usage, "image size of zero", none, "generate --out g --size 0x0", 2,
+               "error: --size '0x0': expected WxH with both sides between 8 and 8192, e.g. 320x240\n"});
+  c.push_back({usage, "image size too large", none, "generate --out g --size 100000x100", 2,
+               "error: --size '100000x100': expected WxH with both sides between 8 and 8192, e.g. 320x240\n"});
+  c.push_back({usage, "image size not WxH", none, "info scene --size 320", 2,
+               "error: --size '320': expected WxH with both sides between 1 and 16384, e.g. 320x240\n"});
+  c.push_back({usage, "frame count of zero", none, "generate --out g --frames 0", 2,
+               "--frames: Value 0 not in range 1 to 100000\nRun with --help for more information.\n"});
+  c.push_back({usage, "a move with a non-number", none, "edit f.ply --out g.ply --move 2:abc", 2,
+               "error: --move '2:abc': expected ID:dx,dy,dz with a positive ID and finite numbers\n"});
+  c.push_back({usage, "a move of object 0", none, "edit f.ply --out g.ply --move 0:1,2,3", 2,
+               "error: --move '0:1,2,3': expected ID:dx,dy,dz with a positive ID and finite numbers\n"});
+  c.push_back({usage, "a move by NaN", none, "edit f.ply --out g.ply --move 1:nan,0,0", 2,
+               "error: --move '1:nan,0,0': expected ID:dx,dy,dz with a positive ID and finite numbers\n"});
+  c.push_back({usage, "a rotation about a zero axis", [](const fs::path& d) { Text(d / "f.ply", FieldPly()); },
+               "edit f.ply --out g.ply --rotate 1:0,0,0,90", 2, "error: --rotate 1: the axis is zero\n"});
+  c.push_back({usage, "render width beyond the limit", none, "edit f.ply --out g.ply --remove 1 --render r --render-width 100000", 2,
+               "--render-width: Value 100000 not in range 16 to 8192\nRun with --help for more information.\n"});
+  c.push_back({usage, "an edit with nothing to do", none, "edit f.ply --out g.ply", 2,
+               "error: edit: nothing to do (give --remove, --move, --rotate or --extract)\n"});
+  c.push_back({usage, "an unknown export format", none, "export f.ply --out e --format glb,nope", 2,
+               "error: --format: unknown export format 'nope'; the formats are:"});
+  c.push_back({usage, "a point scale of NaN", none, "export f.ply --out e --point-scale nan", 2,
+               "--point-scale: expected a finite number above 0, got nan\nRun with --help for more information.\n"});
+  c.push_back({usage, "a stride of zero", none, "info scene --stride 0", 2,
+               "--stride: Value 0 not in range 1 to 1048576\nRun with --help for more information.\n"});
+  c.push_back({usage, "demo iterations below zero", none, "demo --iterations -1", 2,
+               "--iterations: Value -1 not in range 0 to 100000000\nRun with --help for more information.\n"});
+  c.push_back({usage, "an unknown command", none, "frobnicate", 2,
+               "The following argument was not expected: frobnicate\nRun with --help for more information.\n"});
+
+  // ---- scene configs
+  const std::string config = "Scene configs (exit 1, file:line)";
+  c.push_back({config, "a key given twice", [](const fs::path& d) { Text(d / "s.yaml", "dataset: scene\noutput: a\noutput: b\n"); },
+               "run s.yaml", 1, "error: s.yaml:3: 'output' is given twice, on lines 2 and 3; keep one\n"});
+  c.push_back({config, "a plugin option given twice",
+               [](const fs::path& d) {
+                 Text(d / "s.yaml", "dataset: scene\noutput: o\noptimizer:\n  plugin: x\n  options:\n    iterations: 5\n"
+                                    "    iterations: 9\n");
+               },
+               "run s.yaml", 1,
+               "error: s.yaml:7: 'optimizer.options.iterations' is given twice, on lines 6 and 7; keep one\n"});
+  c.push_back({config, "an unknown key", [](const fs::path& d) { Text(d / "s.yaml", "dataset: {path: scene, strid: 2}\noutput: o\n"); },
+               "run s.yaml", 1,
+               "error: s.yaml:1: 'dataset.strid' is not a known key (expected one of: height, max_frames, path, stride, "
+               "test_every, width)\n"});
+  c.push_back({config, "an integer too large for its key",
+               [](const fs::path& d) { Text(d / "s.yaml", "dataset: {path: scene, stride: 99999999999}\noutput: o\n"); },
+               "run s.yaml", 1, "error: s.yaml:1: 'dataset.stride' must be between 1 and 1048576, got 99999999999\n"});
+  c.push_back({config, "a non-number", [](const fs::path& d) { Text(d / "s.yaml", "dataset: {path: scene, stride: two}\noutput: o\n"); },
+               "run s.yaml", 1, "error: s.yaml:1: 'dataset.stride' must be an integer, got 'two'\n"});
+  c.push_back({config, "not YAML", [](const fs::path& d) { Text(d / "s.yaml", "dataset: [unclosed\n"); }, "run s.yaml", 1,
+               "error: s.yaml:2: not valid YAML: end of sequence flow not found\n"});
+  c.push_back({config, "an empty file", [](const fs::path& d) { Text(d / "s.yaml", ""); }, "run s.yaml", 1,
+               "error: s.yaml: the config is empty\n"});
+  c.push_back({config, "an unknown export format (found before any stage runs)",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 Text(d / "s.yaml", StageConfig("segmenter: {plugin: org.ccgs.segmenter.rgbd}\n"
+                                                "associator: {plugin: org.ccgs.associator.pointmap}\n"
+                                                "pointmap: {plugin: org.ccgs.pointmap.depth}\n"
+                                                "optimizer: {plugin: org.ccgs.optimizer.ccgs}\nexport: {formats: [nope]}\n"));
+               },
+               "run --quiet s.yaml", 1, "error: s.yaml: 'export.formats': unknown export format 'nope'; the formats are:"});
+  c.push_back({config, "an export without an optimiser", [](const fs::path& d) { Text(d / "s.yaml", "dataset: scene\noutput: o\nexport: {formats: [ply]}\n"); },
+               "run s.yaml", 1, "error: s.yaml: 'export' needs a Gaussian field: configure an 'optimizer' stage\n"});
+  c.push_back({config, "a missing dataset", [](const fs::path& d) { Text(d / "s.yaml", "dataset: nowhere\noutput: o\n"); },
+               "run --quiet s.yaml", 1, "error: nowhere: dataset folder not found\n"});
+
+  // ---- outputs
+  const std::string output = "Output folders (exit 1, nothing replaced)";
+  c.push_back({output, "the output folder holds files ccgs did not write",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 Text(d / "out" / "notes.txt", "mine");
+                 Text(d / "s.yaml", StageConfig("segmenter: {plugin: org.ccgs.segmenter.rgbd}\n"));
+               },
+               "run --quiet s.yaml", 1,
+               "error: out: the folder exists, is not empty and was not written by ccgs (it has no .ccgs-output); "
+               "choose another output folder or remove it\n"});
+  c.push_back({output, "the output is a file",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 Text(d / "out", "a file");
+                 Text(d / "s.yaml", StageConfig("segmenter: {plugin: org.ccgs.segmenter.rgbd}\n"));
+               },
+               "run --quiet s.yaml", 1, "error: out: exists and is not a folder; choose another output folder\n"});
+
+  // ---- dataset folders
+  const std::string dataset = "Dataset folders (exit 1, naming the file)";
+  c.push_back({dataset, "a frame that is a folder", [](const fs::path& d) { CopyScene(d); fs::remove(d / "scene/rgb/rgb_3.png"); fs::create_directory(d / "scene/rgb/rgb_3.png"); },
+               "info scene", 1, "error: scene/rgb/rgb_3.png: is a folder, not a regular file\n"});
+  c.push_back({dataset, "a frame that is a FIFO", [](const fs::path& d) { CopyScene(d); fs::remove(d / "scene/rgb/rgb_3.png"); ::mkfifo((d / "scene/rgb/rgb_3.png").c_str(), 0644); },
+               "info scene", 1, "error: scene/rgb/rgb_3.png: is a FIFO, not a regular file\n"});
+  c.push_back({dataset, "a frame linked to /dev/null", [](const fs::path& d) { CopyScene(d); fs::remove(d / "scene/rgb/rgb_3.png"); fs::create_symlink("/dev/null", d / "scene/rgb/rgb_3.png"); },
+               "info scene", 1, "error: scene/rgb/rgb_3.png: is a character device, not a regular file\n"});
+  c.push_back({dataset, "a dangling link as a frame", [](const fs::path& d) { CopyScene(d); fs::remove(d / "scene/rgb/rgb_3.png"); fs::create_symlink("gone.png", d / "scene/rgb/rgb_3.png"); },
+               "info scene", 1, "error: scene/rgb/rgb_3.png: is a dangling symbolic link, not a regular file\n"});
+  c.push_back({dataset, "a frame number beyond 64 bits", [](const fs::path& d) { CopyScene(d); fs::copy(d / "scene/rgb/rgb_3.png", d / "scene/rgb/rgb_123456789012345678901.png"); },
+               "info scene", 1, "error: scene/rgb/rgb_123456789012345678901.png: frame number 123456789012345678901 is too large\n"});
+  const auto pose_line = [](const std::string& line) {
+    return [line](const fs::path& d) {
+      CopyScene(d);
+      std::ifstream in(d / "scene/traj_w_c.txt");
+      std::string text, l;
+      int n = 0;
+      while (std::getline(in, l)) text += (n++ == 1 ? line : l) + "\n";
+      in.close();
+      Text(d / "scene/traj_w_c.txt", text);
+    };
+  };
+  c.push_back({dataset, "a pose that mirrors (determinant -1)", pose_line("-1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1"), "info scene", 1,
+               "error: scene/traj_w_c.txt: line 2: the pose's rotation part has determinant -1 (a reflection, not a rotation; it must be +1)\n"});
+  c.push_back({dataset, "a pose that is not a rotation", pose_line("2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1"), "info scene", 1,
+               "error: scene/traj_w_c.txt: line 2: the pose's rotation part is not orthonormal\n"});
+  c.push_back({dataset, "a pose with NaN", pose_line("nan 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1"), "info scene", 1,
+               "error: scene/traj_w_c.txt: line 2: pose has non-finite values\n"});
+  c.push_back({dataset, "a pose with 15 numbers", pose_line("1 0 0 0 0 1 0 0 0 0 1 0 0 0 0"), "info scene", 1,
+               "error: scene/traj_w_c.txt: line 2: expected 16 values (a 4x4 matrix), found 15\n"});
+  c.push_back({dataset, "a truncated frame (found by --check)",
+               [](const fs::path& d) { CopyScene(d); fs::resize_file(d / "scene/rgb/rgb_4.png", 100); },
+               "info scene --check", 1, "error: scene/rgb/rgb_4.png: truncated PNG (no IEND chunk at the end)\n"});
+  c.push_back({dataset, "an empty frame file (found by --check)",
+               [](const fs::path& d) { CopyScene(d); fs::resize_file(d / "scene/depth/depth_2.png", 0); },
+               "info scene --check", 1, "error: scene/depth/depth_2.png: depth file is empty\n"});
+  c.push_back({dataset, "a frame of another size (found by --check)",
+               [](const fs::path& d) { CopyScene(d); fs::copy(BigImage(), d / "scene/rgb/rgb_5.png", fs::copy_options::overwrite_existing); },
+               "info scene --check", 1, "error: scene/rgb/rgb_5.png: colour image is 40x30 but its camera says 32x24\n"});
+  c.push_back({dataset, "an image header declaring 100000x100000 pixels",
+               [](const fs::path& d) {
+                 CopyScene(d);
+                 std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R',
+                                                  0, 1, 0x86, 0xA0, 0, 1, 0x86, 0xA0, 8, 2, 0, 0, 0, 0, 0, 0, 0,
+                                                  0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xAE, 0x42, 0x60, 0x82};
+                 Bytes(d / "scene/rgb/rgb_1.png", png);
+               },
+               "info scene --check", 1,
+               "error: scene/rgb/rgb_1.png: the image size 100000x100000 in pixels is 10000000000, above the limit of "
+               "268435456 (raise it with CCGS_MAX_IMAGE_PIXELS)\n"});
+  c.push_back({dataset, "a folder of no known layout", [](const fs::path& d) { fs::create_directories(d / "empty"); }, "info empty", 1,
+               "error: empty: no known dataset layout found (expected Replica rgb/ + traj_w_c.txt, ScanNet color/ + "
+               "pose/ + intrinsic/, or a COLMAP sparse/0/ model with images/)\n"});
+  c.push_back({dataset, "COLMAP cameras.bin with width 2^63",
+               [](const fs::path& d) {
+                 ColmapModel(d, "");
+                 fs::remove(d / "colmap/sparse/0/cameras.txt");
+                 Bytes(d / "colmap/sparse/0/cameras.bin", ColmapCamerasBin(1, std::uint64_t{1} << 63));
+               },
+               "info colmap", 1, "error: colmap/sparse/0/cameras.bin (camera 1): image size 9223372036854775808x24 is too large\n"});
+  c.push_back({dataset, "COLMAP cameras.bin declaring 2^40 cameras",
+               [](const fs::path& d) {
+                 ColmapModel(d, "");
+                 fs::remove(d / "colmap/sparse/0/cameras.txt");
+                 Bytes(d / "colmap/sparse/0/cameras.bin", ColmapCamerasBin(std::uint64_t{1} << 40, 32));
+               },
+               "info colmap", 1,
+               "error: colmap/sparse/0/cameras.bin: truncated: the camera count needs 1099511627776 × 48 bytes, but only 56 "
+               "bytes follow\n"});
+  c.push_back({dataset, "COLMAP images.bin declaring 2^61 2D points",
+               [](const fs::path& d) {
+                 ColmapModel(d, "");
+                 fs::remove(d / "colmap/sparse/0/images.txt");
+                 std::vector<std::uint8_t> b;
+                 Put<std::uint64_t>(b, 1);
+                 Put<std::uint32_t>(b, 1);
+                 for (double v : {1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}) Put<double>(b, v);
+                 Put<std::uint32_t>(b, 1);
+                 for (char ch : std::string("a.png")) b.push_back(static_cast<std::uint8_t>(ch));
+                 b.push_back(0);
+                 Put<std::uint64_t>(b, std::uint64_t{1} << 61);
+                 Bytes(d / "colmap/sparse/0/images.bin", b);
+               },
+               "info colmap", 1,
+               "error: colmap/sparse/0/images.bin: truncated: the 2D point count of image 'a.png' needs 2305843009213693952 "
+               "× 24 bytes, but only 0 bytes follow\n"});
+  c.push_back({dataset, "a COLMAP image name leaving images/",
+               [](const fs::path& d) { ColmapModel(d, "1 1 0 0 0 0 0 0 1 ../../etc/passwd\n\n"); }, "info colmap", 1,
+               "error: colmap/sparse/0/images.txt: image name '../../etc/passwd' leaves the images folder\n"});
+  c.push_back({dataset, "a COLMAP camera with distortion",
+               [](const fs::path& d) {
+                 ColmapModel(d, "1 1 0 0 0 0 0 0 1 a.png\n\n");
+                 Text(d / "colmap/sparse/0/cameras.txt", "1 OPENCV 32 24 30 30 16 12 0 0 0 0\n");
+                 Text(d / "colmap/images/a.png", "x");
+               },
+               "info colmap", 1,
+               "error: colmap/sparse/0/cameras.txt: camera 1 uses the OPENCV model; only PINHOLE and SIMPLE_PINHOLE are "
+               "supported (undistort the images first, e.g. colmap image_undistorter)\n"});
+
+  // ---- field and point cloud files
+  const std::string field = "Field and point cloud PLY files (exit 1, naming the file)";
+  c.push_back({field, "2^31 vertices declared", [](const fs::path& d) { Text(d / "f.ply", BinaryHeader(std::uint64_t{1} << 31, {"x", "y", "z"})); },
+               "export f.ply --out e", 1,
+               "error: f.ply: the row count of element 'vertex' is 2147483648, above the limit of 268435456 (raise it "
+               "with CCGS_MAX_TABLE_ROWS)\n"});
+  c.push_back({field, "10M vertices declared in 97 kB",
+               [](const fs::path& d) { Text(d / "f.ply", BinaryHeader(10000000, {"x", "y", "z", "label"}) + std::string(97000, '\0')); },
+               "export f.ply --out e", 1,
+               "error: f.ply: truncated PLY data: element 'vertex' declares 10000000 rows (at least 16 bytes each), but "
+               "only 97000 bytes follow the header\n"});
+  c.push_back({field, "a property given twice", [](const fs::path& d) { Text(d / "f.ply", BinaryHeader(1, {"x", "y", "x"})); },
+               "export f.ply --out e", 1, "error: f.ply: line 6: property 'x' appears twice in element 'vertex'\n"});
+  c.push_back({field, "binary data after the last row",
+               [](const fs::path& d) { Text(d / "f.ply", BinaryHeader(1, {"x", "y", "z", "label"}) + std::string(16 + 5, '\0')); },
+               "export f.ply --out e", 1, "error: f.ply: 5 bytes of unexpected data after the last element's rows\n"});
+  c.push_back({field, "text after the last row", [](const fs::path& d) { Text(d / "f.ply", FieldPly() + "7 7 7\n"); },
+               "export f.ply --out e", 1, "error: f.ply: unexpected data after the last element's rows\n"});
+  c.push_back({field, "a float label of 2.7", [](const fs::path& d) { Text(d / "f.ply", FieldPly("float", "1 0 0 0 0 0 0 -3 -3 -3 1 0 0 0 2.7")); },
+               "export f.ply --out e", 1, "error: f.ply: element 'vertex': property 'label' row 1: 2.7 is not an integer that fits int\n"});
+  c.push_back({field, "a float label of NaN", [](const fs::path& d) { Text(d / "f.ply", FieldPly("float", "1 0 0 0 0 0 0 -3 -3 -3 1 0 0 0 nan")); },
+               "export f.ply --out e", 1, "error: f.ply: element 'vertex': property 'label' row 1: nan is not an integer that fits int\n"});
+  c.push_back({field, "a float label of 1e20", [](const fs::path& d) { Text(d / "f.ply", FieldPly("float", "1 0 0 0 0 0 0 -3 -3 -3 1 0 0 0 1e20")); },
+               "export f.ply --out e", 1, "error: f.ply: element 'vertex': property 'label' row 1: 1e+20 is not an integer that fits int\n"});
+  c.push_back({field, "an int label written as 2.5 in text", [](const fs::path& d) { Text(d / "f.ply", FieldPly("int", "1 0 0 0 0 0 0 -3 -3 -3 1 0 0 0 2.5")); },
+               "export f.ply --out e", 1, "error: f.ply: row 1 of element 'vertex': 2.5 is not a valid int for property 'label'\n"});
+  c.push_back({field, "a NaN position", [](const fs::path& d) { Text(d / "f.ply", FieldPly("int", "nan 0 0 0 0 0 0 -3 -3 -3 1 0 0 0 2")); },
+               "export f.ply --out e", 1,
+               "error: f.ply: 1 of 2 Gaussians have a NaN or infinite parameter (first in row 1); pass --drop-non-finite to "
+               "leave them out\n"});
+  c.push_back({field, "an infinite scale", [](const fs::path& d) { Text(d / "f.ply", FieldPly("int", "1 0 0 0 0 0 0 inf -3 -3 1 0 0 0 2")); },
+               "export f.ply --out e", 1,
+               "error: f.ply: 1 of 2 Gaussians have a NaN or infinite parameter (first in row 1); pass --drop-non-finite to "
+               "leave them out\n"});
+  c.push_back({field, "a scale whose exp overflows", [](const fs::path& d) { Text(d / "f.ply", FieldPly("int", "1 0 0 0 0 0 0 100 -3 -3 1 0 0 0 2")); },
+               "export f.ply --out e", 1,
+               "error: f.ply: 1 of 2 Gaussians have a NaN or infinite parameter (first in row 1); pass --drop-non-finite to "
+               "leave them out\n"});
+  c.push_back({field, "a NaN point in a labelled point cloud",
+               [](const fs::path& d) {
+                 Text(d / "c.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                                   "property float z\nproperty int label\nend_header\n0 0 0 1\n0 nan 0 1\n");
+               },
+               "export c.ply --out e", 1,
+               "error: c.ply: 1 of 2 points have a NaN or infinite coordinate (first in row 1); pass --drop-non-finite to "
+               "leave them out\n"});
+  c.push_back({field, "not a PLY file", [](const fs::path& d) { Text(d / "f.ply", "hello\n"); }, "export f.ply --out e", 1,
+               "error: f.ply: not a PLY file (first line is not 'ply')\n"});
+  c.push_back({field, "a PLY that is a folder", [](const fs::path& d) { fs::create_directories(d / "f.ply"); }, "export f.ply --out e", 1,
+               "error: f.ply: is a folder, not a regular file\n"});
+  c.push_back({field, "a sidecar naming class id 'x'",
+               [](const fs::path& d) {
+                 Text(d / "f.ply", FieldPly());
+                 Text(d / "f.field.json", R"({"format": "ccgs-field", "version": 1, "identity_dim": 0, "class_names": {"x": "chair"}})");
+               },
+               "export f.ply --out e", 1, "error: f.field.json: 'class_names' key 'x' is not an object id\n"});
+  c.push_back({field, "a sidecar that is not JSON",
+               [](const fs::path& d) {
+                 Text(d / "f.ply", FieldPly());
+                 Text(d / "f.field.json", "{not json");
+               },
+               "export f.ply --out e", 1,
+               "error: f.field.json: parse error at line 1, column 3: syntax error while parsing object key - invalid "
+               "literal; last read: '{no'; expected string literal\n"});
+
+  // ---- pointmap files
+  const std::string npy = "Pointmap .npy files (exit 1, naming the file)";
+  const auto pointmap = [](const std::string& content) {
+    return [content](const fs::path& d) {
+      LinkScene(d);
+      Text(d / "pm" / "rgb_0.npy", content);
+      Text(d / "s.yaml", StageConfig(kPointmapStage));
+    };
+  };
+  c.push_back({npy, "shape (4294967296, 4294967296, 3)", pointmap(Npy("(4294967296, 4294967296, 3)", 12)), "run --quiet s.yaml", 1,
+               "error: pointmap stage (org.ccgs.pointmap.files) failed: pm/rgb_0.npy: shape (4294967296, 4294967296, 3) "
+               "declares more elements than fit in 64 bits\n"});
+  c.push_back({npy, "shape (100000, 100000, 3) in a small file", pointmap(Npy("(100000, 100000, 3)", 12)), "run --quiet s.yaml", 1,
+               "error: pointmap stage (org.ccgs.pointmap.files) failed: pm/rgb_0.npy: truncated: shape (100000, 100000, 3) "
+               "needs 30000000000 × 4 bytes, but only 12 bytes follow\n"});
+  c.push_back({npy, "a negative dimension", pointmap(Npy("(-2, 3, 3)", 12)), "run --quiet s.yaml", 1,
+               "error: pointmap stage (org.ccgs.pointmap.files) failed: pm/rgb_0.npy: bad dimension '-2' in shape (-2, 3, 3)\n"});
+  c.push_back({npy, "not an npy file", pointmap("hello"), "run --quiet s.yaml", 1,
+               "error: pointmap stage (org.ccgs.pointmap.files) failed: pm/rgb_0.npy: not an npy file (bad magic)\n"});
+  c.push_back({npy, "the wrong shape", pointmap(Npy("(4, 3)", 48)), "run --quiet s.yaml", 1,
+               "error: pointmap stage (org.ccgs.pointmap.files) failed: pm/rgb_0.npy: expected shape (H, W, 3), got 2 "
+               "dimensions\n"});
+
+  // ---- segmenter mask folders
+  const std::string masks = "Mask folders (exit 1, naming the file)";
+  const auto sam = [](const std::string& csv) {
+    return [csv](const fs::path& d) {
+      LinkScene(d);
+      Text(d / "masks" / "rgb_0" / "metadata.csv", csv);
+      Text(d / "s.yaml", StageConfig(kMaskStage));
+    };
+  };
+  c.push_back({masks, "a SAM mask id that leaves the folder", sam("id,area\n../../x,10\n"), "run --quiet s.yaml", 1,
+               "error: segment stage (org.ccgs.segmenter.maskfiles) failed: masks/rgb_0/metadata.csv: row 2: mask id "
+               "'../../x' is not a file name in the mask folder (no '/', '\\' or '..')\n"});
+  c.push_back({masks, "a SAM area that is not a number", sam("id,area\n0,big\n"), "run --quiet s.yaml", 1,
+               "error: segment stage (org.ccgs.segmenter.maskfiles) failed: masks/rgb_0/metadata.csv: row 2: area 'big' is "
+               "not a finite number\n"});
+  std::string many = "id,area\n";
+  for (int i = 0; i < 5000; ++i) many += std::to_string(i) + ",1\n";
+  c.push_back({masks, "5000 SAM masks for one frame", sam(many), "run --quiet s.yaml", 1,
+               "error: segment stage (org.ccgs.segmenter.maskfiles) failed: masks/rgb_0/metadata.csv: the mask count is "
+               "4097, above the limit of 4096 (raise it with CCGS_MAX_MASKS_PER_FRAME)\n"});
+  return c;
+}
+
+struct Outcome {
+  int exit_code = -1;
+  std::string err;
+};
+
+Outcome RunIn(const fs::path& dir, const std::string& arguments) {
+  const std::string command = "cd '" + dir.string() + "' && " + CCGS_TOOL + " " + arguments + " >/dev/null 2>err.txt";
+  const int status = std::system(command.c_str());
+  Outcome o;
+  o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(dir / "err.txt");
+  o.err.assign(std::istreambuf_iterator<char>(in), {});
+  return o;
+}
+
+std::string Markdown(const std::vector<Case>& cases) {
+  std::ostringstream md;
+  md << "# Bad inputs and what ccgs says\n\n"
+     << "Every row is a case of `tests/catalogue/bad_input_catalogue_test.cc`, which builds the bad file or\n"
+     << "command line, runs `ccgs` on it and checks the exit code and the message; the test also checks that\n"
+     << "this file is what its table generates. Regenerate it after changing a case with\n\n"
+     << "    CCGS_WRITE_CATALOGUE=docs/BAD_INPUTS.md build/bin/bad_input_catalogue_test\n\n"
+     << "Exit codes: 1 for a bad file or value found at run time, 2 for command-line misuse, 130 for Ctrl-C.\n"
+     << "A message ending in `…` continues with a list (of formats, for instance). " << cases.size() << " cases.\n";
+  std::string group;
+  for (const Case& c : cases) {
+    if (c.group != group) {
+      group = c.group;
+      md << "\n## " << group << "\n\n| problem | command | exit | message |\n|---|---|---|---|\n";
+    }
+    std::string message = c.message;
+    while (!message.empty() && message.back() == '\n') message.pop_back();
+    if (c.message.back() != '\n') message += " …";
+    std::string cell;
+    for (char ch : message) {
+      if (ch == '\n') cell += "<br>";
+      else if (ch == '|') cell += "\\|";
+      else cell += ch;
+    }
+    md << "| " << c.problem << " | `ccgs " << c.command << "` | " << c.exit_code << " | `" << cell << "` |\n";
+  }
+  return md.str();
+}
+
+class BadInputCatalogue : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    fs::remove_all(SharedScene());
+    synth::GenerateOptions options;
+    options.frames = 6;
+    options.width = 32;
+    options.height = 24;
+    options.gt_point_density = 50;
+    synth::GenerateRoom(options, SharedScene().string());
+    // An image of another size, for the size-mismatch case.
+    synth::GenerateOptions big = options;
+    big.frames = 1;
+    big.width = 40;
+    big.height = 30;
+    const fs::path other = SharedScene().string() + "_big";
+    synth::GenerateRoom(big, other.string());
+    fs::copy(other / "rgb" / "rgb_0.png", BigImage(), fs::copy_options::overwrite_existing);
+    fs::remove_all(other);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(SharedScene());
+    fs::remove(BigImage());
+  }
+};
+
+TEST_F(BadInputCatalogue, EveryCaseGivesItsExitCodeAndMessage) {
+  const std::vector<Case> cases = Cases();
+  EXPECT_GE(cases.size(), 60u);
+  const fs::path root = fs::temp_directory_path() / ("ccgs_catalogue_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const Case& c = cases[i];
+    const fs::path dir = root / std::to_string(i);
+    fs::create_directories(dir);
+    c.setup(dir);
+    const Outcome o = RunIn(dir, c.command);
+    EXPECT_EQ(o.exit_code, c.exit_code) << c.problem << ": ccgs " << c.command << "\n" << o.err;
+    // A message given without its final newline is a prefix (the rest is a list).
+    if (!c.message.empty() && c.message.back() != '\n') {
+      EXPECT_EQ(o.err.substr(0, c.message.size()), c.message) << c.problem << ": ccgs " << c.command;
+    } else {
+      EXPECT_EQ(o.err, c.message) << c.problem << ": ccgs " << c.command;
+    }
+    // Nothing half-written: no output folder or staging folder is left by a failed command.
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string name = e.path().filename().string();
+      EXPECT_EQ(name.find(".staging-"), std::string::npos) << c.problem << ": left " << name;
+    }
+  }
+  fs::remove_all(root);
+}
+
+TEST_F(BadInputCatalogue, TheDocumentIsWhatTheTableGenerates) {
+  const std::string generated = Markdown(Cases());
+  if (const char* out = std::getenv("CCGS_WRITE_CATALOGUE")) {
+    std::ofstream(out) << generated;
+    GTEST_SKIP() << "wrote " << out;
+  }
+  std::ifstream in(CCGS_CATALOGUE_DOC);
+  const std::string committed(std::istreambuf_iterator<char>(in), {});
+  EXPECT_EQ(committed, generated) << CCGS_CATALOGUE_DOC
+                                  << " is out of date; regenerate it with CCGS_WRITE_CATALOGUE=" << CCGS_CATALOGUE_DOC
+                                  << " " << ::testing::internal::GetArgvs()[0];
+}
+
+}  // namespace

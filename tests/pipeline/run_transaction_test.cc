@@ -1,0 +1,329 @@
+// A run's output folder is one transaction: `ccgs run`, `ccgs generate` and `ccgs export` write
+// into a staging folder and replace their output in one rename at the end. These tests run the
+// tool as a user would and interrupt it: a rerun replaces the whole folder, a failed or
+// interrupted run (SIGINT, SIGTERM) leaves the previous output untouched and exits 128 + signal,
+// a second concurrent run fails at once naming the holder's pid, and a SIGKILL at any moment
+// leaves either the old or the new complete output, after which the next run succeeds.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <functional>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "framework/synth/generate.h"
+
+namespace fs = std::filesystem;
+using namespace ccgs;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+std::string ReadAll(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// The tool, started with fork/exec so the test can signal it; stdout and stderr go to files.
+class Tool {
+ public:
+  Tool(const std::vector<std::string>& arguments, const fs::path& dir) : out_(dir / "out.txt"), err_(dir / "err.txt") {
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      const int out = ::open(out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int err = ::open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(out, 1);
+      ::dup2(err, 2);
+      std::vector<char*> argv;
+      argv.push_back(const_cast<char*>(CCGS_TOOL));
+      for (const auto& a : arguments) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      ::execv(CCGS_TOOL, argv.data());
+      ::_exit(127);
+    }
+  }
+  void Signal(int signal) const { ::kill(pid_, signal); }
+  // The exit code, or 128 + signal when a signal ended it (as a shell reports it).
+  int Wait() {
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+  std::string err() const { return ReadAll(err_); }
+  std::string out() const { return ReadAll(out_); }
+  pid_t pid() const { return pid_; }
+
+ private:
+  fs::path out_, err_;
+  pid_t pid_ = -1;
+};
+
+struct Result {
+  int exit_code;
+  std::string out, err;
+};
+
+Result RunTool(const std::vector<std::string>& arguments, const fs::path& dir) {
+  Tool tool(arguments, dir);
+  const int code = tool.Wait();
+  return {code, tool.out(), tool.err()};
+}
+
+// Names in `dir` that start with '.' and contain "staging" or "previous": what a run leaves only
+// while it is running.
+std::vector<std::string> Leftovers(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n[0] == '.' && (n.find(".staging-") != std::string::npos || n.find(".previous-") != std::string::npos)) {
+      names.push_back(n);
+    }
+  }
+  return names;
+}
+
+// Waits (up to 60 s) until `path` exists.
+bool WaitFor(const fs::path& path) {
+  const auto end = Clock::now() + std::chrono::seconds(60);
+  while (Clock::now() < end) {
+    if (fs::exists(path)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
+class RunTransaction : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("ccgs_run_transaction_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    synth::GenerateOptions options;
+    options.frames = 8;
+    options.width = 64;
+    options.height = 48;
+    synth::GenerateRoom(options, (dir_ / "scene").string());
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  // A config writing into dir_/<output>; `extra` lines are appended.
+  static fs::path Config(const std::string& name, const std::string& output, int max_frames, int iterations,
+                         const std::string& extra = "") {
+    const fs::path path = dir_ / (name + ".yaml");
+    std::ofstream(path) << "dataset: {path: scene, max_frames: " << max_frames << "}\n"
+                        << "output: " << output << "\n"
+                        << "segmenter:\n  plugin: org.ccgs.segmenter.noisy_gt\n  options: {gt_dir: "
+                        << (dir_ / "scene").string() << "}\n"
+                        << "pointmap: {plugin: org.ccgs.pointmap.depth}\n"
+                        << "associator: {plugin: org.ccgs.associator.pointmap}\n"
+                        << "optimizer:\n  plugin: org.ccgs.optimizer.ccgs\n  options: {iterations: " << iterations
+                        << ", max_initial_gaussians: 3000, device: cpu}\n"
+                        << extra;
+    return path;
+  }
+  static std::vector<std::string> Masks(const fs::path& output) {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(output / "masks")) {
+      if (e.is_regular_file()) names.push_back(e.path().filename().string());
+    }
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+  static fs::path dir_;
+};
+fs::path RunTransaction::dir_;
+
+TEST_F(RunTransaction, ARerunReplacesTheWholeFolder) {
+  const fs::path output = dir_ / "rerun";
+  Result r = RunTool({"run", "--quiet", Config("rerun8", "rerun", 8, 20).string()}, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(Masks(output).size(), 8u);
+  EXPECT_TRUE(fs::exists(output / ".ccgs-output"));
+  // Fewer frames: the old frames' masks must not stay beside the new ones.
+  r = RunTool({"run", "--quiet", Config("rerun3", "rerun", 3, 20).string()}, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(Masks(output), (std::vector<std::string>{"rgb_0.png", "rgb_1.png", "rgb_2.png"}));
+  EXPECT_TRUE(Leftovers(dir_).empty());
+  EXPECT_FALSE(fs::exists(dir_ / ".rerun.lock"));
+}
+
+TEST_F(RunTransaction, ABadExportFormatFailsBeforeAnyStageAndKeepsThePreviousOutput) {
+  const fs::path output = dir_ / "badformat";
+  Result r = RunTool({"run", "--quiet", Config("good", "badformat", 3, 10).string()}, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string before = ReadAll(output / "summary.json");
+  const fs::path config = Config("badformat", "badformat", 3, 100000, "export: {formats: [glb, nope]}\n");
+  const auto start = Clock::now();
+  r = RunTool({"run", "--quiet", config.string()}, dir_);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_LT(Clock::now() - start, std::chrono::seconds(20));  // 100000 iterations never started
+  EXPECT_EQ(r.err.rfind("error: " + config.string() + ": 'export.formats': unknown export format 'nope'", 0), 0u)
+      << r.err;
+  EXPECT_EQ(ReadAll(output / "summary.json"), before);
+  EXPECT_TRUE(Leftovers(dir_).empty());
+}
+
+TEST_F(RunTransaction, ASecondRunOnTheSameOutputFailsAtOnceNamingTheHoldersPid) {
+  // The lock as a running ccgs holds it: flock on .NAME.lock, which records the pid.
+  const fs::path lock = dir_ / ".locked.lock";
+  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  const std::string pid = std::to_string(::getpid());
+  ASSERT_EQ(::write(fd, (pid + "\n").data(), pid.size() + 1), static_cast<ssize_t>(pid.size() + 1));
+  const Result r = RunTool({"run", "--quiet", Config("locked", "locked", 3, 10).string()}, dir_);
+  ::close(fd);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.err, "error: " + (dir_ / "locked").string() + ": another ccgs process (pid " + pid +
+                       ") is writing this output; wait for it to finish or choose another output\n");
+  EXPECT_FALSE(fs::exists(dir_ / "locked"));
+  fs::remove(lock);
+}
+
+TEST_F(RunTransaction, AFolderNotWrittenByCcgsIsNeverReplaced) {
+  const fs::path output = dir_ / "precious";
+  fs::create_directories(output);
+  std::ofstream(output / "notes.txt") << "mine";
+  const Result r = RunTool({"run", "--quiet", Config("precious", "precious", 3, 10).string()}, dir_);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.err, "error: " + output.string() +
+                       ": the folder exists, is not empty and was not written by ccgs (it has no .ccgs-output); "
+                       "choose another output folder or remove it\n");
+  EXPECT_EQ(ReadAll(output / "notes.txt"), "mine");
+}
+
+TEST_F(RunTransaction, SigintExits130AndKeepsThePreviousOutputOrThePartialResultOnRequest) {
+  const fs::path output = dir_ / "interrupted";
+  Result r = RunTool({"run", "--quiet", Config("short", "interrupted", 3, 10).string()}, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string before = ReadAll(output / "summary.json");
+  const fs::path config = Config("long", "interrupted", 3, 1000000);
+  for (const bool keep : {false, true}) {
+    std::vector<std::string> arguments = {"run", "--quiet", config.string()};
+    if (keep) arguments.push_back("--keep-partial");
+    Tool tool(arguments, dir_);
+    // Wait until it trains: the staging folder exists and the masks are being written later,
+    // so give the optimiser a moment after the staging folder appears.
+    ASSERT_TRUE(WaitFor(dir_ / (".interrupted.staging-" + std::to_string(tool.pid()))));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    tool.Signal(SIGINT);
+    EXPECT_EQ(tool.Wait(), 130) << tool.err();
+    EXPECT_EQ(ReadAll(output / "summary.json"), before);
+    EXPECT_TRUE(Leftovers(dir_).empty());
+    if (!keep) {
+      EXPECT_NE(tool.err().find("interrupted by SIGINT: " + output.string() + ": the previous output is unchanged\n"),
+                std::string::npos)
+          << tool.err();
+      EXPECT_FALSE(fs::exists(dir_ / "interrupted.partial"));
+    } else {
+      EXPECT_NE(tool.err().find("interrupted by SIGINT: " + output.string() +
+                                ": the previous output is unchanged; the partial result is in " + output.string() +
+                                ".partial\n"),
+                std::string::npos)
+          << tool.err();
+      const auto partial = nlohmann::json::parse(ReadAll(dir_ / "interrupted.partial" / "summary.json"));
+      EXPECT_TRUE(partial["stopped_early"].get<bool>());
+      EXPECT_TRUE(fs::exists(dir_ / "interrupted.partial" / "field.ply"));
+    }
+  }
+  // SIGTERM is the same request: 143, previous output kept.
+  Tool tool({"run", "--quiet", config.string()}, dir_);
+  ASSERT_TRUE(WaitFor(dir_ / (".interrupted.staging-" + std::to_string(tool.pid()))));
+  tool.Signal(SIGTERM);
+  EXPECT_EQ(tool.Wait(), 143) << tool.err();
+  EXPECT_EQ(ReadAll(output / "summary.json"), before);
+}
+
+// Every file under a folder with its size, and summary.json's text (which holds timings).
+struct Snapshot {
+  std::string names;    // one relative path per line
+  std::string sizes;    // the same with sizes
+  std::string summary;  // summary.json, "" without one
+  bool operator==(const Snapshot& o) const { return sizes == o.sizes && summary == o.summary; }
+};
+
+Snapshot Take(const fs::path& folder) {
+  Snapshot s;
+  if (!fs::exists(folder)) return {"(missing)", "(missing)", ""};
+  std::vector<std::pair<std::string, std::uintmax_t>> files;
+  for (const auto& e : fs::recursive_directory_iterator(folder)) {
+    if (e.is_regular_file()) files.emplace_back(e.path().lexically_relative(folder).string(), e.file_size());
+  }
+  std::sort(files.begin(), files.end());
+  for (const auto& [name, size] : files) {
+    s.names += name + "\n";
+    s.sizes += name + " " + (name == "summary.json" ? "" : std::to_string(size)) + "\n";
+  }
+  s.summary = ReadAll(folder / "summary.json");
+  return s;
+}
+
+// Kills a command at evenly spread moments of its run time and checks after each kill that the
+// output is the one before the kill or a complete new one (never a mix), then that the next run
+// succeeds and leaves no staging folder. A complete new output has the file list of a finished
+// run; a run's summary.json differs between runs (timings), so there a new output also needs a
+// new summary.json, and sizes are compared only for commands whose output is deterministic.
+void KillAtEveryStage(const std::vector<std::string>& arguments, const fs::path& dir, const fs::path& output,
+                      bool deterministic) {
+  Result r = RunTool(arguments, dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto start = Clock::now();
+  r = RunTool(arguments, dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto duration = Clock::now() - start;
+  const Snapshot finished = Take(output);
+  constexpr int kMoments = 12;
+  int killed_while_running = 0;
+  for (int k = 0; k < kMoments; ++k) {
+    const Snapshot before = Take(output);
+    Tool tool(arguments, dir);
+    std::this_thread::sleep_for(duration * k / kMoments);
+    tool.Signal(SIGKILL);
+    killed_while_running += tool.Wait() == 128 + SIGKILL;
+    const Snapshot after = Take(output);
+    const bool complete_new = deterministic ? after.sizes == finished.sizes
+                                            : after.names == finished.names && after.summary != before.summary;
+    EXPECT_TRUE(after == before || complete_new)
+        << "killed after " << k << "/" << kMoments << " of the run; the output is neither the old nor a new one:\n"
+        << after.sizes << "\nbefore:\n" << before.sizes;
+  }
+  EXPECT_GE(killed_while_running, kMoments / 2);
+  r = RunTool(arguments, dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(Take(output).names, finished.names);
+  EXPECT_TRUE(Leftovers(output.parent_path()).empty());
+}
+
+TEST_F(RunTransaction, SigkillDuringRunLeavesTheOldOrTheNewOutput) {
+  const fs::path config = Config("killed", "killed", 4, 30, "export: {formats: [ply, cloud], per_object: true}\n");
+  KillAtEveryStage({"run", "--quiet", config.string()}, dir_, dir_ / "killed", false);
+}
+
+TEST_F(RunTransaction, SigkillDuringGenerateLeavesTheOldOrTheNewDataset) {
+  fs::create_directories(dir_ / "generated");
+  KillAtEveryStage({"generate", "--quiet", "--out", (dir_ / "generated" / "room").string(), "--frames", "12",
+                    "--size", "96x72"},
+                   dir_, dir_ / "generated" / "room", true);
+}
+
+TEST_F(RunTransaction, SigkillDuringExportLeavesTheOldOrTheNewExport) {
+  const Result r = RunTool({"run", "--quiet", Config("toexport", "toexport", 3, 10).string()}, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  fs::create_directories(dir_ / "exports");
+  KillAtEveryStage({"export", (dir_ / "toexport" / "field.ply").string(), "--out", (dir_ / "exports" / "e").string(),
+                    "--format", "all", "--per-object"},
+                   dir_, dir_ / "exports" / "e", true);
+}
+
+}  // namespace

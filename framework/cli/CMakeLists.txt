@@ -1,7 +1,7 @@
 # The `ccgs` tool: main.cc plus one self-registering command_<name>.cc per subcommand.
 file(GLOB command_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/command_*.cc")
 set(cli_deps ccgs::core ccgs::sdk CLI11::CLI11 nlohmann_json::nlohmann_json)
-foreach(concern plugin io synth scene eval pipeline render)
+foreach(concern plugin io synth scene eval pipeline render viewer report)
   if(TARGET ccgs_${concern})
     list(APPEND cli_deps ccgs::${concern})
   endif()

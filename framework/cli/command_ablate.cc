@@ -17,6 +17,7 @@
 #include "framework/core/timer.h"
 #include "framework/eval/field_evaluation.h"
 #include "framework/pipeline/scene_config.h"
+#include "framework/report/run_report.h"
 
 namespace ccgs::cli {
 namespace fs = std::filesystem;
@@ -82,6 +83,17 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       for (const auto& [name, value] : eval::FieldScoreFigures(evaluation.scores)) r[name] = value;
       rows.push_back(r);
     }
+    // report.html beside the rows' outputs: the table as charts.
+    nlohmann::json stages = nlohmann::json::array();
+    for (const auto& r : rows) {
+      stages.push_back({{"stage", r["row"]}, {"plugin", r["associator"]}, {"seconds", r["seconds"]}, {"brief", r["label"]}});
+    }
+    ::ccgs::report::RunReportOptions report_options;
+    report_options.title = "ccgs ablate — " + args->config;
+    report_options.ablation = {{"rows", rows}};
+    ::ccgs::report::WriteReport(fs::path(base.output) / "ablate",
+                                {{"config", args->config}, {"stages", stages}, {"total_seconds", total.Seconds()}},
+                                report_options);
     if (args->json) {
       std::printf("%s\n", nlohmann::json({{"config", args->config}, {"gamma", args->gamma}, {"rows", rows},
                                           {"total_seconds", total.Seconds()}})

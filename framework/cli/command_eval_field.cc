@@ -15,6 +15,7 @@
 #include "framework/eval/field_evaluation.h"
 #include "framework/io/dataset.h"
 #include "framework/io/image_io.h"
+#include "framework/report/run_report.h"
 #include "framework/scene/field_ply.h"
 
 namespace ccgs::cli {
@@ -28,6 +29,7 @@ struct EvalFieldArgs {
   int test_every = 8;
   double gamma = 0.5;
   std::string renders;
+  std::string report;
   bool json = false;
 };
 
@@ -44,6 +46,8 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
                      "mIoU_3D: Gaussians farther than this (scene units) from the ground truth get no category")
       ->capture_default_str();
   command.add_option("--renders", args->renders, "Write each scored view's RGB and segmentation PNGs here");
+  command.add_option("--report", args->report,
+                     "Write report.html (scores, held-out renders beside ground truth, objects) and its renders/ here");
   command.add_flag("--json", args->json, "Print the scores as JSON");
   return [args]() {
     core::Timer timer;
@@ -60,10 +64,28 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
     const sdk::GaussianField field = scene::ReadFieldPly(args->field);
     eval::FieldEvaluationOptions eval_options;
     eval_options.miou3d.gamma = args->gamma;
-    const bool keep = !args->renders.empty();
+    const bool keep = !args->renders.empty() || !args->report.empty();
     const eval::DatasetFieldEvaluation result = eval::EvaluateFieldOnDataset(field, *dataset, eval_options, keep);
-    if (keep) eval::WriteEvaluationRenders(result, args->renders);
+    if (!args->renders.empty()) eval::WriteEvaluationRenders(result, args->renders);
     const sdk::Figures figures = eval::FieldScoreFigures(result.scores);
+    if (!args->report.empty()) {
+      const fs::path dir(args->report);
+      eval::WriteEvaluationRenders(result, dir / "renders");
+      nlohmann::json scores = nlohmann::json::object();
+      for (const auto& [name, value] : figures) scores[name] = value;
+      const nlohmann::json summary = {
+          {"config", args->field},
+          {"dataset", dataset->path()},
+          {"total_seconds", timer.Seconds()},
+          {"stages", {{{"stage", "evaluate"}, {"plugin", ""}, {"seconds", timer.Seconds()},
+                       {"brief", "field " + args->field + " on " + std::to_string(result.scores.views) + " views"},
+                       {"figures", scores}}}}};
+      report::RunReportOptions report_options;
+      report_options.title = "ccgs eval field — " + fs::path(args->field).filename().string();
+      report_options.field = args->field;
+      const fs::path written = report::WriteReport(dir, summary, report_options);
+      if (!args->json) std::printf("report: %s\n", written.string().c_str());
+    }
     if (args->json) {
       nlohmann::json out;
       out["field"] = args->field;

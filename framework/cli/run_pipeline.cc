@@ -7,9 +7,12 @@
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/interrupt.h"
+#include "framework/core/log.h"
 #include "framework/core/progress.h"
 #include "framework/core/timer.h"
 #include "framework/pipeline/run_outputs.h"
+#include "framework/report/progress_log.h"
+#include "framework/report/run_report.h"
 #include "framework/scene/scene_graph.h"
 
 namespace ccgs::cli {
@@ -71,9 +74,13 @@ RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& 
 
   core::ProgressReporter reporter(global.quiet ? core::ProgressReporter::Style::kSilent
                                                : core::ProgressReporter::Style::kAuto);
+  // The loss curves of report.html, written as training goes so a running job can be watched
+  // (in the staging folder until the run commits; `ccgs view` looks there too).
+  ::ccgs::report::ProgressLog progress_log(staging / "progress.jsonl");
   // A signal asks the running stage to stop early.
   auto progress = [&](const sdk::ProgressEvent& event) {
     if (core::InterruptSignal()) reporter.RequestStop();
+    progress_log.Append(event);
     return reporter.Report(event);
   };
 
@@ -126,6 +133,14 @@ void FinishRun(const pipeline::SceneConfig& config, RunReport& report, double to
   const nlohmann::json summary = SummaryJson(config, report, total_seconds);
   core::WriteStreamAtomically(report.output->path() / "summary.json",
                               [&](std::ostream& out) { out << summary.dump(2) << "\n"; }, false);
+  try {
+    ::ccgs::report::RunReportOptions report_options;
+    report_options.title = "ccgs report — " + std::filesystem::path(config.output).filename().string();
+    ::ccgs::report::WriteRunReport(report.output->path(), report_options);
+  } catch (const Error& e) {
+    // The run's results are written; a report that cannot be made should not turn them into a failure.
+    CCGS_WARN("report.html not written: " << e.what());
+  }
   if (const int signal = core::InterruptSignal()) {
     std::string message = config.output + ": the previous output is unchanged";
     if (options.keep_partial) {

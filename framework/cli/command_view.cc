@@ -1,0 +1,63 @@
+// `ccgs view RESULT_DIR | FIELD [--port N] [--host ADDR] [--open]`: serves a local web viewer of the
+// segmented field (framework/viewer) until Ctrl-C.
+#include <cstdio>
+#include <cstdlib>
+
+#include "framework/cli/command.h"
+#include "framework/viewer/viewer_server.h"
+
+namespace ccgs::cli {
+namespace {
+
+CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
+  struct Args {
+    std::string input, dataset, save, host = "127.0.0.1", assets;
+    int port = 8765;
+    bool open = false;
+    float point_scale = 0.01f;
+  };
+  auto args = std::make_shared<Args>();
+  command.add_option("INPUT", args->input, "Result folder of `ccgs run` / `ccgs demo`, or a field PLY")->required();
+  command.add_option("--port", args->port, "Port to listen on (0: any free port)")->capture_default_str();
+  command.add_option("--host", args->host,
+                     "Address to bind; anything but 127.0.0.1 makes the viewer reachable from other machines")
+      ->capture_default_str();
+  command.add_option("--dataset", args->dataset,
+                     "Dataset whose camera poses are the viewpoints (default: the one the run's summary.json names)");
+  command.add_option("--save", args->save, "Where Save writes the edited field (default: <field>_edited.ply)");
+  command.add_option("--point-scale", args->point_scale, "Gaussian size when INPUT is a point cloud")->capture_default_str();
+  command.add_option("--assets", args->assets, "Folder of the viewer page and renderer (default: the installed one)");
+  command.add_flag("--open", args->open, "Open the page in the default browser (xdg-open)");
+  return [&global, args]() {
+    viewer::ViewerSceneOptions scene_options;
+    scene_options.input = args->input;
+    scene_options.dataset = args->dataset;
+    scene_options.save_path = args->save;
+    scene_options.point_scale = args->point_scale;
+    viewer::ViewerScene scene(scene_options);
+    viewer::ViewerServerOptions server_options;
+    server_options.host = args->host;
+    server_options.port = args->port;
+    server_options.assets = args->assets.empty() ? viewer::ViewerAssetsDir() : std::filesystem::path(args->assets);
+    viewer::ViewerServer server(scene, server_options);
+    const auto description = scene.Describe();
+    // The URL carries the token: it is what lets the page save edits. Printed even with --quiet.
+    std::printf("ccgs view: %s (%zu Gaussians, %zu objects, %zu viewpoints)\n", server.url().c_str(),
+                description["gaussians"].get<std::size_t>(), description["objects"].size(),
+                description["cameras"].size());
+    std::printf("ccgs view: edits need the token %s; Ctrl-C stops\n", server.token().c_str());
+    std::fflush(stdout);
+    if (args->open) {
+      const std::string open = "xdg-open '" + server.url() + "' >/dev/null 2>&1 &";
+      if (std::system(open.c_str()) != 0) std::fprintf(stderr, "ccgs view: could not start a browser; open the URL above\n");
+    }
+    server.Run();
+    return 0;
+  };
+}
+
+}  // namespace
+
+CCGS_REGISTER_COMMAND(view, "view", "Serve a local web viewer of a segmented field", Setup);
+
+}  // namespace ccgs::cli

@@ -1,0 +1,301 @@
+#include "framework/viewer/viewer_scene.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+#include <unistd.h>
+
+#include "framework/core/check.h"
+#include "framework/core/log.h"
+#include "framework/io/dataset.h"
+
+namespace ccgs::viewer {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+json ReadJson(const fs::path& path) {
+  std::ifstream in(path);
+  CCGS_CHECK_INPUT(in, path.string() << ": cannot be opened");
+  try {
+    return json::parse(in);
+  } catch (const json::exception& e) {
+    throw InputError(path.string() + ": not valid JSON (" + e.what() + ")");
+  }
+}
+
+// The field a result folder holds: the trained field, else the segmented point cloud.
+fs::path FieldInFolder(const fs::path& dir) {
+  for (const char* name : {"field.ply", "segmented_cloud.ply"}) {
+    if (fs::is_regular_file(dir / name)) return dir / name;
+  }
+  CCGS_CHECK_INPUT(false, dir.string() << ": holds neither field.ply nor segmented_cloud.ply (is it the output "
+                                          "folder of `ccgs run`?)");
+  return {};
+}
+
+// A step coprime with n close to n / golden ratio: position i serves Gaussian (i * step) mod n, a
+// permutation that spreads every prefix over the whole field (fields are written in spatial or
+// per-object runs, so a prefix in file order would show one corner first).
+std::uint64_t ScatterStep(std::uint64_t n) {
+  if (n < 3) return 1;
+  std::uint64_t step = static_cast<std::uint64_t>(static_cast<double>(n) * 0.6180339887) | 1;
+  while (std::gcd(step, n) != 1) step += 2;
+  return step % n == 0 ? 1 : step;
+}
+
+}  // namespace
+
+ViewerScene::ViewerScene(const ViewerSceneOptions& options) : chunk_size_(std::max<std::size_t>(options.chunk_size, 1)) {
+  const fs::path input = options.input;
+  CCGS_CHECK_INPUT(fs::exists(input), input.string() << ": no such file or folder");
+  fs::path summary_path;
+  if (fs::is_directory(input)) {
+    root_ = fs::canonical(input);
+    field_path_ = FieldInFolder(root_);
+    if (fs::is_regular_file(root_ / "summary.json")) summary_path = root_ / "summary.json";
+  } else {
+    field_path_ = fs::canonical(input);
+    root_ = field_path_.parent_path();
+  }
+  sdk::GaussianField field = scene::ReadFieldOrPointCloudPly(field_path_, options.point_scale, &metadata_);
+  graph_.emplace(std::move(field), metadata_.class_names);
+  Reorder();
+
+  save_path_ = options.save_path.empty() ? field_path_.parent_path() / (field_path_.stem().string() + "_edited.ply")
+                                         : fs::absolute(options.save_path);
+
+  // Viewpoints: the dataset the user names, else the one the run's summary names.
+  dataset_path_ = options.dataset;
+  if (dataset_path_.empty() && !summary_path.empty()) {
+    const json summary = ReadJson(summary_path);
+    if (summary.contains("dataset") && summary["dataset"].is_string()) dataset_path_ = summary["dataset"].get<std::string>();
+  }
+  if (!dataset_path_.empty()) {
+    try {
+      io::DatasetOptions dataset_options;
+      dataset_options.path = dataset_path_.string();
+      const auto dataset = io::OpenDataset(dataset_options);
+      for (int i = 0; i < dataset->size(); ++i) {
+        const sdk::Camera c = dataset->CameraAt(i);
+        cameras_.push_back({{"name", dataset->FilesAt(i).name},
+                            {"width", c.width},
+                            {"height", c.height},
+                            {"fx", c.fx},
+                            {"fy", c.fy},
+                            {"cx", c.cx},
+                            {"cy", c.cy},
+                            {"cam_to_world", c.cam_to_world}});
+      }
+    } catch (const Error& e) {
+      // The field is still worth showing without viewpoints (the dataset may have moved).
+      if (!options.dataset.empty()) throw;
+      CCGS_LOG(kWarning, "view: no viewpoints: " << e.what());
+    }
+  }
+
+  // Downloads: the files each objects.json under the folder lists (the run's export/ folder, or
+  // folders written by `ccgs export`), as paths relative to root().
+  std::vector<fs::path> indexes;
+  for (auto it = fs::recursive_directory_iterator(root_); it != fs::recursive_directory_iterator(); ++it) {
+    if (it.depth() > 2) it.disable_recursion_pending();
+    if (it->is_regular_file() && it->path().filename() == "objects.json") indexes.push_back(it->path());
+  }
+  std::sort(indexes.begin(), indexes.end());
+  for (const fs::path& index : indexes) {
+    json doc;
+    try {
+      doc = ReadJson(index);
+    } catch (const Error& e) {
+      CCGS_LOG(kWarning, "view: skipping " << index.string() << ": " << e.what());
+      continue;
+    }
+    auto add = [&](json& list, const json& files) {
+      if (!files.is_array()) return;
+      for (const auto& f : files) {
+        if (!f.contains("path") || !f["path"].is_string()) continue;
+        const fs::path file = (index.parent_path() / f["path"].get<std::string>()).lexically_normal();
+        if (!fs::is_regular_file(file)) continue;
+        list.push_back({{"format", f.value("format", file.extension().string())},
+                        {"path", fs::relative(file, root_).generic_string()}});
+      }
+    };
+    if (doc.contains("scene")) add(scene_files_, doc["scene"].value("files", json::array()));
+    for (const auto& object : doc.value("objects", json::array())) {
+      const std::string id = std::to_string(object.value("id", 0));
+      if (!object_files_.contains(id)) object_files_[id] = json::array();
+      add(object_files_[id], object.value("files", json::array()));
+    }
+  }
+}
+
+void ViewerScene::Reorder() {
+  const std::uint64_t n = graph_->field().size();
+  const std::uint64_t step = ScatterStep(n);
+  order_.resize(n);
+  for (std::uint64_t i = 0; i < n; ++i) order_[i] = static_cast<std::uint32_t>((i * step) % n);
+}
+
+fs::path ViewerScene::ProgressPath() const {
+  const std::string prefix = "." + root_.filename().string() + ".staging-";
+  fs::path newest;
+  fs::file_time_type newest_time{};
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(root_.parent_path(), ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) != 0 || !fs::is_regular_file(entry.path() / "progress.jsonl", ec)) continue;
+    const auto time = fs::last_write_time(entry.path() / "progress.jsonl", ec);
+    if (newest.empty() || time > newest_time) newest = entry.path() / "progress.jsonl", newest_time = time;
+  }
+  return newest.empty() ? root_ / "progress.jsonl" : newest;
+}
+
+std::size_t ViewerScene::chunk_count() const {
+  std::lock_guard lock(mutex_);
+  return (order_.size() + chunk_size_ - 1) / chunk_size_;
+}
+
+int ViewerScene::version() const {
+  std::lock_guard lock(mutex_);
+  return version_;
+}
+
+std::vector<std::uint32_t> ViewerScene::ChunkIndices(std::size_t k) const {
+  const std::size_t begin = k * chunk_size_;
+  CCGS_CHECK_INPUT(begin < order_.size(), "chunk " << k << " does not exist (the field has "
+                                                  << (order_.size() + chunk_size_ - 1) / chunk_size_ << " chunks)");
+  const std::size_t end = std::min(order_.size(), begin + chunk_size_);
+  return {order_.begin() + static_cast<std::ptrdiff_t>(begin), order_.begin() + static_cast<std::ptrdiff_t>(end)};
+}
+
+std::string ViewerScene::ChunkPly(std::size_t k) const {
+  std::lock_guard lock(mutex_);
+  const auto indices = ChunkIndices(k);
+  // The field writer is the one that knows the 3DGS layout; it writes files, so the chunk goes
+  // through a private temporary file.
+  static std::atomic<int> counter{0};
+  const fs::path temporary = fs::temp_directory_path() /
+                             ("ccgs-view-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".ply");
+  scene::FieldPlyOptions ply_options;
+  ply_options.identity = false;
+  ply_options.sidecar = false;
+  scene::WriteFieldPly(temporary, graph_->field(), ply_options, nullptr, &indices);
+  std::ifstream in(temporary, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  std::error_code ec;
+  fs::remove(temporary, ec);
+  CCGS_CHECK(!bytes.empty(), temporary.string() << ": chunk " << k << " could not be read back");
+  return bytes;
+}
+
+std::string ViewerScene::ChunkPoints(std::size_t k) const {
+  std::lock_guard lock(mutex_);
+  const auto indices = ChunkIndices(k);
+  const sdk::GaussianField& field = graph_->field();
+  std::string bytes(indices.size() * 20, '\0');
+  char* out = bytes.data();
+  for (const std::uint32_t i : indices) {
+    float values[4] = {field.means[i * 3], field.means[i * 3 + 1], field.means[i * 3 + 2], 0.0f};
+    // Below opacity 0.1 a Gaussian barely shows; picking it would select what the user cannot see.
+    const float opacity = 1.0f / (1.0f + std::exp(-field.opacity_logits[i]));
+    if (opacity >= 0.1f) {
+      const float widest = std::max({field.log_scales[i * 3], field.log_scales[i * 3 + 1], field.log_scales[i * 3 + 2]});
+      values[3] = 2.0f * std::exp(widest);
+    }
+    const std::int32_t label = field.labels[i];
+    std::memcpy(out, values, 16);
+    std::memcpy(out + 16, &label, 4);
+    out += 20;
+  }
+  return bytes;
+}
+
+json ViewerScene::Describe() const {
+  std::lock_guard lock(mutex_);
+  json objects = json::array();
+  for (const scene::ObjectNode& node : graph_->objects()) {
+    const std::string id = std::to_string(node.id);
+    objects.push_back({{"id", node.id},
+                       {"name", node.name},
+                       {"class", node.class_name.empty() ? json(nullptr) : json(node.class_name)},
+                       {"color", node.color},
+                       {"gaussians", node.count()},
+                       {"bbox", {{"min", node.bounds.min}, {"max", node.bounds.max}}},
+                       {"files", object_files_.contains(id) ? object_files_[id] : json::array()}});
+  }
+  const std::size_t n = order_.size();
+  return {{"field", fs::relative(field_path_, root_).generic_string()},
+          {"version", version_},
+          {"gaussians", n},
+          {"unlabelled_gaussians", graph_->unlabelled().count()},
+          {"sh_degree", graph_->field().sh_degree},
+          {"chunk_size", chunk_size_},
+          {"chunks", (n + chunk_size_ - 1) / chunk_size_},
+          {"objects", objects},
+          {"scene_files", scene_files_},
+          {"cameras", cameras_},
+          {"dataset", dataset_path_.string()},
+          {"save_path", save_path_.string()}};
+}
+
+json ViewerScene::Edit(const json& request) {
+  std::lock_guard lock(mutex_);
+  CCGS_CHECK_INPUT(request.is_object(), "edit: the request must be a JSON object");
+  for (const auto& [key, value] : request.items()) {
+    CCGS_CHECK_INPUT(key == "remove" || key == "move", "edit: unknown key '" << key << "' (expected remove, move)");
+    CCGS_CHECK_INPUT(value.is_array(), "edit: '" << key << "' must be a list");
+  }
+  json done = json::array();
+  // Check every id before changing anything, so a bad request leaves the scene as it was.
+  const auto check_id = [&](const json& id) {
+    CCGS_CHECK_INPUT(id.is_number_integer(), "edit: object id " << id.dump() << " is not an integer");
+    graph_->Object(id.get<sdk::label_t>());
+  };
+  const json removes = request.value("remove", json::array());
+  const json moves = request.value("move", json::array());
+  for (const auto& id : removes) check_id(id);
+  for (const auto& move : moves) {
+    CCGS_CHECK_INPUT(move.is_object() && move.contains("id") && move.contains("offset") && move["offset"].is_array() &&
+                         move["offset"].size() == 3,
+                     "edit: a move is {\"id\": ID, \"offset\": [dx, dy, dz]}, got " << move.dump());
+    check_id(move["id"]);
+    for (const auto& v : move["offset"]) CCGS_CHECK_INPUT(v.is_number(), "edit: offset " << move["offset"].dump() << " is not three numbers");
+  }
+  for (const auto& move : moves) {
+    const auto id = move["id"].get<sdk::label_t>();
+    if (std::find(removes.begin(), removes.end(), json(id)) != removes.end()) continue;
+    const std::array<float, 3> offset = {move["offset"][0].get<float>(), move["offset"][1].get<float>(),
+                                         move["offset"][2].get<float>()};
+    graph_->TranslateObject(id, offset);
+    done.push_back({{"edit", "move"}, {"id", id}, {"offset", offset}});
+  }
+  for (const auto& id : removes) {
+    const auto label = id.get<sdk::label_t>();
+    if (!graph_->Find(label)) continue;  // listed twice
+    const std::size_t count = graph_->Object(label).count();
+    graph_->RemoveObject(label);
+    done.push_back({{"edit", "remove"}, {"id", label}, {"gaussians", count}});
+  }
+  if (!done.empty()) {
+    ++version_;
+    Reorder();
+  }
+  return {{"edits", done}, {"version", version_}, {"gaussians", graph_->field().size()}};
+}
+
+fs::path ViewerScene::Save() const {
+  std::lock_guard lock(mutex_);
+  if (save_path_.has_parent_path()) fs::create_directories(save_path_.parent_path());
+  scene::FieldMetadata metadata;
+  metadata.class_names = graph_->class_names();
+  scene::WriteFieldPly(save_path_, graph_->field(), {}, &metadata);
+  return save_path_;
+}
+
+}  // namespace ccgs::viewer

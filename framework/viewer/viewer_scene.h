@@ -1,0 +1,83 @@
+// What `ccgs view` shows: a field (from a result folder or a field file) held in a SceneGraph, the
+// dataset's camera poses as viewpoints, and the exports that exist for each object. It hands the
+// field to the page in chunks (each a 3DGS PLY, which the splat renderer parses with its SH) in a
+// fixed scattered order, so the first chunk already covers the whole scene and a large field
+// appears at once and fills in; and it applies the page's edits through the scene graph.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "framework/scene/field_ply.h"
+#include "framework/scene/scene_graph.h"
+
+namespace ccgs::viewer {
+
+struct ViewerSceneOptions {
+  // A result folder (holding field.ply, or segmented_cloud.ply when no field was trained) or a
+  // field / labelled point cloud PLY.
+  std::filesystem::path input;
+  // The dataset whose camera poses become viewpoints; empty: the one summary.json names, if any.
+  std::filesystem::path dataset;
+  // Where "save" writes the edited field; empty: field_edited.ply beside the field.
+  std::filesystem::path save_path;
+  std::size_t chunk_size = 65536;  // Gaussians per chunk
+  float point_scale = 0.01f;       // Gaussian size when the input is a point cloud
+};
+
+class ViewerScene {
+ public:
+  // Throws ccgs::InputError naming the file when the input cannot be read.
+  explicit ViewerScene(const ViewerSceneOptions& options);
+
+  // The folder whose files may be served: the result folder, or the field file's folder.
+  const std::filesystem::path& root() const { return root_; }
+  const std::filesystem::path& field_path() const { return field_path_; }
+  const std::filesystem::path& save_path() const { return save_path_; }
+
+  // {field, version, gaussians, sh_degree, chunk_size, chunks, objects: [{id, name, class, color,
+  //  gaussians, bbox: {min, max}, files: [{format, path}]}], scene_files, cameras: [{name, width,
+  //  height, fx, fy, cx, cy, cam_to_world}], dataset, save_path}. File paths are relative to root().
+  nlohmann::json Describe() const;
+
+  // Chunk k (0 <= k < chunk count) of the current field as a 3DGS PLY, in the served order.
+  std::string ChunkPly(std::size_t k) const;
+  // The same chunk's Gaussians for picking: per Gaussian x y z (float32), pick radius (float32,
+  // two standard deviations along the widest axis; 0 for Gaussians too faint to pick) and label
+  // (int32), little endian, 20 bytes each.
+  std::string ChunkPoints(std::size_t k) const;
+  std::size_t chunk_count() const;
+  // The run's progress log: that of a run still writing this folder (its staging folder beside
+  // it, .NAME.staging-PID, the newest when several) or else the folder's own progress.jsonl.
+  std::filesystem::path ProgressPath() const;
+  // Bumped by every edit, so the page can tell a stale chunk from a fresh one.
+  int version() const;
+
+  // Applies {"remove": [id...], "move": [{"id": id, "offset": [dx, dy, dz]}...]} through the scene
+  // graph. Throws ccgs::InputError for an unknown id or a malformed request.
+  nlohmann::json Edit(const nlohmann::json& request);
+  // Writes the (edited) field atomically to save_path(); returns the path written.
+  std::filesystem::path Save() const;
+
+ private:
+  std::vector<std::uint32_t> ChunkIndices(std::size_t k) const;
+  void Reorder();
+
+  std::filesystem::path root_, field_path_, save_path_, dataset_path_;
+  std::size_t chunk_size_;
+  scene::FieldMetadata metadata_;
+  std::optional<scene::SceneGraph> graph_;
+  std::vector<std::uint32_t> order_;  // served position -> Gaussian index
+  nlohmann::json cameras_ = nlohmann::json::array();
+  nlohmann::json object_files_ = nlohmann::json::object();  // id -> [{format, path}]
+  nlohmann::json scene_files_ = nlohmann::json::array();
+  int version_ = 0;
+  mutable std::mutex mutex_;  // the server answers requests on several threads
+};
+
+}  // namespace ccgs::viewer

@@ -1,0 +1,224 @@
+// The viewer server over real HTTP on a free port: what it serves, what it refuses (paths outside
+// the folder, changes without the token, foreign Host headers) and a taken port. The page itself
+// is tested in a browser (tests/browser).
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <thread>
+
+#include "framework/core/check.h"
+#include "framework/scene/field_from_point_cloud.h"
+#include "framework/scene/field_ply.h"
+#include "framework/viewer/viewer_server.h"
+
+namespace ccgs::viewer {
+namespace {
+namespace fs = std::filesystem;
+
+void WriteText(const fs::path& path, const std::string& text) {
+  fs::create_directories(path.parent_path());
+  std::ofstream(path) << text;
+}
+
+class ViewerServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("ccgs_viewer_test_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    scene::RandomFieldOptions o;
+    o.gaussians = 150;
+    o.objects = 3;
+    o.unlabelled_every = 10;
+    field_ = scene::RandomField(o);
+    fs::create_directories(dir_ / "result");
+    scene::WriteFieldPly(dir_ / "result" / "field.ply", field_);
+    WriteText(dir_ / "secret.txt", "outside the result folder");
+    WriteText(dir_ / "assets" / "index.html", "<!doctype html>page");
+    WriteText(dir_ / "assets" / "app" / "viewer.js", "// js");
+    WriteText(dir_ / "assets" / "vendor" / "spark.module.js", "// spark");
+    WriteText(dir_ / "assets" / "vendor" / "three.module.js", "// three");
+    ViewerSceneOptions scene_options;
+    scene_options.input = dir_ / "result";
+    scene_options.chunk_size = 64;
+    scene_ = std::make_unique<ViewerScene>(scene_options);
+    ViewerServerOptions server_options;
+    server_options.port = 0;
+    server_options.assets = dir_ / "assets";
+    server_ = std::make_unique<ViewerServer>(*scene_, server_options);
+    thread_ = std::thread([this] { server_->Run(); });
+    client_ = std::make_unique<httplib::Client>("127.0.0.1", server_->port());
+    for (int i = 0; i < 200 && !client_->Get("/api/scene"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  void TearDown() override {
+    server_->Stop();
+    thread_.join();
+    fs::remove_all(dir_);
+  }
+  httplib::Headers WithToken() const { return {{"X-Ccgs-Token", server_->token()}}; }
+
+  fs::path dir_;
+  sdk::GaussianField field_;
+  std::unique_ptr<ViewerScene> scene_;
+  std::unique_ptr<ViewerServer> server_;
+  std::thread thread_;
+  std::unique_ptr<httplib::Client> client_;
+};
+
+TEST_F(ViewerServerTest, DescribesTheFieldAndServesEveryGaussianOnceInChunks) {
+  const auto res = client_->Get("/api/scene");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200);
+  const auto info = nlohmann::json::parse(res->body);
+  EXPECT_EQ(info["gaussians"], 150);
+  EXPECT_EQ(info["sh_degree"], 3);
+  EXPECT_EQ(info["chunks"], 3);
+  ASSERT_EQ(info["objects"].size(), 3u);
+  EXPECT_EQ(info["objects"][0]["id"], 1);
+  EXPECT_EQ(info["field"], "field.ply");
+
+  // The chunks' points, together, are the field's Gaussians, each once.
+  std::vector<int> seen(field_.size(), 0);
+  std::size_t total = 0;
+  for (int k = 0; k < 3; ++k) {
+    const auto points = client_->Get("/api/chunk/" + std::to_string(k) + ".points");
+    ASSERT_TRUE(points);
+    ASSERT_EQ(points->status, 200);
+    ASSERT_EQ(points->body.size() % 20, 0u);
+    const std::size_t n = points->body.size() / 20;
+    EXPECT_EQ(n, k < 2 ? 64u : 22u);
+    for (std::size_t j = 0; j < n; ++j) {
+      float xyz[3];
+      std::int32_t label;
+      std::memcpy(xyz, points->body.data() + j * 20, 12);
+      std::memcpy(&label, points->body.data() + j * 20 + 16, 4);
+      for (std::size_t i = 0; i < field_.size(); ++i) {
+        if (field_.means[i * 3] == xyz[0] && field_.means[i * 3 + 1] == xyz[1] && field_.means[i * 3 + 2] == xyz[2]) {
+          ++seen[i];
+          EXPECT_EQ(label, field_.labels[i]);
+        }
+      }
+    }
+    total += n;
+    // The PLY of the same chunk holds the same number of Gaussians, with the full SH.
+    const auto ply = client_->Get("/api/chunk/" + std::to_string(k) + ".ply");
+    ASSERT_TRUE(ply);
+    const fs::path file = dir_ / ("chunk" + std::to_string(k) + ".ply");
+    std::ofstream(file, std::ios::binary) << ply->body;
+    const sdk::GaussianField chunk = scene::ReadFieldPly(file);
+    EXPECT_EQ(chunk.size(), n);
+    EXPECT_EQ(chunk.sh_degree, 3);
+  }
+  EXPECT_EQ(total, field_.size());
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<long>(field_.size()));
+  EXPECT_EQ(client_->Get("/api/chunk/3.ply")->status, 404);
+}
+
+TEST_F(ViewerServerTest, ServesFilesOfTheResultFolderAndNothingOutsideIt) {
+  const auto ok = client_->Get("/files/field.ply");
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 200);
+  EXPECT_EQ(ok->body.size(), fs::file_size(dir_ / "result" / "field.ply"));
+  for (const char* path : {"/files/../secret.txt", "/files/%2e%2e/secret.txt", "/files/..%2fsecret.txt",
+                           "/app/../../secret.txt", "/vendor/%2e%2e/%2e%2e/secret.txt", "/files//etc/passwd"}) {
+    const auto res = client_->Get(path);
+    ASSERT_TRUE(res) << path;
+    EXPECT_EQ(res->status, 403) << path;
+    EXPECT_EQ(res->body.find("outside the result folder"), std::string::npos) << path;
+    EXPECT_NE(res->body.find("refused"), std::string::npos) << path << ": " << res->body;
+  }
+  // A link inside the folder that leads out is not followed.
+  fs::create_symlink(dir_ / "secret.txt", dir_ / "result" / "link.txt");
+  const auto link = client_->Get("/files/link.txt");
+  ASSERT_TRUE(link);
+  EXPECT_NE(link->status, 200);
+  EXPECT_EQ(link->body.find("outside the result folder"), std::string::npos);
+  EXPECT_EQ(client_->Get("/files/missing.ply")->status, 404);
+  EXPECT_EQ(client_->Get("/")->body, "<!doctype html>page");
+}
+
+TEST(ResolveInside, RefusesEveryWayOut) {
+  const fs::path dir = fs::temp_directory_path() / ("ccgs_viewer_resolve_" + std::to_string(::getpid()));
+  fs::create_directories(dir / "a");
+  std::ofstream(dir / "a" / "f.txt") << "x";
+  EXPECT_EQ(ResolveInside(dir, "a/f.txt"), fs::canonical(dir / "a" / "f.txt"));
+  EXPECT_FALSE(ResolveInside(dir, "a/../a/f.txt"));
+  EXPECT_FALSE(ResolveInside(dir / "a", "../a/f.txt"));
+  EXPECT_FALSE(ResolveInside(dir, (dir / "a" / "f.txt").string()));
+  EXPECT_FALSE(ResolveInside(dir, "a"));  // a folder is not a file
+  EXPECT_FALSE(ResolveInside(dir, ""));
+  fs::remove_all(dir);
+}
+
+TEST_F(ViewerServerTest, ChangesNeedTheToken) {
+  const std::string body = R"({"remove": [1]})";
+  const auto refused = client_->Post("/api/edit", body, "application/json");
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->status, 403);
+  EXPECT_NE(refused->body.find("token"), std::string::npos);
+  const auto wrong = client_->Post("/api/edit", {{"X-Ccgs-Token", "0123"}}, body, "application/json");
+  EXPECT_EQ(wrong->status, 403);
+  EXPECT_EQ(scene_->Describe()["gaussians"], 150);
+  EXPECT_EQ(client_->Post("/api/save", "", "application/json")->status, 403);
+  EXPECT_FALSE(fs::exists(scene_->save_path()));
+
+  const std::size_t object1 = std::count(field_.labels.begin(), field_.labels.end(), 1);
+  const auto done = client_->Post("/api/edit", WithToken(), body, "application/json");
+  ASSERT_TRUE(done);
+  ASSERT_EQ(done->status, 200) << done->body;
+  EXPECT_EQ(nlohmann::json::parse(done->body)["gaussians"], 150 - object1);
+  EXPECT_EQ(scene_->version(), 1);
+
+  const auto bad = client_->Post("/api/edit", WithToken(), R"({"remove": [99]})", "application/json");
+  EXPECT_EQ(bad->status, 400);
+  EXPECT_NE(bad->body.find("99"), std::string::npos) << bad->body;
+
+  const auto saved = client_->Post("/api/save", WithToken(), "", "application/json");
+  ASSERT_EQ(saved->status, 200) << saved->body;
+  EXPECT_EQ(scene_->save_path(), dir_ / "result" / "field_edited.ply");
+  const sdk::GaussianField edited = scene::ReadFieldPly(scene_->save_path());
+  EXPECT_EQ(edited.size(), 150 - object1);
+  EXPECT_EQ(std::count(edited.labels.begin(), edited.labels.end(), 1), 0);
+  // The input is untouched.
+  EXPECT_EQ(scene::ReadFieldPly(dir_ / "result" / "field.ply").size(), 150u);
+}
+
+TEST_F(ViewerServerTest, AnswersOnlyRequestsAddressedToThisMachine) {
+  const auto foreign = client_->Get("/api/scene", {{"Host", "attacker.example:8765"}});
+  ASSERT_TRUE(foreign);
+  EXPECT_EQ(foreign->status, 403);
+  EXPECT_EQ(client_->Get("/api/scene", {{"Host", "localhost"}})->status, 200);
+}
+
+TEST_F(ViewerServerTest, ATakenPortIsAClearError) {
+  ViewerServerOptions options;
+  options.port = server_->port();
+  options.assets = dir_ / "assets";
+  try {
+    ViewerServer second(*scene_, options);
+    FAIL() << "a second server bound the same port";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "view: port " + std::to_string(server_->port()) +
+                                         " on 127.0.0.1 is already in use (or not an address of this machine); pass "
+                                         "--port N for another port, or --port 0 for any free one");
+  }
+}
+
+TEST_F(ViewerServerTest, MissingAssetsAreNamed) {
+  ViewerServerOptions options;
+  options.port = 0;
+  options.assets = dir_ / "nowhere";
+  try {
+    ViewerServer server(*scene_, options);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find((dir_ / "nowhere" / "index.html").string()), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace ccgs::viewer

@@ -1,0 +1,288 @@
+// `ccgs view` in a real browser: Debian's chromium, headless, driven by puppeteer-core, rendering
+// WebGL2 on its software renderer (SwiftShader). On a small generated result it checks that the
+// canvas shows the field, that hiding an object changes the pixels inside its projected box and
+// not far outside, that a click picks the object the run's own masks put under that pixel, that
+// the identity view paints that pixel in that object's colour, that the server refuses paths
+// outside the result folder and changes without the token, that edits go through the server, that
+// a taken port is a clear error, and that report.html renders with every image and no console
+// error. Screenshots go to --shots.
+//
+//   node tests/browser/viewer_browser_test.mjs --tool build/bin/ccgs --work /tmp/w --shots build/browser
+//       [--modules .deps/viewer/node_modules] [--chromium /usr/bin/chromium]
+import { spawn, spawnSync } from 'node:child_process';
+import fs from 'node:fs';
+import http from 'node:http';
+import { createRequire } from 'node:module';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const args = Object.fromEntries(process.argv.slice(2).reduce((pairs, a, i, all) =>
+  (a.startsWith('--') ? [...pairs, [a.slice(2), all[i + 1]]] : pairs), []));
+const tool = path.resolve(args.tool);
+const work = path.resolve(args.work);
+const shots = path.resolve(args.shots);
+const modules = path.resolve(args.modules || path.join(here, '../../.deps/viewer/node_modules'));
+const chromium = args.chromium || '/usr/bin/chromium';
+const puppeteer = createRequire(path.join(modules, 'noop.js'))('puppeteer-core');
+
+let failures = 0;
+function check(condition, what, detail = '') {
+  console.log(`${condition ? 'ok  ' : 'FAIL'} ${what}${detail ? ' — ' + detail : ''}`);
+  if (!condition) failures++;
+}
+function run(argv, options = {}) {
+  const t0 = Date.now();
+  const r = spawnSync(tool, argv, { encoding: 'utf8', cwd: work, ...options });
+  if (r.status !== 0) throw new Error(`ccgs ${argv.join(' ')} failed (${r.status}):\n${r.stderr}`);
+  console.log(`     ccgs ${argv[0]}: ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+  return r;
+}
+
+// ---- a small generated result: 8 frames of the room at 160x120, a short CPU run
+fs.rmSync(work, { recursive: true, force: true });
+fs.mkdirSync(work, { recursive: true });
+fs.mkdirSync(shots, { recursive: true });
+run(['generate', '--out', 'scene', '--frames', '8', '--size', '160x120', '--gt-density', '600', '--quiet']);
+fs.writeFileSync(path.join(work, 'scene.yaml'), [
+  'dataset: {path: scene}',
+  'output: result',
+  `segmenter: {plugin: org.ccgs.segmenter.noisy_gt, options: {gt_dir: ${path.join(work, 'scene')}}}`,
+  'pointmap: {plugin: org.ccgs.pointmap.depth}',
+  'associator: {plugin: org.ccgs.associator.pointmap}',
+  'optimizer: {plugin: org.ccgs.optimizer.ccgs, options: {iterations: 60, max_initial_gaussians: 15000, device: cpu}}',
+  'export: {formats: [glb, ply], per_object: true}',
+  '',
+].join('\n'));
+run(['run', 'scene.yaml', '--quiet']);
+const result = path.join(work, 'result');
+
+// ---- the server
+function startViewer(extra = []) {
+  const child = spawn(tool, ['view', result, '--port', '0', ...extra], { cwd: work });
+  let out = '', err = '';
+  child.stdout.on('data', (d) => { out += d; });
+  child.stderr.on('data', (d) => { err += d; });
+  const url = new Promise((resolve, reject) => {
+    const timer = setInterval(() => {
+      const m = out.match(/(http:\/\/127\.0\.0\.1:(\d+)\/\?token=([0-9a-f]+))/);
+      if (m) { clearInterval(timer); resolve({ url: m[1], port: Number(m[2]), token: m[3] }); }
+    }, 20);
+    child.on('exit', (code) => { clearInterval(timer); reject(new Error(`ccgs view exited ${code}: ${err}`)); });
+  });
+  return { child, url, stderr: () => err };
+}
+const viewer = startViewer();
+const { url, port, token } = await viewer.url;
+const base = `http://127.0.0.1:${port}`;
+
+// A raw request, so the path reaches the server exactly as written (no client-side normalising).
+function rawGet(rawPath, headers = {}) {
+  return new Promise((resolve, reject) => {
+    const req = http.request({ host: '127.0.0.1', port, path: rawPath, method: 'GET', headers }, (res) => {
+      let body = '';
+      res.on('data', (d) => { body += d; });
+      res.on('end', () => resolve({ status: res.statusCode, body }));
+    });
+    req.on('error', reject);
+    req.end();
+  });
+}
+
+const browser = await puppeteer.launch({
+  executablePath: chromium,
+  headless: true,
+  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist',
+         '--disable-dev-shm-usage'],
+});
+const consoleErrors = [];
+const page = await browser.newPage();
+page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+page.on('pageerror', (e) => consoleErrors.push(e.message));
+// The canvas gets 640x480 beside the 300-pixel panel: the dataset cameras' 160x120 scaled by 4.
+await page.setViewport({ width: 940, height: 480 });
+const t0 = Date.now();
+await page.goto(url + '&view=0');
+await page.evaluate(() => window.ccgsViewer.ready);
+const info = await page.evaluate(() => window.ccgsViewer.state.info);
+console.log(`     page loaded ${info.gaussians} Gaussians, ${info.objects.length} objects in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+check(info.cameras.length === 8, 'the dataset poses are the viewpoints', `${info.cameras.length}`);
+
+// Canvas pixels as RGBA (the WebGL canvas keeps its drawing buffer).
+async function grab() {
+  const b64 = await page.evaluate(() => {
+    const c = document.getElementById('canvas');
+    const copy = document.createElement('canvas');
+    copy.width = c.width; copy.height = c.height;
+    const g = copy.getContext('2d');
+    g.drawImage(c, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let s = '';
+    for (let i = 0; i < d.length; i += 8192) s += String.fromCharCode(...d.subarray(i, i + 8192));
+    return [c.width, c.height, btoa(s)];
+  });
+  return { w: b64[0], h: b64[1], px: Buffer.from(b64[2], 'base64') };
+}
+async function settle() { await page.evaluate(() => window.ccgsViewer.frames(6)); }
+async function shot(name) { await page.screenshot({ path: path.join(shots, name) }); }
+
+// ---- the canvas shows the field
+await settle();
+const rgb = await grab();
+check(rgb.w === 640 && rgb.h === 480, 'the canvas is 640x480', `${rgb.w}x${rgb.h}`);
+let lit = 0, sum = 0, sum2 = 0;
+for (let i = 0; i < rgb.px.length; i += 4) {
+  const l = (rgb.px[i] + rgb.px[i + 1] + rgb.px[i + 2]) / 3;
+  if (l > 8) lit++;
+  sum += l; sum2 += l * l;
+}
+const pixels = rgb.w * rgb.h, mean = sum / pixels, sd = Math.sqrt(sum2 / pixels - mean * mean);
+check(lit / pixels > 0.3 && sd > 10, 'the canvas is not blank',
+      `${(100 * lit / pixels).toFixed(1)}% pixels differ from the background, luminance sd ${sd.toFixed(1)}`);
+await shot('viewer_rgb.png');
+
+// ---- hiding an object changes the pixels inside its projected box and not far outside
+const boxes = await page.evaluate(() => window.ccgsViewer.state.info.objects.map((o) =>
+  ({ id: o.id, n: o.gaussians, box: window.ccgsViewer.projectBox(o.id) })));
+const candidates = boxes.filter((b) => b.box.x0 > 20 && b.box.y0 > 20 && b.box.x1 < 620 && b.box.y1 < 460 &&
+  (b.box.x1 - b.box.x0) * (b.box.y1 - b.box.y0) > 1500).sort((a, b) => b.n - a.n);
+check(candidates.length > 0, 'an object lies wholly in view', `${candidates.length} of ${boxes.length}`);
+const target = candidates[0];
+await page.evaluate((id) => window.ccgsViewer.setHidden(id, true), target.id);
+await settle();
+const hidden = await grab();
+await shot('viewer_hidden.png');
+const margin = 24;
+let inChanged = 0, inTotal = 0, outChanged = 0, outTotal = 0;
+for (let y = 0; y < rgb.h; y++) {
+  for (let x = 0; x < rgb.w; x++) {
+    const i = (y * rgb.w + x) * 4;
+    const changed = Math.abs(rgb.px[i] - hidden.px[i]) + Math.abs(rgb.px[i + 1] - hidden.px[i + 1]) +
+                    Math.abs(rgb.px[i + 2] - hidden.px[i + 2]) > 24;
+    const b = target.box;
+    if (x >= b.x0 && x <= b.x1 && y >= b.y0 && y <= b.y1) { inTotal++; inChanged += changed; }
+    else if (x < b.x0 - margin || x > b.x1 + margin || y < b.y0 - margin || y > b.y1 + margin) { outTotal++; outChanged += changed; }
+  }
+}
+check(inChanged / inTotal > 0.1, `hiding object ${target.id} changes pixels inside its projected box`,
+      `${(100 * inChanged / inTotal).toFixed(1)}% of ${inTotal}`);
+check(outChanged / outTotal < 0.005, `…and not more than ${margin} px outside it`,
+      `${(100 * outChanged / outTotal).toFixed(2)}% of ${outTotal}`);
+await page.evaluate(() => window.ccgsViewer.showAll());
+await settle();
+const shownAgain = await grab();
+let restored = 0;
+for (let i = 0; i < rgb.px.length; i += 4) restored += Math.abs(rgb.px[i] - shownAgain.px[i]) < 8;
+check(restored / pixels > 0.99, 'show all brings the same picture back', `${(100 * restored / pixels).toFixed(2)}% equal`);
+
+// ---- a click picks the object the run's mask of frame 0 has under that pixel
+const expected = await page.evaluate(async (maskUrl) => {
+  const img = new Image();
+  img.src = maskUrl;
+  await img.decode();
+  const c = document.createElement('canvas');
+  c.width = img.width; c.height = img.height;
+  const g = c.getContext('2d');
+  g.drawImage(img, 0, 0);
+  const d = g.getImageData(0, 0, img.width, img.height).data;
+  const byColor = new Map(window.ccgsViewer.state.info.objects.map((o) => [o.color.join(','), o.id]));
+  const at = (x, y) => byColor.get([d[(y * img.width + x) * 4], d[(y * img.width + x) * 4 + 1], d[(y * img.width + x) * 4 + 2]].join(','));
+  // Pixels deep inside one object's mask (a 9x9 neighbourhood of one id), per object.
+  const inner = new Map();
+  for (let y = 4; y < img.height - 4; y++) {
+    for (let x = 4; x < img.width - 4; x++) {
+      const id = at(x, y);
+      if (!id) continue;
+      let same = true;
+      for (let dy = -4; dy <= 4 && same; dy++) for (let dx = -4; dx <= 4 && same; dx++) same = at(x + dx, y + dy) === id;
+      if (same) (inner.get(id) || inner.set(id, []).get(id)).push([x, y]);
+    }
+  }
+  // The object with the most such pixels, and its inner pixel nearest the middle of them.
+  const [id, list] = [...inner.entries()].sort((a, b) => b[1].length - a[1].length)[0];
+  const mx = list.reduce((s, p) => s + p[0], 0) / list.length, my = list.reduce((s, p) => s + p[1], 0) / list.length;
+  const [x, y] = list.reduce((best, p) => (Math.hypot(p[0] - mx, p[1] - my) < Math.hypot(best[0] - mx, best[1] - my) ? p : best));
+  return { id, x, y, w: img.width, scale: 640 / img.width };
+}, `${base}/files/masks/preview/${info.cameras[0].name}.png`);
+const clickX = Math.round((expected.x + 0.5) * expected.scale), clickY = Math.round((expected.y + 0.5) * expected.scale);
+await page.mouse.click(300 + clickX, clickY);
+await settle();
+const picked = await page.evaluate(() => window.ccgsViewer.state.selected);
+check(picked === expected.id, `a click at (${clickX}, ${clickY}) picks object ${expected.id}`, `picked ${picked}`);
+const row = await page.evaluate(() => document.querySelector('#objects tr.selected')?.dataset.id);
+check(Number(row) === expected.id, 'its row is highlighted', `row ${row}`);
+await shot('viewer_picked.png');
+
+// ---- the identity view paints that pixel in the object's colour
+await page.keyboard.press('i');
+await settle();
+const identity = await grab();
+await shot('viewer_identity.png');
+const colour = await page.evaluate((id) => window.ccgsViewer.objectColor(id), expected.id);
+const i = (clickY * identity.w + clickX) * 4;
+const got = [identity.px[i], identity.px[i + 1], identity.px[i + 2]];
+const off = Math.max(...got.map((v, k) => Math.abs(v - colour[k])));
+check(off <= 12, `the identity view's colour at the click is object ${expected.id}'s`, `rgb(${got}) vs rgb(${colour})`);
+await page.keyboard.press('i');
+
+check(consoleErrors.length === 0, 'the viewer logged no console error', consoleErrors.join(' | '));
+
+// ---- the server refuses paths outside the result folder (the refusals below log their own errors)
+for (const p of ['/files/../../../../etc/passwd', '/files/%2e%2e/%2e%2e/%2e%2e/etc/passwd', '/vendor/..%2f..%2f..%2fsummary.json']) {
+  const r = await rawGet(p);
+  check(r.status === 403 && !r.body.includes('root:'), `refused ${p}`, `${r.status}`);
+}
+// The browser itself resolves the dots (to /etc/passwd, which the server does not have).
+const inPage = await page.evaluate(async () => { const r = await fetch('/files/%2e%2e/%2e%2e/etc/passwd'); return [r.status, (await r.text()).includes('root:')]; });
+check(inPage[0] >= 400 && !inPage[1], 'refused from the page too', `${inPage[0]}`);
+check((await rawGet('/api/scene', { Host: 'rebound.example' })).status === 403, 'refused a foreign Host header');
+
+// ---- changes need the token; with it, an edit goes through the server and save writes the field
+const noToken = await page.evaluate(async (id) => (await fetch('/api/edit', { method: 'POST', body: JSON.stringify({ remove: [id] }) })).status, expected.id);
+check(noToken === 403, 'an edit without the token is refused', `${noToken}`);
+const before = info.gaussians;
+await page.click('#remove');
+await page.waitForFunction(() => window.ccgsViewer.state.info.version === 1 && window.ccgsViewer.state.loadedMs !== null &&
+  window.ccgsViewer.state.loadedGaussians === window.ccgsViewer.state.info.gaussians, { timeout: 60000 });
+const afterEdit = await page.evaluate(() => ({ n: window.ccgsViewer.state.info.gaussians, ids: window.ccgsViewer.state.info.objects.map((o) => o.id) }));
+const removedCount = info.objects.find((o) => o.id === expected.id).gaussians;
+check(afterEdit.n === before - removedCount && !afterEdit.ids.includes(expected.id), `removing object ${expected.id} in the page`,
+      `${before} -> ${afterEdit.n} Gaussians`);
+await page.click('#save');
+await page.waitForFunction(() => document.getElementById('edit-note').textContent.startsWith('saved to'), { timeout: 30000 });
+const saved = path.join(result, 'field_edited.ply');
+const header = fs.existsSync(saved) ? fs.readFileSync(saved).subarray(0, 2000).toString('latin1') : '';
+const vertices = Number((header.match(/element vertex (\d+)/) || [])[1]);
+check(vertices === afterEdit.n, 'save writes the edited field', `${saved}: ${vertices} Gaussians`);
+
+// ---- a taken port is a clear error
+const second = spawnSync(tool, ['view', result, '--port', String(port)], { encoding: 'utf8', cwd: work, timeout: 30000 });
+check(second.status === 1 && second.stderr.includes(`port ${port} on 127.0.0.1 is already in use`), 'a taken port is a clear error',
+      `exit ${second.status}: ${second.stderr.trim()}`);
+
+// ---- report.html renders with every image loaded and no console error
+const reportPath = path.join(result, 'report.html');
+if (fs.existsSync(reportPath) || args.report !== 'optional') {
+  const reportErrors = [];
+  const report = await browser.newPage();
+  report.on('console', (m) => { if (m.type() === 'error') reportErrors.push(m.text()); });
+  report.on('pageerror', (e) => reportErrors.push(e.message));
+  report.on('request', (r) => { if (!r.url().startsWith('file:') && !r.url().startsWith('data:')) reportErrors.push('network request ' + r.url()); });
+  await report.setViewport({ width: 1100, height: 900 });
+  await report.goto('file://' + reportPath);
+  const images = await report.evaluate(async () => {
+    const all = [...document.images];
+    await Promise.all(all.map((im) => (im.complete ? null : new Promise((r) => { im.onload = im.onerror = r; }))));
+    return { total: all.length, broken: all.filter((im) => !im.complete || im.naturalWidth === 0).length,
+             svgs: document.querySelectorAll('svg').length, title: document.title };
+  });
+  check(images.total > 0 && images.broken === 0, 'the report shows every image', `${images.total} images, ${images.broken} broken`);
+  check(images.svgs > 0, 'the report has its plots', `${images.svgs} inline SVG`);
+  check(reportErrors.length === 0, 'the report logged no console error and made no network request', reportErrors.join(' | '));
+  await report.screenshot({ path: path.join(shots, 'report.png'), fullPage: true });
+}
+
+await browser.close();
+viewer.child.kill('SIGTERM');
+console.log(failures ? `${failures} check(s) failed` : 'all browser checks passed');
+process.exit(failures ? 1 : 0);

@@ -230,9 +230,9 @@ std::string ViewsSection(const fs::path& dir, const json& summary, int max_views
 // A camera looking at `box` along `forward` (a unit vector in field axes), far enough to see it all.
 sdk::Camera ThumbnailCamera(const scene::Bounds& box, const std::array<double, 3>& forward, int width, int height) {
   const auto c = box.Center();
-  double radius = 0;
-  for (int a = 0; a < 3; ++a) radius = std::max(radius, 0.5 * (box.max[a] - box.min[a]));
-  radius = std::max(radius, 1e-3) * std::sqrt(3.0);
+  double radius = 0;  // of the box's bounding sphere
+  for (int a = 0; a < 3; ++a) radius += 0.25 * (box.max[a] - box.min[a]) * (box.max[a] - box.min[a]);
+  radius = std::max(std::sqrt(radius), 1e-3);
   const double fov = 50.0 * M_PI / 180.0, distance = radius / std::tan(0.5 * fov) * 1.05;
   sdk::Camera camera;
   camera.width = width, camera.height = height;

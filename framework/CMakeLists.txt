@@ -6,7 +6,7 @@ endif()
 if(CCGS_COMPUTE_CORE_ONLY)
   add_subdirectory(eval)  # the metrics the optimiser uses; the dataset evaluation needs io
 else()
-  foreach(concern plugin io synth scene eval pipeline viewer report cli)
+  foreach(concern plugin io synth scene eval pipeline report viewer cli)
     if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${concern}/CMakeLists.txt")
       add_subdirectory(${concern})
     endif()

@@ -35,7 +35,7 @@ install(DIRECTORY "${viewer_out}/" DESTINATION "${viewer_subdir}" COMPONENT runt
 ccgs_add_library(NAME viewer
   SOURCES viewer_scene.cc viewer_server.cc
   PUBLIC_DEPS ccgs::core ccgs::scene nlohmann_json::nlohmann_json
-  PRIVATE_DEPS ccgs::io PkgConfig::httplib)
+  PRIVATE_DEPS ccgs::io ccgs::report PkgConfig::httplib)
 target_compile_definitions(ccgs_viewer PRIVATE CCGS_VIEWER_DIR_FROM_BIN="${viewer_dir_from_bin}")
 
 ccgs_add_test(NAME viewer_test SOURCES viewer_test.cc DEPS ccgs::viewer ccgs::scene PkgConfig::httplib)

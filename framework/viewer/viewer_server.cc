@@ -9,6 +9,7 @@
 
 #include "framework/core/check.h"
 #include "framework/core/log.h"
+#include "framework/report/progress_log.h"
 
 namespace ccgs::viewer {
 namespace fs = std::filesystem;
@@ -154,6 +155,11 @@ struct ViewerServer::Impl {
     http.Get("/api/scene", [this](const httplib::Request&, httplib::Response& res) {
       res.set_header("Cache-Control", "no-store");
       res.set_content(scene.Describe().dump(), "application/json");
+    });
+    // The run's progress log as it stands (it grows while a run is still going).
+    http.Get("/api/progress", [this](const httplib::Request&, httplib::Response& res) {
+      res.set_header("Cache-Control", "no-store");
+      res.set_content(json(report::ReadProgressLog(scene.root() / "progress.jsonl")).dump(), "application/json");
     });
     http.Get(R"(/api/chunk/(\d+)\.(ply|points))", [this](const httplib::Request& req, httplib::Response& res) {
       const std::size_t k = std::stoull(req.matches[1]);

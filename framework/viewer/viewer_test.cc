@@ -187,6 +187,16 @@ TEST_F(ViewerServerTest, ChangesNeedTheToken) {
   EXPECT_EQ(scene::ReadFieldPly(dir_ / "result" / "field.ply").size(), 150u);
 }
 
+TEST_F(ViewerServerTest, ServesTheProgressLogAsItStands) {
+  EXPECT_EQ(client_->Get("/api/progress")->body, "[]");
+  std::ofstream(dir_ / "result" / "progress.jsonl")
+      << "{\"step\":\"optimise\",\"done\":10,\"total\":20,\"figures\":{\"loss\":0.5}}\n"
+      << "{\"step\":\"optimise\",\"done\":20,\"total\":20,\"figures\":{\"loss\":0.25}}\n";
+  const auto events = nlohmann::json::parse(client_->Get("/api/progress")->body);
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[1]["figures"]["loss"], 0.25);
+}
+
 TEST_F(ViewerServerTest, AnswersOnlyRequestsAddressedToThisMachine) {
   const auto foreign = client_->Get("/api/scene", {{"Host", "attacker.example:8765"}});
   ASSERT_TRUE(foreign);

@@ -107,6 +107,11 @@ await page.evaluate(() => window.ccgsViewer.ready);
 const info = await page.evaluate(() => window.ccgsViewer.state.info);
 console.log(`     page loaded ${info.gaussians} Gaussians, ${info.objects.length} objects in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
 check(info.cameras.length === 8, 'the dataset poses are the viewpoints', `${info.cameras.length}`);
+await page.waitForFunction(() => !document.getElementById('training').hidden, { timeout: 10000 }).catch(() => {});
+const training = await page.evaluate(() => [document.getElementById('training').hidden, document.getElementById('training-state').textContent,
+  document.querySelectorAll('#loss-plot polyline').length]);
+check(!training[0] && training[1] === '60 iterations' && training[2] === 1, 'the panel plots the run\'s loss from progress.jsonl',
+      `"${training[1]}"`);
 
 // Canvas pixels as RGBA (the WebGL canvas keeps its drawing buffer).
 async function grab() {
@@ -218,6 +223,7 @@ await page.keyboard.press('i');
 await settle();
 const identity = await grab();
 await shot('viewer_identity.png');
+await page.screenshot({ path: path.join(shots, 'viewer_identity.jpg'), type: 'jpeg', quality: 80 });
 const colour = await page.evaluate((id) => window.ccgsViewer.objectColor(id), expected.id);
 const i = (clickY * identity.w + clickX) * 4;
 const got = [identity.px[i], identity.px[i + 1], identity.px[i + 2]];

@@ -415,6 +415,27 @@ function fillViewpoints() {
   $('scene-files').replaceChildren(...links(state.info.scene_files));
 }
 
+// ---- training progress (progress.jsonl): the total loss over iterations, polled while the run goes
+async function showProgress() {
+  const events = (await (await fetchOk('/api/progress')).json()).filter((e) => e.step === 'optimise');
+  if (!events.length) return;
+  $('training').hidden = false;
+  const last = events[events.length - 1];
+  const running = last.done < last.total;
+  $('training-state').textContent = running ? `running: ${last.done} / ${last.total}` : `${last.total} iterations`;
+  $('training-figures').textContent = Object.entries(last.figures)
+    .map(([k, v]) => `${k} ${Number(v).toPrecision(4)}`).join(' · ');
+  const svg = $('loss-plot'), w = svg.width.baseVal.value, h = svg.height.baseVal.value;
+  const xs = events.map((e) => e.done), ys = events.map((e) => Math.log10(Math.max(e.figures.loss, 1e-12)));
+  const x0 = Math.min(...xs), x1 = Math.max(...xs, x0 + 1), y0 = Math.min(...ys), y1 = Math.max(...ys, y0 + 1e-6);
+  const points = events.map((e, i) => `${(4 + (w - 8) * (xs[i] - x0) / (x1 - x0)).toFixed(1)},` +
+    `${(h - 4 - (h - 8) * (ys[i] - y0) / (y1 - y0)).toFixed(1)}`).join(' ');
+  svg.innerHTML = `<rect x="0.5" y="0.5" width="${w - 1}" height="${h - 1}" fill="none" stroke="#444"/>` +
+    `<polyline fill="none" stroke="#7ab0e8" stroke-width="1.5" points="${points}"/>` +
+    `<text x="6" y="12" fill="#888" font-size="10">loss (log) ${Number(last.figures.loss).toPrecision(3)}</text>`;
+  if (running) setTimeout(showProgress, 5000);
+}
+
 // Frames per second while the camera orbits the target (a full redraw and re-sort every frame).
 async function measureFps(seconds = 5) {
   const axis = new THREE.Vector3(0, 1, 0);
@@ -444,6 +465,7 @@ async function main() {
   fillViewpoints();
   const view = params.get('view');
   if (!(state.info.cameras.length && setViewpoint(view === null ? 0 : Number(view)))) overview();
+  showProgress().catch((e) => console.warn('progress: ' + e.message));
   await loading;
   await frames(2);
 }

@@ -195,7 +195,35 @@ TEST(PointmapAssociation, BeatsTheTwoDimensionalBaselineUnderNoise) {
   Video2dAssociation({}).Run({s.room.frames, s.masks, {}}, {}, &video);
   const eval::MaskScores baseline = Score(video, s.room.instances);
   EXPECT_GT(ours.miou_m, baseline.miou_m + 0.15) << ours.miou_m << " vs " << baseline.miou_m;
-  EXPECT_LT(ours.miou_s - ours.miou_m, 0.2);
+  // Merging fragments costs this small room a little consistency (drop 0.24 with, 0.11 without,
+  // at 17 and 25 ids for 13 objects); the generated room gains (bench_association).
+  EXPECT_LT(ours.miou_s - ours.miou_m, 0.25);
+  EXPECT_LE(ours.pred_objects, 1.5 * ours.gt_objects) << ours.pred_objects << " ids for " << ours.gt_objects;
+}
+
+TEST(PointmapAssociation, MergingJoinsFragmentsAndKeepsObjectsApart) {
+  // The first frames come with every mask cut in two (two ids each, as a segmenter that splits
+  // objects would give); every later frame sees whole objects, and every fifth merges touching
+  // objects into one mask. Fragments are covered together in most frames that see both, distinct
+  // objects only in the merged fifth. Measured: 19 ids (mIoU_m 0.87) with merging, 23 (0.85)
+  // without, 13 objects.
+  Scene s = MakeScene({128, 96, 30, 0.9}, NoNoise());
+  MaskNoiseOptions split = NoNoise();
+  split.split_rate = 1;
+  MaskNoiseOptions merge = NoNoise();
+  merge.merge_rate = 1;
+  for (const auto& frame : s.room.frames) {
+    const sdk::LabelImage& gt = s.room.instances[frame.index];
+    const MaskNoiseOptions& noise = frame.index < 3 ? split : (frame.index % 5 == 0 ? merge : NoNoise());
+    s.masks[frame.index] = MakeMaskSet(frame.index, MakeNoisyMasks(gt, noise, frame.index));
+  }
+  PointmapAssociationOptions no_merging;
+  no_merging.merge_min_frames = 0;
+  const eval::MaskScores without = Score(RunPointmap(s, no_merging), s.room.instances);
+  const eval::MaskScores with = Score(RunPointmap(s, {}), s.room.instances);
+  EXPECT_GE(without.pred_objects, with.pred_objects + 3) << without.pred_objects << " vs " << with.pred_objects;
+  EXPECT_GT(with.miou_m, 0.85);
+  EXPECT_GT(with.miou_m, without.miou_m) << with.miou_m << " vs " << without.miou_m;
 }
 
 TEST(PointmapAssociation, BadInputGivesClearMessages) {
@@ -283,6 +311,7 @@ TEST(PointmapAssociation, PluginOptionsAreReadAndChecked) {
   const PointmapAssociationOptions d = ReadPointmapAssociationOptions(defaults);
   EXPECT_EQ(d.mode, AssociationMode::kAccumulated);
   EXPECT_DOUBLE_EQ(d.max_cost, 0.5);
+  EXPECT_EQ(d.merge_min_frames, 3);
   sdk::PluginOptions bad_mode(std::map<std::string, std::string>{{"mode", "sideways"}});
   EXPECT_THROW(ReadPointmapAssociationOptions(bad_mode), std::invalid_argument);
   sdk::PluginOptions bad_cost(std::map<std::string, std::string>{{"max_cost", "2"}});

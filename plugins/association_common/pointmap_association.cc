@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <stdexcept>
 #include <memory>
 #include <sstream>
@@ -157,40 +158,40 @@ sdk::LabelImage WriteLabels(const FrameSamples& f, const FrameResult& r) {
   return out;
 }
 
-struct PairEvidence {
-  int together = 0;   // frames in which one mask absorbed both ids
-  int covisible = 0;  // frames (since the first of those) in which both were visible
-};
-
-// Accumulated-mode state shared by the forward and the refining pass.
+// Accumulated-mode state shared by the forward, merging and refining passes.
 struct FieldState {
   LabelField field;
   LabelUnion merges;
-  std::unordered_map<std::uint64_t, PairEvidence> evidence;
   int joins = 0, splits = 0, merged = 0, new_ids = 0, new_parts = 0;
   explicit FieldState(float voxel) : field(voxel) {}
 };
 
+// The id each sample lands on in the field (kNoObject: unknown space), ids resolved through the
+// merges; `cell_landed` (optional) gets the same per grid cell.
+std::vector<sdk::label_t> LandSamples(const FieldState& state, const sdk::Pointmap& pointmap, const FrameSamples& f,
+                                      std::vector<sdk::label_t>* cell_landed) {
+  std::vector<sdk::label_t> sample_ids(f.samples.size(), sdk::kNoObject);
+  core::ParallelForRange(static_cast<std::int64_t>(f.samples.size()), 4096, [&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t s = b; s < e; ++s) {
+      const std::int32_t voxel = state.field.Find(&pointmap.xyz[static_cast<std::size_t>(f.sample_pixel[s]) * 3]);
+      if (voxel == VoxelMap::kMissing) continue;
+      const sdk::label_t id = state.field.MajorityLabel(voxel, state.merges);
+      sample_ids[s] = id;
+      if (cell_landed) (*cell_landed)[f.samples[s]] = id;
+    }
+  });
+  return sample_ids;
+}
 
-// Matches one frame against the field. In the forward pass unmatched masks get new ids and the
-// evidence counters and merges are updated; in the refining pass (`previous` given) unmatched
-// masks keep their forward-pass id.
+// Matches one frame against the field. In the forward pass unmatched masks get new ids; in the
+// refining pass (`previous` given) unmatched masks keep their forward-pass id.
 FrameResult MatchAgainstField(const PointmapAssociationOptions& opt, const sdk::Frame& frame,
                               const sdk::Pointmap& pointmap, const FrameSamples& f, FieldState* state,
                               IdSource* ids, const std::vector<sdk::label_t>* previous) {
   const int masks = static_cast<int>(f.ids.size());
   FrameResult r;
   r.cell_landed.assign(f.cell_count(), sdk::kNoObject);
-  std::vector<sdk::label_t> sample_ids(f.samples.size(), sdk::kNoObject);
-  core::ParallelForRange(static_cast<std::int64_t>(f.samples.size()), 4096, [&](std::int64_t b, std::int64_t e) {
-    for (std::int64_t s = b; s < e; ++s) {
-      const std::int32_t voxel = state->field.Find(&pointmap.xyz[static_cast<std::size_t>(f.sample_pixel[s]) * 3]);
-      if (voxel == VoxelMap::kMissing) continue;
-      const sdk::label_t id = state->field.MajorityLabel(voxel, state->merges);
-      sample_ids[s] = id;
-      r.cell_landed[f.samples[s]] = id;
-    }
-  });
+  const std::vector<sdk::label_t> sample_ids = LandSamples(*state, pointmap, f, &r.cell_landed);
   const Overlap o = CountOverlap(masks, f.sample_mask, sample_ids);
   const int cols = static_cast<int>(o.columns.size());
   const std::vector<int> match = MatchMasks(o, f.mask_size, o.column_visible, opt.max_cost);
@@ -200,8 +201,13 @@ FrameResult MatchAgainstField(const PointmapAssociationOptions& opt, const sdk::
   for (int m = 0; m < masks; ++m) {
     if (match[m] != eval::kUnassigned) r.mask_label[m] = o.columns[match[m]];
   }
-  // Fragments: mostly inside one object, yet not its one-to-one match.
-  for (int m = 0; m < masks; ++m) {
+  // Fragments: mostly inside one object, yet not its one-to-one match. While merging is on, the
+  // forward pass gives them provisional ids instead: joining there would let a mask that is in
+  // truth a second object (seen merged with the first when it first came into view) vote the
+  // first object's id into its voxels for good; as an id of its own it stays apart unless masks
+  // keep covering it with the first (MergeFragments), and the refining pass joins what is left.
+  const bool join_fragments = previous != nullptr || opt.merge_min_frames == 0;
+  for (int m = 0; m < masks && join_fragments; ++m) {
     if (r.mask_label[m] != sdk::kNoObject || f.mask_size[m] == 0) continue;
     int best = -1;
     for (int c = 0; c < cols; ++c) {
@@ -212,68 +218,27 @@ FrameResult MatchAgainstField(const PointmapAssociationOptions& opt, const sdk::
       ++state->joins;
     }
   }
-  // Merged masks: a mask that absorbs two or more objects is split between them, unless the pair
-  // has been absorbed together often enough (relative to the frames in which both were visible) to
-  // be one object seen in fragments, in which case the ids merge.
+  // Merged masks: a mask that absorbs two or more objects is split between them (whether they
+  // are one object seen in fragments is decided later, over the whole sequence: MergeFragments).
   const bool forward = previous == nullptr;
-  std::vector<std::vector<sdk::label_t>> absorbed_by(masks);
-  std::vector<std::uint64_t> absorbed_pairs;
   for (int m = 0; m < masks; ++m) {
     if (f.mask_size[m] == 0) continue;
     int best_overlap = 0;
     sdk::label_t best = sdk::kNoObject;
+    std::vector<sdk::label_t> absorbed;
     for (int c = 0; c < cols; ++c) {
       const int overlap = o.at(m, c);
       if (overlap >= opt.min_absorbed && overlap >= opt.split_share * f.mask_size[m] &&
           overlap >= opt.split_cover * o.column_visible[c]) {
-        absorbed_by[m].push_back(o.columns[c]);
+        absorbed.push_back(o.columns[c]);
         if (overlap > best_overlap) best_overlap = overlap, best = o.columns[c];
       }
     }
-    if (absorbed_by[m].size() < 2) continue;
+    if (absorbed.size() < 2) continue;
     r.mask_label[m] = best;  // pixels that land nowhere go with the largest share
-    for (std::size_t i = 0; i < absorbed_by[m].size(); ++i) {
-      for (std::size_t j = i + 1; j < absorbed_by[m].size(); ++j) {
-        absorbed_pairs.push_back(PairKey(absorbed_by[m][i], absorbed_by[m][j]));
-      }
-    }
-  }
-  if (forward && opt.merge_min_frames > 0) {
-    std::sort(absorbed_pairs.begin(), absorbed_pairs.end());
-    absorbed_pairs.erase(std::unique(absorbed_pairs.begin(), absorbed_pairs.end()), absorbed_pairs.end());
-    for (std::uint64_t key : absorbed_pairs) ++state->evidence[key].together;
-    std::unordered_map<sdk::label_t, bool> visible;
-    for (int c = 0; c < cols; ++c) visible[o.columns[c]] = o.column_visible[c] >= opt.min_absorbed;
-    auto is_visible = [&](sdk::label_t id) {
-      const auto it = visible.find(id);
-      return it != visible.end() && it->second;
-    };
-    for (auto& [key, e] : state->evidence) {
-      if (is_visible(static_cast<sdk::label_t>(key >> 32)) && is_visible(static_cast<sdk::label_t>(key & 0xffffffffu))) {
-        ++e.covisible;
-      }
-    }
-    for (std::uint64_t key : absorbed_pairs) {
-      const PairEvidence& e = state->evidence[key];
-      const auto a = static_cast<sdk::label_t>(key >> 32), b = static_cast<sdk::label_t>(key & 0xffffffffu);
-      if (e.together >= opt.merge_min_frames && e.together >= opt.merge_fraction * e.covisible &&
-          state->merges.Find(a) != state->merges.Find(b)) {
-        state->merges.Union(a, b);
-        ++state->merged;
-      }
-    }
-  }
-  for (int m = 0; m < masks; ++m) {
-    if (absorbed_by[m].size() < 2) continue;
-    std::vector<sdk::label_t> roots;
-    for (sdk::label_t id : absorbed_by[m]) roots.push_back(state->merges.Find(id));
-    std::sort(roots.begin(), roots.end());
-    roots.erase(std::unique(roots.begin(), roots.end()), roots.end());
-    r.mask_label[m] = state->merges.Find(r.mask_label[m]);
-    if (roots.size() >= 2) {
-      r.absorbed[m] = std::move(roots);
-      ++state->splits;
-    }
+    std::sort(absorbed.begin(), absorbed.end());
+    r.absorbed[m] = std::move(absorbed);
+    ++state->splits;
   }
   for (int m = 0; m < masks; ++m) {
     if (r.mask_label[m] != sdk::kNoObject) continue;
@@ -286,8 +251,8 @@ FrameResult MatchAgainstField(const PointmapAssociationOptions& opt, const sdk::
     }
   }
   if (forward && opt.new_part_fraction < 1) {
-    // New territory inside a matched mask: its own provisional id, merged back by the evidence
-    // above when later frames keep showing it with the mask's object.
+    // New territory inside a matched mask: its own provisional id, merged back by MergeFragments
+    // when later frames keep showing it with the mask's object.
     std::vector<int> unlanded(masks, 0);
     for (std::size_t i = 0; i < f.samples.size(); ++i) {
       if (f.sample_mask[i] >= 0 && sample_ids[i] == sdk::kNoObject) ++unlanded[f.sample_mask[i]];
@@ -298,9 +263,6 @@ FrameResult MatchAgainstField(const PointmapAssociationOptions& opt, const sdk::
       const sdk::label_t part = ids->Next(frame);
       state->merges.Grow(part);
       r.new_part[m] = part;
-      PairEvidence& e = state->evidence[PairKey(state->merges.Find(r.mask_label[m]), part)];
-      ++e.together;
-      ++e.covisible;
       ++state->new_parts;
     }
   }
@@ -375,6 +337,75 @@ int StrideFor(const PointmapAssociationOptions& opt, const sdk::Pointmap& pointm
   constexpr double kAutoSamples = 20000;
   const double pixels = static_cast<double>(pointmap.width) * pointmap.height;
   return std::max(1, static_cast<int>(std::lround(std::sqrt(pixels / kAutoSamples))));
+}
+
+// Fragments of one object are ids that masks keep covering together; two objects are ids that
+// masks keep apart (a segmenter merges touching objects now and then, and splits one object now
+// and then, but not in most of the frames that see both). Over the whole sequence, against the
+// finished field: for every pair of ids visible in one frame (each with at least min_absorbed
+// samples landing on it), the frame counts "together" when one mask covers at least split_cover
+// of both. Pairs together in at least merge_min_frames frames and at least merge_fraction of the
+// frames that see both (each frame weighted by the samples of the less visible of the two) merge;
+// repeated until nothing merges, since a merged group is seen anew.
+// Returns the number of merges.
+int MergeFragments(const PointmapAssociationOptions& opt, const sdk::AssociationInput& input, std::size_t frames,
+                   FieldState* state) {
+  struct PairCount {
+    int together = 0;                                // frames
+    double together_weight = 0, covisible_weight = 0;  // the same, weighted by the lesser visibility
+  };
+  constexpr int kMaxRounds = 8;
+  int merged = 0;
+  for (int round = 0; round < kMaxRounds; ++round) {
+    std::unordered_map<std::uint64_t, PairCount> pairs;
+    for (std::size_t t = 0; t < frames; ++t) {
+      const FrameSamples f = SampleFrame(input.frames[t], input.masks[t], input.pointmaps[t],
+                                         StrideFor(opt, input.pointmaps[t]), opt.min_confidence);
+      const int masks = static_cast<int>(f.ids.size());
+      const Overlap o = CountOverlap(masks, f.sample_mask, LandSamples(*state, input.pointmaps[t], f, nullptr));
+      std::vector<int> visible;
+      for (int c = 0; c < static_cast<int>(o.columns.size()); ++c) {
+        if (o.column_visible[c] >= opt.min_absorbed) visible.push_back(c);
+      }
+      for (std::size_t i = 0; i < visible.size(); ++i) {
+        for (std::size_t j = i + 1; j < visible.size(); ++j) {
+          const int a = visible[i], b = visible[j];
+          bool together = false;
+          for (int m = 0; m < masks && !together; ++m) {
+            together = o.at(m, a) >= opt.split_cover * o.column_visible[a] &&
+                       o.at(m, b) >= opt.split_cover * o.column_visible[b];
+          }
+          // A frame that barely sees one of the two (a few boundary voxels) says little about it.
+          const double weight = std::min(o.column_visible[a], o.column_visible[b]);
+          PairCount& count = pairs[PairKey(o.columns[a], o.columns[b])];
+          count.covisible_weight += weight;
+          if (together) ++count.together, count.together_weight += weight;
+        }
+      }
+    }
+    // Strongest evidence first, and each id joins at most one other per round: a fragment that
+    // straddles two objects (born of a merged mask) is together with each of them in some frames,
+    // and merging both pairs at once would chain the two objects into one.
+    std::vector<std::pair<double, std::uint64_t>> candidates;
+    for (const auto& [key, count] : pairs) {
+      if (count.together >= opt.merge_min_frames && count.together_weight >= opt.merge_fraction * count.covisible_weight) {
+        candidates.push_back({count.together_weight / count.covisible_weight, key});
+      }
+    }
+    std::sort(candidates.begin(), candidates.end(), std::greater<>());
+    std::unordered_map<sdk::label_t, bool> touched;
+    int merged_now = 0;
+    for (const auto& [ratio, key] : candidates) {
+      const auto a = static_cast<sdk::label_t>(key >> 32), b = static_cast<sdk::label_t>(key & 0xffffffffu);
+      if (touched[a] || touched[b]) continue;
+      touched[a] = touched[b] = true;
+      state->merges.Union(a, b);
+      ++merged_now;
+    }
+    merged += merged_now;
+    if (merged_now == 0) break;
+  }
+  return merged;
 }
 
 }  // namespace
@@ -510,6 +541,11 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
   const double forward_seconds = timer.Seconds();
   LabelUnion no_merges;
   const LabelUnion& merges = state ? state->merges : no_merges;
+  if (opt.mode == AssociationMode::kAccumulated && opt.merge_min_frames > 0 && state && !stopped) {
+    state->merged = MergeFragments(opt, input, processed, state.get());
+  }
+  const double merge_ms = phase.Milliseconds();
+  phase.Restart();
   if (opt.mode == AssociationMode::kAccumulated && opt.refine && state && !stopped) {
     for (std::size_t t = 0; t < processed; ++t) {
       const sdk::Frame& frame = input.frames[t];
@@ -570,6 +606,7 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
   s.figures.push_back({"match_ms_per_frame", match_ms * per});
   s.figures.push_back({"write_ms_per_frame", write_ms * per});
   s.figures.push_back({"field_ms_per_frame", field_ms * per});
+  s.figures.push_back({"merge_ms_per_frame", merge_ms * per});
   s.figures.push_back({"refine_ms_per_frame", refine_ms * per});
   s.figures.push_back({"finish_ms_per_frame", finish_ms * per});
   std::ostringstream brief;

@@ -8,11 +8,12 @@
 // new id.
 // Accumulated mode (default): every frame is matched against the voxelised labelled field of all
 // earlier frames, so an object that leaves the view and comes back gets its old id. On top of the
-// same cost and assignment it handles what dominates under SAM-like noise: fragments (several
-// masks of one frame mostly inside one object join its id), merged masks (a mask covering most of
-// two established objects is split along their 3D boundary), ids that keep landing on one region
-// (merged once most frames that see both absorb them together), and a final pass that relabels every
-// frame against the finished field.
+// same cost and assignment it handles what dominates under SAM-like noise: merged masks (a mask
+// covering most of two established objects is split along their 3D boundary), fragments (a mask
+// mostly inside an object already matched starts a provisional id), a merging pass over the whole
+// sequence (ids that masks keep covering together become one; ids that masks keep apart stay two),
+// and a final pass that relabels every frame against the finished field, where what is left of
+// the fragments joins the object they lie in.
 #pragma once
 
 #include <cstdint>
@@ -45,19 +46,22 @@ struct PointmapAssociationOptions {
   // Points with confidence <= this are ignored.
   double min_confidence = 0;
   // Accumulated mode: an unmatched mask whose pixels land on one object for at least this fraction
-  // joins it (fragments); 1 disables.
+  // joins it (fragments); 1 disables. While merging is on (merge_min_frames > 0) this applies in
+  // the refining pass; the forward pass gives fragments provisional ids that merging settles.
   double join_fraction = 0.5;
   // Accumulated mode: a mask covering at least split_cover of an object's visible pixels, with that
   // object making at least split_share of the mask, absorbs it; a mask absorbing two or more
-  // objects is split between them (or they are merged, see below). split_share 1 disables.
+  // objects is split between them. split_share 1 disables.
   double split_share = 0.01;
   double split_cover = 0.5;
   // ... and at least this many of its samples (fewer: too little seen to judge).
   int min_absorbed = 8;
-  // Two ids absorbed by one mask in at least merge_min_frames frames, and in at least merge_fraction
-  // of the frames in which both were visible, become one id. 0 (the default) disables: on the
-  // generated room under default noise, merging lowered mIoU_m (bench_association --assoc).
-  int merge_min_frames = 0;
+  // Accumulated mode, after the forward pass, over the whole sequence against the finished field:
+  // two ids that one mask covers together (at least split_cover of each one's visible samples) in
+  // at least merge_min_frames frames, and in at least merge_fraction of the frames that see both,
+  // become one id. 0 disables. On the generated room under default noise this takes the ids from
+  // about 2x the true count to at most 1.5x (bench_association, docs/DEVIATIONS.md).
+  int merge_min_frames = 3;
   double merge_fraction = 0.5;
   // Accumulated mode: when at least this fraction of a matched mask lands on no known voxel, that
   // part gets a provisional id of its own (merged back by the evidence rule when it is the same

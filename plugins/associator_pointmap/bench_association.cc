@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -215,10 +216,11 @@ int main(int argc, char** argv) {
   bool json_output = false, skip_speed = false, skip_quality = false, reuse = false;
   MaskNoiseOptions noise;
   std::vector<std::string> custom;
-  bool detail = false;
+  bool detail = false, quick = false;
   std::string real_data;
   app.add_option("--real-data", real_data, "also run on a real RGB-D sequence (no ground truth), e.g. sevenscenes-50");
   app.add_option("--assoc", custom, "key=value options of an extra accumulated-mode run 'pointmap_custom'");
+  app.add_flag("--quick", quick, "quality: only no association, the oracle, the default method and --assoc");
   app.add_flag("--detail", detail, "per ground-truth object: the ids the default method gave it");
   app.add_option("--frames", quality.frames, "quality sequence length");
   app.add_option("--width", quality.width, "quality sequence width");
@@ -253,37 +255,39 @@ int main(int argc, char** argv) {
       q["prepare_seconds"] = t.Seconds();
       q["methods"]["none"] = Scores(Labels(s.masks), s.gt, 0);
       q["methods"]["oracle"] = Scores(Oracle(s), s.gt, 0);
-      q["methods"]["video2d"] = RunVideo2d(s, Video2dAssociationOptions{}.max_cost);
-      {
-        // segmenter_rgbd on the same frames: its per-view quality and what association makes of it.
-        Sequence rgbd = s;
-        core::ParallelFor(static_cast<std::int64_t>(rgbd.frames.size()), [&](std::int64_t i) {
-          rgbd.masks[i] = MakeMaskSet(rgbd.frames[i].index, SegmentRgbd(rgbd.frames[i], {}));
-        });
-        q["methods"]["rgbd_none"] = Scores(Labels(rgbd.masks), rgbd.gt, 0);
-        q["methods"]["rgbd_video2d"] = RunVideo2d(rgbd, Video2dAssociationOptions{}.max_cost);
-        q["methods"]["rgbd_pointmap_accumulated"] = RunPointmap(rgbd, {});
+      if (!quick) {
+        q["methods"]["video2d"] = RunVideo2d(s, Video2dAssociationOptions{}.max_cost);
+        {
+          // segmenter_rgbd on the same frames: its per-view quality and what association makes of it.
+          Sequence rgbd = s;
+          core::ParallelFor(static_cast<std::int64_t>(rgbd.frames.size()), [&](std::int64_t i) {
+            rgbd.masks[i] = MakeMaskSet(rgbd.frames[i].index, SegmentRgbd(rgbd.frames[i], {}));
+          });
+          q["methods"]["rgbd_none"] = Scores(Labels(rgbd.masks), rgbd.gt, 0);
+          q["methods"]["rgbd_video2d"] = RunVideo2d(rgbd, Video2dAssociationOptions{}.max_cost);
+          q["methods"]["rgbd_pointmap_accumulated"] = RunPointmap(rgbd, {});
+        }
+        // The baseline at its best threshold, so the comparison is fair to it.
+        double best_video = -1, best_cost = 0;
+        for (double c : {0.3, 0.5, 0.7, 0.8, 0.9}) {
+          const double m = RunVideo2d(s, c)["miou_m"];
+          if (m > best_video) best_video = m, best_cost = c;
+        }
+        q["methods"]["video2d_best"] = RunVideo2d(s, best_cost);
+        q["methods"]["video2d_best"]["max_cost"] = best_cost;
+        PointmapAssociationOptions adjacent;
+        adjacent.mode = AssociationMode::kAdjacent;
+        q["methods"]["pointmap_adjacent"] = RunPointmap(s, adjacent);
+        PointmapAssociationOptions plain;  // accumulated field, paper rule only
+        plain.join_fraction = 1;
+        plain.split_share = 1;
+        plain.merge_min_frames = 0;
+        plain.refine = false;
+        q["methods"]["pointmap_accumulated_plain"] = RunPointmap(s, plain);
+        PointmapAssociationOptions no_refine;
+        no_refine.refine = false;
+        q["methods"]["pointmap_accumulated_no_refine"] = RunPointmap(s, no_refine);
       }
-      // The baseline at its best threshold, so the comparison is fair to it.
-      double best_video = -1, best_cost = 0;
-      for (double c : {0.3, 0.5, 0.7, 0.8, 0.9}) {
-        const double m = RunVideo2d(s, c)["miou_m"];
-        if (m > best_video) best_video = m, best_cost = c;
-      }
-      q["methods"]["video2d_best"] = RunVideo2d(s, best_cost);
-      q["methods"]["video2d_best"]["max_cost"] = best_cost;
-      PointmapAssociationOptions adjacent;
-      adjacent.mode = AssociationMode::kAdjacent;
-      q["methods"]["pointmap_adjacent"] = RunPointmap(s, adjacent);
-      PointmapAssociationOptions plain;  // accumulated field, paper rule only
-      plain.join_fraction = 1;
-      plain.split_share = 1;
-      plain.merge_min_frames = 0;
-      plain.refine = false;
-      q["methods"]["pointmap_accumulated_plain"] = RunPointmap(s, plain);
-      PointmapAssociationOptions no_refine;
-      no_refine.refine = false;
-      q["methods"]["pointmap_accumulated_no_refine"] = RunPointmap(s, no_refine);
       sdk::AssociationResult ours_result;
       q["methods"]["pointmap_accumulated"] = RunPointmap(s, {}, &ours_result);
       if (!custom.empty()) {
@@ -313,14 +317,21 @@ int main(int argc, char** argv) {
           q["detail"][std::to_string(g)] = line;
         }
       }
-      const double ours = q["methods"]["pointmap_accumulated"]["miou_m"];
-      const double base = q["methods"]["video2d"]["miou_m"];
-      const double drop = q["methods"]["pointmap_accumulated"]["drop"];
-      q["targets"] = {{"miou_m_gain_over_video2d", ours - base},
-                      {"miou_m_gain_over_video2d_best", ours - best_video},
-                      {"gain_met", ours - base >= 15},
+      const json& ours = q["methods"]["pointmap_accumulated"];
+      const double objects = ours["objects"], gt_objects = ours["gt_objects"], drop = ours["drop"];
+      // Fragmentation: ids at most 1.5 times the true count, mIoU_m >= 68, mIoU_s - mIoU_m <= 5.
+      q["targets"] = {{"ids_per_object", objects / std::max(1.0, gt_objects)},
+                      {"ids_met", objects <= 1.5 * gt_objects},
+                      {"miou_m_met", ours["miou_m"].get<double>() >= 68},
                       {"miou_s_minus_miou_m", drop},
                       {"drop_met", drop <= 5}};
+      if (!quick) {
+        const double gain = ours["miou_m"].get<double>() - q["methods"]["video2d"]["miou_m"].get<double>();
+        q["targets"]["miou_m_gain_over_video2d"] = gain;
+        q["targets"]["miou_m_gain_over_video2d_best"] =
+            ours["miou_m"].get<double>() - q["methods"]["video2d_best"]["miou_m"].get<double>();
+        q["targets"]["gain_met"] = gain >= 15;
+      }
     }
     if (!skip_speed) {
       synth::GenerateOptions gen = quality;

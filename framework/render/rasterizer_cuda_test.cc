@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <tuple>
 #include <vector>
 
 #include "framework/core/device.h"
@@ -92,7 +93,8 @@ double MaxAbsDifference(const std::vector<float>& a, const std::vector<float>& b
   return worst;
 }
 
-class CudaParity : public ::testing::TestWithParam<int> {
+// (feature count, image width, image height).
+class CudaParity : public ::testing::TestWithParam<std::tuple<int, int, int>> {
  protected:
   void SetUp() override {
     if (!core::CudaCompiledIn()) GTEST_SKIP() << "this build has no CUDA back end";
@@ -103,9 +105,9 @@ class CudaParity : public ::testing::TestWithParam<int> {
 }  // namespace
 
 TEST_P(CudaParity, ImagesStateAndGradientsMatchTheCpuBackEnd) {
-  const int feature_dim = GetParam();
+  const auto [feature_dim, width, height] = GetParam();
   const double eye[3] = {0.2, -0.3, -0.5}, target[3] = {0.0, 0.0, 3.0};
-  const RenderCamera camera = RenderCamera::FromSdk(LookAtCamera(83, 61, 70.0, eye, target));
+  const RenderCamera camera = RenderCamera::FromSdk(LookAtCamera(width, height, 70.0, eye, target));
   const SceneBuffers<float> scene = RandomScene<float>(camera, 2000, 3, feature_dim, 17, 1.0, 6.0, 2.5);
   RenderOptions options;
   options.background = {0.1f, 0.4f, 0.7f};
@@ -152,5 +154,11 @@ TEST_P(CudaParity, ImagesStateAndGradientsMatchTheCpuBackEnd) {
   EXPECT_LT(RelativeError(gpu.v_means2d, cpu.v_means2d), 1e-3);
 }
 
-// 16 (the identity encoding, compile-time path), 0 (RGB only) and 5 (run-time channel count).
-INSTANTIATE_TEST_SUITE_P(FeatureDims, CudaParity, ::testing::Values(16, 0, 5));
+// Features: 16 (the identity encoding, compile-time path), 0 (RGB only) and 5 (run-time channel
+// count). Sizes: 83x61 (partial tiles at the borders) and 731x571, whose 1656 tiles are at least 8
+// per SM on an H100 or H200 (132 SMs), so both blend kernels take their two-pixels-a-thread path;
+// its odd height leaves a bottom row whose pixel pairs have one pixel inside and one outside.
+INSTANTIATE_TEST_SUITE_P(FeatureDimsAndSizes, CudaParity,
+                         ::testing::Values(std::make_tuple(16, 83, 61), std::make_tuple(0, 83, 61),
+                                           std::make_tuple(5, 83, 61), std::make_tuple(16, 731, 571),
+                                           std::make_tuple(0, 731, 571), std::make_tuple(5, 731, 571)));

@@ -1,9 +1,9 @@
 // CUDA back end: one thread per Gaussian for projection and the parameter backward
 // (gaussian_impl.h), a CUB radix sort of (tile << 32 | depth bits) keys for the tile lists, and one
-// block per 16x16 tile for blending, each thread walking one or two vertically adjacent pixels
-// through the tile's list in batches staged in shared memory (geometry and channel values). The
-// backward sums each Gaussian's row of gradient sums over a warp with one transposed reduction,
-// over the block in shared memory, and adds it to global memory once per tile.
+// 16x16 block per tile for blending, each thread a pixel walking the tile's list in batches staged
+// in shared memory (geometry and channel values). The backward sums each Gaussian's row of
+// gradient sums over a warp with one transposed reduction, over the block in shared memory, and
+// adds it to global memory once per tile.
 #include "framework/render/rasterizer_cuda.h"
 
 #include <cuda_runtime.h>
@@ -11,7 +11,6 @@
 #include <cub/device/device_radix_sort.cuh>
 #include <cub/device/device_scan.cuh>
 #include <cstdint>
-#include <type_traits>
 
 #include "framework/core/check.h"
 #include "framework/render/cuda_helpers.cuh"
@@ -103,33 +102,6 @@ struct BlendInputs {
   float bg[3];
 };
 
-// Calls launch(std::integral_constant<int, kPixels>) with the pixels a blend thread walks: two once
-// the tiles fill every SM with at least 8 of the 128-thread blocks (640x480 on an H100 or H200);
-// below that, one pixel a thread keeps more warps in flight.
-template <typename Launch>
-void WithPixelsPerThread(core::Device device, int tile_count, Launch&& launch) {
-  int sms = 0;
-  CCGS_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device.index));
-  if (tile_count >= 8 * sms) {
-    launch(std::integral_constant<int, 2>{});
-  } else {
-    launch(std::integral_constant<int, 1>{});
-  }
-}
-
-// Calls launch(std::integral_constant<int, kD>) with the feature count fixed at compile time for
-// the counts the trainer uses (0, 16), or -1 (read at run time).
-template <typename Launch>
-void WithFeatureCount(int feature_dim, Launch&& launch) {
-  if (feature_dim == 0) {
-    launch(std::integral_constant<int, 0>{});
-  } else if (feature_dim == 16) {
-    launch(std::integral_constant<int, 16>{});
-  } else {
-    launch(std::integral_constant<int, -1>{});
-  }
-}
-
 // The value of channel c of Gaussian g (colour, depth, features).
 __device__ __forceinline__ float ChannelValue(const BlendInputs& in, std::int32_t g, int c, int d_count) {
   if (c < 3) return in.colors[3 * g + c];
@@ -188,95 +160,63 @@ struct TileBatch {
 };
 
 // kD >= 0 fixes the feature count at compile time (registers, staged values); -1 reads it at run
-// time. Each thread walks kPixels vertically adjacent pixels front to back (a warp covers 16 x 2
-// kPixels pixels): the pixels share each staged entry's loads and give the thread independent
-// walks to overlap. The depth channel is blended only when a depth image is asked for.
-template <int kD, int kPixels>
-__global__ void __launch_bounds__(kBlock / kPixels)
+// time. The depth channel is blended only when a depth image is asked for.
+template <int kD>
+__global__ void __launch_bounds__(kBlock)
     BlendForwardKernel(BlendInputs in, RenderOutputs out, float* final_transmittance, std::int32_t* last_contributor) {
-  constexpr int kThreadsPerTile = kBlock / kPixels;
-  using Batch = TileBatch<kD, kThreadsPerTile>;
+  using Batch = TileBatch<kD, kBlock>;
   constexpr int kArray = Batch::kArray;
   const int D = kD >= 0 ? kD : in.feature_dim;
   const int C = kFeatureOffset + D;
   const bool with_depth = out.depth != nullptr;
   const int tile = blockIdx.x;
   const int px = (tile % in.tiles_x) * kTileSize + threadIdx.x % kTileSize;
-  const int py0 = (tile / in.tiles_x) * kTileSize + (threadIdx.x / kTileSize) * kPixels;
+  const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
+  const bool inside = px < in.width && py < in.height;
+  bool done = !inside;
   const int begin = in.ranges[2 * tile], end = in.ranges[2 * tile + 1];
   __shared__ typename Batch::Shared shared;
   const Batch entries{&shared};
-  bool done[kPixels];
-  float acc[kPixels][kArray];
-  float trans[kPixels];
-  int last[kPixels];
-#pragma unroll
-  for (int q = 0; q < kPixels; ++q) {
-    done[q] = !(px < in.width && py0 + q < in.height);
-    for (int c = 0; c < kArray; ++c) acc[q][c] = 0.0f;
-    trans[q] = 1.0f;
-    last[q] = 0;
-  }
-  const float fx = static_cast<float>(px);
-  for (int base = begin; base < end; base += kThreadsPerTile) {
-    bool all_done = true;
-#pragma unroll
-    for (int q = 0; q < kPixels; ++q) all_done = all_done && done[q];
-    if (__syncthreads_count(all_done) == kThreadsPerTile) break;  // also the barrier before reloading
+  float acc[kArray];
+  for (int c = 0; c < kArray; ++c) acc[c] = 0.0f;
+  float trans = 1.0f;
+  int last = 0;
+  const float fx = static_cast<float>(px), fy = static_cast<float>(py);
+  for (int base = begin; base < end; base += kBlock) {
+    if (__syncthreads_count(done) == kBlock) break;  // also the barrier before reloading
     const int k = base + threadIdx.x;
     if (k < end) entries.Load(in, threadIdx.x, in.ids[k]);
     __syncthreads();
-    const int batch = min(kThreadsPerTile, end - base);
-    for (int j = 0; !all_done && j < batch; ++j) {
+    const int batch = min(kBlock, end - base);
+    for (int j = 0; !done && j < batch; ++j) {
       const float4 co = entries.ConicOpacity(j);
-      const Vec2<float> mean = entries.Mean(j);
-      const float cutoff = entries.Cutoff(j);
-      float w[kPixels];
-      bool any = false;
-#pragma unroll
-      for (int q = 0; q < kPixels; ++q) {
-        w[q] = 0.0f;
-        if (done[q]) continue;
-        const float sigma = GaussianSigma(mean, Sym2<float>{co.x, co.y, co.z}, fx, static_cast<float>(py0 + q));
-        float alpha, vis;
-        if (sigma > cutoff || !AlphaFromSigma(co.w, sigma, &alpha, &vis)) continue;
-        const float next = trans[q] * (1.0f - alpha);
-        if (next < kMinTransmittance) {
-          done[q] = true;
-          continue;
-        }
-        w[q] = alpha * trans[q];
-        trans[q] = next;
-        last[q] = base - begin + j + 1;
-        any = true;
+      const float sigma = GaussianSigma(entries.Mean(j), Sym2<float>{co.x, co.y, co.z}, fx, fy);
+      float alpha, vis;
+      if (sigma > entries.Cutoff(j) || !AlphaFromSigma(co.w, sigma, &alpha, &vis)) continue;
+      const float next = trans * (1.0f - alpha);
+      if (next < kMinTransmittance) {
+        done = true;
+        break;
       }
-      if (any) {
-        float v[kArray];
-        entries.Values(in, j, C, v);
-#pragma unroll
-        for (int q = 0; q < kPixels; ++q)
-          for (int c = 0; c < C; ++c)
-            if (c != kDepthChannel || with_depth) acc[q][c] += w[q] * v[c];
-      }
-      all_done = true;
-#pragma unroll
-      for (int q = 0; q < kPixels; ++q) all_done = all_done && done[q];
+      const float w = alpha * trans;
+      float v[kArray];
+      entries.Values(in, j, C, v);
+      for (int c = 0; c < C; ++c)
+        if (c != kDepthChannel || with_depth) acc[c] += w * v[c];
+      trans = next;
+      last = base - begin + j + 1;
     }
   }
-#pragma unroll
-  for (int q = 0; q < kPixels; ++q) {
-    const int py = py0 + q;
-    if (px >= in.width || py >= in.height) continue;
-    const std::int64_t pix = static_cast<std::int64_t>(py) * in.width + px;
-    final_transmittance[pix] = trans[q];
-    last_contributor[pix] = last[q];
-    if (out.color)
-      for (int c = 0; c < 3; ++c) out.color[pix * 3 + c] = acc[q][c] + trans[q] * in.bg[c];
-    if (out.depth) out.depth[pix] = acc[q][kDepthChannel];
-    if (out.alpha) out.alpha[pix] = 1.0f - trans[q];
-    if (out.features)
-      for (int d = 0; d < D; ++d) out.features[pix * D + d] = acc[q][kFeatureOffset + d];
-  }
+  if (!inside) return;
+  const std::int64_t pix = static_cast<std::int64_t>(py) * in.width + px;
+  final_transmittance[pix] = trans;
+  last_contributor[pix] = last;
+  if (out.color)
+    for (int c = 0; c < 3; ++c) out.color[pix * 3 + c] = acc[c] + trans * in.bg[c];
+  if (out.depth) out.depth[pix] = acc[kDepthChannel];
+  if (out.alpha) out.alpha[pix] = 1.0f - trans;
+  if (out.features)
+    for (int d = 0; d < D; ++d) out.features[pix * D + d] = acc[kFeatureOffset + d];
 }
 
 // One step of TransposedWarpSum: lanes whose bit kHalf is set keep the upper half of the kHalf * 2
@@ -316,21 +256,17 @@ constexpr int PowerOfTwoAtLeast(int n) {
 
 constexpr int kBackwardBatch = kBlock / 2;  // list entries per batch (keeps the sums in shared memory)
 
-// The blend backward, one block per tile, each thread walking kPixels vertically adjacent pixels'
-// lists back to front (a warp covers 16 x 2 kPixels pixels). For each Gaussian of a batch, each
-// thread adds its pixels' contributions to the Gaussian's row of BlendGradientSums, the warp sums
-// the row with one transposed reduction and adds it into the batch's sums in shared memory (one
-// lane per slot); after the batch, the block adds each touched slot to global memory once, so a
-// Gaussian costs one global atomic per slot per tile. Two pixels a thread halve the reductions
-// per pixel and give each thread two independent walks to overlap.
-template <int kD, int kPixels>
-__global__ void __launch_bounds__(kBlock / kPixels)
+// The blend backward, one block per tile, one thread per pixel walking its list back to front.
+// For each Gaussian of a batch, each warp sums its pixels' contributions to the Gaussian's row of
+// BlendGradientSums with one transposed warp reduction and adds the row into the batch's sums in
+// shared memory (one lane per slot); after the batch, the block adds each touched row to global
+// memory once, so a Gaussian costs one global atomic per slot per tile rather than per warp.
+template <int kD>
+__global__ void __launch_bounds__(kBlock)
     BlendBackwardKernel(BlendInputs in, const float* final_transmittance, const std::int32_t* last_contributor,
                         OutputGradients og, float* sum_rows) {
   using Batch = TileBatch<kD, kBackwardBatch>;
   constexpr int kArray = Batch::kArray;
-  constexpr int kThreadsPerTile = kBlock / kPixels;
-  static_assert(kThreadsPerTile >= kBackwardBatch, "each entry of a batch is loaded by its own thread");
   constexpr int kStride = BlendSumStride(kArray);  // a row of the batch's shared sums
   constexpr int kSlots = kStride >= 32 ? 32 : PowerOfTwoAtLeast(kStride);
   constexpr int kChunks = (kStride + 31) / 32;
@@ -338,95 +274,67 @@ __global__ void __launch_bounds__(kBlock / kPixels)
   const int C = kFeatureOffset + D;
   const int S = BlendSumStride(C);  // a row of the global sums
   const int tile = blockIdx.x;
-  const int thread = threadIdx.x;
-  const int px = (tile % in.tiles_x) * kTileSize + thread % kTileSize;
-  const int py0 = (tile / in.tiles_x) * kTileSize + (thread / kTileSize) * kPixels;
-  bool inside[kPixels];
-  std::int64_t pix[kPixels];
-  int last[kPixels];
-  float t_final[kPixels], v_t_final[kPixels];
-  float v_out[kPixels][kArray];
-  BlendBackwardWalk<float> walk[kPixels];
-  int max_last = 0;
-#pragma unroll
-  for (int q = 0; q < kPixels; ++q) {
-    const int py = py0 + q;
-    inside[q] = px < in.width && py < in.height;
-    pix[q] = inside[q] ? static_cast<std::int64_t>(py) * in.width + px : 0;
-    last[q] = inside[q] ? last_contributor[pix[q]] : 0;
-    t_final[q] = inside[q] ? final_transmittance[pix[q]] : 1.0f;
-    for (int c = 0; c < kArray; ++c) v_out[q][c] = 0.0f;
-    float v_alpha_out = 0.0f;
-    if (inside[q]) {
-      for (int c = 0; c < 3; ++c) v_out[q][c] = og.v_color ? og.v_color[pix[q] * 3 + c] : 0.0f;
-      v_out[q][kDepthChannel] = og.v_depth ? og.v_depth[pix[q]] : 0.0f;
-      for (int d = 0; d < D; ++d)
-        v_out[q][kFeatureOffset + d] = og.v_features ? og.v_features[pix[q] * D + d] : 0.0f;
-      v_alpha_out = og.v_alpha ? og.v_alpha[pix[q]] : 0.0f;
-    }
-    v_t_final[q] = in.bg[0] * v_out[q][0] + in.bg[1] * v_out[q][1] + in.bg[2] * v_out[q][2] - v_alpha_out;
-    walk[q] = BlendBackwardWalk<float>{t_final[q], 0.0f, 0.0f, 0.0f};
-    max_last = max(max_last, last[q]);
+  const int px = (tile % in.tiles_x) * kTileSize + threadIdx.x % kTileSize;
+  const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
+  const bool inside = px < in.width && py < in.height;
+  const std::int64_t pix = inside ? static_cast<std::int64_t>(py) * in.width + px : 0;
+  const int begin = in.ranges[2 * tile];
+  const int last = inside ? last_contributor[pix] : 0;
+  const float t_final = inside ? final_transmittance[pix] : 1.0f;
+  float v_out[kArray];
+  for (int c = 0; c < kArray; ++c) v_out[c] = 0.0f;
+  float v_alpha_out = 0.0f;
+  if (inside) {
+    for (int c = 0; c < 3; ++c) v_out[c] = og.v_color ? og.v_color[pix * 3 + c] : 0.0f;
+    v_out[kDepthChannel] = og.v_depth ? og.v_depth[pix] : 0.0f;
+    for (int d = 0; d < D; ++d) v_out[kFeatureOffset + d] = og.v_features ? og.v_features[pix * D + d] : 0.0f;
+    v_alpha_out = og.v_alpha ? og.v_alpha[pix] : 0.0f;
   }
+  const float v_t_final = in.bg[0] * v_out[0] + in.bg[1] * v_out[1] + in.bg[2] * v_out[2] - v_alpha_out;
 
   __shared__ int s_max_last;
   __shared__ typename Batch::Shared shared;
   __shared__ float s_sums[kBackwardBatch * kStride];
   const Batch entries{&shared};
-  const int begin = in.ranges[2 * tile];
-  if (thread == 0) s_max_last = 0;
-  for (int e = thread; e < kBackwardBatch * kStride; e += kThreadsPerTile) s_sums[e] = 0.0f;
+  if (threadIdx.x == 0) s_max_last = 0;
+  for (int e = threadIdx.x; e < kBackwardBatch * kStride; e += kBlock) s_sums[e] = 0.0f;
   __syncthreads();
-  atomicMax(&s_max_last, max_last);
+  atomicMax(&s_max_last, last);
   __syncthreads();
   const int stop = begin + s_max_last;  // nothing beyond any pixel's last contributor matters
 
-  const float fx = static_cast<float>(px);
-  const int lane = thread % 32;
+  BlendBackwardWalk<float> walk{t_final, 0.0f, 0.0f, 0.0f};
+  const float fx = static_cast<float>(px), fy = static_cast<float>(py);
+  const int lane = threadIdx.x % 32;
   for (int top = stop; top > begin; top -= kBackwardBatch) {
     const int base = max(begin, top - kBackwardBatch);
     const int batch = top - base;
     __syncthreads();  // the previous batch's sums are flushed
-    if (thread < batch) entries.Load(in, thread, in.ids[top - 1 - thread]);
+    const int k = top - 1 - static_cast<int>(threadIdx.x);
+    if (static_cast<int>(threadIdx.x) < batch) entries.Load(in, threadIdx.x, in.ids[k]);
     __syncthreads();
     for (int j = 0; j < batch; ++j) {
       const int list_index = top - 1 - j - begin;  // position in the tile's list
       const float4 co = entries.ConicOpacity(j);
       const Vec2<float> mean = entries.Mean(j);
       const Sym2<float> conic{co.x, co.y, co.z};
-      const float cutoff = entries.Cutoff(j);
-      float alpha[kPixels], vis[kPixels];
-      bool valid[kPixels];
-      bool any = false;
-#pragma unroll
-      for (int q = 0; q < kPixels; ++q) {
-        const float sigma = GaussianSigma(mean, conic, fx, static_cast<float>(py0 + q));
-        alpha[q] = vis[q] = 0.0f;
-        valid[q] = inside[q] && list_index < last[q] && sigma <= cutoff &&
-                   AlphaFromSigma(co.w, sigma, &alpha[q], &vis[q]);
-        any = any || valid[q];
-      }
+      float alpha = 0.0f, vis = 0.0f;
+      const float sigma = GaussianSigma(mean, conic, fx, fy);
+      const bool valid = inside && list_index < last && sigma <= entries.Cutoff(j) &&
+                         AlphaFromSigma(co.w, sigma, &alpha, &vis);
       // Every lane takes part in the reduction below; lanes without a contribution add zeros.
-      if (!__any_sync(0xffffffffu, any)) continue;
+      if (!__any_sync(0xffffffffu, valid)) continue;
       Vec2<float> v_mean2d{0.0f, 0.0f};
       Sym2<float> v_conic{0.0f, 0.0f, 0.0f};
       float v_opacity = 0.0f;
-      float w[kPixels];
-      if (any) {
+      float w = 0.0f;
+      if (valid) {
         float v[kArray];
         entries.Values(in, j, C, v);
-#pragma unroll
-        for (int q = 0; q < kPixels; ++q) {
-          w[q] = 0.0f;
-          if (!valid[q]) continue;
-          float value_dot = 0.0f;
-          for (int c = 0; c < C; ++c) value_dot += v[c] * v_out[q][c];
-          const float v_alpha = BlendStepBackward(&walk[q], alpha[q], value_dot, t_final[q], v_t_final[q], &w[q]);
-          GaussianAlphaBackward(mean, conic, co.w, fx, static_cast<float>(py0 + q), vis[q], v_alpha, &v_mean2d,
-                                &v_conic, &v_opacity);
-        }
-      } else {
-        for (int q = 0; q < kPixels; ++q) w[q] = 0.0f;
+        float value_dot = 0.0f;
+        for (int c = 0; c < C; ++c) value_dot += v[c] * v_out[c];
+        const float v_alpha = BlendStepBackward(&walk, alpha, value_dot, t_final, v_t_final, &w);
+        GaussianAlphaBackward(mean, conic, co.w, fx, fy, vis, v_alpha, &v_mean2d, &v_conic, &v_opacity);
       }
       const float geometry[kSumValues] = {v_mean2d.x, v_mean2d.y, v_conic.a, v_conic.b, v_conic.c, v_opacity};
 #pragma unroll
@@ -436,13 +344,7 @@ __global__ void __launch_bounds__(kBlock / kPixels)
 #pragma unroll
         for (int i = 0; i < kSlots; ++i) {
           const int e = chunk * 32 + i;  // slot of the row: geometry, then channel e - kSumValues
-          if (e < kSumValues) {
-            slot[i] = geometry[e];
-          } else {
-            slot[i] = 0.0f;
-            if (e - kSumValues < kArray)
-              for (int q = 0; q < kPixels; ++q) slot[i] += w[q] * v_out[q][e - kSumValues];
-          }
+          slot[i] = e < kSumValues ? geometry[e] : (e - kSumValues < kArray ? w * v_out[e - kSumValues] : 0.0f);
         }
         const float total = TransposedWarpSum<kSlots>(slot, lane);
         const int e = chunk * 32 + lane;
@@ -450,7 +352,7 @@ __global__ void __launch_bounds__(kBlock / kPixels)
       }
     }
     __syncthreads();
-    for (int e = thread; e < batch * S; e += kThreadsPerTile) {
+    for (int e = threadIdx.x; e < batch * S; e += kBlock) {
       const int j = e / S, slot = e - j * S;
       float* sum = &s_sums[j * kStride + slot];
       if (*sum != 0.0f) {
@@ -553,12 +455,13 @@ void ForwardCuda(core::Device device, const RenderCamera& camera, const Gaussian
   const BlendInputs in = MakeBlendInputs(*s, g);
   float* ft = s->final_transmittance.data();
   std::int32_t* lc = s->last_contributor.data();
-  WithPixelsPerThread(device, tile_count, [&](auto pixels) {
-    constexpr int kPixels = decltype(pixels)::value;
-    WithFeatureCount(g.feature_dim, [&](auto features) {
-      BlendForwardKernel<decltype(features)::value, kPixels><<<tile_count, kBlock / kPixels>>>(in, outputs, ft, lc);
-    });
-  });
+  if (g.feature_dim == 0) {
+    BlendForwardKernel<0><<<tile_count, kBlock>>>(in, outputs, ft, lc);
+  } else if (g.feature_dim == 16) {
+    BlendForwardKernel<16><<<tile_count, kBlock>>>(in, outputs, ft, lc);
+  } else {
+    BlendForwardKernel<-1><<<tile_count, kBlock>>>(in, outputs, ft, lc);
+  }
   CCGS_CUDA_CHECK(cudaGetLastError());
   clock.Lap("blend_forward");
 }
@@ -579,14 +482,13 @@ void BackwardCuda(const GaussianParams& g, const ForwardState& s, const OutputGr
   const int tile_count = s.camera.tiles_x() * s.camera.tiles_y();
   const BlendInputs in = MakeBlendInputs(s, g);
   float* sums = ws.blend_sums.data();
-  const float* ft = s.final_transmittance.data();
-  const std::int32_t* lc = s.last_contributor.data();
-  WithPixelsPerThread(s.device, tile_count, [&](auto pixels) {
-    constexpr int kPixels = decltype(pixels)::value;
-    WithFeatureCount(s.feature_dim, [&](auto features) {
-      BlendBackwardKernel<decltype(features)::value, kPixels><<<tile_count, kBlock / kPixels>>>(in, ft, lc, og, sums);
-    });
-  });
+  if (s.feature_dim == 0) {
+    BlendBackwardKernel<0><<<tile_count, kBlock>>>(in, s.final_transmittance.data(), s.last_contributor.data(), og, sums);
+  } else if (s.feature_dim == 16) {
+    BlendBackwardKernel<16><<<tile_count, kBlock>>>(in, s.final_transmittance.data(), s.last_contributor.data(), og, sums);
+  } else {
+    BlendBackwardKernel<-1><<<tile_count, kBlock>>>(in, s.final_transmittance.data(), s.last_contributor.data(), og, sums);
+  }
   CCGS_CUDA_CHECK(cudaGetLastError());
   if (n > 0) {
     const BlendGradientSums<float> chain{sums, C};

@@ -155,9 +155,8 @@ TEST_P(CudaParity, ImagesStateAndGradientsMatchTheCpuBackEnd) {
 }
 
 // Features: 16 (the identity encoding, compile-time path), 0 (RGB only) and 5 (run-time channel
-// count). Sizes: 83x61 (partial tiles at the borders) and 731x571, whose 1656 tiles are at least 8
-// per SM on an H100 or H200 (132 SMs), so both blend kernels take their two-pixels-a-thread path;
-// its odd height leaves a bottom row whose pixel pairs have one pixel inside and one outside.
+// count). Sizes: 83x61 (partial tiles at the borders) and 731x571 (1656 tiles, more than the SMs
+// of any card hold at once, with a ragged bottom row and right column).
 INSTANTIATE_TEST_SUITE_P(FeatureDimsAndSizes, CudaParity,
                          ::testing::Values(std::make_tuple(16, 83, 61), std::make_tuple(0, 83, 61),
                                            std::make_tuple(5, 83, 61), std::make_tuple(16, 731, 571),

@@ -7,7 +7,7 @@
 // and without the plane terms.
 //
 //   bench_optimizer [--json] [--device cpu|cuda|auto] [--counts 10000,100000,300000]
-//                   [--sizes 160x120,320x240,640x480] [--iterations 10]
+//                   [--sizes 160x120,320x240,640x480] [--iterations 10] [--sh-degree 3]
 //                   [--replica] [--replica-views 200] [--replica-iterations 30000]
 //                   [--replica-gaussians 1000000]
 //                   [--room] [--room-iterations N] [--room-frames 60]
@@ -61,7 +61,9 @@ nlohmann::json StageSplit(const core::StageTimes& times, int iterations) {
 
 // Seconds per iteration (after two warm-up iterations) for `count` Gaussians at w x h, then the same
 // number of profiled iterations for the per-stage split.
-nlohmann::json TimeConfig(core::Device device, std::int64_t count, int w, int h, int iterations) {
+// The step is timed at SH degree `sh_degree` (the trainer skips ahead to where its schedule reaches
+// it), the 16-d identity encoding rendered and differentiated.
+nlohmann::json TimeConfig(core::Device device, std::int64_t count, int w, int h, int iterations, int sh_degree) {
   const auto scene = optim::testing::MakeTestScene(w, h, 4, SpacingFor(count), 0.005f, 7, device);
   optim::OptimizerOptions o;
   o.device = device.is_cuda() ? "cuda:" + std::to_string(device.index) : "cpu";
@@ -69,6 +71,7 @@ nlohmann::json TimeConfig(core::Device device, std::int64_t count, int w, int h,
   o.densify_from = o.densify_until = 0;
   o.max_initial_gaussians = count * 4;
   optim::Trainer trainer(o, InputOf(scene));
+  trainer.SkipTo(sh_degree * o.ShIncreaseInterval());
   trainer.Step();
   trainer.Step();
   render::SynchronizeDevice(device);
@@ -89,6 +92,7 @@ nlohmann::json TimeConfig(core::Device device, std::int64_t count, int w, int h,
   r["gaussians"] = trainer.gaussian_count();
   r["width"] = w;
   r["height"] = h;
+  r["sh_degree"] = trainer.active_sh_degree();
   r["seconds_per_iteration"] = per;
   r["tile_entries"] = trainer.tile_entries();  // of the last view: the work the blend kernels walk
   r["ms_per_iteration_by_stage"] = StageSplit(stages, iterations);
@@ -208,7 +212,7 @@ nlohmann::json RoomFit(core::Device device, const io::Dataset& dataset, int iter
 int main(int argc, char** argv) {
   bool json = false, room = false, replica = false;
   std::string counts = "10000,100000,300000", sizes = "160x120,320x240,640x480", device_spec = "cpu";
-  int iterations = 10, room_iterations = 0, room_frames = 60, replica_views = 200, replica_iterations = 30000;
+  int iterations = 10, sh_degree = 3, room_iterations = 0, room_frames = 60, replica_views = 200, replica_iterations = 30000;
   std::int64_t replica_gaussians = 1000000;
   std::string room_dir = "bench_optimizer_room";
   for (int i = 1; i < argc; ++i) {
@@ -225,6 +229,7 @@ int main(int argc, char** argv) {
     else if (a == "--counts") counts = next();
     else if (a == "--sizes") sizes = next();
     else if (a == "--iterations") iterations = std::stoi(next());
+    else if (a == "--sh-degree") sh_degree = std::stoi(next());
     else if (a == "--replica") replica = true;
     else if (a == "--replica-views") replica_views = std::stoi(next());
     else if (a == "--replica-iterations") replica_iterations = std::stoi(next());
@@ -253,7 +258,7 @@ int main(int argc, char** argv) {
   // process peak after each entry is that entry's peak).
   const auto count_list = Split(counts);
   for (const auto& c : count_list) {
-    out["by_count"].push_back(TimeConfig(device, std::stoll(c), 320, 240, iterations));
+    out["by_count"].push_back(TimeConfig(device, std::stoll(c), 320, 240, iterations, sh_degree));
     if (!json) std::printf("%s\n", out["by_count"].back().dump().c_str());
   }
   if (!count_list.empty()) {
@@ -261,7 +266,7 @@ int main(int argc, char** argv) {
     for (const auto& s : Split(sizes)) {
       int w = 0, h = 0;
       std::sscanf(s.c_str(), "%dx%d", &w, &h);
-      out["by_resolution"].push_back(TimeConfig(device, mid, w, h, iterations));
+      out["by_resolution"].push_back(TimeConfig(device, mid, w, h, iterations, sh_degree));
       if (!json) std::printf("%s\n", out["by_resolution"].back().dump().c_str());
     }
   }

@@ -125,6 +125,11 @@ Trainer::~Trainer() {
   if (pending_refit_ && pending_refit_->planes.valid()) pending_refit_->planes.wait();
 }
 
+void Trainer::SkipTo(int iteration) {
+  CCGS_CHECK(iteration >= iteration_, "Trainer::SkipTo(" << iteration << "): already at iteration " << iteration_);
+  iteration_ = iteration;
+}
+
 int Trainer::active_sh_degree() const {
   return std::min(options_.sh_degree, iteration_ / options_.ShIncreaseInterval());
 }

@@ -46,6 +46,10 @@ class Trainer {
   // One iteration (iteration() counts from 0 before the first).
   void Step();
   int iteration() const { return iteration_; }
+  // Continues the schedules from `iteration` as if that many had run (the SH degree, position rate
+  // and densification window of that point; Adam's moments stay as they are), so a benchmark can
+  // time a late step, at the full SH degree, without running the early ones.
+  void SkipTo(int iteration);
   // The last iteration's losses (on CUDA this waits for the device).
   const IterationLosses& losses() const;
   std::int64_t gaussian_count() const { return host_.size(); }

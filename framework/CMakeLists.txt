@@ -5,6 +5,8 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt")
 endif()
 if(CCGS_COMPUTE_CORE_ONLY)
   add_subdirectory(eval)  # the metrics the optimiser uses; the dataset evaluation needs io
+  add_subdirectory(io)    # the PLY tables only
+  add_subdirectory(scene) # the field file and camera lists only
 else()
   foreach(concern plugin io synth scene eval pipeline report viewer cli)
     if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${concern}/CMakeLists.txt")

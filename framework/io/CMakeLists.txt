@@ -1,8 +1,14 @@
 # Reading and writing files: images, NumPy arrays, PLY tables, and the dataset readers.
-# OpenCV is used only inside the .cc files.
+# OpenCV is used only inside the .cc files. The PLY tables, the checked opening of input files and
+# the resource limits need nothing beyond core: they are a library of their own that the compute
+# core builds too (benchmarks read a user's field with it).
+ccgs_add_library(NAME io_base SOURCES input_file.cc limits.cc ply.cc PUBLIC_DEPS ccgs::core ccgs::sdk)
+if(CCGS_COMPUTE_CORE_ONLY)
+  return()
+endif()
 ccgs_add_library(NAME io
-  SOURCES input_file.cc limits.cc image_io.cc npy.cc ply.cc dataset.cc dataset_replica.cc dataset_scannet.cc dataset_colmap.cc
-  PUBLIC_DEPS ccgs::core ccgs::sdk
+  SOURCES image_io.cc npy.cc dataset.cc dataset_replica.cc dataset_scannet.cc dataset_colmap.cc
+  PUBLIC_DEPS ccgs::core ccgs::sdk ccgs::io_base
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 ccgs_add_test(NAME io_files_test SOURCES image_io_test.cc npy_test.cc ply_test.cc DEPS ccgs::io)
 ccgs_add_test(NAME io_dataset_test SOURCES dataset_test.cc DEPS ccgs::io nlohmann_json::nlohmann_json)

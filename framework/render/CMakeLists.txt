@@ -22,5 +22,5 @@ ccgs_add_test(NAME render_test
   DEPS ccgs::render)
 
 if(CCGS_BUILD_BENCHMARKS)
-  ccgs_add_program(NAME bench_render SOURCES bench_render.cc DEPS ccgs::render)
+  ccgs_add_program(NAME bench_render SOURCES bench_render.cc DEPS ccgs::render ccgs::field_file)
 endif()

@@ -13,8 +13,8 @@
 #include "framework/io/input_file.h"
 #include "framework/io/ply.h"
 #include "framework/scene/ply_stream.h"
+#include "framework/scene/field_check.h"
 #include "framework/scene/field_from_point_cloud.h"
-#include "framework/scene/scene_graph.h"
 
 namespace ccgs::scene {
 namespace fs = std::filesystem;

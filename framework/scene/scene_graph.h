@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "ccgs/sdk/types.h"
+#include "framework/scene/field_check.h"
 
 namespace ccgs::scene {
 
@@ -35,10 +36,6 @@ struct ObjectNode {
 
   std::size_t count() const { return gaussians.size(); }
 };
-
-// Throws ccgs::InputError naming `what` (a file, usually) when the field's arrays disagree in
-// length, the SH degree or identity size is out of range, or the classifier is inconsistent.
-void CheckField(const sdk::GaussianField& field, const std::string& what);
 
 // The Gaussians at `indices` (in that order) as a field of their own; the classifier is kept.
 sdk::GaussianField SubsetField(const sdk::GaussianField& field, std::span<const std::uint32_t> indices);

@@ -22,12 +22,20 @@ ccgs_add_test(NAME optimizer_ccgs_test
 
 if(CCGS_BUILD_BENCHMARKS)
   # The generated-room fit (--room) needs the dataset and generator libraries of the full build.
-  set(bench_deps ccgs::optimizer_ccgs_core nlohmann_json::nlohmann_json)
+  set(bench_deps ccgs::optimizer_ccgs_core ccgs::field_file nlohmann_json::nlohmann_json)
   if(TARGET ccgs_io AND TARGET ccgs_synth)
     list(APPEND bench_deps ccgs::io ccgs::synth)
   endif()
   ccgs_add_program(NAME bench_optimizer SOURCES bench_optimizer.cc DEPS ${bench_deps})
   if(TARGET ccgs_io AND TARGET ccgs_synth)
     target_compile_definitions(bench_optimizer PRIVATE CCGS_BENCH_ROOM=1)
+  endif()
+  # Both benchmarks on a small field and camera list written by the test.
+  ccgs_add_test(NAME bench_field_test SOURCES bench_field_test.cc
+                DEPS ccgs::render ccgs::field_file nlohmann_json::nlohmann_json)
+  if(TARGET bench_field_test)
+    target_compile_definitions(bench_field_test PRIVATE CCGS_BENCH_RENDER="$<TARGET_FILE:bench_render>"
+                                                        CCGS_BENCH_OPTIMIZER="$<TARGET_FILE:bench_optimizer>")
+    add_dependencies(bench_field_test bench_render bench_optimizer)
   endif()
 endif()

@@ -4,17 +4,25 @@
 // Replica-scale run end to end (200 views at 640x480, 30000 iterations with densification up to
 // 1M Gaussians); and, with --room (full build only), a default-length fit on the generated room
 // (ground-truth P^s and masks, so the optimiser alone is measured) scored on held-out views, with
-// and without the plane terms.
+// and without the plane terms. With --field and --cameras, the same step is timed on a user's field
+// (a 3DGS PLY with or without identity columns) from its own cameras (a JSON camera list, see
+// framework/scene/camera_list.h): the trainer starts from the field's Gaussians, the training
+// images are the field's own renders from those cameras and the masks the labels of the nearest
+// Gaussian centre at each pixel, so the step does the work of a late training step on that field.
 //
 //   bench_optimizer [--json] [--device cpu|cuda|auto] [--counts 10000,100000,300000]
 //                   [--sizes 160x120,320x240,640x480] [--iterations 10] [--sh-degree 3]
 //                   [--replica] [--replica-views 200] [--replica-iterations 30000]
 //                   [--replica-gaussians 1000000]
 //                   [--room] [--room-iterations N] [--room-frames 60]
+//                   [--field FIELD.ply --cameras CAMERAS.json]
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <limits>
+#include <map>
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -26,6 +34,8 @@
 #include "framework/core/timer.h"
 #include "framework/eval/field_metrics.h"
 #include "framework/render/device_array.h"
+#include "framework/scene/camera_list.h"
+#include "framework/scene/field_ply.h"
 #include "plugins/optimizer_ccgs/test_scene.h"
 #include "plugins/optimizer_ccgs/trainer.h"
 #if defined(CCGS_BENCH_ROOM)
@@ -61,16 +71,11 @@ nlohmann::json StageSplit(const core::StageTimes& times, int iterations) {
 
 // Seconds per iteration (after two warm-up iterations) for `count` Gaussians at w x h, then the same
 // number of profiled iterations for the per-stage split.
-// The step is timed at SH degree `sh_degree` (the trainer skips ahead to where its schedule reaches
-// it), the 16-d identity encoding rendered and differentiated.
-nlohmann::json TimeConfig(core::Device device, std::int64_t count, int w, int h, int iterations, int sh_degree) {
-  const auto scene = optim::testing::MakeTestScene(w, h, 4, SpacingFor(count), 0.005f, 7, device);
-  optim::OptimizerOptions o;
-  o.device = device.is_cuda() ? "cuda:" + std::to_string(device.index) : "cpu";
-  o.iterations = 30000;  // rates and schedules of a long run; densification off to keep N fixed
-  o.densify_from = o.densify_until = 0;
-  o.max_initial_gaussians = count * 4;
-  optim::Trainer trainer(o, InputOf(scene));
+// Seconds per iteration (after two warm-up iterations) of `trainer`, then the same number of
+// profiled iterations for the per-stage split, at the SH degree `sh_degree` (the trainer skips
+// ahead to where its schedule reaches it).
+nlohmann::json TimeSteps(core::Device device, optim::Trainer& trainer, const optim::OptimizerOptions& o,
+                         int iterations, int sh_degree) {
   trainer.SkipTo(sh_degree * o.ShIncreaseInterval());
   trainer.Step();
   trainer.Step();
@@ -90,9 +95,8 @@ nlohmann::json TimeConfig(core::Device device, std::int64_t count, int w, int h,
   nlohmann::json r;
   r["device"] = device.ToString();
   r["gaussians"] = trainer.gaussian_count();
-  r["width"] = w;
-  r["height"] = h;
   r["sh_degree"] = trainer.active_sh_degree();
+  r["identity_dim"] = trainer.state().field.identity_dim;
   r["seconds_per_iteration"] = per;
   r["tile_entries"] = trainer.tile_entries();  // of the last view: the work the blend kernels walk
   r["ms_per_iteration_by_stage"] = StageSplit(stages, iterations);
@@ -103,6 +107,123 @@ nlohmann::json TimeConfig(core::Device device, std::int64_t count, int w, int h,
   r["state_bytes"] = trainer.bytes();
   r["gpu_bytes_held"] = render::CudaBytesInUse();
   r["peak_memory_bytes_so_far"] = core::PeakMemoryBytes();
+  return r;
+}
+
+optim::OptimizerOptions BenchOptions(core::Device device, std::int64_t count) {
+  optim::OptimizerOptions o;
+  o.device = device.is_cuda() ? "cuda:" + std::to_string(device.index) : "cpu";
+  o.iterations = 30000;  // rates and schedules of a long run; densification off to keep N fixed
+  o.densify_from = o.densify_until = 0;
+  o.max_initial_gaussians = count * 4;
+  return o;
+}
+
+// The step for `count` Gaussians at w x h on the textured-planes test scene.
+nlohmann::json TimeConfig(core::Device device, std::int64_t count, int w, int h, int iterations, int sh_degree) {
+  const auto scene = optim::testing::MakeTestScene(w, h, 4, SpacingFor(count), 0.005f, 7, device);
+  const optim::OptimizerOptions o = BenchOptions(device, count);
+  optim::Trainer trainer(o, InputOf(scene));
+  nlohmann::json r = TimeSteps(device, trainer, o, iterations, sh_degree);
+  r["width"] = w;
+  r["height"] = h;
+  return r;
+}
+
+// The labels of the Gaussian centre nearest the camera at each pixel (centres behind the camera or
+// off the image, and Gaussians of opacity below 1/2, leave no mark): masks of the field's objects
+// as the view sees them.
+sdk::MaskSet MasksOfField(const sdk::GaussianField& field, const sdk::Camera& camera, sdk::frame_t frame) {
+  const render::RenderCamera c = render::RenderCamera::FromSdk(camera);
+  sdk::MaskSet m;
+  m.frame = frame;
+  m.labels = sdk::LabelImage(c.width, c.height, 1, sdk::kNoObject);
+  std::vector<float> nearest(m.labels.pixel_count(), std::numeric_limits<float>::infinity());
+  const auto& R = c.world_to_camera;
+  for (std::size_t i = 0; i < field.size(); ++i) {
+    if (field.opacity_logits[i] < 0 || i >= field.labels.size()) continue;
+    const float* p = &field.means[3 * i];
+    const float z = R[8] * p[0] + R[9] * p[1] + R[10] * p[2] + R[11];
+    if (z < c.near_plane) continue;
+    const float x = (R[0] * p[0] + R[1] * p[1] + R[2] * p[2] + R[3]) / z * c.fx + c.cx;
+    const float y = (R[4] * p[0] + R[5] * p[1] + R[6] * p[2] + R[7]) / z * c.fy + c.cy;
+    const int px = static_cast<int>(std::lround(x)), py = static_cast<int>(std::lround(y));
+    if (px < 0 || py < 0 || px >= c.width || py >= c.height) continue;
+    const std::size_t at = static_cast<std::size_t>(py) * c.width + px;
+    if (z < nearest[at]) {
+      nearest[at] = z;
+      m.labels.pixels[at] = field.labels[i];
+    }
+  }
+  std::map<sdk::label_t, std::int64_t> areas;
+  for (const sdk::label_t l : m.labels.pixels)
+    if (l != sdk::kNoObject) ++areas[l];
+  for (const auto& [id, area] : areas) m.masks.push_back({id, 1.0f, area});
+  return m;
+}
+
+// The step on a user's field from its own cameras (see the top of the file).
+nlohmann::json TimeField(core::Device device, const std::string& field_path, const std::string& cameras_path,
+                         int iterations) {
+  const sdk::GaussianField field = scene::ReadFieldPly(field_path);
+  const std::vector<sdk::Camera> cameras = scene::ReadCameraList(cameras_path);
+  const std::int64_t n = static_cast<std::int64_t>(field.size());
+  CCGS_CHECK_INPUT(n > 0, field_path << ": the field has no Gaussians");
+  // P^s of the field's own centres, colours and labels: the trainer starts one Gaussian per point
+  // in this order, whose parameters are then replaced by the field's.
+  sdk::SegmentedPointCloud cloud;
+  cloud.xyz = field.means;
+  cloud.labels = field.labels;
+  cloud.rgb.resize(static_cast<std::size_t>(n) * 3);
+  const int k = field.sh_coefficients();
+  for (std::int64_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) {
+      const float v = 0.5f + 0.28209479f * field.sh[static_cast<std::size_t>(i) * k * 3 + c];
+      cloud.rgb[3 * i + c] = static_cast<std::uint8_t>(std::lround(255.0f * std::clamp(v, 0.0f, 1.0f)));
+    }
+  // Training views: the field's renders (on the CPU back end, once) and its masks.
+  std::vector<sdk::Frame> frames(cameras.size());
+  std::vector<sdk::MaskSet> masks(cameras.size());
+  const render::GaussianParams params = render::ViewOf(field);
+  render::ForwardState state;
+  for (std::size_t v = 0; v < cameras.size(); ++v) {
+    const sdk::Camera& cam = cameras[v];
+    std::vector<float> rgb(static_cast<std::size_t>(cam.width) * cam.height * 3);
+    render::RenderOutputs out;
+    out.color = rgb.data();
+    render::Forward(core::Device{}, render::RenderCamera::FromSdk(cam), params, {}, out, &state);
+    sdk::Frame& f = frames[v];
+    f.index = static_cast<sdk::frame_t>(v);
+    f.name = "view_" + std::to_string(v);
+    f.camera = cam;
+    f.rgb = sdk::ImageRgb8(cam.width, cam.height, 3);
+    for (std::size_t i = 0; i < rgb.size(); ++i)
+      f.rgb.pixels[i] = static_cast<std::uint8_t>(std::lround(255.0f * std::clamp(rgb[i], 0.0f, 1.0f)));
+    masks[v] = MasksOfField(field, cam, f.index);
+  }
+  optim::OptimizerOptions o = BenchOptions(device, n);
+  o.sh_degree = field.sh_degree;
+  if (!field.identity.empty()) o.identity_dim = field.identity_dim;
+  sdk::OptimizationInput input;
+  input.frames = frames;
+  input.masks = masks;
+  input.cloud = &cloud;
+  optim::Trainer trainer(o, input);
+  CCGS_CHECK(trainer.gaussian_count() == n,
+             field_path << ": the trainer started " << trainer.gaussian_count() << " Gaussians for the field's " << n);
+  sdk::GaussianField& start = trainer.mutable_state().field;
+  start.means = field.means;
+  start.log_scales = field.log_scales;
+  start.rotations = field.rotations;
+  start.opacity_logits = field.opacity_logits;
+  start.sh = field.sh;
+  if (!field.identity.empty()) start.identity = field.identity;
+  nlohmann::json r = TimeSteps(device, trainer, o, iterations, field.sh_degree);
+  r["field"] = field_path;
+  r["views"] = static_cast<int>(cameras.size());
+  r["width"] = cameras.back().width;  // of the last view, whose tile entries are reported
+  r["height"] = cameras.back().height;
+  r["identity_from_field"] = !field.identity.empty();
   return r;
 }
 
@@ -215,6 +336,7 @@ int main(int argc, char** argv) {
   int iterations = 10, sh_degree = 3, room_iterations = 0, room_frames = 60, replica_views = 200, replica_iterations = 30000;
   std::int64_t replica_gaussians = 1000000;
   std::string room_dir = "bench_optimizer_room";
+  std::string field_path, cameras_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -238,10 +360,16 @@ int main(int argc, char** argv) {
     else if (a == "--room-iterations") room_iterations = std::stoi(next());
     else if (a == "--room-frames") room_frames = std::stoi(next());
     else if (a == "--room-dir") room_dir = next();
+    else if (a == "--field") field_path = next();
+    else if (a == "--cameras") cameras_path = next();
     else {
       std::fprintf(stderr, "bench_optimizer: unknown argument '%s'\n", a.c_str());
       return 2;
     }
+  }
+  if (field_path.empty() != cameras_path.empty()) {
+    std::fprintf(stderr, "bench_optimizer: --field and --cameras go together\n");
+    return 2;
   }
   core::Device device;
   try {
@@ -254,6 +382,19 @@ int main(int argc, char** argv) {
   out["device"] = device.ToString();
   out["gpu"] = device.is_cuda() ? core::CudaDeviceName(device.index) : "";
   out["threads"] = core::ThreadCount();
+  if (!field_path.empty()) {
+    try {
+      out["field"] = TimeField(device, field_path, cameras_path, iterations);
+    } catch (const InputError& e) {
+      std::fprintf(stderr, "bench_optimizer: %s\n", e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_optimizer: %s\n", e.what());
+      return 1;
+    }
+    if (!json) std::printf("%s\n", out["field"].dump().c_str());
+    counts.clear();  // the field alone
+  }
   // Count sweep at 320x240, then the resolution sweep at the middle count (smallest first, so the
   // process peak after each entry is that entry's peak).
   const auto count_list = Split(counts);

@@ -35,9 +35,26 @@ int Size(const json& entry, const char* key, const std::string& where) {
   return static_cast<int>(d);
 }
 
+// The 3 x 4 [R | t] of 3DGS's "rotation" and "position".
+json PoseFromRotationAndPosition(const json& entry, const std::string& where) {
+  const json& r = entry["rotation"];
+  const json& t = entry["position"];
+  CCGS_CHECK_INPUT(r.is_array() && r.size() == 3, where << "'rotation' must be a list of 3 rows of 3 numbers");
+  CCGS_CHECK_INPUT(t.is_array() && t.size() == 3, where << "'position' must be a list of 3 numbers");
+  json m = json::array();
+  for (std::size_t i = 0; i < 3; ++i) {
+    CCGS_CHECK_INPUT(r[i].is_array() && r[i].size() == 3, where << "'rotation' row " << i << " must be a list of 3 numbers");
+    m.push_back({r[i][0], r[i][1], r[i][2], t[i]});
+  }
+  return m;
+}
+
 std::array<double, 16> Pose(const json& entry, const std::string& where) {
-  CCGS_CHECK_INPUT(entry.contains("camera_to_world"), where << "'camera_to_world' is missing");
-  const json& m = entry["camera_to_world"];
+  const bool gaussian_splatting = !entry.contains("camera_to_world") && entry.contains("rotation") &&
+                                  entry.contains("position");
+  CCGS_CHECK_INPUT(gaussian_splatting || entry.contains("camera_to_world"),
+                   where << "'camera_to_world' is missing (or 'rotation' and 'position')");
+  const json m = gaussian_splatting ? PoseFromRotationAndPosition(entry, where) : entry["camera_to_world"];
   CCGS_CHECK_INPUT(m.is_array() && (m.size() == 3 || m.size() == 4),
                    where << "'camera_to_world' must be a list of 3 or 4 rows of 4 numbers");
   std::array<double, 16> pose = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1};
@@ -95,8 +112,9 @@ std::vector<sdk::Camera> ReadCameraList(const std::filesystem::path& path) {
     c.fx = Number(e, "fx", where);
     c.fy = Number(e, "fy", where);
     CCGS_CHECK_INPUT(c.fx > 0 && c.fy > 0, where << "focal lengths must be positive (fx " << c.fx << ", fy " << c.fy << ")");
-    c.cx = Number(e, "cx", where);
-    c.cy = Number(e, "cy", where);
+    // 3DGS's own cameras.json has no principal point: the image centre.
+    c.cx = e.contains("cx") || !e.contains("rotation") ? Number(e, "cx", where) : (c.width - 1) / 2.0;
+    c.cy = e.contains("cy") || !e.contains("rotation") ? Number(e, "cy", where) : (c.height - 1) / 2.0;
     c.cam_to_world = Pose(e, where);
     cameras.push_back(c);
   }

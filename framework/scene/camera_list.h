@@ -7,6 +7,11 @@
 //
 // camera_to_world maps camera coordinates in OpenCV axes (x right, y down, z forward) to world
 // coordinates; the last row may be omitted (3 x 4). An object {"cameras": [...]} is read too.
+//
+// The cameras.json that 3DGS training writes beside its point_cloud.ply is read as well: entries
+// with "position" (the camera centre) and "rotation" (3 x 3 camera-to-world rotation, same axes)
+// instead of camera_to_world, and no cx, cy (the principal point is then the image centre,
+// (width - 1) / 2 and (height - 1) / 2, where that rasteriser puts it).
 #pragma once
 
 #include <filesystem>

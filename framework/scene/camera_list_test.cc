@@ -66,6 +66,20 @@ TEST(CameraList, ReadsThreeByFourPosesAndTheCamerasObject) {
   EXPECT_EQ(read[0].cam_to_world[15], 1.0);
 }
 
+TEST(CameraList, ReadsTheCamerasJsonOf3dgsTraining) {
+  // As 3DGS's camera_to_JSON writes it: camera centre and camera-to-world rotation, no cx, cy.
+  const fs::path p = Write("3dgs.json", R"([{"id": 0, "img_name": "frame_0001", "width": 640, "height": 480,
+    "position": [1.5, -2.0, 0.25], "rotation": [[0, -1, 0], [1, 0, 0], [0, 0, 1]], "fy": 520.5, "fx": 521.25}])");
+  const auto read = ReadCameraList(p);
+  ASSERT_EQ(read.size(), 1u);
+  EXPECT_EQ(read[0].fx, 521.25);
+  EXPECT_EQ(read[0].fy, 520.5);
+  EXPECT_EQ(read[0].cx, 319.5);
+  EXPECT_EQ(read[0].cy, 239.5);
+  const std::array<double, 16> pose = {0, -1, 0, 1.5, 1, 0, 0, -2.0, 0, 0, 1, 0.25, 0, 0, 0, 1};
+  EXPECT_EQ(read[0].cam_to_world, pose);
+}
+
 TEST(CameraList, ErrorsNameTheFileTheCameraAndTheField) {
   const std::string ok = R"("width": 8, "height": 6, "fx": 4, "fy": 4, "cx": 3.5, "cy": 2.5)";
   const std::string pose = R"("camera_to_world": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]])";
@@ -82,6 +96,8 @@ TEST(CameraList, ErrorsNameTheFileTheCameraAndTheField) {
                                      "(|R^T R - I| = 0, det = -1)");
   p = Write("rows.json", "[{" + ok + R"(, "camera_to_world": [[1, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]}])");
   EXPECT_EQ(ErrorOf(p), p.string() + ": camera 0: 'camera_to_world' row 0 must be a list of 4 numbers");
+  p = Write("nopose.json", "[{" + ok + "}]");
+  EXPECT_EQ(ErrorOf(p), p.string() + ": camera 0: 'camera_to_world' is missing (or 'rotation' and 'position')");
   p = Write("empty.json", "[]");
   EXPECT_EQ(ErrorOf(p), p.string() + ": the camera list is empty");
   p = Write("broken.json", "[{");

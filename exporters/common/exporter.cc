@@ -1,6 +1,7 @@
 #include "exporters/common/exporter.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
@@ -10,9 +11,12 @@ namespace ccgs::exporters {
 void MeshOptions::Check() const {
   CCGS_CHECK_INPUT(method == "poisson" || method == "ball_pivoting",
                    "mesh method '" << method << "' is unknown; use poisson or ball_pivoting");
-  static const char* kExtensions[] = {"obj", "fbx", "gltf", "glb", "ply", "stl"};
+  CCGS_CHECK_INPUT(extension != "fbx",
+                   "mesh format 'fbx' is not written (no FBX writer that Blender reads is available); use glb, "
+                   "which Blender, Unity, Unreal, Godot and Maya import with colours and object ids");
+  static const char* kExtensions[] = {"glb", "gltf", "obj", "ply", "stl"};
   CCGS_CHECK_INPUT(std::find(std::begin(kExtensions), std::end(kExtensions), extension) != std::end(kExtensions),
-                   "mesh format '" << extension << "' is unknown; use obj, fbx, gltf, glb, ply or stl");
+                   "mesh format '" << extension << "' is unknown; use glb, gltf, obj, ply or stl");
   CCGS_CHECK_INPUT(poisson_depth >= 4 && poisson_depth <= 12, "mesh poisson_depth must be 4..12, is " << poisson_depth);
   CCGS_CHECK_INPUT(density_quantile >= 0 && density_quantile < 1,
                    "mesh density_quantile must be in [0, 1), is " << density_quantile);
@@ -53,13 +57,20 @@ std::vector<ExportedFile> ForEachObject(const scene::SceneGraph& scene,
   return files;
 }
 
+float DcToSrgb(float dc) { return std::clamp(0.5f + 0.28209479177387814f * dc, 0.0f, 1.0f); }
+
 std::array<std::uint8_t, 3> DcToRgb8(const float* dc) {
   std::array<std::uint8_t, 3> rgb;
-  for (int c = 0; c < 3; ++c) {
-    const float v = std::clamp(0.5f + 0.28209479177387814f * dc[c], 0.0f, 1.0f);
-    rgb[c] = static_cast<std::uint8_t>(std::lround(v * 255.0f));
-  }
+  for (int c = 0; c < 3; ++c) rgb[c] = static_cast<std::uint8_t>(std::lround(DcToSrgb(dc[c]) * 255.0f));
   return rgb;
+}
+
+float SrgbToLinear(float s) {
+  return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f);
+}
+
+float LinearToSrgb(float l) {
+  return l <= 0.0031308f ? l * 12.92f : 1.055f * std::pow(l, 1.0f / 2.4f) - 0.055f;
 }
 
 }  // namespace ccgs::exporters

@@ -19,7 +19,7 @@ namespace ccgs::exporters {
 // Surface meshes reconstructed from an object's Gaussians (exporters/mesh).
 struct MeshOptions {
   std::string method = "poisson";  // "poisson" (Open3D screened Poisson) or "ball_pivoting"
-  std::string extension = "obj";   // obj, fbx, gltf, glb, ply, stl: written through assimp
+  std::string extension = "obj";   // glb, gltf, obj, ply, stl (exporters/mesh)
   int poisson_depth = 8;           // octree depth, 4..12
   double density_quantile = 0.05;  // Poisson: drop vertices whose density is below this quantile, [0, 1)
   float min_opacity = 0.1f;        // Gaussians fainter than this (after sigmoid) are not surface samples
@@ -32,16 +32,27 @@ struct ExportOptions {
   bool per_object = false;        // also one file per object (meshes are always per object)
   bool include_unlabelled = true; // whole-scene files include the unlabelled Gaussians
   std::string scene_name = "scene";  // stem of the whole-scene files
-  bool gltf_y_up = true;  // glTF: convert OpenCV axes (y down, z forward) to glTF's +Y up (see gltf_exporter.h)
+  bool gltf_y_up = true;  // glTF (splats and meshes): convert the field's axes to glTF's +Y up (common/frame.h)
   MeshOptions mesh;
   void Check() const;  // throws ccgs::InputError naming the bad field
 };
 
+// Where an object's Gaussians are in a whole-scene file that holds them grouped by object (the
+// formats with no room for a per-Gaussian id: spz, sog): Gaussians first .. first + count - 1.
+struct ObjectRange {
+  sdk::label_t object = sdk::kNoObject;
+  std::size_t first = 0, count = 0;
+};
+
 struct ExportedFile {
+  ExportedFile() = default;
+  ExportedFile(std::string format_, std::filesystem::path path_, sdk::label_t object_, bool whole_scene_)
+      : format(std::move(format_)), path(std::move(path_)), object(object_), whole_scene(whole_scene_) {}
   std::string format;                     // exporter name: "ply", "glb", …
   std::filesystem::path path;             // as written
   sdk::label_t object = sdk::kNoObject;   // the object, or kNoObject for a whole-scene file
   bool whole_scene = false;
+  std::vector<ObjectRange> ranges;        // whole-scene files grouped by object; empty otherwise
 };
 
 class Exporter {
@@ -68,7 +79,16 @@ std::vector<ExportedFile> ForEachObject(const scene::SceneGraph& scene,
                                         const std::function<ExportedFile(const scene::ObjectNode&)>& write);
 
 inline float Sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
-// Diffuse colour of an SH DC term (0.5 + C0 * dc), clamped and quantised to 0..255.
+
+// Colour transfer, in one place. A Gaussian's diffuse colour is its SH DC term, 0.5 + C0 * dc,
+// in the display (sRGB-encoded) space 3DGS fields are trained in. Formats whose colours are 8-bit
+// display values (PLY, PCD, OBJ/PLY meshes, SPZ, SOG) store it as is; glTF's COLOR_0 is linear
+// by specification, so glTF files store SrgbToLinear of it (the IEC 61966-2-1 curve), and a
+// glTF viewer that re-encodes for the screen shows the same colour as the PLY.
+float DcToSrgb(float dc);  // 0.5 + C0 * dc, clamped to [0, 1]
+// Diffuse colour of an SH DC term [3], clamped and quantised to 0..255 (display space).
 std::array<std::uint8_t, 3> DcToRgb8(const float* dc);
+float SrgbToLinear(float srgb);  // [0, 1] -> [0, 1]
+float LinearToSrgb(float linear);
 
 }  // namespace ccgs::exporters

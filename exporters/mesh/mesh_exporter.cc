@@ -12,6 +12,7 @@
 #include <open3d/geometry/TriangleMesh.h>
 #include <open3d/utility/Logging.h>
 
+#include "exporters/mesh/mesh_gltf.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/log.h"
@@ -23,35 +24,54 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Formats written through assimp. glTF is ccgs's own (mesh_gltf.h); so is PLY (assimp 5.2's binary
+// PLY writer declares uchar colours but writes floats). FBX is not offered: assimp 5.2's binary FBX
+// writer pads records wrongly (its own reader rejects the files, assimp #4686) and Blender refuses
+// its ASCII FBX; GLB opens in Blender, Unity, Unreal, Godot and Maya, with colours and ids.
 const char* AssimpFormat(const std::string& extension) {
   if (extension == "obj") return "obj";
-  // ASCII FBX: the binary FBX writer of assimp 5.2 pads records wrongly and writes files that
-  // readers (assimp's own included) reject with "block offset is out of range" (assimp #4686).
-  if (extension == "fbx") return "fbxa";
-  if (extension == "gltf") return "gltf2";
-  if (extension == "glb") return "glb2";
-  if (extension == "ply") return "ply";  // written by io::WritePly instead (see WriteMesh)
   if (extension == "stl") return "stlb";
   return nullptr;
+}
+
+std::string Lowercase(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
 }
 
 class MeshExporter : public Exporter {
  public:
   std::string name() const override { return "mesh"; }
-  std::string description() const override { return "surface mesh per object (Open3D Poisson / ball pivoting, via assimp)"; }
-  std::vector<std::string> extensions() const override { return {"obj", "fbx", "gltf", "glb", "ply", "stl"}; }
+  std::string description() const override {
+    return "surface mesh per object (Open3D Poisson / ball pivoting): glb, gltf, obj, ply or stl";
+  }
+  std::vector<std::string> extensions() const override { return {"obj", "gltf", "glb", "ply", "stl"}; }
 
   std::vector<ExportedFile> Export(const scene::SceneGraph& scene, const ExportOptions& options) const override {
+    const std::vector<scene::ObjectNode>& objects = scene.objects();
+    std::vector<TriangleMesh> meshes(objects.size());
+    // One object at a time: Open3D's Poisson reconstruction is not known to be reentrant.
+    for (std::size_t o = 0; o < objects.size(); ++o) meshes[o] = ReconstructObjectMesh(scene.field(), objects[o], options.mesh);
+    const ExportFrame frame(options.gltf_y_up, scene.field().sh_degree);
     std::vector<ExportedFile> files;
-    for (const auto& node : scene.objects()) {
-      const TriangleMesh mesh = ReconstructObjectMesh(scene.field(), node, options.mesh);
-      if (mesh.triangles.empty()) {
+    std::vector<ObjectMesh> written;
+    for (std::size_t o = 0; o < objects.size(); ++o) {
+      const scene::ObjectNode& node = objects[o];
+      if (meshes[o].triangles.empty()) {
         CCGS_WARN("mesh: object " << node.id << " (" << node.count() << " Gaussians) gave no surface; no mesh written");
         continue;
       }
       const auto path = options.out_dir / (ObjectStem(node.id) + "_mesh." + options.mesh.extension);
-      WriteMesh(path, mesh, node.name);
+      WriteMesh(path, meshes[o], node, scene, frame);
       files.push_back({name(), path, node.id, false});
+      written.push_back({&node, &meshes[o]});
+    }
+    // glTF users also get the whole scene as one file, a node per object.
+    const bool gltf = options.mesh.extension == "glb" || options.mesh.extension == "gltf";
+    if (gltf && !written.empty()) {
+      const auto path = options.out_dir / (options.scene_name + "_mesh." + options.mesh.extension);
+      WriteMeshGltf(path, scene, written, frame, options.mesh.extension == "glb");
+      files.push_back({name(), path, sdk::kNoObject, true});
     }
     return files;
   }
@@ -131,17 +151,22 @@ TriangleMesh ReconstructObjectMesh(const sdk::GaussianField& field, const scene:
   return out;
 }
 
-void WriteMesh(const fs::path& path, const TriangleMesh& mesh, const std::string& name) {
-  std::string extension = path.extension().string();
-  if (!extension.empty()) extension = extension.substr(1);
-  std::transform(extension.begin(), extension.end(), extension.begin(), ::tolower);
-  const char* format = AssimpFormat(extension);
-  CCGS_CHECK_INPUT(format, path.string() << ": no mesh writer for '." << extension << "' (use obj, fbx, gltf, glb, ply or stl)");
+void WriteMesh(const fs::path& path, const TriangleMesh& mesh, const scene::ObjectNode& node,
+               const scene::SceneGraph& scene, const ExportFrame& frame) {
+  const std::string extension = Lowercase(path.extension().string().empty() ? "" : path.extension().string().substr(1));
+  MeshOptions format_check;
+  format_check.extension = extension;
+  format_check.Check();
   const std::size_t v = mesh.vertices.size() / 3, t = mesh.triangles.size() / 3;
   CCGS_CHECK(v > 0 && t > 0, path.string() << ": the mesh is empty");
+  const std::string& name = node.name;
+  if (extension == "glb" || extension == "gltf") {
+    WriteMeshGltf(path, scene, {{&node, &mesh}}, frame, extension == "glb");
+    return;
+  }
   if (extension == "ply") {
-    // assimp 5.2's binary PLY writer declares uchar colours but writes floats; the project's PLY
-    // writer does it right (and assimp, Open3D and Blender read the result).
+    // The object id on every vertex, as `label` (Open3D, Blender) and `scalar_label` (the name
+    // under which CloudCompare keeps a PLY property as a scalar field).
     io::PlyElement vertex("vertex", v);
     static const char* kNames[2][3] = {{"x", "y", "z"}, {"nx", "ny", "nz"}};
     for (int group = 0; group < 2; ++group) {
@@ -161,6 +186,8 @@ void WriteMesh(const fs::path& path, const TriangleMesh& mesh, const std::string
         vertex.Add(kColours[a], std::move(column));
       }
     }
+    vertex.Add("label", std::vector<std::int32_t>(v, static_cast<std::int32_t>(node.id)));
+    vertex.Add("scalar_label", std::vector<std::int32_t>(v, static_cast<std::int32_t>(node.id)));
     io::PlyElement face("face", t);
     std::vector<std::int32_t> indices(mesh.triangles.begin(), mesh.triangles.end());
     face.AddList("vertex_indices", std::move(indices), 3);
@@ -172,17 +199,19 @@ void WriteMesh(const fs::path& path, const TriangleMesh& mesh, const std::string
     return;
   }
 
-  aiScene scene;  // its destructor frees everything hung on it below
-  scene.mRootNode = new aiNode(name);
-  scene.mRootNode->mNumMeshes = 1;
-  scene.mRootNode->mMeshes = new unsigned int[1]{0};
-  scene.mNumMaterials = 1;
-  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  const char* format = AssimpFormat(extension);
+  CCGS_CHECK(format, path.string() << ": no assimp writer for '." << extension << "'");
+  aiScene ai_scene;  // its destructor frees everything hung on it below
+  ai_scene.mRootNode = new aiNode(name);
+  ai_scene.mRootNode->mNumMeshes = 1;
+  ai_scene.mRootNode->mMeshes = new unsigned int[1]{0};
+  ai_scene.mNumMaterials = 1;
+  ai_scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
   aiString material_name("object");
-  scene.mMaterials[0]->AddProperty(&material_name, AI_MATKEY_NAME);
-  scene.mNumMeshes = 1;
-  scene.mMeshes = new aiMesh*[1]{new aiMesh()};
-  aiMesh* m = scene.mMeshes[0];
+  ai_scene.mMaterials[0]->AddProperty(&material_name, AI_MATKEY_NAME);
+  ai_scene.mNumMeshes = 1;
+  ai_scene.mMeshes = new aiMesh*[1]{new aiMesh()};
+  aiMesh* m = ai_scene.mMeshes[0];
   m->mName = aiString(name);
   m->mMaterialIndex = 0;
   m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
@@ -213,7 +242,7 @@ void WriteMesh(const fs::path& path, const TriangleMesh& mesh, const std::string
   fs::create_directories(staging);
   try {
     Assimp::Exporter exporter;
-    const aiReturn result = exporter.Export(&scene, format, (staging / path.filename()).string());
+    const aiReturn result = exporter.Export(&ai_scene, format, (staging / path.filename()).string());
     CCGS_CHECK(result == aiReturn_SUCCESS, path.string() << ": assimp could not write the mesh: " << exporter.GetErrorString());
     for (const auto& entry : fs::directory_iterator(staging)) fs::rename(entry.path(), dir / entry.path().filename());
   } catch (...) {

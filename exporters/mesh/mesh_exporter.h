@@ -1,16 +1,21 @@
 // Surface meshes per object for editing tools that don't read splats: the object's Gaussian
 // centres, with normals along each Gaussian's shortest axis (oriented away from the object's
-// centre), meshed by Open3D (screened Poisson, trimmed by density, or ball pivoting) and written
-// through assimp in the format the extension names (obj, fbx, gltf, glb, ply, stl), with vertex
-// colours from the Gaussians' diffuse colour. FBX is written as ASCII FBX (assimp 5.2's binary FBX
-// writer is broken). Files: object_<id>_mesh.<ext> (+ .mtl / .bin where the
-// format has companions). Open3D and assimp stay inside mesh_exporter.cc.
+// centre), meshed by Open3D (screened Poisson, trimmed by density, or ball pivoting), with vertex
+// colours from the Gaussians' diffuse colour. Files: object_<id>_mesh.<ext> (+ .mtl / .bin where
+// the format has companions), and for glb / gltf also scene_mesh.<ext> with a node per object.
+//   glb, gltf  ccgs's writer (mesh_gltf.h): RUB axes like every glTF export, linear COLOR_0,
+//              object id as _FEATURE_ID_0 (EXT_mesh_features), names in EXT_structural_metadata
+//   ply        ccgs's writer: float xyz + normals, uchar sRGB colours, int label and scalar_label
+//   obj, stl   assimp (field axes; OBJ colours as sRGB vertex colours, STL has no colours or ids)
+// FBX is not written (see AssimpFormat in mesh_exporter.cc). Open3D and assimp stay inside
+// mesh_exporter.cc.
 #pragma once
 
 #include <filesystem>
 #include <memory>
 
 #include "exporters/common/exporter.h"
+#include "exporters/common/frame.h"
 
 namespace ccgs::exporters {
 
@@ -20,7 +25,7 @@ std::unique_ptr<Exporter> MakeMeshExporter();
 struct TriangleMesh {
   std::vector<float> vertices;           // [V * 3]
   std::vector<float> normals;            // [V * 3] or empty
-  std::vector<std::uint8_t> colors;      // [V * 3] or empty
+  std::vector<std::uint8_t> colors;      // [V * 3] or empty; display (sRGB) values
   std::vector<std::uint32_t> triangles;  // [T * 3]
 };
 
@@ -28,9 +33,10 @@ struct TriangleMesh {
 TriangleMesh ReconstructObjectMesh(const sdk::GaussianField& field, const scene::ObjectNode& node,
                                    const MeshOptions& options);
 
-// Writes through assimp in the format of `path`'s extension. Every file (the main one and its
-// companions) lands atomically under its final name.
-void WriteMesh(const std::filesystem::path& path, const TriangleMesh& mesh, const std::string& name);
+// Writes `node`'s mesh in the format of `path`'s extension (glTF files in `frame`). Every file (the
+// main one and its companions) lands atomically under its final name.
+void WriteMesh(const std::filesystem::path& path, const TriangleMesh& mesh, const scene::ObjectNode& node,
+               const scene::SceneGraph& scene, const ExportFrame& frame);
 
 // Reads a mesh back through assimp (tests, tools): vertices and triangles only.
 TriangleMesh ReadMesh(const std::filesystem::path& path);

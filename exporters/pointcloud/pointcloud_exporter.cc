@@ -26,14 +26,16 @@ Point PointOf(const sdk::GaussianField& f, std::size_t i, std::size_t sh_per) {
   return {&f.means[i * 3], DcToRgb8(&f.sh[i * sh_per]), f.labels[i]};
 }
 
-// PCD rows, PCL PointXYZRGBL: point(i, &p) gives row i.
+// PCD rows: point(i) gives row i. The colour field is PCL's `rgb` (its PointXYZRGB convention: the
+// bytes b, g, r, a of one 4-byte float field, a = 255), the name three.js's PCDLoader and
+// loaders.gl read (PCL reads rgb and rgba alike); the label is uint32 as in PointXYZRGBL.
 void WritePcdRows(const std::filesystem::path& path, std::size_t n, const std::function<Point(std::size_t)>& point) {
   core::WriteStreamAtomically(path, [&](std::ostream& out) {
     out << "# .PCD v0.7 - Point Cloud Data file format\n"
            "VERSION 0.7\n"
-           "FIELDS x y z rgba label\n"
+           "FIELDS x y z rgb label\n"
            "SIZE 4 4 4 4 4\n"
-           "TYPE F F F U U\n"
+           "TYPE F F F F U\n"
            "COUNT 1 1 1 1 1\n"
         << "WIDTH " << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA binary\n";
     constexpr std::size_t kChunk = 1 << 14, kStride = 20;
@@ -44,7 +46,7 @@ void WritePcdRows(const std::filesystem::path& path, std::size_t n, const std::f
         const Point p = point(begin + j);
         char* dst = buffer.data() + j * kStride;
         std::memcpy(dst, p.xyz, 12);
-        const std::uint32_t rgba = 0xFF000000u | std::uint32_t{p.rgb[0]} << 16 | std::uint32_t{p.rgb[1]} << 8 | p.rgb[2];
+        const std::uint32_t rgba = 0xFF000000u | std::uint32_t{p.rgb[0]} << 16 | std::uint32_t{p.rgb[1]} << 8 | p.rgb[2];  // little-endian: b g r a
         const std::uint32_t label = static_cast<std::uint32_t>(p.label);
         std::memcpy(dst + 12, &rgba, 4);
         std::memcpy(dst + 16, &label, 4);
@@ -68,14 +70,16 @@ void WriteCentresPly(const std::filesystem::path& path, const sdk::GaussianField
                                                  {"red", io::PlyType::kUint8},
                                                  {"green", io::PlyType::kUint8},
                                                  {"blue", io::PlyType::kUint8},
-                                                 {"label", io::PlyType::kInt32}};
-  scene::WritePlyRows(path, {"labelled point cloud: label 0 = no object"}, "vertex", columns, idx.size(),
-                      [&](std::size_t begin, std::size_t end, char* out) {
-                        for (std::size_t j = begin; j < end; ++j, out += 19) {
+                                                 {"label", io::PlyType::kInt32},
+                                                 {"scalar_label", io::PlyType::kInt32}};
+  scene::WritePlyRows(path, {"labelled point cloud: label 0 = no object; scalar_label repeats it for CloudCompare"},
+                      "vertex", columns, idx.size(), [&](std::size_t begin, std::size_t end, char* out) {
+                        for (std::size_t j = begin; j < end; ++j, out += 23) {
                           const Point p = PointOf(f, idx[j], sh_per);
                           std::memcpy(out, p.xyz, 12);
                           std::memcpy(out + 12, p.rgb.data(), 3);
                           std::memcpy(out + 15, &p.label, 4);
+                          std::memcpy(out + 19, &p.label, 4);
                         }
                       });
 }
@@ -142,12 +146,12 @@ void WriteLabelledPcd(const std::filesystem::path& path, const sdk::SegmentedPoi
 }
 
 std::unique_ptr<Exporter> MakeCloudPlyExporter() {
-  return std::make_unique<PointCloudExporter>("cloud", "labelled point cloud PLY (xyz, rgb, int label)", "ply",
+  return std::make_unique<PointCloudExporter>("cloud", "labelled point cloud PLY (xyz, rgb, int label + scalar_label)", "ply",
                                               "_points", WriteCentresPly);
 }
 
 std::unique_ptr<Exporter> MakePcdExporter() {
-  return std::make_unique<PointCloudExporter>("pcd", "labelled point cloud PCD (PCL PointXYZRGBL)", "pcd", "",
+  return std::make_unique<PointCloudExporter>("pcd", "labelled point cloud PCD (x y z rgb label, binary)", "pcd", "",
                                               WriteCentresPcd);
 }
 

@@ -1,8 +1,9 @@
 // Labelled point clouds of the Gaussian centres, for point-cloud tools (Open3D, CloudCompare, PCL,
-// Blender): "cloud" writes PLY (x y z float, red green blue uchar, int label) as
-// scene_points.ply / object_<id>_points.ply; "pcd" writes PCD in PCL's PointXYZRGBL layout
-// (x y z float, rgba and label uint32, binary) as scene.pcd / object_<id>.pcd. Colour is the
-// Gaussian's diffuse (SH DC) colour.
+// Blender, three.js, loaders.gl): "cloud" writes PLY (x y z float, red green blue uchar, int label,
+// and the same id as int scalar_label, the name CloudCompare keeps as a scalar field) as
+// scene_points.ply / object_<id>_points.ply; "pcd" writes binary PCD (x y z float, rgb packed as
+// PCL does, label uint32) as scene.pcd / object_<id>.pcd. Colour is the Gaussian's diffuse (SH DC)
+// colour in display (sRGB) values.
 #pragma once
 
 #include <filesystem>
@@ -19,7 +20,8 @@ std::unique_ptr<Exporter> MakePcdExporter();
 // The centres, diffuse colours and labels of the Gaussians at `indices`.
 sdk::SegmentedPointCloud CentresAsPointCloud(const sdk::GaussianField& field, std::span<const std::uint32_t> indices);
 
-// PCL PointXYZRGBL, binary: rgba = 0xFF << 24 | r << 16 | g << 8 | b. Written atomically.
+// Binary PCD, x y z rgb label: rgb = 0xFF << 24 | r << 16 | g << 8 | b in a float field, as PCL
+// packs it. Written atomically.
 void WriteLabelledPcd(const std::filesystem::path& path, const sdk::SegmentedPointCloud& cloud);
 
 }  // namespace ccgs::exporters

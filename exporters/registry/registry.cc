@@ -8,6 +8,8 @@
 #include "exporters/mesh/mesh_exporter.h"
 #include "exporters/ply_splat/ply_splat_exporter.h"
 #include "exporters/pointcloud/pointcloud_exporter.h"
+#include "exporters/sog/sog_exporter.h"
+#include "exporters/spz/spz_exporter.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/timer.h"
@@ -56,6 +58,8 @@ const ExporterRegistry& BuiltinExporters() {
     r.Register(MakeGltfExporter());
     r.Register(MakeCloudPlyExporter());
     r.Register(MakePcdExporter());
+    r.Register(MakeSpzExporter());
+    r.Register(MakeSogExporter());
     r.Register(MakeMeshExporter());
     return r;
   }();
@@ -102,6 +106,19 @@ void WriteObjectsJson(const fs::path& path, const scene::SceneGraph& scene, cons
     }
     return list;
   };
+  // The object's place in the whole-scene files that group Gaussians by object.
+  auto ranges_of = [&](sdk::label_t id) {
+    json list = json::array();
+    for (const auto& f : files) {
+      for (const auto& r : f.ranges) {
+        if (r.object == id) {
+          list.push_back({{"format", f.format}, {"path", fs::relative(f.path, dir).generic_string()},
+                          {"first", r.first}, {"count", r.count}});
+        }
+      }
+    }
+    return list;
+  };
   auto node_json = [&](const scene::ObjectNode& node) {
     return json{{"id", node.id},
                 {"name", node.name},
@@ -109,7 +126,8 @@ void WriteObjectsJson(const fs::path& path, const scene::SceneGraph& scene, cons
                 {"color", node.color},
                 {"bbox", {{"min", node.bounds.min}, {"max", node.bounds.max}}},
                 {"gaussians", node.count()},
-                {"files", files_of(node.id, false)}};
+                {"files", files_of(node.id, false)},
+                {"ranges", ranges_of(node.id)}};
   };
   json objects = json::array();
   for (const auto& node : scene.objects()) objects.push_back(node_json(node));
@@ -119,7 +137,10 @@ void WriteObjectsJson(const fs::path& path, const scene::SceneGraph& scene, cons
                                {"gaussians", scene.field().size()},
                                {"sh_degree", scene.field().sh_degree},
                                {"unlabelled_gaussians", scene.unlabelled().count()},
-                               {"frame", "field axes (OpenCV: x right, y down, z forward); glTF files are converted to +Y up"},
+                               {"unlabelled_ranges", ranges_of(sdk::kNoObject)},
+                               {"frame", "field axes (OpenCV: x right, y down, z forward); glTF and SPZ files are "
+                                         "RUB (x right, y up, z back: (x, y, z) -> (x, -y, -z)) unless exported with --no-y-up "
+                                         "(which keeps glTF in field axes; SPZ is always RUB)"},
                                {"files", files_of(sdk::kNoObject, true)}}},
                     {"objects", objects}};
   core::WriteStreamAtomically(path, [&](std::ostream& out) { out << doc.dump(2) << "\n"; }, false);

@@ -54,12 +54,12 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       ->delimiter(',');
   command.add_flag("--per-object", args->per_object, "Also write one file per object for each format");
   command.add_flag("--no-unlabelled", args->no_unlabelled, "Leave the unlabelled Gaussians out of the whole-scene files");
-  command.add_flag("--no-y-up", args->no_y_up, "glTF: keep the field's axes (default converts to glTF's +Y up)");
+  command.add_flag("--no-y-up", args->no_y_up, "glTF: keep the field's axes (default converts to glTF's +Y up; SPZ always is)");
   command.add_option("--point-scale", args->point_scale, "Gaussian size when FIELD is a point cloud")
       ->capture_default_str()
       ->check(PositiveFinite());
   command.add_option("--mesh-method", args->mesh.method, "mesh: poisson or ball_pivoting")->capture_default_str();
-  command.add_option("--mesh-format", args->mesh.extension, "mesh: obj, fbx, gltf, glb, ply or stl")->capture_default_str();
+  command.add_option("--mesh-format", args->mesh.extension, "mesh: glb, gltf, obj, ply or stl")->capture_default_str();
   command.add_option("--mesh-depth", args->mesh.poisson_depth, "mesh: Poisson octree depth (4..12)")->capture_default_str();
   command.add_flag("--drop-non-finite", args->read.drop_non_finite,
                    "Leave out Gaussians with a NaN or infinite parameter (default: refuse the file)");

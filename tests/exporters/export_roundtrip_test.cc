@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -28,6 +30,12 @@ const T* AccessorData(const tinygltf::Model& model, int accessor_index, int* cou
   return reinterpret_cast<const T*>(model.buffers.at(view.buffer).data.data() + view.byteOffset + accessor.byteOffset);
 }
 
+const char* AccessorDataOfView(const tinygltf::Model& model, int view_index) {
+  const auto& view = model.bufferViews.at(view_index);
+  EXPECT_EQ(view.byteOffset % 8, 0u) << "EXT_structural_metadata wants 8-byte aligned views";
+  return reinterpret_cast<const char*>(model.buffers.at(view.buffer).data.data() + view.byteOffset);
+}
+
 void CheckGltfModel(const tinygltf::Model& model, const scene::SceneGraph& scene) {
   const auto& f = scene.field();
   ASSERT_NE(std::find(model.extensionsUsed.begin(), model.extensionsUsed.end(), "KHR_gaussian_splatting"),
@@ -37,6 +45,21 @@ void CheckGltfModel(const tinygltf::Model& model, const scene::SceneGraph& scene
   EXPECT_EQ(model.nodes[0].children.size(), scene.objects().size() + 1);
   const int sh_per = f.sh_coefficients() * 3;
   const int flip[15] = {-1, -1, 1, -1, 1, 1, -1, 1, -1, 1, -1, -1, 1, -1, 1};  // 180 deg about x
+  // The object table: row i names object i.
+  ASSERT_NE(std::find(model.extensionsUsed.begin(), model.extensionsUsed.end(), "EXT_structural_metadata"),
+            model.extensionsUsed.end());
+  ASSERT_NE(std::find(model.extensionsUsed.begin(), model.extensionsUsed.end(), "EXT_mesh_features"),
+            model.extensionsUsed.end());
+  {
+    const auto& table = model.extensions.at("EXT_structural_metadata").Get("propertyTables").Get(0);
+    EXPECT_EQ(table.Get("count").GetNumberAsInt(), 4);  // ids 0..3
+    const auto& names = table.Get("properties").Get("name");
+    const char* bytes = AccessorDataOfView(model, names.Get("values").GetNumberAsInt());
+    const auto* offsets = reinterpret_cast<const std::uint32_t*>(AccessorDataOfView(model, names.Get("stringOffsets").GetNumberAsInt()));
+    EXPECT_EQ(std::string(bytes + offsets[0], offsets[1] - offsets[0]), "unlabelled");
+    EXPECT_EQ(std::string(bytes + offsets[1], offsets[2] - offsets[1]), "chair_1");
+    EXPECT_EQ(std::string(bytes + offsets[3], offsets[4] - offsets[3]), "lamp_3");
+  }
   for (std::size_t n = 1; n < model.nodes.size(); ++n) {
     const auto& node = model.nodes[n];
     const scene::ObjectNode& object = n <= scene.objects().size() ? scene.objects()[n - 1] : scene.unlabelled();
@@ -50,8 +73,14 @@ void CheckGltfModel(const tinygltf::Model& model, const scene::SceneGraph& scene
     EXPECT_EQ(prim.mode, TINYGLTF_MODE_POINTS);
     ASSERT_TRUE(prim.extensions.count("KHR_gaussian_splatting"));
     EXPECT_EQ(prim.extensions.at("KHR_gaussian_splatting").Get("kernel").Get<std::string>(), "ellipse");
-    // 5 basic + 16 SH + _LABEL
+    // 5 basic + 16 SH + _FEATURE_ID_0, which EXT_mesh_features names as the object id.
     EXPECT_EQ(prim.attributes.size(), 5u + 16u + 1u);
+    ASSERT_TRUE(prim.extensions.count("EXT_mesh_features"));
+    const auto& feature_ids = prim.extensions.at("EXT_mesh_features").Get("featureIds").Get(0);
+    EXPECT_EQ(feature_ids.Get("attribute").GetNumberAsInt(), 0);
+    EXPECT_EQ(feature_ids.Get("propertyTable").GetNumberAsInt(), 0);
+    EXPECT_EQ(feature_ids.Get("nullFeatureId").GetNumberAsInt(), 0);
+    EXPECT_EQ(feature_ids.Get("featureCount").GetNumberAsInt(), 1);
     int count = 0;
     const float* pos = AccessorData<float>(model, prim.attributes.at("POSITION"), &count);
     ASSERT_EQ(count, static_cast<int>(object.count()));
@@ -61,7 +90,9 @@ void CheckGltfModel(const tinygltf::Model& model, const scene::SceneGraph& scene
     const float* sh0 = AccessorData<float>(model, prim.attributes.at("KHR_gaussian_splatting:SH_DEGREE_0_COEF_0"), &count);
     const float* sh21 = AccessorData<float>(model, prim.attributes.at("KHR_gaussian_splatting:SH_DEGREE_2_COEF_1"), &count);
     const float* sh30 = AccessorData<float>(model, prim.attributes.at("KHR_gaussian_splatting:SH_DEGREE_3_COEF_0"), &count);
-    const float* label = AccessorData<float>(model, prim.attributes.at("_LABEL"), &count);
+    const float* label = AccessorData<float>(model, prim.attributes.at("_FEATURE_ID_0"), &count);
+    const float* color = AccessorData<float>(model, prim.attributes.at("COLOR_0"), &count);
+    EXPECT_EQ(model.accessors.at(prim.attributes.at("COLOR_0")).type, TINYGLTF_TYPE_VEC4);
     const auto& pos_accessor = model.accessors.at(prim.attributes.at("POSITION"));
     ASSERT_EQ(pos_accessor.minValues.size(), 3u);
     for (std::size_t j = 0; j < object.count(); ++j) {
@@ -80,10 +111,17 @@ void CheckGltfModel(const tinygltf::Model& model, const scene::SceneGraph& scene
       }
       ASSERT_NEAR(opacity[j], 1 / (1 + std::exp(-f.opacity_logits[i])), 1e-6);
       ASSERT_EQ(label[j], static_cast<float>(object.id));
-      // glTF x y z w, unit, of (0,1,0,0) * q: (w, x, y, z) -> (-x, w, -z, y) up to sign.
+      // COLOR_0 is linear: the sRGB curve applied to the diffuse colour 0.5 + C0 dc.
+      for (int c = 0; c < 3; ++c) {
+        const double srgb = std::clamp(0.5 + 0.28209479177387814 * f.sh[i * sh_per + c], 0.0, 1.0);
+        const double linear = srgb <= 0.04045 ? srgb / 12.92 : std::pow((srgb + 0.055) / 1.055, 2.4);
+        ASSERT_NEAR(color[j * 4 + c], linear, 1e-5);
+      }
+      ASSERT_NEAR(color[j * 4 + 3], opacity[j], 1e-7);
+      // glTF x y z w, unit, of R q R^T with R = diag(1, -1, -1): (w, x, y, z) -> (w, x, -y, -z).
       const float* q = &f.rotations[i * 4];
       const float norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-      const float expected[4] = {q[0] / norm, -q[3] / norm, q[2] / norm, -q[1] / norm};  // x y z w
+      const float expected[4] = {q[1] / norm, -q[2] / norm, -q[3] / norm, q[0] / norm};  // x y z w
       for (int a = 0; a < 4; ++a) ASSERT_NEAR(rot[j * 4 + a], expected[a], 1e-6);
     }
   }
@@ -95,9 +133,9 @@ TEST(ExportRoundTrip, EveryFormatWritesAndReadsBack) {
   ExportOptions options;
   options.out_dir = dir / "out";
   options.per_object = true;
-  const ExportSummary summary = ExportScene(scene, {"ply", "glb", "gltf", "cloud", "pcd"}, options);
-  // Whole scene + 3 objects for each of 5 formats.
-  EXPECT_EQ(summary.files.size(), 5u * 4u);
+  const ExportSummary summary = ExportScene(scene, {"ply", "glb", "gltf", "cloud", "pcd", "spz"}, options);
+  // Whole scene + 3 objects for each of 6 formats.
+  EXPECT_EQ(summary.files.size(), 6u * 4u);
   for (const auto& file : summary.files) EXPECT_TRUE(fs::exists(file.path)) << file.path;
   EXPECT_TRUE(fs::exists(options.out_dir / "scene.bin"));
   // No temporary left behind.
@@ -140,8 +178,18 @@ TEST(ExportRoundTrip, EveryFormatWritesAndReadsBack) {
   EXPECT_EQ(doc["objects"][0]["class"], "chair");
   EXPECT_TRUE(doc["objects"][1]["class"].is_null());
   EXPECT_EQ(doc["objects"][2]["gaussians"], scene.Object(3).count());
-  EXPECT_EQ(doc["objects"][2]["files"].size(), 5u);
-  EXPECT_EQ(doc["scene"]["files"].size(), 5u);
+  EXPECT_EQ(doc["objects"][2]["files"].size(), 6u);
+  EXPECT_EQ(doc["scene"]["files"].size(), 6u);
+  // The SPZ scene file holds the objects in order, then the unlabelled Gaussians.
+  std::size_t first = 0;
+  for (std::size_t o = 0; o < 3; ++o) {
+    ASSERT_EQ(doc["objects"][o]["ranges"].size(), 1u);
+    EXPECT_EQ(doc["objects"][o]["ranges"][0]["path"], "scene.spz");
+    EXPECT_EQ(doc["objects"][o]["ranges"][0]["first"], first);
+    EXPECT_EQ(doc["objects"][o]["ranges"][0]["count"], scene.objects()[o].count());
+    first += scene.objects()[o].count();
+  }
+  EXPECT_EQ(doc["scene"]["unlabelled_ranges"][0]["first"], first);
   EXPECT_EQ(doc["scene"]["gaussians"], scene.field().size());
   for (const auto& object : doc["objects"]) {
     for (const auto& file : object["files"]) EXPECT_TRUE(fs::exists(options.out_dir / file["path"].get<std::string>()));
@@ -214,7 +262,8 @@ TEST(ExportErrors, EmptyFieldUnknownFormatAndUnwritableFolder) {
   EXPECT_THROW(ExportScene(scene, {"ply"}, options), Error);
   // By extension.
   EXPECT_EQ(BuiltinExporters().Get(".pcd").name(), "pcd");
-  EXPECT_EQ(BuiltinExporters().Get("fbx").name(), "mesh");
+  EXPECT_EQ(BuiltinExporters().Get("stl").name(), "mesh");
+  EXPECT_EQ(BuiltinExporters().Get("spz").name(), "spz");
   fs::remove_all(dir);
 }
 

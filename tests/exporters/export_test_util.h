@@ -3,7 +3,9 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
+#include <random>
 #include <string>
 
 #include "framework/scene/field_from_point_cloud.h"
@@ -26,6 +28,37 @@ inline scene::SceneGraph TestScene(std::size_t n = 3000) {
   o.unlabelled_every = 5;
   o.sh_degree = 3;
   return scene::SceneGraph(scene::RandomField(o), {{1, "chair"}, {3, "lamp"}});
+}
+
+// Two objects whose Gaussians lie flat on spheres (normals along their shortest axis), SH degree 0,
+// diffuse colour dc (1, 0, -1): what surface meshing can be checked against.
+struct Sphere {
+  float centre[3];
+  float radius;
+};
+inline constexpr Sphere kSpheres[2] = {{{0, 0, 3}, 0.5f}, {{2, 0, 3}, 0.3f}};
+
+inline scene::SceneGraph SphereScene(std::size_t per_sphere) {
+  std::mt19937 rng(7);
+  std::normal_distribution<float> normal;
+  sdk::GaussianField f;
+  f.sh_degree = 0;
+  f.identity_dim = 0;
+  for (int s = 0; s < 2; ++s) {
+    for (std::size_t k = 0; k < per_sphere; ++k) {
+      float n[3] = {normal(rng), normal(rng), normal(rng)};
+      const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      for (float& v : n) v /= len;
+      for (int a = 0; a < 3; ++a) f.means.push_back(kSpheres[s].centre[a] + kSpheres[s].radius * n[a]);
+      f.log_scales.insert(f.log_scales.end(), {-3.5f, -3.5f, -7.0f});  // flat: z is the shortest axis
+      // Rotation taking z to n: (1 + n_z, -n_y, n_x, 0), normalised by the rasteriser.
+      f.rotations.insert(f.rotations.end(), {1 + n[2] + 1e-4f, -n[1], n[0], 0});
+      f.opacity_logits.push_back(3.0f);
+      f.sh.insert(f.sh.end(), {1.0f, 0.0f, -1.0f});
+      f.labels.push_back(s + 1);
+    }
+  }
+  return scene::SceneGraph(std::move(f));
 }
 
 }  // namespace ccgs::exporters::testing

@@ -1,49 +1,27 @@
 // Per-object meshes: Gaussians lying flat on two spheres are meshed (Poisson and ball pivoting),
-// written through assimp in several formats and read back by assimp; the surfaces must lie on the
-// spheres.
+// written in every mesh format and read back by assimp / tinygltf; the surfaces must lie on the
+// spheres, in the same frame as the splat exports, with the same colour and the object id.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
-#include <random>
+
+#include <tiny_gltf.h>
 
 #include "exporters/mesh/mesh_exporter.h"
 #include "exporters/registry/registry.h"
 #include "framework/core/check.h"
+#include "framework/io/ply.h"
+#include "framework/scene/field_ply.h"
 #include "tests/exporters/export_test_util.h"
 
 namespace ccgs::exporters {
 namespace {
 namespace fs = std::filesystem;
 
-struct Sphere {
-  float centre[3];
-  float radius;
-};
-const Sphere kSpheres[2] = {{{0, 0, 3}, 0.5f}, {{2, 0, 3}, 0.3f}};
-
-scene::SceneGraph SphereScene(std::size_t per_sphere) {
-  std::mt19937 rng(7);
-  std::normal_distribution<float> normal;
-  sdk::GaussianField f;
-  f.sh_degree = 0;
-  f.identity_dim = 0;
-  for (int s = 0; s < 2; ++s) {
-    for (std::size_t k = 0; k < per_sphere; ++k) {
-      float n[3] = {normal(rng), normal(rng), normal(rng)};
-      const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-      for (float& v : n) v /= len;
-      for (int a = 0; a < 3; ++a) f.means.push_back(kSpheres[s].centre[a] + kSpheres[s].radius * n[a]);
-      f.log_scales.insert(f.log_scales.end(), {-3.5f, -3.5f, -7.0f});  // flat: z is the shortest axis
-      // Rotation taking z to n: (1 + n_z, -n_y, n_x, 0), normalised by the rasteriser.
-      f.rotations.insert(f.rotations.end(), {1 + n[2] + 1e-4f, -n[1], n[0], 0});
-      f.opacity_logits.push_back(3.0f);
-      f.sh.insert(f.sh.end(), {1.0f, 0.0f, -1.0f});
-      f.labels.push_back(s + 1);
-    }
-  }
-  return scene::SceneGraph(std::move(f));
-}
+using testing::kSpheres;
+using testing::Sphere;
+using testing::SphereScene;
 
 // Fraction of the mesh's vertices within `tolerance` (relative) of the sphere's surface.
 double OnSphere(const TriangleMesh& mesh, const Sphere& s, double tolerance) {
@@ -60,20 +38,28 @@ double OnSphere(const TriangleMesh& mesh, const Sphere& s, double tolerance) {
 TEST(MeshExport, PoissonMeshesLieOnTheObjectsInEveryFormat) {
   const fs::path dir = testing::FreshDir("mesh");
   const scene::SceneGraph scene = SphereScene(1500);
-  for (const char* extension : {"obj", "gltf", "fbx", "ply"}) {
+  for (const std::string extension : {"obj", "gltf", "glb", "ply", "stl"}) {
     ExportOptions options;
     options.out_dir = dir / extension;
     options.mesh.extension = extension;
     options.mesh.poisson_depth = 6;
     const auto summary = ExportScene(scene, {"mesh"}, options);
-    ASSERT_EQ(summary.files.size(), 2u) << extension;
+    const bool gltf = extension == "gltf" || extension == "glb";
+    // Per object, plus the whole scene as one glTF with a node per object.
+    ASSERT_EQ(summary.files.size(), gltf ? 3u : 2u) << extension;
     for (int s = 0; s < 2; ++s) {
       const fs::path path = options.out_dir / ("object_" + std::to_string(s + 1) + "_mesh." + extension);
       ASSERT_TRUE(fs::exists(path)) << path;
       const TriangleMesh mesh = ReadMesh(path);
       EXPECT_GT(mesh.triangles.size() / 3, 200u) << path;
-      EXPECT_GT(OnSphere(mesh, kSpheres[s], 0.1), 0.9) << path;
+      // glTF files are in glTF's +Y-up frame (exporters/common/frame.h): the sphere at (x, -y, -z).
+      Sphere sphere = kSpheres[s];
+      if (gltf) sphere.centre[1] = -sphere.centre[1], sphere.centre[2] = -sphere.centre[2];
+      EXPECT_GT(OnSphere(mesh, sphere, 0.1), 0.9) << path;
     }
+    if (gltf) EXPECT_EQ(ReadMesh(options.out_dir / ("scene_mesh." + extension)).vertices.size(),
+                        ReadMesh(options.out_dir / ("object_1_mesh." + extension)).vertices.size() +
+                            ReadMesh(options.out_dir / ("object_2_mesh." + extension)).vertices.size());
     for (const auto& entry : fs::directory_iterator(options.out_dir)) {
       EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
       EXPECT_TRUE(entry.is_regular_file()) << entry.path() << ": staging folder left behind";
@@ -100,6 +86,117 @@ TEST(MeshExport, BallPivotingAndTooFewSamples) {
   EXPECT_TRUE(ReconstructObjectMesh(scene.field(), scene.Object(2), options).triangles.empty());
   options.method = "marching";
   EXPECT_THROW(options.Check(), InputError);
+  options.method = "poisson";
+  options.extension = "fbx";
+  try {
+    options.Check();
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("mesh format 'fbx' is not written"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("use glb"), std::string::npos) << e.what();
+  }
+}
+
+// Axis-aligned box of glTF POSITION accessor data.
+scene::Bounds GltfBox(const tinygltf::Model& model, int accessor_index) {
+  const auto& accessor = model.accessors.at(accessor_index);
+  const auto& view = model.bufferViews.at(accessor.bufferView);
+  const float* p = reinterpret_cast<const float*>(model.buffers.at(view.buffer).data.data() + view.byteOffset + accessor.byteOffset);
+  scene::Bounds box;
+  for (std::size_t k = 0; k < accessor.count; ++k) box.Add(p + k * 3);
+  return box;
+}
+
+const float* FloatData(const tinygltf::Model& model, int accessor_index) {
+  const auto& accessor = model.accessors.at(accessor_index);
+  const auto& view = model.bufferViews.at(accessor.bufferView);
+  return reinterpret_cast<const float*>(model.buffers.at(view.buffer).data.data() + view.byteOffset + accessor.byteOffset);
+}
+
+double Iou(const scene::Bounds& a, const scene::Bounds& b) {
+  double inter = 1, va = 1, vb = 1;
+  for (int k = 0; k < 3; ++k) {
+    inter *= std::max(0.0, double(std::min(a.max[k], b.max[k])) - std::max(a.min[k], b.min[k]));
+    va *= a.max[k] - a.min[k];
+    vb *= b.max[k] - b.min[k];
+  }
+  return inter / (va + vb - inter);
+}
+
+tinygltf::Model LoadGlb(const fs::path& path) {
+  tinygltf::TinyGLTF loader;
+  tinygltf::Model model;
+  std::string err, warn;
+  EXPECT_TRUE(loader.LoadBinaryFromFile(&model, &err, &warn, path.string())) << path << ": " << err;
+  return model;
+}
+
+// The splat GLB and the mesh GLB of one object share one frame; the PLY exports stay in the
+// field's axes and agree after the documented conversion (x, y, z) -> (x, -y, -z). The object's
+// colour decodes to the same display value from the splat PLY, the splat GLB (linear COLOR_0),
+// the mesh PLY (sRGB bytes) and the mesh GLB (linear COLOR_0).
+TEST(MeshExport, SplatAndMeshExportsShareOneFrameAndOneColour) {
+  const fs::path dir = testing::FreshDir("frame");
+  const scene::SceneGraph scene = SphereScene(1500);
+  ExportOptions options;
+  options.out_dir = dir;
+  options.per_object = true;
+  options.mesh.extension = "glb";
+  options.mesh.poisson_depth = 6;
+  ExportScene(scene, {"glb", "ply", "mesh"}, options);
+  options.mesh.extension = "ply";
+  ExportScene(scene, {"mesh"}, options);
+  const double dc_srgb[3] = {0.5 + 0.28209479 * 1.0, 0.5, 0.5 - 0.28209479};  // the spheres' dc (1, 0, -1)
+  for (const auto& node : scene.objects()) {
+    const std::string stem = "object_" + std::to_string(node.id);
+    const tinygltf::Model splats = LoadGlb(dir / (stem + ".glb"));
+    const tinygltf::Model mesh = LoadGlb(dir / (stem + "_mesh.glb"));
+    const auto& splat_prim = splats.meshes.at(splats.nodes.at(1).mesh).primitives.at(0);
+    const auto& mesh_prim = mesh.meshes.at(mesh.nodes.at(0).mesh).primitives.at(0);
+    const scene::Bounds splat_box = GltfBox(splats, splat_prim.attributes.at("POSITION"));
+    const scene::Bounds mesh_box = GltfBox(mesh, mesh_prim.attributes.at("POSITION"));
+    EXPECT_GE(Iou(splat_box, mesh_box), 0.5) << stem;
+    // Against the field's (the PLY's) box after the conversion.
+    scene::Bounds converted;
+    converted.min = {node.bounds.min[0], -node.bounds.max[1], -node.bounds.max[2]};
+    converted.max = {node.bounds.max[0], -node.bounds.min[1], -node.bounds.min[2]};
+    EXPECT_GE(Iou(converted, splat_box), 0.99) << stem;
+    EXPECT_GE(Iou(converted, mesh_box), 0.5) << stem;
+    const TriangleMesh mesh_ply = ReadMesh(dir / (stem + "_mesh.ply"));
+    scene::Bounds ply_box;
+    for (std::size_t k = 0; k < mesh_ply.vertices.size() / 3; ++k) ply_box.Add(&mesh_ply.vertices[k * 3]);
+    EXPECT_GE(Iou(node.bounds, ply_box), 0.5) << stem;
+
+    // Ids on the mesh's vertices and in its node.
+    EXPECT_EQ(mesh.nodes.at(0).extras.Get("id").GetNumberAsInt(), static_cast<int>(node.id));
+    const float* ids = FloatData(mesh, mesh_prim.attributes.at("_FEATURE_ID_0"));
+    EXPECT_EQ(ids[0], static_cast<float>(node.id));
+    const io::PlyData ply = io::ReadPly(dir / (stem + "_mesh.ply"));
+    const auto labels = ply.Element("vertex").GetInt("label");
+    EXPECT_EQ(labels, std::vector<std::int32_t>(labels.size(), static_cast<std::int32_t>(node.id)));
+    EXPECT_EQ(ply.Element("vertex").GetInt("scalar_label"), labels);
+
+    // Colour, decoded to display values.
+    const float* splat_colour = FloatData(splats, splat_prim.attributes.at("COLOR_0"));
+    const float* mesh_colour = FloatData(mesh, mesh_prim.attributes.at("COLOR_0"));
+    const auto red = ply.Element("vertex").GetInt("red"), blue = ply.Element("vertex").GetInt("blue");
+    const int channel_of[2] = {0, 2};
+    for (int which = 0; which < 2; ++which) {
+      const int c = channel_of[which];
+      EXPECT_NEAR(LinearToSrgb(splat_colour[c]), dc_srgb[c], 0.5 / 255 + 1e-4) << stem << " splat GLB";
+      EXPECT_NEAR(LinearToSrgb(mesh_colour[c]), dc_srgb[c], 1.0 / 255) << stem << " mesh GLB";
+      EXPECT_NEAR((which == 0 ? red : blue)[0] / 255.0, dc_srgb[c], 1.0 / 255) << stem << " mesh PLY";
+    }
+    const sdk::GaussianField from_ply = scene::ReadFieldPly(dir / (stem + ".ply"));
+    EXPECT_NEAR(DcToSrgb(from_ply.sh[0]), dc_srgb[0], 1e-6);
+  }
+  // The scene-level mesh GLB: a node per object, named, with its id.
+  const tinygltf::Model all = LoadGlb(dir / "scene_mesh.glb");
+  ASSERT_EQ(all.nodes.size(), 2u);
+  EXPECT_EQ(all.nodes[1].name, scene.objects()[1].name);
+  EXPECT_EQ(all.nodes[1].extras.Get("id").GetNumberAsInt(), 2);
+  EXPECT_EQ(all.scenes.at(0).nodes.size(), 2u);
+  fs::remove_all(dir);
 }
 
 }  // namespace

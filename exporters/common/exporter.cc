@@ -57,6 +57,28 @@ std::vector<ExportedFile> ForEachObject(const scene::SceneGraph& scene,
   return files;
 }
 
+std::vector<ExportedFile> ExportGroupedByObject(const scene::SceneGraph& scene, const ExportOptions& options,
+                                                const std::string& format, const std::string& extension,
+                                                const GaussianWriter& write) {
+  std::vector<std::uint32_t> order;
+  ExportedFile whole(format, options.out_dir / (options.scene_name + "." + extension), sdk::kNoObject, true);
+  for (const scene::ObjectNode* node : SceneNodes(scene, options)) {
+    whole.ranges.push_back({node->id, order.size(), node->count()});
+    order.insert(order.end(), node->gaussians.begin(), node->gaussians.end());
+  }
+  write(whole.path, scene.field(), order);
+  std::vector<ExportedFile> files = {whole};
+  if (options.per_object) {
+    const auto objects = ForEachObject(scene, [&](const scene::ObjectNode& node) {
+      const auto path = options.out_dir / (ObjectStem(node.id) + "." + extension);
+      write(path, scene.field(), node.gaussians);
+      return ExportedFile{format, path, node.id, false};
+    });
+    files.insert(files.end(), objects.begin(), objects.end());
+  }
+  return files;
+}
+
 float DcToSrgb(float dc) { return std::clamp(0.5f + 0.28209479177387814f * dc, 0.0f, 1.0f); }
 
 std::array<std::uint8_t, 3> DcToRgb8(const float* dc) {

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -77,6 +78,16 @@ std::vector<const scene::ObjectNode*> SceneNodes(const scene::SceneGraph& scene,
 // object order; the first exception is rethrown.
 std::vector<ExportedFile> ForEachObject(const scene::SceneGraph& scene,
                                         const std::function<ExportedFile(const scene::ObjectNode&)>& write);
+
+// Writes Gaussians `indices` of a field, in that order, as one file.
+using GaussianWriter =
+    std::function<void(const std::filesystem::path&, const sdk::GaussianField&, std::span<const std::uint32_t>)>;
+// The export of a format with no room for a per-Gaussian id (spz, sog): <scene_name>.<extension>
+// with the Gaussians grouped by node (SceneNodes order), each node's range recorded, and with
+// options.per_object object_<id>.<extension> per object.
+std::vector<ExportedFile> ExportGroupedByObject(const scene::SceneGraph& scene, const ExportOptions& options,
+                                                const std::string& format, const std::string& extension,
+                                                const GaussianWriter& write);
 
 inline float Sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 

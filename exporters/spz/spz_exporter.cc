@@ -83,23 +83,7 @@ class SpzExporter : public Exporter {
   std::vector<std::string> extensions() const override { return {"spz"}; }
 
   std::vector<ExportedFile> Export(const scene::SceneGraph& scene, const ExportOptions& options) const override {
-    std::vector<std::uint32_t> order;
-    ExportedFile whole{name(), options.out_dir / (options.scene_name + ".spz"), sdk::kNoObject, true};
-    for (const scene::ObjectNode* node : SceneNodes(scene, options)) {
-      whole.ranges.push_back({node->id, order.size(), node->count()});
-      order.insert(order.end(), node->gaussians.begin(), node->gaussians.end());
-    }
-    WriteSpz(whole.path, scene.field(), order);
-    std::vector<ExportedFile> files = {whole};
-    if (options.per_object) {
-      const auto objects = ForEachObject(scene, [&](const scene::ObjectNode& node) {
-        const auto path = options.out_dir / (ObjectStem(node.id) + ".spz");
-        WriteSpz(path, scene.field(), node.gaussians);
-        return ExportedFile{name(), path, node.id, false};
-      });
-      files.insert(files.end(), objects.begin(), objects.end());
-    }
-    return files;
+    return ExportGroupedByObject(scene, options, name(), "spz", WriteSpz);
   }
 };
 

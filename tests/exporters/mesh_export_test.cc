@@ -57,9 +57,11 @@ TEST(MeshExport, PoissonMeshesLieOnTheObjectsInEveryFormat) {
       if (gltf) sphere.centre[1] = -sphere.centre[1], sphere.centre[2] = -sphere.centre[2];
       EXPECT_GT(OnSphere(mesh, sphere, 0.1), 0.9) << path;
     }
-    if (gltf) EXPECT_EQ(ReadMesh(options.out_dir / ("scene_mesh." + extension)).vertices.size(),
-                        ReadMesh(options.out_dir / ("object_1_mesh." + extension)).vertices.size() +
-                            ReadMesh(options.out_dir / ("object_2_mesh." + extension)).vertices.size());
+    if (gltf) {
+      EXPECT_EQ(ReadMesh(options.out_dir / ("scene_mesh." + extension)).vertices.size(),
+                ReadMesh(options.out_dir / ("object_1_mesh." + extension)).vertices.size() +
+                    ReadMesh(options.out_dir / ("object_2_mesh." + extension)).vertices.size());
+    }
     for (const auto& entry : fs::directory_iterator(options.out_dir)) {
       EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
       EXPECT_TRUE(entry.is_regular_file()) << entry.path() << ": staging folder left behind";

@@ -360,7 +360,7 @@ std::unique_ptr<scene::SceneGraph> ThirdPartyMeshReaders::scene_;
 
 TEST_F(ThirdPartyMeshReaders, KhronosValidatorFindsNoErrorOrWarningInMeshGltf) {
   REQUIRE_TOOL(gltf_transform, "gltf-transform");
-  for (const fs::path file : {dir_ / "glb" / "scene_mesh.glb", dir_ / "glb" / "object_1_mesh.glb",
+  for (const fs::path& file : {dir_ / "glb" / "scene_mesh.glb", dir_ / "glb" / "object_1_mesh.glb",
                               dir_ / "gltf" / "object_2_mesh.gltf", dir_ / "gltf" / "scene_mesh.gltf"}) {
     const auto r = RunCommand(gltf_transform + " validate " + file.string() + " --format csv");
     std::size_t messages = 0;

@@ -15,3 +15,7 @@ if(TARGET ccgs_tool)
 endif()
 find_package(ZLIB REQUIRED)
 ccgs_add_test(NAME export_spz_test SOURCES spz_export_test.cc DEPS ccgs::exporters ccgs::export_spz ccgs::scene ZLIB::ZLIB)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(WEBP_DECODE REQUIRED IMPORTED_TARGET libwebp)
+ccgs_add_test(NAME export_sog_test SOURCES sog_export_test.cc
+              DEPS ccgs::exporters ccgs::export_sog ccgs::scene PkgConfig::WEBP_DECODE nlohmann_json::nlohmann_json)

@@ -1,5 +1,5 @@
 // Open3D (its tensor point-cloud reader, which skips ushort/short/char/uint properties) reads the
-// labelled PLY and PCD exports and finds the label attribute with the right values.
+// labelled PLY and PCD exports and finds the label attribute and the colours with the right values.
 #include <gtest/gtest.h>
 
 #include <open3d/core/Tensor.h>
@@ -33,6 +33,15 @@ void CheckCloud(const fs::path& path, const scene::SceneGraph& scene, const std:
     ASSERT_EQ(xyz[j * 3 + 1], scene.field().means[i * 3 + 1]) << path << " point " << j;
   }
   ASSERT_TRUE(pcd.HasPointColors()) << path;
+  // The diffuse colour in display values (Open3D gives uint8 or 0..1 floats, by file type).
+  const auto& colours = pcd.GetPointColors();
+  const double unit = colours.GetDtype() == open3d::core::UInt8 ? 255.0 : 1.0;
+  const auto rgb = colours.To(open3d::core::Float64).Contiguous();
+  const double* c = rgb.GetDataPtr<double>();
+  for (std::size_t j = 0; j < indices.size(); j += 97) {
+    const auto expected = DcToRgb8(&scene.field().sh[indices[j] * scene.field().sh_coefficients() * 3]);
+    for (int a = 0; a < 3; ++a) ASSERT_NEAR(c[j * 3 + a] / unit, expected[a] / 255.0, 1e-6) << path << " point " << j;
+  }
 }
 
 TEST(Open3dReader, ReadsLabelledPlyAndPcdWithTheirLabels) {

@@ -66,9 +66,15 @@ await page.setViewport({ width: width + 300, height });
 await page.goto(url);
 await page.evaluate(() => window.ccgsViewer.ready);
 const timing = await page.evaluate(() => ({
+  scene_ms: window.ccgsViewer.state.sceneMs,
+  first_chunk_fetched_ms: window.ccgsViewer.state.firstChunkMs,
+  first_chunk_parsed_ms: window.ccgsViewer.state.firstParsedMs,
   first_frame_ms: window.ccgsViewer.state.firstFrameMs,
   all_chunks_ms: window.ccgsViewer.state.loadedMs,
   chunks: window.ccgsViewer.state.info.chunks,
+  // When each request of the page finished, from page start (what the first frame waits for).
+  requests_ms: Object.fromEntries(performance.getEntriesByType('resource').slice(0, 12)
+    .map((e) => [new URL(e.name).pathname, Math.round(e.responseEnd)])),
   renderer: (() => {
     const g = document.getElementById('canvas').getContext('webgl2');
     const d = g.getExtension('WEBGL_debug_renderer_info');

@@ -51,7 +51,9 @@ std::uint64_t ScatterStep(std::uint64_t n) {
 
 }  // namespace
 
-ViewerScene::ViewerScene(const ViewerSceneOptions& options) : chunk_size_(std::max<std::size_t>(options.chunk_size, 1)) {
+ViewerScene::ViewerScene(const ViewerSceneOptions& options)
+    : chunk_size_(std::max<std::size_t>(options.chunk_size, 1)),
+      first_chunk_size_(std::clamp<std::size_t>(options.first_chunk_size, 1, chunk_size_)) {
   const fs::path input = options.input;
   CCGS_CHECK_INPUT(fs::exists(input), input.string() << ": no such file or folder");
   fs::path summary_path;
@@ -139,6 +141,10 @@ void ViewerScene::Reorder() {
   const std::uint64_t step = ScatterStep(n);
   order_.resize(n);
   for (std::uint64_t i = 0; i < n; ++i) order_[i] = static_cast<std::uint32_t>((i * step) % n);
+  chunk_offsets_ = {0};
+  for (std::size_t size = first_chunk_size_; chunk_offsets_.back() < n; size = std::min(chunk_size_, 2 * size)) {
+    chunk_offsets_.push_back(std::min<std::size_t>(n, chunk_offsets_.back() + size));
+  }
 }
 
 fs::path ViewerScene::ProgressPath() const {
@@ -157,7 +163,7 @@ fs::path ViewerScene::ProgressPath() const {
 
 std::size_t ViewerScene::chunk_count() const {
   std::lock_guard lock(mutex_);
-  return (order_.size() + chunk_size_ - 1) / chunk_size_;
+  return chunk_offsets_.size() - 1;
 }
 
 int ViewerScene::version() const {
@@ -166,11 +172,10 @@ int ViewerScene::version() const {
 }
 
 std::vector<std::uint32_t> ViewerScene::ChunkIndices(std::size_t k) const {
-  const std::size_t begin = k * chunk_size_;
-  CCGS_CHECK_INPUT(begin < order_.size(), "chunk " << k << " does not exist (the field has "
-                                                  << (order_.size() + chunk_size_ - 1) / chunk_size_ << " chunks)");
-  const std::size_t end = std::min(order_.size(), begin + chunk_size_);
-  return {order_.begin() + static_cast<std::ptrdiff_t>(begin), order_.begin() + static_cast<std::ptrdiff_t>(end)};
+  CCGS_CHECK_INPUT(k + 1 < chunk_offsets_.size(),
+                   "chunk " << k << " does not exist (the field has " << chunk_offsets_.size() - 1 << " chunks)");
+  return {order_.begin() + static_cast<std::ptrdiff_t>(chunk_offsets_[k]),
+          order_.begin() + static_cast<std::ptrdiff_t>(chunk_offsets_[k + 1])};
 }
 
 std::string ViewerScene::ChunkPly(std::size_t k) const {
@@ -236,7 +241,7 @@ json ViewerScene::Describe() const {
           {"unlabelled_gaussians", graph_->unlabelled().count()},
           {"sh_degree", graph_->field().sh_degree},
           {"chunk_size", chunk_size_},
-          {"chunks", (n + chunk_size_ - 1) / chunk_size_},
+          {"chunks", chunk_offsets_.size() - 1},
           {"objects", objects},
           {"scene_files", scene_files_},
           {"cameras", cameras_},

@@ -26,7 +26,11 @@ struct ViewerSceneOptions {
   std::filesystem::path dataset;
   // Where "save" writes the edited field; empty: field_edited.ply beside the field.
   std::filesystem::path save_path;
-  std::size_t chunk_size = 65536;  // Gaussians per chunk
+  // Gaussians per chunk: the first holds first_chunk_size, each next one twice as many as the one
+  // before, up to chunk_size, so something shows after a small download and a large field still
+  // travels in few requests.
+  std::size_t chunk_size = 65536;
+  std::size_t first_chunk_size = 8192;
   float point_scale = 0.01f;       // Gaussian size when the input is a point cloud
 };
 
@@ -69,7 +73,8 @@ class ViewerScene {
   void Reorder();
 
   std::filesystem::path root_, field_path_, save_path_, dataset_path_;
-  std::size_t chunk_size_;
+  std::size_t chunk_size_, first_chunk_size_;
+  std::vector<std::size_t> chunk_offsets_;  // chunk k = served positions [offsets[k], offsets[k + 1])
   scene::FieldMetadata metadata_;
   std::optional<scene::SceneGraph> graph_;
   std::vector<std::uint32_t> order_;  // served position -> Gaussian index

@@ -45,6 +45,7 @@ class ViewerServerTest : public ::testing::Test {
     ViewerSceneOptions scene_options;
     scene_options.input = dir_ / "result";
     scene_options.chunk_size = 64;
+    scene_options.first_chunk_size = 32;  // chunks of 32, 64, 54
     scene_ = std::make_unique<ViewerScene>(scene_options);
     ViewerServerOptions server_options;
     server_options.port = 0;
@@ -90,7 +91,7 @@ TEST_F(ViewerServerTest, DescribesTheFieldAndServesEveryGaussianOnceInChunks) {
     ASSERT_EQ(points->status, 200);
     ASSERT_EQ(points->body.size() % 20, 0u);
     const std::size_t n = points->body.size() / 20;
-    EXPECT_EQ(n, k < 2 ? 64u : 22u);
+    EXPECT_EQ(n, k == 0 ? 32u : k == 1 ? 64u : 54u);
     for (std::size_t j = 0; j < n; ++j) {
       float xyz[3];
       std::int32_t label;

@@ -35,6 +35,9 @@ const state = {
   box: null,            // THREE.Box3Helper of the selected object
   loadedGaussians: 0,
   firstFrameMs: null,   // from page start to the first frame showing splats
+  firstChunkMs: null,   // from page start to the first chunk fetched (both parts) / parsed by Spark
+  firstParsedMs: null,
+  sceneMs: null,        // from page start to /api/scene answered
   loadedMs: null,       // from page start to every chunk shown
   generation: 0,        // bumped when the field is reloaded after an edit
 };
@@ -295,11 +298,15 @@ async function fetchOk(url, options) {
   return response;
 }
 
-async function loadChunk(k, generation) {
-  const [ply, points] = await Promise.all([
-    fetchOk(`/api/chunk/${k}.ply?v=${state.info.version}`).then((r) => r.arrayBuffer()),
-    fetchOk(`/api/chunk/${k}.points?v=${state.info.version}`).then((r) => r.arrayBuffer()),
-  ]);
+async function loadChunk(k, generation, early = null) {
+  let [ply, points] = early ? await Promise.all([early.ply, early.points]) : [null, null];
+  if (!ply || !points) {
+    [ply, points] = await Promise.all([
+      fetchOk(`/api/chunk/${k}.ply?v=${state.info.version}`).then((r) => r.arrayBuffer()),
+      fetchOk(`/api/chunk/${k}.points?v=${state.info.version}`).then((r) => r.arrayBuffer()),
+    ]);
+  }
+  if (state.firstChunkMs === null) state.firstChunkMs = performance.now();
   const n = points.byteLength / 20;
   const labels = new Int32Array(n), xyzr = new Float32Array(n * 4);
   const view = new DataView(points);
@@ -310,6 +317,7 @@ async function loadChunk(k, generation) {
   const mesh = new SplatMesh({ fileBytes: new Uint8Array(ply), fileName: `chunk${k}.ply` });
   await mesh.initialized;
   if (generation !== state.generation) { mesh.dispose(); return; }
+  if (state.firstParsedMs === null) state.firstParsedMs = performance.now();
   if (mesh.packedSplats.numSplats !== n) throw new Error(`chunk ${k}: ${mesh.packedSplats.numSplats} splats, ${n} labels`);
   const chunk = { mesh, labels, points: xyzr };
   prepareChunk(chunk);
@@ -332,7 +340,10 @@ async function loadField() {
   for (const chunk of state.chunks) { root.remove(chunk.mesh); chunk.mesh.dispose(); }
   state.chunks = [];
   state.loadedGaussians = 0;
-  state.info = await (await fetchOk('/api/scene')).json();
+  // The first load takes what index.html already asked for.
+  const early = generation === 1 && window.ccgsEarly ? await window.ccgsEarly : null;
+  state.info = early ? early.info : await (await fetchOk('/api/scene')).json();
+  if (state.sceneMs === null) state.sceneMs = performance.now();
   state.objects = new Map(state.info.objects.map((o) => [o.id, o]));
   for (const id of [...state.hidden]) if (id !== 0 && !state.objects.has(id)) state.hidden.delete(id);
   status();
@@ -340,7 +351,10 @@ async function loadField() {
   // Two chunks in flight: one parses while the next downloads.
   let next = 0;
   const worker = async () => {
-    while (next < state.info.chunks && generation === state.generation) await loadChunk(next++, generation);
+    while (next < state.info.chunks && generation === state.generation) {
+      const k = next++;
+      await loadChunk(k, generation, k === 0 ? early : null);
+    }
   };
   await Promise.all([worker(), worker()]);
   if (generation === state.generation) {

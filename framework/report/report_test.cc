@@ -116,5 +116,26 @@ TEST(RunReport, OneSelfContainedPageFromTheResultFolder) {
   fs::remove_all(dir);
 }
 
+TEST(RunReport, AblationRowsBecomeCharts) {
+  const fs::path dir = fs::temp_directory_path() / ("ccgs_report_ablate_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  RunReportOptions options;
+  options.title = "ablation";
+  options.ablation = {{"rows",
+                       {{{"row", "baseline"}, {"label", "baseline (video2d assoc.)"}, {"miou_3d", 40.5}, {"psnr", 25.0}},
+                        {{"row", "pointmap"}, {"label", "+pointmap association"}, {"miou_3d", 61.25}, {"psnr", 25.5}}}}};
+  WriteReport(dir, {{"stages", nlohmann::json::array()}}, options);
+  std::ifstream in(dir / "report.html");
+  const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(html.find("<title>ablation</title>"), std::string::npos);
+  EXPECT_NE(html.find("id=\"ablation\""), std::string::npos);
+  EXPECT_EQ(Count(html, "<svg"), 2u);  // segmentation scores, PSNR
+  EXPECT_NE(html.find("pointmap, miou_3d: 61.25"), std::string::npos);
+  EXPECT_NE(html.find("+pointmap association"), std::string::npos);
+  EXPECT_EQ(html.find("id=\"objects\""), std::string::npos);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace ccgs::report

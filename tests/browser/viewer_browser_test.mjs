@@ -266,9 +266,13 @@ const second = spawnSync(tool, ['view', result, '--port', String(port)], { encod
 check(second.status === 1 && second.stderr.includes(`port ${port} on 127.0.0.1 is already in use`), 'a taken port is a clear error',
       `exit ${second.status}: ${second.stderr.trim()}`);
 
-// ---- report.html renders with every image loaded and no console error
-const reportPath = path.join(result, 'report.html');
-if (fs.existsSync(reportPath) || args.report !== 'optional') {
+// ---- report.html (of the run, and of `ccgs eval field --report`) renders with every image
+// loaded, no console error and no network request
+run(['eval', 'field', 'result/field.ply', '--dataset', 'scene', '--test-every', '4', '--report', 'evaluation', '--quiet']);
+for (const [name, reportPath, sections] of [
+  ['run', path.join(result, 'report.html'), ['summary', 'training', 'association', 'objects', 'masks', 'exports']],
+  ['eval field', path.join(work, 'evaluation', 'report.html'), ['summary', 'metrics', 'views', 'objects']],
+]) {
   const reportErrors = [];
   const report = await browser.newPage();
   report.on('console', (m) => { if (m.type() === 'error') reportErrors.push(m.text()); });
@@ -276,16 +280,17 @@ if (fs.existsSync(reportPath) || args.report !== 'optional') {
   report.on('request', (r) => { if (!r.url().startsWith('file:') && !r.url().startsWith('data:')) reportErrors.push('network request ' + r.url()); });
   await report.setViewport({ width: 1100, height: 900 });
   await report.goto('file://' + reportPath);
-  const images = await report.evaluate(async () => {
+  const seen = await report.evaluate(async () => {
     const all = [...document.images];
     await Promise.all(all.map((im) => (im.complete ? null : new Promise((r) => { im.onload = im.onerror = r; }))));
     return { total: all.length, broken: all.filter((im) => !im.complete || im.naturalWidth === 0).length,
-             svgs: document.querySelectorAll('svg').length, title: document.title };
+             svgs: document.querySelectorAll('svg').length, sections: [...document.querySelectorAll('h2[id]')].map((h) => h.id) };
   });
-  check(images.total > 0 && images.broken === 0, 'the report shows every image', `${images.total} images, ${images.broken} broken`);
-  check(images.svgs > 0, 'the report has its plots', `${images.svgs} inline SVG`);
-  check(reportErrors.length === 0, 'the report logged no console error and made no network request', reportErrors.join(' | '));
-  await report.screenshot({ path: path.join(shots, 'report.png'), fullPage: true });
+  check(seen.total > 0 && seen.broken === 0, `the ${name} report shows every image`, `${seen.total} images, ${seen.broken} broken`);
+  check(sections.every((id) => seen.sections.includes(id)), `the ${name} report has its sections`, seen.sections.join(', '));
+  check(reportErrors.length === 0, `the ${name} report logged no console error and made no network request`, reportErrors.join(' | '));
+  await report.screenshot({ path: path.join(shots, `report_${name.replace(' ', '_')}.png`), fullPage: true });
+  await report.close();
 }
 
 await browser.close();

@@ -64,6 +64,8 @@ ViewerScene::ViewerScene(const ViewerSceneOptions& options)
   } else {
     field_path_ = fs::canonical(input);
     root_ = field_path_.parent_path();
+    whole_folder_ = false;
+    servable_ = {field_path_.filename().string(), scene::FieldSidecarPath(field_path_).filename().string()};
   }
   sdk::GaussianField field = scene::ReadFieldOrPointCloudPly(field_path_, options.point_scale, &metadata_);
   graph_.emplace(std::move(field), metadata_.class_names);
@@ -104,8 +106,11 @@ ViewerScene::ViewerScene(const ViewerSceneOptions& options)
   // Downloads: the files each objects.json under the folder lists (the run's export/ folder, or
   // folders written by `ccgs export`), as paths relative to root().
   std::vector<fs::path> indexes;
-  for (auto it = fs::recursive_directory_iterator(root_); it != fs::recursive_directory_iterator(); ++it) {
-    if (it.depth() > 2) it.disable_recursion_pending();
+  std::error_code walk_error;
+  for (auto it = fs::recursive_directory_iterator(root_, fs::directory_options::skip_permission_denied, walk_error);
+       it != fs::recursive_directory_iterator(); it.increment(walk_error)) {
+    if (walk_error) break;
+    if (it.depth() >= (whole_folder_ ? 2 : 1)) it.disable_recursion_pending();
     if (it->is_regular_file() && it->path().filename() == "objects.json") indexes.push_back(it->path());
   }
   std::sort(indexes.begin(), indexes.end());
@@ -123,8 +128,10 @@ ViewerScene::ViewerScene(const ViewerSceneOptions& options)
         if (!f.contains("path") || !f["path"].is_string()) continue;
         const fs::path file = (index.parent_path() / f["path"].get<std::string>()).lexically_normal();
         if (!fs::is_regular_file(file)) continue;
-        list.push_back({{"format", f.value("format", file.extension().string())},
-                        {"path", fs::relative(file, root_).generic_string()}});
+        const std::string relative = fs::relative(file, root_).generic_string();
+        if (relative.rfind("..", 0) == 0) continue;  // an index pointing outside is not followed
+        list.push_back({{"format", f.value("format", file.extension().string())}, {"path", relative}});
+        if (!whole_folder_) servable_.push_back(relative);
       }
     };
     if (doc.contains("scene")) add(scene_files_, doc["scene"].value("files", json::array()));
@@ -145,6 +152,12 @@ void ViewerScene::Reorder() {
   for (std::size_t size = first_chunk_size_; chunk_offsets_.back() < n; size = std::min(chunk_size_, 2 * size)) {
     chunk_offsets_.push_back(std::min<std::size_t>(n, chunk_offsets_.back() + size));
   }
+}
+
+bool ViewerScene::MayServe(const fs::path& relative) const {
+  if (whole_folder_) return true;
+  const std::string path = relative.lexically_normal().generic_string();
+  return std::find(servable_.begin(), servable_.end(), path) != servable_.end();
 }
 
 fs::path ViewerScene::ProgressPath() const {

@@ -41,6 +41,10 @@ class ViewerScene {
 
   // The folder whose files may be served: the result folder, or the field file's folder.
   const std::filesystem::path& root() const { return root_; }
+  // Whether `relative` (below root()) may be served: anything in a result folder; for a field
+  // file given alone only that file, its sidecar and the files an objects.json beside it lists,
+  // so pointing the viewer at ~/field.ply does not serve the rest of ~.
+  bool MayServe(const std::filesystem::path& relative) const;
   const std::filesystem::path& field_path() const { return field_path_; }
   const std::filesystem::path& save_path() const { return save_path_; }
 
@@ -81,6 +85,8 @@ class ViewerScene {
   nlohmann::json cameras_ = nlohmann::json::array();
   nlohmann::json object_files_ = nlohmann::json::object();  // id -> [{format, path}]
   nlohmann::json scene_files_ = nlohmann::json::array();
+  bool whole_folder_ = true;                       // the input was a result folder
+  std::vector<std::string> servable_;              // otherwise: these paths relative to root_
   int version_ = 0;
   mutable std::mutex mutex_;  // the server answers requests on several threads
 };

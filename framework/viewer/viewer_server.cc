@@ -150,7 +150,11 @@ struct ViewerServer::Impl {
       ServeFrom(options.assets / "vendor", req.matches[1], res);
     });
     http.Get(R"(/files/(.*))", [this](const httplib::Request& req, httplib::Response& res) {
-      ServeFrom(scene.root(), req.matches[1], res);
+      const std::string relative = req.matches[1];
+      if (relative.find("..") == std::string::npos && !scene.MayServe(relative)) {
+        return SendError(res, 403, "refused: '" + relative + "' is not part of the field `ccgs view` shows");
+      }
+      ServeFrom(scene.root(), relative, res);
     });
     http.Get("/api/scene", [this](const httplib::Request&, httplib::Response& res) {
       res.set_header("Cache-Control", "no-store");

@@ -142,6 +142,17 @@ TEST_F(ViewerServerTest, ServesFilesOfTheResultFolderAndNothingOutsideIt) {
   EXPECT_EQ(client_->Get("/")->body, "<!doctype html>page");
 }
 
+TEST_F(ViewerServerTest, AFieldGivenAloneServesOnlyItselfAndItsExports) {
+  WriteText(dir_ / "result" / "notes.txt", "private notes beside the field");
+  ViewerSceneOptions options;
+  options.input = dir_ / "result" / "field.ply";
+  const ViewerScene alone(options);
+  EXPECT_TRUE(alone.MayServe("field.ply"));
+  EXPECT_FALSE(alone.MayServe("notes.txt"));
+  EXPECT_FALSE(alone.MayServe("summary.json"));
+  EXPECT_TRUE(scene_->MayServe("notes.txt"));  // a result folder is served whole
+}
+
 TEST(ResolveInside, RefusesEveryWayOut) {
   const fs::path dir = fs::temp_directory_path() / ("ccgs_viewer_resolve_" + std::to_string(::getpid()));
   fs::create_directories(dir / "a");

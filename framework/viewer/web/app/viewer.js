@@ -273,6 +273,8 @@ function renderObjectList() {
   body.replaceChildren(...state.info.objects.map((o) => {
     const tr = document.createElement('tr');
     tr.dataset.id = o.id;
+    const f = (a) => a.map((x) => x.toFixed(2)).join(', ');
+    tr.title = `box [${f(o.bbox.min)}] – [${f(o.bbox.max)}]${o.class ? ' · ' + o.class : ''}`;
     if (o.id === state.selected) tr.className = 'selected';
     const shown = !state.hidden.has(o.id);
     tr.innerHTML = `<td><span class="swatch" style="background: rgb(${o.color.join(',')})"></span></td>

@@ -8,6 +8,7 @@
 //   @playcanvas/splat-transform: reads the 3DGS PLY keeping the label column (and filters by it),
 //     reads ccgs's SPZ (through Niantic's decoder) and SOG with every Gaussian, each object's
 //     Gaussians where objects.json says they are.
+//   Spark (@sparkjsdev/spark): its decoder reads the SPZ and SOG with every Gaussian.
 //   three.js: PCDLoader reads the PCD's colour and labels; GLTFLoader the mesh and splat GLBs
 //     with linear colours and the _FEATURE_ID_0 ids. loaders.gl reads the PCD's points.
 //   CloudCompare (Debian, headless): keeps the labelled point cloud's and mesh's ids as a scalar
@@ -272,6 +273,28 @@ TEST_F(ThirdPartyReaders, SplatTransformReadsPerObjectSpzAndSog) {
   }
 }
 
+// Spark keeps the coordinates a file stores: SPZ's RUB frame, SOG's field axes.
+TEST_F(ThirdPartyReaders, SparkReadsSpzAndSogWithEveryGaussian) {
+  REQUIRE_MODULE("@sparkjsdev/spark");
+  const auto& f = scene_->field();
+  const std::size_t first = scene_->objects()[0].gaussians[0];  // the scene files start with object 1
+  const struct {
+    const char* file;
+    const char* type;
+    float sign;  // of y and z
+  } cases[] = {{"scene.spz", "spz", -1.0f}, {"scene.sog", "pcsogszip", 1.0f}};
+  for (const auto& c : cases) {
+    const nlohmann::json read = RunReader("read_spark.mjs", dir_ / c.file);
+    EXPECT_EQ(read["type"], c.type) << c.file;
+    ASSERT_EQ(read["count"], f.size()) << c.file;
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(read["first_position"][a].get<double>(), (a == 0 ? 1.0f : c.sign) * f.means[first * 3 + a], 2e-3) << c.file;
+    }
+  }
+  const nlohmann::json one = RunReader("read_spark.mjs", dir_ / "object_3.spz");
+  EXPECT_EQ(one["count"], scene_->Object(3).count());
+}
+
 TEST_F(ThirdPartyReaders, ThreeAndLoadersGlReadThePcdColourAndLabels) {
   REQUIRE_MODULE("three");
   REQUIRE_MODULE("@loaders.gl/pcd");
@@ -292,9 +315,16 @@ TEST_F(ThirdPartyReaders, ThreeAndLoadersGlReadThePcdColourAndLabels) {
     EXPECT_EQ(read["three"]["labels"][0], f.labels[first]) << file;
     EXPECT_EQ(read["three"]["labels"][count - 1], std::string(file) == "scene.pcd" ? f.labels.back() : 3u);
     EXPECT_EQ(read["loaders_gl"]["count"], count) << file;
-    // loaders.gl 4.4.2 finds the colour but then overwrites COLOR_0 with the label field of any
-    // labelled PCD (parse-pcd.js); it is told apart from a colour it read wrong.
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(read["loaders_gl"]["first_position"][a].get<float>(), f.means[first * 3 + a]) << file;
+    // loaders.gl 4.4.2 reads the rgb bytes, then overwrites COLOR_0 with the label field of any
+    // labelled PCD (its parse-pcd.js; PCL's PointXYZRGBL files too): COLOR_0 holds either the
+    // colour or, with that bug, the labels; anything else is a misread.
     ASSERT_TRUE(read["loaders_gl"]["colours"].get<bool>()) << file;
+    const auto& values = read["loaders_gl"]["colour_values"];
+    const bool colour = values[0] == rgb[0] && values[1] == rgb[1] && values[2] == rgb[2];
+    bool labels = true;
+    for (int k = 0; k < 3; ++k) labels = labels && values[k] == (f.labels[first + (std::string(file) == "scene.pcd" ? k : 0)] & 0xff);
+    EXPECT_TRUE(colour || labels) << file << ": loaders.gl COLOR_0 " << values.dump();
   }
 }
 

@@ -1,6 +1,6 @@
 // Reads a PCD file with three.js's PCDLoader and with loaders.gl's PCDLoader and prints, as JSON,
-// what each found: point count, whether it has colours, the first point's colour (0..1) and the
-// label values it exposes. Run from the export tests: node read_pcd.mjs <node_modules> <file.pcd>
+// what each found: point count, first position, colours (three.js: the first point's, 0..1;
+// loaders.gl: the first raw values of COLOR_0) and the labels three.js exposes. Run from the export tests: node read_pcd.mjs <node_modules> <file.pcd>
 import { readFileSync } from 'node:fs';
 import { pathToFileURL } from 'node:url';
 
@@ -35,12 +35,11 @@ const out = {};
   const { PCDLoader } = await load('@loaders.gl/pcd');
   const data = await parse(buffer, PCDLoader);
   const colour = data.attributes.COLOR_0;
-  const n = colour ? colour.size : 0;
   out.loaders_gl = {
     count: data.header.vertexCount,
+    first_position: Array.from(data.attributes.POSITION.value.slice(0, 3)),
     colours: !!colour,
-    first_colour: colour ? Array.from(colour.value.slice(0, 3)).map((v) => (colour.normalized || colour.value instanceof Uint8Array ? v / 255 : v)) : null,
-    colour_size: n,
+    colour_values: colour ? Array.from(colour.value.slice(0, 3)) : null,  // raw bytes
   };
 }
 console.log(JSON.stringify(out));

@@ -1,9 +1,13 @@
 // `ccgs view RESULT_DIR | FIELD [--port N] [--host ADDR] [--open]`: serves a local web viewer of the
 // segmented field (framework/viewer) until Ctrl-C.
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <thread>
 
 #include "framework/cli/command.h"
+#include "framework/core/interrupt.h"
 #include "framework/viewer/viewer_server.h"
 
 namespace ccgs::cli {
@@ -51,7 +55,20 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       const std::string open = "xdg-open '" + server.url() + "' >/dev/null 2>&1 &";
       if (std::system(open.c_str()) != 0) std::fprintf(stderr, "ccgs view: could not start a browser; open the URL above\n");
     }
+    // Ctrl-C or SIGTERM stops the server cleanly (edits are saved only by Save, so nothing is lost).
+    const core::InterruptScope interrupts;
+    std::atomic<bool> serving{true};
+    std::thread watcher([&] {
+      // Asks again until Run returns, in case the signal came before the server was listening.
+      while (serving) {
+        if (core::InterruptSignal()) server.Stop();
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+    });
     server.Run();
+    serving = false;
+    watcher.join();
+    if (core::InterruptSignal()) std::printf("ccgs view: stopped by %s\n", core::SignalName(core::InterruptSignal()));
     return 0;
   };
 }

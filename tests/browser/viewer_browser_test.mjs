@@ -294,6 +294,10 @@ for (const [name, reportPath, sections] of [
 }
 
 await browser.close();
-viewer.child.kill('SIGTERM');
+const exited = new Promise((resolve) => viewer.child.on('exit', (code) => resolve(code)));
+viewer.child.kill('SIGINT');
+const code = await Promise.race([exited, new Promise((r) => setTimeout(() => r('still running'), 10000))]);
+check(code === 0, 'Ctrl-C stops the viewer', `exit ${code}`);
+if (code !== 0) viewer.child.kill('SIGKILL');
 console.log(failures ? `${failures} check(s) failed` : 'all browser checks passed');
 process.exit(failures ? 1 : 0);

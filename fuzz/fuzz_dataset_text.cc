@@ -12,6 +12,8 @@ const std::filesystem::path& Layouts() {
     using namespace ccgs;
     const auto r = fuzz::WorkDir() / "layouts";
     const sdk::ImageRgb8 image(4, 3, 3, 128);
+    std::filesystem::create_directories(r / "replica" / "rgb");
+    std::filesystem::create_directories(r / "scannet" / "color");
     for (int i = 0; i < 2; ++i) {
       io::WriteImagePng(r / "replica" / "rgb" / ("rgb_" + std::to_string(i) + ".png"), image);
       io::WriteImagePng(r / "scannet" / "color" / (std::to_string(i) + ".png"), image);

@@ -8,6 +8,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   using namespace ccgs;
   static const std::filesystem::path dir = [] {
     const auto d = fuzz::WorkDir() / "masks";
+    std::filesystem::create_directories(d / "rgb_0");
     for (int i = 0; i < 2; ++i) {
       sdk::LabelImage mask(4, 3, 1, 0);
       mask.pixels[static_cast<std::size_t>(i)] = 1;

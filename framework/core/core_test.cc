@@ -119,3 +119,40 @@ TEST(Device, ParsesSpecsAndRejectsGarbage) {
     EXPECT_THROW(core::ResolveDevice("cuda"), InputError);
   }
 }
+
+TEST(AtomicFileSet, AKilledCommitIsFinishedByTheNextReader) {
+  const fs::path dir = fs::temp_directory_path() / ("ccgs_core_test_fileset_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "a.ply") << "old a";
+  std::ofstream(dir / "a.json") << "old b";
+  {
+    core::AtomicFileSet files(dir / ".a.commit");
+    std::ofstream(files.Stage(dir / "a.ply")) << "new a";
+    files.Remove(dir / "a.json");
+    files.Commit();
+  }
+  EXPECT_TRUE(fs::exists(dir / "a.ply"));
+  EXPECT_FALSE(fs::exists(dir / "a.json"));
+  EXPECT_FALSE(fs::exists(dir / ".a.commit"));
+  // What a writer killed right after writing its journal leaves: the journal and one temporary
+  // already moved, the other not.
+  std::ofstream(dir / ".a.tmp-1-0.ply") << "newer a";
+  std::ofstream(dir / "a.json") << "newer b";
+  std::ofstream(dir / ".a.commit") << "rename\t.a.tmp-1-0.ply\ta.ply\nrename\t.a.tmp-1-1.json\ta.json\n";
+  core::CompleteFileSet(dir / ".a.commit");
+  std::ifstream a(dir / "a.ply"), b(dir / "a.json");
+  std::string ta, tb;
+  std::getline(a, ta);
+  std::getline(b, tb);
+  EXPECT_EQ(ta, "newer a");
+  EXPECT_EQ(tb, "newer b");
+  EXPECT_FALSE(fs::exists(dir / ".a.commit"));
+  EXPECT_FALSE(fs::exists(dir / ".a.tmp-1-0.ply"));
+  // A temporary of a process that is gone is removed; one of a live process is not.
+  std::ofstream(dir / ".a.tmp-999999999-0.ply") << "stale";
+  std::ofstream(dir / (".a.tmp-" + std::to_string(::getpid()) + "-7.ply")) << "mine";
+  EXPECT_EQ(core::RemoveStaleTemporaries(dir / "a.ply"), 1);
+  EXPECT_TRUE(fs::exists(dir / (".a.tmp-" + std::to_string(::getpid()) + "-7.ply")));
+  fs::remove_all(dir);
+}

@@ -176,8 +176,9 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
     std::istringstream stream(text);
     YAML::Parser parser(stream);
     DuplicateKeyFinder finder(source);
-    while (parser.HandleNextDocument(finder)) {
-    }
+    // The first document only, as YAML::Load reads (yaml-cpp 0.7 can report "another document"
+    // forever on some malformed input, which a loop over documents turned into a hang).
+    parser.HandleNextDocument(finder);
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(source.string() + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);

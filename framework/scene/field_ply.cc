@@ -41,9 +41,22 @@ fs::path FieldSidecarPath(const fs::path& ply_path) {
   return sidecar;
 }
 
+namespace {
+// The journal that makes a field file and its sidecar change together (core::AtomicFileSet).
+fs::path FieldJournalPath(const fs::path& ply_path) {
+  return ply_path.parent_path() / ("." + ply_path.filename().string() + ".commit");
+}
+}  // namespace
+
 void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const FieldPlyOptions& options,
                    const FieldMetadata* metadata, const std::vector<std::uint32_t>* indices) {
   CheckField(field, path.string());
+  const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  CCGS_CHECK_INPUT(fs::is_directory(parent), path.string() << ": output folder " << parent.string() << " does not exist");
+  core::CompleteFileSet(FieldJournalPath(path));
+  core::RemoveStaleTemporaries(path);
+  core::RemoveStaleTemporaries(FieldSidecarPath(path));
+  core::AtomicFileSet files(FieldJournalPath(path));
   const std::size_t n = indices ? indices->size() : field.size();
   auto row = [&](std::size_t r) -> std::size_t { return indices ? (*indices)[r] : r; };
   const int k = field.sh_coefficients();
@@ -63,7 +76,7 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
   }
   const std::size_t sh_per = static_cast<std::size_t>(k) * 3;
   const std::size_t floats_per_row = PlyRowBytes(columns) / 4;
-  WritePlyRows(path, {"ccgs Gaussian segmentation field: 3DGS layout, int label (0 = unlabelled)"}, "vertex",
+  WritePlyRows(files.Stage(path), {"ccgs Gaussian segmentation field: 3DGS layout, int label (0 = unlabelled)"}, "vertex",
                columns, n, [&](std::size_t begin, std::size_t end, char* out) {
                  float* o = reinterpret_cast<float*>(out);
                  for (std::size_t r = begin; r < end; ++r, o += floats_per_row) {
@@ -85,14 +98,17 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
                  }
                });
 
-  if (!options.sidecar) return;
   const fs::path sidecar_path = FieldSidecarPath(path);
+  if (!options.sidecar) {
+    files.Commit();
+    return;
+  }
   const bool has_classifier = !field.class_labels.empty();
   const bool has_names = metadata && !metadata->class_names.empty();
   const bool odd_dim = !identity && field.identity_dim != kDefaultIdentityDim;
   if (!has_classifier && !has_names && !odd_dim) {
-    std::error_code ec;
-    fs::remove(sidecar_path, ec);  // a stale sidecar would attach the wrong classifier on reading
+    files.Remove(sidecar_path);  // a stale sidecar would attach the wrong classifier on reading
+    files.Commit();
     return;
   }
   json doc = {{"format", "ccgs-field"}, {"version", 1}, {"identity_dim", field.identity_dim}};
@@ -110,7 +126,8 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
     doc["class_names"] = names;
   }
   // max_digits10 output keeps every float exact through the text.
-  core::WriteStreamAtomically(sidecar_path, [&](std::ostream& out) { out << doc.dump(1) << "\n"; }, false);
+  core::WriteStreamAtomically(files.Stage(sidecar_path), [&](std::ostream& out) { out << doc.dump(1) << "\n"; }, false);
+  files.Commit();
 }
 
 namespace {
@@ -178,6 +195,9 @@ void CheckFinite(sdk::GaussianField& field, const fs::path& path, const FieldRea
 }  // namespace
 
 sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata, const FieldReadOptions& options) {
+  // A writer killed while replacing the field and its sidecar left a journal: finish its commit,
+  // so the pair read is the new one (without it the old pair is intact).
+  core::CompleteFileSet(FieldJournalPath(path));
   const io::PlyData ply = io::ReadPly(path);
   CCGS_CHECK_INPUT(ply.Has("vertex"), path.string() << ": no 'vertex' element, not a Gaussian splat PLY");
   const io::PlyElement& vertex = ply.Element("vertex");
@@ -287,6 +307,7 @@ sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata, c
 
 sdk::GaussianField ReadFieldOrPointCloudPly(const fs::path& path, float point_scale, FieldMetadata* metadata,
                                             const FieldReadOptions& options) {
+  core::CompleteFileSet(FieldJournalPath(path));
   CCGS_CHECK_INPUT(fs::exists(path), path.string() << ": no such file");
   const io::PlyData header = io::ReadPlyHeader(path);
   CCGS_CHECK_INPUT(header.Has("vertex"), path.string() << ": no 'vertex' element");

@@ -11,7 +11,9 @@
 // one is removed): {"format": "ccgs-field", "version": 1, "identity_dim": D,
 //   "classifier": {"class_labels": [...], "bias": [...], "weights": [[...] per class]},
 //   "class_names": {"<id>": "chair", ...}}.
-// Reading then writing a field reproduces every value bit for bit.
+// Reading then writing a field reproduces every value bit for bit. The PLY and its sidecar change
+// together (core::AtomicFileSet, journal `.<name>.ply.commit`): a writer killed at any moment
+// leaves the old pair or the new one, and the next reader or writer finishes a pending commit.
 #pragma once
 
 #include <cstdint>

@@ -119,3 +119,8 @@ TEST(SceneConfig, ARepeatedKeyIsAnErrorNamingBothLines) {
   EXPECT_EQ(ErrorOf("dataset: d\noutput: o\noptimizer:\n  plugin: x\n  options:\n    iterations: 5\n    iterations: 9\n"),
             "scene.yaml:7: 'optimizer.options.iterations' is given twice, on lines 6 and 7; keep one");
 }
+
+TEST(SceneConfig, MalformedInputThatOnceHungTheParserIsRefused) {
+  // Found by fuzz_scene_config: a loop over the parser's documents never ended on this text.
+  EXPECT_EQ(ErrorOf("\n  ,ath:: eoptimit:2"), "scene.yaml: the config is empty");
+}

@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "framework/scene/field_ply.h"
 #include "framework/synth/generate.h"
 
 namespace fs = std::filesystem;
@@ -258,6 +259,9 @@ Snapshot Take(const fs::path& folder) {
   if (!fs::exists(folder)) return {"(missing)", "(missing)", ""};
   std::vector<std::pair<std::string, std::uintmax_t>> files;
   for (const auto& e : fs::recursive_directory_iterator(folder)) {
+    // A killed writer's temporaries are not part of the output (the next writer removes them).
+    const std::string name = e.path().filename().string();
+    if (name.find(".tmp-") != std::string::npos || name.ends_with(".commit")) continue;
     if (e.is_regular_file()) files.emplace_back(e.path().lexically_relative(folder).string(), e.file_size());
   }
   std::sort(files.begin(), files.end());
@@ -274,8 +278,9 @@ Snapshot Take(const fs::path& folder) {
 // succeeds and leaves no staging folder. A complete new output has the file list of a finished
 // run; a run's summary.json differs between runs (timings), so there a new output also needs a
 // new summary.json, and sizes are compared only for commands whose output is deterministic.
+// `settle`, when given, runs before each look at the output (what a reader does first).
 void KillAtEveryStage(const std::vector<std::string>& arguments, const fs::path& dir, const fs::path& output,
-                      bool deterministic) {
+                      bool deterministic, const std::function<void()>& settle = {}) {
   Result r = RunTool(arguments, dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto start = Clock::now();
@@ -286,11 +291,13 @@ void KillAtEveryStage(const std::vector<std::string>& arguments, const fs::path&
   constexpr int kMoments = 12;
   int killed_while_running = 0;
   for (int k = 0; k < kMoments; ++k) {
+    if (settle) settle();
     const Snapshot before = Take(output);
     Tool tool(arguments, dir);
     std::this_thread::sleep_for(duration * k / kMoments);
     tool.Signal(SIGKILL);
     killed_while_running += tool.Wait() == 128 + SIGKILL;
+    if (settle) settle();
     const Snapshot after = Take(output);
     const bool complete_new = deterministic ? after.sizes == finished.sizes
                                             : after.names == finished.names && after.summary != before.summary;
@@ -303,6 +310,10 @@ void KillAtEveryStage(const std::vector<std::string>& arguments, const fs::path&
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(Take(output).names, finished.names);
   EXPECT_TRUE(Leftovers(output.parent_path()).empty());
+  for (const auto& e : fs::recursive_directory_iterator(output.parent_path())) {
+    const std::string name = e.path().filename().string();
+    EXPECT_EQ(name.find(".tmp-"), std::string::npos) << "a killed writer's temporary stayed: " << e.path();
+  }
 }
 
 TEST_F(RunTransaction, SigkillDuringRunLeavesTheOldOrTheNewOutput) {
@@ -324,6 +335,28 @@ TEST_F(RunTransaction, SigkillDuringExportLeavesTheOldOrTheNewExport) {
   KillAtEveryStage({"export", (dir_ / "toexport" / "field.ply").string(), "--out", (dir_ / "exports" / "e").string(),
                     "--format", "all", "--per-object"},
                    dir_, dir_ / "exports" / "e", true);
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(RunTransaction, SigkillDuringEditLeavesTheOldOrTheNewFieldAndSidecar) {
+  const Result r = RunTool({"run", "--quiet", Config("toedit", "toedit", 3, 10).string()}, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(dir_ / "toedit" / "field.field.json"));
+  fs::create_directories(dir_ / "edits");
+  const fs::path out = dir_ / "edits" / "g.ply";
+  sdk::label_t id = sdk::kNoObject;
+  for (const sdk::label_t l : scene::ReadFieldPly(dir_ / "toedit" / "field.ply").labels) id = std::max(id, l);
+  ASSERT_NE(id, sdk::kNoObject);
+  // The reader finishes a commit a killed writer left; a mix of the old PLY and the new sidecar
+  // (or the reverse) shows as sizes that match neither complete pair.
+  const auto settle = [&] {
+    if (fs::exists(out)) scene::ReadFieldPly(out);
+  };
+  KillAtEveryStage({"edit", (dir_ / "toedit" / "field.ply").string(), "--out", out.string(), "--move", std::to_string(id) + ":0.5,0,0"},
+                   dir_, dir_ / "edits", true, settle);
 }
 
 }  // namespace

@@ -1,0 +1,2 @@
+
+  ,ath:: eoptimit:2

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <thread>
@@ -197,6 +198,38 @@ TEST_F(ViewerServerTest, ChangesNeedTheToken) {
   EXPECT_EQ(std::count(edited.labels.begin(), edited.labels.end(), 1), 0);
   // The input is untouched.
   EXPECT_EQ(scene::ReadFieldPly(dir_ / "result" / "field.ply").size(), 150u);
+}
+
+TEST_F(ViewerServerTest, AMoveShiftsEveryGaussianOfTheObjectAndNoOther) {
+  const auto moved = client_->Post("/api/edit", WithToken(), R"({"move": [{"id": 2, "offset": [0.5, -1, 2]}]})",
+                                   "application/json");
+  ASSERT_EQ(moved->status, 200) << moved->body;
+  EXPECT_EQ(nlohmann::json::parse(moved->body)["edits"][0]["edit"], "move");
+  std::size_t shifted = 0, same = 0;
+  for (std::size_t k = 0; k < scene_->chunk_count(); ++k) {
+    const std::string points = scene_->ChunkPoints(k);
+    for (std::size_t j = 0; j < points.size() / 20; ++j) {
+      float xyz[3];
+      std::int32_t label;
+      std::memcpy(xyz, points.data() + j * 20, 12);
+      std::memcpy(&label, points.data() + j * 20 + 16, 4);
+      // Find the Gaussian it was: the same label, centre at xyz - offset (moved) or xyz (not moved).
+      const float dx = label == 2 ? 0.5f : 0, dy = label == 2 ? -1.f : 0, dz = label == 2 ? 2.f : 0;
+      for (std::size_t i = 0; i < field_.size(); ++i) {
+        if (field_.labels[i] == label && std::abs(field_.means[i * 3] + dx - xyz[0]) < 1e-5f &&
+            std::abs(field_.means[i * 3 + 1] + dy - xyz[1]) < 1e-5f && std::abs(field_.means[i * 3 + 2] + dz - xyz[2]) < 1e-5f) {
+          ++(label == 2 ? shifted : same);
+          break;
+        }
+      }
+    }
+  }
+  const std::size_t object2 = std::count(field_.labels.begin(), field_.labels.end(), 2);
+  EXPECT_EQ(shifted, object2);
+  EXPECT_EQ(same, field_.size() - object2);
+  const auto malformed = client_->Post("/api/edit", WithToken(), R"({"move": [{"id": 2, "offset": [1, 2]}]})", "application/json");
+  EXPECT_EQ(malformed->status, 400);
+  EXPECT_NE(malformed->body.find("offset"), std::string::npos);
 }
 
 TEST_F(ViewerServerTest, ServesTheProgressLogAsItStands) {

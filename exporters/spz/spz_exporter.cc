@@ -48,9 +48,10 @@ void PackRotation(const float* q, std::uint8_t* out) {
 class GzipWriter {
  public:
   explicit GzipWriter(std::ostream& out, const std::filesystem::path& path) : out_(out), path_(path) {
-    // Level 1: the attributes are already quantised, higher levels gain a few percent at several
-    // times the time (bench_export).
-    CCGS_CHECK(deflateInit2(&z_, 1, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY) == Z_OK,
+    // Run-length matching only (Z_RLE): on the quantised, attribute-major bytes it is both faster
+    // and smaller than the default strategy (1M Gaussians, bench_export: 1.1 s and 30.3 MB against
+    // 1.9 s and 34.3 MB at level 1). Any gzip reader inflates it.
+    CCGS_CHECK(deflateInit2(&z_, 1, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_RLE) == Z_OK,
                path_.string() << ": zlib could not start");
   }
   ~GzipWriter() { deflateEnd(&z_); }

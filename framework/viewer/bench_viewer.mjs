@@ -48,6 +48,7 @@ fs.writeFileSync(path.join(dir, 'field.ply'), Buffer.concat([Buffer.from(header)
 
 // ---- serve it and load the page
 const child = spawn(tool, ['--quiet', 'view', dir, '--port', '0']);
+process.on('exit', () => { if (child.exitCode === null) child.kill('SIGKILL'); });
 let out = '';
 child.stdout.on('data', (d) => { out += d; });
 const url = await new Promise((resolve, reject) => {

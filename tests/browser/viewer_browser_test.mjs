@@ -73,6 +73,8 @@ function startViewer(extra = []) {
   return { child, url, stderr: () => err };
 }
 const viewer = startViewer();
+// However the script ends (a failed step throws), the server does not outlive it.
+process.on('exit', () => { if (viewer.child.exitCode === null) viewer.child.kill('SIGKILL'); });
 const { url, port, token } = await viewer.url;
 const base = `http://127.0.0.1:${port}`;
 
@@ -128,7 +130,7 @@ async function grab() {
   });
   return { w: b64[0], h: b64[1], px: Buffer.from(b64[2], 'base64') };
 }
-async function settle() { await page.evaluate(() => window.ccgsViewer.frames(6)); }
+async function settle() { await page.evaluate(() => window.ccgsViewer.settle()); }
 async function shot(name) { await page.screenshot({ path: path.join(shots, name) }); }
 
 // ---- the canvas shows the field

@@ -17,7 +17,8 @@ renderer.setPixelRatio(1);
 renderer.setClearColor(0x000000, 1);
 const scene = new THREE.Scene();
 const camera = new THREE.PerspectiveCamera(60, 1, 0.01, 1000);
-const spark = new SparkRenderer({ renderer });
+// Spark sorts in a worker and says when a new order (or other update) is ready: draw it then.
+const spark = new SparkRenderer({ renderer, onDirty: () => requestRender(2) });
 scene.add(spark);
 const root = new THREE.Group();  // OpenCV field axes -> three.js axes
 root.quaternion.set(1, 0, 0, 0);
@@ -71,6 +72,16 @@ function frames(count) {
     frameWaiters.push({ until: framesDrawn + count, resolve });
     requestRender(count);
   });
+}
+// Resolves once Spark has no sort running or pending for three frames in a row: the picture on
+// the canvas is then the final one for the current camera and splats.
+async function settle(limit = 600) {
+  let quiet = 0;
+  for (let i = 0; i < limit && quiet < 3; i++) {
+    await frames(1);
+    quiet = spark.sorting || spark.sortDirty ? 0 : quiet + 1;
+  }
+  await frames(1);
 }
 function resize() {
   const w = canvas.clientWidth, h = canvas.clientHeight;
@@ -470,7 +481,7 @@ async function measureFps(seconds = 5) {
 // What the browser tests (and anyone scripting the page) use.
 window.ccgsViewer = {
   state, pick, projectBox, objectColor, setHidden, isolate, showAll, setIdentity, setViewpoint, select, frames,
-  measureFps, ready: null,
+  settle, measureFps, ready: null,
 };
 
 async function main() {

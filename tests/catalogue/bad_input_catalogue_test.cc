@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/io/image_io.h"
 #include "framework/synth/generate.h"
 
 namespace fs = std::filesystem;
@@ -413,6 +414,18 @@ std::vector<Case> Cases() {
   c.push_back({masks, "5000 SAM masks for one frame", sam(many), "run --quiet s.yaml", 1,
                "error: segment stage (org.ccgs.segmenter.maskfiles) failed: masks/rgb_0/metadata.csv: the mask count is "
                "4097, above the limit of 4096 (raise it with CCGS_MAX_MASKS_PER_FRAME)\n"});
+  c.push_back({masks, "an id image with 5000 ids",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 sdk::LabelImage ids(100, 50, 1);
+                 for (std::size_t p = 0; p < ids.pixels.size(); ++p) ids.pixels[p] = static_cast<sdk::label_t>(p + 1);
+                 fs::create_directories(d / "masks");
+                 io::WriteLabelPng(d / "masks" / "rgb_0.png", ids);
+                 Text(d / "s.yaml", StageConfig(kMaskStage));
+               },
+               "run --quiet s.yaml", 1,
+               "error: segment stage (org.ccgs.segmenter.maskfiles) failed: masks/rgb_0.png: the number of mask ids is "
+               "5000, above the limit of 4096 (raise it with CCGS_MAX_MASKS_PER_FRAME)\n"});
   return c;
 }
 

@@ -35,6 +35,7 @@ nlohmann::json SummaryJson(const pipeline::SceneConfig& config, const RunReport&
                      {"figures", FiguresJson(s.summary.figures)}});
   }
   return {{"config", config.source.string()},
+          {"preset", pipeline::PresetName(config.preset)},
           {"dataset", report.dataset ? report.dataset->path() : config.dataset.path},
           {"output", config.output},
           {"stages", steps},

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "framework/core/check.h"
+#include "framework/pipeline/presets.h"
 
 namespace ccgs::pipeline {
 namespace fs = std::filesystem;
@@ -185,9 +186,16 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
   }
   if (!root.IsDefined() || root.IsNull()) throw InputError(source.string() + ": the config is empty");
   reader.ExpectMap(root, "",
-                   {"dataset", "output", "segmenter", "pointmap", "associator", "optimizer", "export"});
+                   {"preset", "dataset", "output", "segmenter", "pointmap", "associator", "optimizer", "export"});
   SceneConfig config;
   config.source = source;
+  if (const YAML::Node preset = root["preset"]) {
+    try {
+      config.preset = ParsePreset(reader.String(preset, "preset"));
+    } catch (const std::invalid_argument& e) {
+      reader.Fail(preset, "preset", e.what());
+    }
+  }
 
   const YAML::Node dataset = root["dataset"];
   if (!dataset) reader.Fail(root, "dataset", "is required (the folder of the input sequence)");
@@ -228,6 +236,7 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
     if (exports["per_object"]) e.per_object = reader.Bool(exports["per_object"], "export.per_object");
     config.exports = e;
   }
+  ApplyPreset(config.preset, &config);
   config.Check();
   return config;
 }

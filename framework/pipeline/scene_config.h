@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "framework/io/dataset.h"
+#include "framework/pipeline/presets.h"
 
 namespace ccgs::pipeline {
 
@@ -27,6 +28,9 @@ struct ExportConfig {
 
 struct SceneConfig {
   std::filesystem::path source;  // the file this came from (for messages)
+  // `preset: paper | ccgs` (default ccgs): fills the options it names that the stages leave unset
+  // (presets.h); already applied to the stages' options when the config is loaded.
+  Preset preset = Preset::kCcgs;
   DatasetConfig dataset;
   std::string output;            // output folder, resolved against the config file's folder
   std::optional<StageConfig> segmenter;

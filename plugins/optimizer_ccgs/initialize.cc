@@ -1,6 +1,7 @@
 #include "plugins/optimizer_ccgs/initialize.h"
 
 #include <algorithm>
+#include <unordered_set>
 #include <cmath>
 #include <random>
 
@@ -29,6 +30,55 @@ int ClassIndex(const std::vector<sdk::label_t>& classes, sdk::label_t label) {
   return (it != classes.end() && *it == label) ? static_cast<int>(it - classes.begin()) : -1;
 }
 
+std::vector<std::size_t> SpatialSubsample(std::span<const float> xyz, std::int64_t max_points) {
+  const std::size_t total = xyz.size() / 3;
+  const std::size_t limit = static_cast<std::size_t>(std::max<std::int64_t>(1, max_points));
+  std::vector<std::size_t> all(total);
+  for (std::size_t i = 0; i < total; ++i) all[i] = i;
+  if (total <= limit) return all;
+  float lo[3], hi[3];
+  for (int c = 0; c < 3; ++c) lo[c] = hi[c] = xyz[c];
+  for (std::size_t i = 0; i < total; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      const float v = xyz[i * 3 + c];
+      if (!std::isfinite(v)) continue;  // InitializeField reports it
+      lo[c] = std::min(lo[c], v), hi[c] = std::max(hi[c], v);
+    }
+  }
+  const double diagonal = std::sqrt(double(hi[0] - lo[0]) * (hi[0] - lo[0]) + double(hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                                    double(hi[2] - lo[2]) * (hi[2] - lo[2]));
+  // First point of each occupied voxel, in input order (deterministic).
+  auto keep = [&](double voxel) {
+    std::unordered_set<std::uint64_t> seen;
+    std::vector<std::size_t> kept;
+    const double inv = 1.0 / voxel;
+    for (std::size_t i = 0; i < total; ++i) {
+      std::uint64_t key = 0;
+      for (int c = 0; c < 3; ++c) {
+        const double v = std::isfinite(xyz[i * 3 + c]) ? xyz[i * 3 + c] : lo[c];
+        key = key * 2097152u + static_cast<std::uint64_t>(std::floor((v - lo[c]) * inv)) % 2097152u;
+      }
+      if (seen.insert(key).second) kept.push_back(i);
+    }
+    return kept;
+  };
+  // The smallest voxel (bisection on a log scale) that keeps at most `limit` points.
+  double small = diagonal * 1e-6 + 1e-12, large = diagonal + 1e-6;
+  std::vector<std::size_t> best = keep(large);
+  for (int step = 0; step < 24 && best.size() < limit; ++step) {
+    const double mid = std::sqrt(small * large);
+    std::vector<std::size_t> kept = keep(mid);
+    if (kept.size() <= limit) {
+      large = mid;
+      best = std::move(kept);
+      if (best.size() * 100 >= limit * 99) break;  // within 1% of the limit: close enough
+    } else {
+      small = mid;
+    }
+  }
+  return best;
+}
+
 InitialField InitializeField(const sdk::SegmentedPointCloud& cloud, const std::vector<sdk::label_t>& classes,
                              int sh_degree, int identity_dim, std::int64_t max_points, std::uint64_t seed) {
   const std::size_t total = cloud.size();
@@ -37,9 +87,8 @@ InitialField InitializeField(const sdk::SegmentedPointCloud& cloud, const std::v
                    "optimiser: segmented point cloud has " << total << " labels but " << cloud.xyz.size() / 3
                                                            << " points and " << cloud.rgb.size() / 3 << " colours");
   CCGS_CHECK_INPUT(!classes.empty(), "optimiser: no classes");
-  const std::size_t n = std::min<std::size_t>(total, static_cast<std::size_t>(std::max<std::int64_t>(1, max_points)));
-  std::vector<std::size_t> pick(n);
-  for (std::size_t i = 0; i < n; ++i) pick[i] = i * total / n;
+  const std::vector<std::size_t> pick = SpatialSubsample(cloud.xyz, max_points);
+  const std::size_t n = pick.size();
 
   InitialField out;
   sdk::GaussianField& f = out.field;

@@ -26,7 +26,12 @@ struct InitialField {
   Classifier classifier;             // [K, D]
 };
 
-// One Gaussian per point of `cloud` (evenly subsampled to at most max_points). Throws InputError
+// Indices of at most max_points of the points `xyz` ([N, 3]) spread over space: all of them when
+// there are few enough, else the first point of each voxel of the smallest grid that keeps at most
+// max_points (a cloud denser in one place keeps its sparse parts, unlike every k-th point).
+std::vector<std::size_t> SpatialSubsample(std::span<const float> xyz, std::int64_t max_points);
+
+// One Gaussian per point of `cloud` (SpatialSubsample'd to at most max_points). Throws InputError
 // when the cloud is empty or inconsistent.
 InitialField InitializeField(const sdk::SegmentedPointCloud& cloud, const std::vector<sdk::label_t>& classes,
                              int sh_degree, int identity_dim, std::int64_t max_points, std::uint64_t seed);

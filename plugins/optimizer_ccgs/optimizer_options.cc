@@ -139,11 +139,12 @@ const char* const kOptimizerOptionsHelp =
     "reference_iterations=30000: run length the schedules below are stated for\n"
     "sh_increase_interval=1000, plane_refit_interval=1000, densify_from=500, densify_until=15000,\n"
     "  densification_interval=100, opacity_reset_interval=3000: schedules, scaled to iterations with floors\n"
-    "  (SH and plane refit >= 50, densification >= 10, opacity reset >= 500 iterations)\n"
+    "  (SH and plane refit >= 50, densification >= 10, opacity reset >= 500 iterations or half the\n"
+    "  densification window when that is shorter)\n"
     "densify_grad_threshold=2e-4, percent_dense=0.01, min_opacity=0.005, max_screen_radius=20,\n"
     "  max_world_scale=0.1: 3DGS densification thresholds\n"
     "max_gaussians=150000, max_growth=4: no growth beyond this count or this multiple of the initial count\n"
-    "max_initial_gaussians=50000: P^s is subsampled to at most this many points\n"
+    "max_initial_gaussians=50000: P^s is subsampled spatially (voxel grid) to at most this many points\n"
     "background=0: grey level behind the scene\n"
     "progress_interval=10: iterations between progress events\n";
 

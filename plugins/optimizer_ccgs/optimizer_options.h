@@ -1,9 +1,12 @@
 // Options of the CCGS Gaussian optimiser: loss weights, learning rates, schedules and the switches
-// the ablation uses. Defaults are the paper's (3DGS learning rates, SH rates raised for short runs,
-// L_img = 0.8 L1 + 0.2 D-SSIM, total = L_img + 10 L_plane + L_2d + L_3d); every schedule is stated
+// the ablation uses. The loss weights and schedules are the paper's (L_img = 0.8 L1 + 0.2 D-SSIM,
+// total = L_img + 10 L_plane + L_2d + L_3d, the 3DGS schedule); the run length, the SH and
+// scaling rates and the caps are this project's (`preset: ccgs`), and `preset: paper` sets the
+// paper's values: docs/DEVIATIONS.md lists each with its measured reason. Every schedule is stated
 // for a reference run of `reference_iterations` and scaled to `iterations` (see Scaled()).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -82,7 +85,9 @@ struct OptimizerOptions {
   // gradually instead (every 50 iterations from 50 to 300) reached only 27.2 at growth 4. With
   // lr_scaling 1e-2, growth 6 gains 0.05 dB over 4 for 36% more time.
   double max_growth = 4.0;
-  std::int64_t max_initial_gaussians = 50000;  // P^s is subsampled (evenly) to at most this
+  // P^s is subsampled spatially (one point per voxel, the voxel as small as keeps at most this
+  // many) when it has more points.
+  std::int64_t max_initial_gaussians = 50000;
 
   std::array<float, 3> background = {0, 0, 0};
   int progress_interval = 10;  // iterations between progress events
@@ -98,7 +103,21 @@ struct OptimizerOptions {
   int DensifyFrom() const { return Scaled(densify_from, 0); }
   int DensifyUntil() const { return Scaled(densify_until, 0); }
   int DensificationInterval() const { return Scaled(densification_interval, 10); }
+  // The opacity reset keeps a floor of 500 iterations, and a reset fires only while at least
+  // kOpacityRecovery iterations remain: after one, the opacities start again from 0.01 and need
+  // hundreds of iterations to recover. Large Gaussians are pruned from the first reset interval on
+  // (as 3DGS does). So a run shorter than about 1000 iterations has neither inside its
+  // densification window (at the default 700 the window is 12..350): pruning large Gaussians that
+  // early, or resetting with no time left, costs more than it saves (the test scene of
+  // Trainer.ShortFitReducesLossesAndKeepsClasses at 150 iterations: pruning from iteration 37
+  // leaves L1 at 3x its first value instead of below half). From 3000 iterations on the schedule
+  // is 3DGS's, scaled (Schedule.* in trainer_test.cc).
+  static constexpr int kOpacityRecovery = 500;
   int OpacityResetInterval() const { return Scaled(opacity_reset_interval, 500); }
+  bool OpacityResetAt(int iteration) const {
+    return iteration > 0 && iteration < DensifyUntil() && iteration % OpacityResetInterval() == 0 &&
+           iterations - iteration >= kOpacityRecovery;
+  }
 };
 
 // Reads every option from the plugin's string map (keys as the field names), then Check()s.

@@ -476,7 +476,7 @@ void Trainer::Schedules() {
       if (!device_.is_cuda()) StateChangedOnHost();
       clock.Lap("densify");
     }
-    if (it % reset == 0) {
+    if (options_.OpacityResetAt(it)) {
       DownloadState();
       ResetOpacity(&host_);
       StateChangedOnHost();

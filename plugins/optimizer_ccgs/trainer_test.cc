@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "framework/core/check.h"
 #include "framework/eval/field_metrics.h"
 #include "plugins/optimizer_ccgs/initialize.h"
@@ -130,6 +132,53 @@ TEST(Trainer, RejectsMismatchedMasksAndAnUnusableDevice) {
   EXPECT_THROW(Trainer(bad, InputOf(scene)), ccgs::InputError);
   bad.device = "gpu";
   EXPECT_THROW(Trainer(bad, InputOf(scene)), ccgs::InputError);
+}
+
+
+TEST(Schedule, ShortRunsNeitherResetNorPruneLargeAndLongRunsFollow3dgs) {
+  auto resets = [](int iterations) {
+    OptimizerOptions o;
+    o.iterations = iterations;
+    std::vector<int> at;
+    for (int it = 0; it <= iterations; ++it) {
+      if (o.OpacityResetAt(it)) at.push_back(it);
+    }
+    return at;
+  };
+  for (int iterations : {150, 700}) {
+    OptimizerOptions o;
+    o.iterations = iterations;
+    EXPECT_TRUE(resets(iterations).empty()) << iterations;
+    // Large Gaussians are pruned after the first reset interval, which lies past the window.
+    EXPECT_GE(o.OpacityResetInterval(), o.DensifyUntil()) << iterations;
+  }
+  OptimizerOptions o;
+  o.iterations = 700;
+  EXPECT_EQ(o.DensifyFrom(), 12);
+  EXPECT_EQ(o.DensifyUntil(), 350);
+  EXPECT_EQ(resets(1100), std::vector<int>{500});
+  EXPECT_EQ(resets(3000), (std::vector<int>{500, 1000}));
+  EXPECT_EQ(resets(30000), (std::vector<int>{3000, 6000, 9000, 12000}));  // 3DGS's
+  for (int iterations : {1100, 3000, 30000}) {
+    for (int it : resets(iterations)) EXPECT_GE(iterations - it, OptimizerOptions::kOpacityRecovery);
+  }
+}
+
+TEST(SpatialSubsample, KeepsSparseRegionsWhereEveryKthPointWouldNot) {
+  // 9000 points packed in a 10 cm cube, then 1000 spread over a 10 m line: every 10th point would
+  // keep 100 of the line; a voxel grid keeps the line nearly whole.
+  std::vector<float> xyz;
+  for (int i = 0; i < 9000; ++i) {
+    xyz.insert(xyz.end(), {0.1f * (i % 21) / 21, 0.1f * ((i / 21) % 21) / 21, 0.1f * (i / 441) / 21});
+  }
+  for (int i = 0; i < 1000; ++i) xyz.insert(xyz.end(), {1.0f + 0.01f * i, 0, 0});
+  const std::vector<std::size_t> kept = SpatialSubsample(xyz, 1000);
+  EXPECT_LE(kept.size(), 1000u);
+  EXPECT_GE(kept.size(), 900u);
+  const auto on_line = std::count_if(kept.begin(), kept.end(), [](std::size_t i) { return i >= 9000; });
+  EXPECT_GT(on_line, 600) << "of " << kept.size();
+  EXPECT_TRUE(std::is_sorted(kept.begin(), kept.end()));
+  EXPECT_EQ(SpatialSubsample(xyz, 20000).size(), 10000u);  // under the cap: every point
 }
 
 }  // namespace

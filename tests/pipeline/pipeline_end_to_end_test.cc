@@ -161,3 +161,23 @@ TEST_F(PipelineEndToEnd, DeviceFlagOverridesTheConfigAndAnUnusableDeviceFailsFir
     EXPECT_FALSE(fs::exists(dir_ / "result_device" / "summary.json"));
   }
 }
+
+TEST_F(PipelineEndToEnd, BothPresetsRunAndSayWhichRan) {
+  for (const std::string preset : {"paper", "ccgs"}) {
+    const fs::path config = dir_ / ("preset_" + preset + ".yaml");
+    std::ofstream(config) << "preset: " << preset << "\n"
+                          << Config("iterations: 30, device: cpu", "result_" + preset);
+    const Outcome o = RunTool("run --quiet --json " + config.string(), dir_);
+    ASSERT_EQ(o.exit_code, 0) << preset << ": " << o.err;
+    const auto summary = nlohmann::json::parse(o.out);
+    EXPECT_EQ(summary["preset"], preset);
+    std::string association;
+    for (const auto& s : summary["stages"]) {
+      if (s["stage"] == "associate") association = s["brief"];
+    }
+    // The paper matches consecutive frames; ccgs matches against the accumulated field.
+    EXPECT_NE(association.find(preset == "paper" ? "adjacent frames" : "accumulated field"), std::string::npos)
+        << preset << ": " << association;
+    EXPECT_TRUE(fs::exists(dir_ / ("result_" + preset) / "field.ply"));
+  }
+}

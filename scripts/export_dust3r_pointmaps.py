@@ -5,7 +5,8 @@ For every image of the scene it writes, into OUT:
   <image stem>.npy       float32 (H, W, 3): world points per pixel (NaN where there is none)
   <image stem>_conf.npy  float32 (H, W): the per-pixel confidence
 
-Usage (inside a DUSt3R checkout, with its dependencies installed; not run by the project's tests):
+Usage (inside a DUSt3R checkout, with its dependencies installed; pointmap_files_test runs it against
+a stand-in for DUSt3R, plugins/pointmap_files/testdata/fake_dust3r, to check the layout it writes):
   python export_dust3r_pointmaps.py --images frames/ --out pointmaps/ \
       [--model naver/DUSt3R_ViT_LARGE_512_dpt] [--poses traj_w_c.txt] [--size 512] [--niter 300]
 

@@ -1,10 +1,13 @@
 // `ccgs eval field FIELD --dataset DIR [--json]`: scores a Gaussian segmentation field on a
 // dataset's held-out frames — PSNR and SSIM of the re-rendered views, mIoU_s and mIoU_m of the
 // rendered segmentation against the instance masks, mIoU_3D (gamma in scene units) and Chamfer
-// distance against the labelled ground-truth point cloud — and optionally writes the renders.
+// distance against the labelled ground-truth point cloud — and optionally writes the renders. With
+// --align, the 3D metrics are taken after a similarity that brings the field into the ground
+// truth's frame (the reconstruction's camera centres against the dataset's).
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "framework/cli/arguments.h"
@@ -30,8 +33,18 @@ struct EvalFieldArgs {
   double gamma = 0.5;
   std::string renders;
   std::string report;
+  std::string align;
   bool json = false;
 };
+
+nlohmann::json AlignmentJson(const eval::SimilarityFit& fit, const std::string& poses) {
+  return {{"poses", poses},
+          {"pairs", fit.pairs},
+          {"rms", fit.rms},
+          {"scale", fit.transform.scale},
+          {"rotation", fit.transform.rotation},
+          {"translation", fit.transform.translation}};
+}
 
 CommandAction Setup(CLI::App& command, const GlobalOptions&) {
   auto args = std::make_shared<EvalFieldArgs>();
@@ -48,6 +61,10 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
   command.add_option("--renders", args->renders, "Write each scored view's RGB and segmentation PNGs here");
   command.add_option("--report", args->report,
                      "Write report.html (scores, held-out renders beside ground truth, objects) and its renders/ here");
+  command.add_option("--align", args->align,
+                     "Dataset folder (any layout) with the poses the field was trained with, e.g. a COLMAP or "
+                     "DUSt3R export: a similarity (Umeyama on the camera centres of frames of the same name) "
+                     "brings the field into the ground truth's frame before mIoU_3D and Chamfer, and is reported");
   command.add_flag("--json", args->json, "Print the scores as JSON");
   return [args]() {
     core::Timer timer;
@@ -64,6 +81,13 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
     const sdk::GaussianField field = scene::ReadFieldPly(args->field);
     eval::FieldEvaluationOptions eval_options;
     eval_options.miou3d.gamma = args->gamma;
+    std::optional<eval::SimilarityFit> alignment;
+    if (!args->align.empty()) {
+      io::DatasetOptions align_options;
+      align_options.path = args->align;
+      alignment = eval::AlignByCameraCentres(*io::OpenDataset(align_options), *dataset);
+      eval_options.align_3d = alignment->transform;
+    }
     const bool keep = !args->renders.empty() || !args->report.empty();
     const eval::DatasetFieldEvaluation result = eval::EvaluateFieldOnDataset(field, *dataset, eval_options, keep);
     if (!args->renders.empty()) eval::WriteEvaluationRenders(result, args->renders);
@@ -92,10 +116,17 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
       out["dataset"] = args->dataset;
       out["gamma"] = args->gamma;
       for (const auto& [name, value] : figures) out[name] = value;
+      if (alignment) out["alignment"] = AlignmentJson(*alignment, args->align);
       out["seconds"] = timer.Seconds();
       std::printf("%s\n", out.dump(2).c_str());
     } else {
       std::printf("field %s on %d views of %s\n", args->field.c_str(), result.scores.views, args->dataset.c_str());
+      if (alignment) {
+        const auto& t = alignment->transform;
+        std::printf("  aligned by %d camera centres of %s (rms %.4g): scale %.6g, translation (%.6g, %.6g, %.6g)\n",
+                    alignment->pairs, args->align.c_str(), alignment->rms, t.scale, t.translation[0],
+                    t.translation[1], t.translation[2]);
+      }
       for (const auto& [name, value] : figures) std::printf("  %-22s %.4f\n", name.c_str(), value);
     }
     return 0;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <string>
 
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
@@ -24,6 +26,29 @@ DatasetFieldEvaluation EvaluateFieldOnDataset(const sdk::GaussianField& field, c
   out.scores = EvaluateField(field, out.frames, masks, dataset.HasPointCloud() ? &cloud : nullptr, options,
                              keep_renders ? &out.renders : nullptr, keep_renders ? &out.segmentations : nullptr);
   return out;
+}
+
+SimilarityFit AlignByCameraCentres(const io::Dataset& reconstruction, const io::Dataset& ground_truth) {
+  std::map<std::string, int> gt_frame;
+  for (int i = 0; i < ground_truth.size(); ++i) gt_frame.emplace(ground_truth.FilesAt(i).name, i);
+  std::vector<double> source, target;
+  for (int i = 0; i < reconstruction.size(); ++i) {
+    const auto it = gt_frame.find(reconstruction.FilesAt(i).name);
+    if (it == gt_frame.end()) continue;
+    const auto& a = reconstruction.CameraAt(i).cam_to_world;
+    const auto& b = ground_truth.CameraAt(it->second).cam_to_world;
+    source.insert(source.end(), {a[3], a[7], a[11]});
+    target.insert(target.end(), {b[3], b[7], b[11]});
+  }
+  CCGS_CHECK_INPUT(source.size() >= 9, "--align " << reconstruction.path() << ": only " << source.size() / 3
+                                                  << " of its " << reconstruction.size()
+                                                  << " frames have a frame of the same name in "
+                                                  << ground_truth.path() << " (at least 3 are needed)");
+  try {
+    return FitSimilarity(source, target);
+  } catch (const InputError& e) {
+    throw InputError("--align " + reconstruction.path() + " against " + ground_truth.path() + ": " + e.what());
+  }
 }
 
 sdk::Figures FieldScoreFigures(const FieldScores& s) {

@@ -22,6 +22,13 @@ struct DatasetFieldEvaluation {
 DatasetFieldEvaluation EvaluateFieldOnDataset(const sdk::GaussianField& field, const io::Dataset& dataset,
                                               const FieldEvaluationOptions& options = {}, bool keep_renders = false);
 
+// The similarity taking the reconstruction's frame onto the ground truth's, from camera centres:
+// every frame of `reconstruction` (any layout; the poses a run trained with, e.g. a COLMAP or
+// DUSt3R export) whose name is also a frame of `ground_truth` pairs its centre with that frame's.
+// Throws ccgs::InputError naming both folders when fewer than 3 frames match or their centres are
+// collinear.
+SimilarityFit AlignByCameraCentres(const io::Dataset& reconstruction, const io::Dataset& ground_truth);
+
 // Writes each scored view's render and segmentation as <frame>_rgb.png and <frame>_segmentation.png
 // into `dir` (created; atomic writes). Needs an evaluation made with keep_renders.
 void WriteEvaluationRenders(const DatasetFieldEvaluation& evaluation, const std::filesystem::path& dir);

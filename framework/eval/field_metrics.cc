@@ -237,10 +237,16 @@ FieldScores EvaluateField(const sdk::GaussianField& field, std::span<const sdk::
   }
   if (gt_cloud && gt_cloud->size() > 0 && field.size() > 0) {
     scores.has_cloud = true;
-    const Miou3dResult m = Miou3d(field.means, field.labels, gt_cloud->xyz, gt_cloud->labels, options.miou3d);
+    std::vector<float> aligned;
+    if (options.align_3d) {
+      aligned = field.means;
+      options.align_3d->ApplyInPlace(aligned);
+    }
+    const std::vector<float>& means = options.align_3d ? aligned : field.means;
+    const Miou3dResult m = Miou3d(means, field.labels, gt_cloud->xyz, gt_cloud->labels, options.miou3d);
     scores.miou_3d = m.miou;
     scores.far_gaussians = m.far_gaussians;
-    scores.chamfer = Chamfer(field.means, gt_cloud->xyz);
+    scores.chamfer = Chamfer(means, gt_cloud->xyz);
   }
   return scores;
 }

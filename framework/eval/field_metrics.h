@@ -5,10 +5,12 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <span>
 #include <vector>
 
 #include "ccgs/sdk/types.h"
+#include "framework/eval/alignment.h"
 
 namespace ccgs::eval {
 
@@ -64,6 +66,9 @@ void RenderField(const sdk::GaussianField& field, const sdk::Camera& camera, sdk
 
 struct FieldEvaluationOptions {
   Miou3dOptions miou3d;
+  // Applied to the Gaussian centres before mIoU_3D and Chamfer (the field's frame -> the ground
+  // truth's); the rendered views use the frames' cameras as they are.
+  std::optional<Similarity> align_3d;
   float alpha_threshold = 0.5f;  // for the rendered segmentation
 };
 

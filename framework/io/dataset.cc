@@ -1,5 +1,7 @@
 #include "framework/io/dataset.h"
 
+#include "framework/io/scannet_instances.h"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -8,6 +10,7 @@
 
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
+#include "framework/io/scannet_instances.h"
 #include "framework/core/parallel_for.h"
 #include "framework/io/dataset_internal.h"
 #include "framework/io/image_io.h"
@@ -306,6 +309,10 @@ sdk::LabelImage Dataset::LoadSemanticClasses(int i) const {
 
 sdk::SegmentedPointCloud Dataset::LoadPointCloud() const {
   CCGS_CHECK_INPUT(HasPointCloud(), contents_.path << ": the dataset has no labelled point cloud");
+  if (!contents_.scannet_segments_path.empty()) {
+    return ReadScanNetInstances(
+        {contents_.point_cloud_path, contents_.scannet_segments_path, contents_.scannet_aggregation_path});
+  }
   return ReadSegmentedPointCloudPly(contents_.point_cloud_path);
 }
 

@@ -87,6 +87,9 @@ class Dataset {
     float depth_scale = 1.0f / 1000.0f;       // metres per depth unit
     bool depth_may_differ_in_size = false;    // ScanNet: depth has its own resolution
     std::string point_cloud_path, mesh_path, objects_path;
+    // ScanNet: the instance ground truth is point_cloud_path (the scan's mesh) labelled through
+    // these two (scannet_instances.h); empty elsewhere.
+    std::string scannet_segments_path, scannet_aggregation_path;
   };
 
   Dataset(Contents contents, const DatasetOptions& options);

@@ -1,9 +1,10 @@
 // A ScanNet SensReader export: color/<n>.jpg, depth/<n>.png (uint16 mm, its own resolution),
 // pose/<n>.txt (4x4 camera-to-world), intrinsic/intrinsic_color.txt and intrinsic_depth.txt (4x4).
 // Optional ground truth: instance-filt/<n>.png and label-filt/<n>.png (the ScanNet 2D label
-// export). The scan's <scan>_vh_clean_2.labels.ply carries semantic classes, not instances, so it is
-// not offered as the labelled point cloud. Frames whose pose is not finite (ScanNet has some) are
-// skipped with a warning.
+// export), and the 3D instances from the scan's <scan>_vh_clean_2.ply, _vh_clean_2.0.010000.segs.json
+// and .aggregation.json in the same folder (scannet_instances.h; <scan>_vh_clean_2.labels.ply holds
+// semantic classes, not instances, and is not used). Frames whose pose is not finite (ScanNet has
+// some) are skipped with a warning.
 #include <cmath>
 
 #include "framework/core/check.h"
@@ -11,6 +12,7 @@
 #include "framework/io/dataset.h"
 #include "framework/io/dataset_internal.h"
 #include "framework/io/image_io.h"
+#include "framework/io/scannet_instances.h"
 
 namespace ccgs::io {
 namespace fs = std::filesystem;
@@ -100,11 +102,11 @@ Dataset::Contents ScanScanNet(const std::string& root) {
   }
   c.skipped_frames = static_cast<int>(skipped.size());
   CCGS_CHECK_INPUT(!c.files.empty(), dir.string() << ": every frame has an invalid pose (the dataset is empty)");
-  for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.size() > 20 && name.rfind("_vh_clean_2.labels.ply") == name.size() - 22) {
-      c.point_cloud_path = entry.path().string();
-    }
+  ScanNetInstanceFiles instances;
+  if (FindScanNetInstanceFiles(dir, &instances)) {
+    c.point_cloud_path = instances.mesh.string();
+    c.scannet_segments_path = instances.segments.string();
+    c.scannet_aggregation_path = instances.aggregation.string();
   }
   return c;
 }

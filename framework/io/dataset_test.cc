@@ -10,6 +10,7 @@
 #include "framework/core/check.h"
 #include "framework/core/log.h"
 #include "framework/io/image_io.h"
+#include "framework/io/ply.h"
 
 namespace ccgs::io {
 namespace {
@@ -270,6 +271,67 @@ TEST(Dataset, ScanNetDepthAtItsOwnResolutionAndInvalidPosesSkipped) {
   m = ErrorOf([&] { ds->LoadFrame(2); });
   EXPECT_MENTIONS(m, "3.png");
   EXPECT_MENTIONS(m, "5x5");
+  fs::remove_all(dir);
+}
+
+TEST(Dataset, ScanNetInstanceGroundTruthFromTheAggregationSegmentsAndMesh) {
+  // A scan in ScanNet's layout: six vertices in three over-segments; the annotation groups
+  // segments 10 and 30 into object 0 and segment 20 into object 4; the semantic labels.ply beside
+  // them must not be read as instances.
+  const fs::path dir = TempDir("scannet_instances");
+  for (const char* sub : {"color", "pose", "intrinsic"}) fs::create_directories(dir / sub);
+  WriteMatrix(dir / "intrinsic" / "intrinsic_color.txt", "20 0 7.5 0 0 20 5.5 0 0 0 1 0 0 0 0 1");
+  for (int i = 0; i < 2; ++i) {
+    WriteImagePng(dir / "color" / (std::to_string(i) + ".jpg"), Pattern(16, 12, i));
+    WriteMatrix(dir / "pose" / (std::to_string(i) + ".txt"), PoseLine(i, 1, 2));
+  }
+  PlyData mesh;
+  PlyElement vertex("vertex", 6);
+  vertex.Add<float>("x", {0, 1, 2, 3, 4, 5}).Add<float>("y", {0, 0, 0, 1, 1, 1}).Add<float>("z", {0, 0, 0, 0, 0, 0});
+  vertex.Add<std::uint8_t>("red", {10, 20, 30, 40, 50, 60})
+      .Add<std::uint8_t>("green", {0, 0, 0, 0, 0, 0})
+      .Add<std::uint8_t>("blue", {0, 0, 0, 0, 0, 0});
+  PlyElement face("face", 2);
+  face.AddList<std::int32_t>("vertex_indices", {0, 1, 3, 1, 2, 4}, 3);
+  mesh.elements = {vertex, face};
+  WritePly(dir / "scene0001_00_vh_clean_2.ply", mesh);
+  std::ofstream(dir / "scene0001_00_vh_clean_2.0.010000.segs.json")
+      << R"({"params": {"kThresh": "0.0001"}, "sceneId": "scene0001_00", "segIndices": [10, 10, 20, 20, 30, 40]})";
+  std::ofstream(dir / "scene0001_00.aggregation.json")
+      << R"({"sceneId": "scannet.scene0001_00", "appId": "Aggregator.v2", "segGroups": [)"
+      << R"({"id": 0, "objectId": 0, "segments": [10, 30], "label": "chair"},)"
+      << R"({"id": 1, "objectId": 4, "segments": [20], "label": "table"}]})";
+  PlyData labels;
+  PlyElement semantic("vertex", 1);
+  semantic.Add<float>("x", {0}).Add<float>("y", {0}).Add<float>("z", {0}).Add<std::uint16_t>("label", {5});
+  labels.elements = {semantic};
+  WritePly(dir / "scene0001_00_vh_clean_2.labels.ply", labels);
+
+  DatasetOptions options;
+  options.path = dir.string();
+  const auto ds = OpenDataset(options);
+  ASSERT_TRUE(ds->HasPointCloud());
+  const sdk::SegmentedPointCloud cloud = ds->LoadPointCloud();
+  ASSERT_EQ(cloud.size(), 6u);
+  // objectId + 1 per vertex; segment 40 is in no group: not annotated.
+  EXPECT_EQ(cloud.labels, (std::vector<sdk::label_t>{1, 1, 5, 5, 1, 0}));
+  EXPECT_FLOAT_EQ(cloud.xyz[3 * 4], 4.0f);
+  EXPECT_EQ(cloud.rgb[3 * 5], 60);
+
+  // Bad annotation files name the file and the problem.
+  std::ofstream(dir / "scene0001_00_vh_clean_2.0.010000.segs.json") << R"({"segIndices": [10, 10, 20]})";
+  EXPECT_MENTIONS(ErrorOf([&] { ds->LoadPointCloud(); }),
+                  "scene0001_00_vh_clean_2.0.010000.segs.json: 3 segment indices for the 6 vertices of");
+  std::ofstream(dir / "scene0001_00_vh_clean_2.0.010000.segs.json") << R"({"segIndices": [10, 10, 20, 20, 30, 40]})";
+  std::ofstream(dir / "scene0001_00.aggregation.json") << R"({"segGroups": [{"objectId": 0, "segments": [99]}]})";
+  EXPECT_MENTIONS(ErrorOf([&] { ds->LoadPointCloud(); }),
+                  "scene0001_00.aggregation.json: segGroups[0] names segment 99, which no vertex of");
+  std::ofstream(dir / "scene0001_00.aggregation.json") << "{not json";
+  EXPECT_MENTIONS(ErrorOf([&] { ds->LoadPointCloud(); }), "scene0001_00.aggregation.json: not valid JSON");
+
+  // Without the annotation there is no 3D ground truth (the semantic labels.ply is not instances).
+  fs::remove(dir / "scene0001_00.aggregation.json");
+  EXPECT_FALSE(OpenDataset(options)->HasPointCloud());
   fs::remove_all(dir);
 }
 

@@ -170,7 +170,8 @@ std::string Resolve(const fs::path& base, const std::string& path) {
 
 }  // namespace
 
-SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, const fs::path& base_dir) {
+SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, const fs::path& base_dir,
+                             std::optional<Preset> preset_override) {
   ConfigReader reader(source);
   YAML::Node root;
   try {
@@ -236,17 +237,18 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
     if (exports["per_object"]) e.per_object = reader.Bool(exports["per_object"], "export.per_object");
     config.exports = e;
   }
+  if (preset_override) config.preset = *preset_override;
   ApplyPreset(config.preset, &config);
   config.Check();
   return config;
 }
 
-SceneConfig LoadSceneConfig(const fs::path& file) {
+SceneConfig LoadSceneConfig(const fs::path& file, std::optional<Preset> preset) {
   std::ifstream in(file);
   CCGS_CHECK_INPUT(in, file.string() << ": cannot open the config file");
   std::stringstream text;
   text << in.rdbuf();
-  return ParseSceneConfig(text.str(), file, file.parent_path());
+  return ParseSceneConfig(text.str(), file, file.parent_path(), preset);
 }
 
 void SceneConfig::Check() const {

@@ -45,9 +45,10 @@ struct SceneConfig {
 };
 
 // Reads and validates a config file. Throws ccgs::InputError naming the file (and line) at fault.
-SceneConfig LoadSceneConfig(const std::filesystem::path& file);
+// `preset`, when given, replaces the file's own `preset:` (ccgs ablate runs one config in both).
+SceneConfig LoadSceneConfig(const std::filesystem::path& file, std::optional<Preset> preset = std::nullopt);
 // Parses config text; `source` names it in messages and relative paths resolve against `base_dir`.
 SceneConfig ParseSceneConfig(const std::string& text, const std::filesystem::path& source,
-                             const std::filesystem::path& base_dir);
+                             const std::filesystem::path& base_dir, std::optional<Preset> preset = std::nullopt);
 
 }  // namespace ccgs::pipeline

@@ -181,3 +181,43 @@ TEST_F(PipelineEndToEnd, BothPresetsRunAndSayWhichRan) {
     EXPECT_TRUE(fs::exists(dir_ / ("result_" + preset) / "field.ply"));
   }
 }
+
+TEST_F(PipelineEndToEnd, AblateRunsTable3InBothPresetsWithTheKSweepAndAveragesScenes) {
+  const fs::path config = dir_ / "ablate.yaml";
+  std::ofstream(config) << Config("iterations: 2, device: cpu", "result_ablate");
+  const Outcome o = RunTool("ablate --quiet --json --iterations 2 --plane-knn 6 " + config.string(), dir_);
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const auto table = nlohmann::json::parse(o.out);
+  std::vector<std::string> labels, presets;
+  for (const auto& r : table["rows"]) {
+    labels.push_back(r["label"]);
+    presets.push_back(r["preset"]);
+    EXPECT_TRUE(r.contains("miou_3d") && r.contains("chamfer") && r.contains("miou_m")) << r.dump();
+  }
+  EXPECT_EQ(labels, (std::vector<std::string>{"paper: baseline (video2d assoc.)", "paper: +pointmap association",
+                                              "paper: +plane regularisation", "paper: +split projection",
+                                              "ccgs: baseline (video2d assoc.)", "ccgs: +pointmap association",
+                                              "ccgs: +plane regularisation", "ccgs: +split projection",
+                                              "ccgs: +split projection, k = 6"}));
+  EXPECT_EQ(table["rows"][8]["plane_knn"], 6);
+  EXPECT_TRUE(fs::exists(dir_ / "result_ablate" / "ablate" / "paper_pointmap" / "field.ply"));
+
+  // Two scenes (the same room twice): one averaged row per run, each the mean of its scene rows.
+  const std::string scene = (dir_ / "scene").string();
+  const Outcome two = RunTool("ablate --quiet --json --iterations 2 --presets ccgs --scenes " + scene + "," + scene +
+                                  " " + config.string(),
+                              dir_);
+  ASSERT_EQ(two.exit_code, 0) << two.err;
+  const auto averaged = nlohmann::json::parse(two.out);
+  ASSERT_EQ(averaged["rows"].size(), 4u);
+  ASSERT_EQ(averaged["scene_rows"].size(), 8u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& mean = averaged["rows"][i];
+    EXPECT_EQ(mean["scenes"], 2);
+    const double a = averaged["scene_rows"][2 * i]["psnr"], b = averaged["scene_rows"][2 * i + 1]["psnr"];
+    EXPECT_NEAR(mean["psnr"].get<double>(), (a + b) / 2, 1e-9);
+  }
+  const Outcome bad = RunTool("ablate --presets fast " + config.string(), dir_);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--presets: expected 'paper'"), std::string::npos) << bad.err;
+}

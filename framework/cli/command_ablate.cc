@@ -11,9 +11,8 @@
 // --plane-knn K1,K2,… adds the full method (ccgs preset) at each plane_knn (the paper's k figure);
 // --scenes A,B,… runs every row on each dataset folder and averages the figures (the paper
 // averages 7 scenes). Each field is scored on the held-out views and ground truth
-// (eval::EvaluateFieldOnDataset): mIoU_s, mIoU_m, mIoU_3D, Chamfer and PSNR. Each run's outputs go
-// to <output>/ablate/[<scene>/]<preset>_<row>/. The rows are plain JSON (AblationTable) that the
-// report renders.
+// (eval::EvaluateFieldOnDataset): mIoU_s, mIoU_m, mIoU_3D, Chamfer and PSNR. The rows are plain
+// JSON, which the report (<output>/ablate/report.html) renders.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -126,11 +125,11 @@ nlohmann::json Average(const std::vector<nlohmann::json>& per_scene) {
   nlohmann::json mean = per_scene.front();
   mean.erase("scene");
   mean["scenes"] = per_scene.size();
-  for (auto& [key, value] : mean.items()) {
-    if (!value.is_number_float() || key == "plane_knn") continue;
+  for (auto it = mean.begin(); it != mean.end(); ++it) {
+    if (!it.value().is_number_float()) continue;
     double sum = 0;
-    for (const auto& r : per_scene) sum += r.value(key, NAN);
-    value = sum / static_cast<double>(per_scene.size());
+    for (const auto& r : per_scene) sum += r.value(it.key(), NAN);
+    it.value() = sum / static_cast<double>(per_scene.size());
   }
   return mean;
 }

@@ -722,13 +722,11 @@ void WriteSegmentedPointCloudPly(const fs::path& path, const sdk::SegmentedPoint
   WritePly(path, ply);
 }
 
-sdk::SegmentedPointCloud ReadSegmentedPointCloudPly(const fs::path& path) {
-  const PlyData ply = ReadPly(path);
-  const PlyElement& vertex = ply.Element("vertex");
+sdk::SegmentedPointCloud PointCloudFromVertices(const PlyElement& vertex) {
   const std::vector<float> x = vertex.GetFloat("x"), y = vertex.GetFloat("y"), z = vertex.GetFloat("z");
   sdk::SegmentedPointCloud cloud;
   const std::size_t n = vertex.rows();
-  cloud.labels = vertex.GetInt("label");
+  if (vertex.Has("label")) cloud.labels = vertex.GetInt("label");
   cloud.xyz.resize(n * 3);
   for (std::size_t i = 0; i < n; ++i) {
     cloud.xyz[i * 3] = x[i];
@@ -745,6 +743,13 @@ sdk::SegmentedPointCloud ReadSegmentedPointCloudPly(const fs::path& path) {
     }
   }
   return cloud;
+}
+
+sdk::SegmentedPointCloud ReadSegmentedPointCloudPly(const fs::path& path) {
+  const PlyData ply = ReadPly(path);
+  const PlyElement& vertex = ply.Element("vertex");
+  vertex.Property("label");  // throws naming the file when the cloud has no labels
+  return PointCloudFromVertices(vertex);
 }
 
 }  // namespace ccgs::io

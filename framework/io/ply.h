@@ -129,5 +129,7 @@ void WritePly(const std::filesystem::path& path, const PlyData& ply,
 void WriteSegmentedPointCloudPly(const std::filesystem::path& path, const sdk::SegmentedPointCloud& cloud);
 // Reads x y z, optional red green blue, and `label` (any integer or float type; missing = error).
 sdk::SegmentedPointCloud ReadSegmentedPointCloudPly(const std::filesystem::path& path);
+// The same from an element already read; `labels` stays empty when the vertex has no `label`.
+sdk::SegmentedPointCloud PointCloudFromVertices(const PlyElement& vertex);
 
 }  // namespace ccgs::io

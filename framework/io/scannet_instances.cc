@@ -55,21 +55,10 @@ sdk::SegmentedPointCloud ReadScanNetInstances(const ScanNetInstanceFiles& files)
   const PlyData ply = ReadPly(files.mesh);
   const PlyElement& vertex = ply.Element("vertex");
   const std::size_t n = vertex.rows();
-  sdk::SegmentedPointCloud cloud;
-  const std::vector<float> x = vertex.GetFloat("x"), y = vertex.GetFloat("y"), z = vertex.GetFloat("z");
-  cloud.xyz.resize(n * 3);
-  for (std::size_t i = 0; i < n; ++i) cloud.xyz[i * 3] = x[i], cloud.xyz[i * 3 + 1] = y[i], cloud.xyz[i * 3 + 2] = z[i];
-  if (vertex.Has("red") && vertex.Has("green") && vertex.Has("blue")) {
-    const auto r = vertex.GetInt("red"), g = vertex.GetInt("green"), b = vertex.GetInt("blue");
-    cloud.rgb.resize(n * 3);
-    for (std::size_t i = 0; i < n; ++i) {
-      cloud.rgb[i * 3] = static_cast<std::uint8_t>(r[i]);
-      cloud.rgb[i * 3 + 1] = static_cast<std::uint8_t>(g[i]);
-      cloud.rgb[i * 3 + 2] = static_cast<std::uint8_t>(b[i]);
-    }
-  }
+  sdk::SegmentedPointCloud cloud = PointCloudFromVertices(vertex);
 
-  const nlohmann::json& seg_indices = Key(ReadJson(files.segments), "segIndices", files.segments);
+  const nlohmann::json segments = ReadJson(files.segments);
+  const nlohmann::json& seg_indices = Key(segments, "segIndices", files.segments);
   CCGS_CHECK_INPUT(seg_indices.size() == n, files.segments.string() << ": " << seg_indices.size()
                                                                     << " segment indices for the " << n
                                                                     << " vertices of " << files.mesh.string());
@@ -81,7 +70,8 @@ sdk::SegmentedPointCloud ReadScanNetInstances(const ScanNetInstanceFiles& files)
   }
 
   cloud.labels.assign(n, sdk::kNoObject);
-  const nlohmann::json& groups = Key(ReadJson(files.aggregation), "segGroups", files.aggregation);
+  const nlohmann::json aggregation = ReadJson(files.aggregation);
+  const nlohmann::json& groups = Key(aggregation, "segGroups", files.aggregation);
   for (std::size_t g = 0; g < groups.size(); ++g) {
     const nlohmann::json& group = groups[g];
     CCGS_CHECK_INPUT(group.is_object() && group.contains("objectId") && group["objectId"].is_number_integer() &&

@@ -125,11 +125,11 @@ nlohmann::json Average(const std::vector<nlohmann::json>& per_scene) {
   nlohmann::json mean = per_scene.front();
   mean.erase("scene");
   mean["scenes"] = per_scene.size();
-  for (auto it = mean.begin(); it != mean.end(); ++it) {
-    if (!it.value().is_number_float()) continue;
+  for (const auto& item : per_scene.front().items()) {
+    if (!item.value().is_number_float()) continue;
     double sum = 0;
-    for (const auto& r : per_scene) sum += r.value(it.key(), NAN);
-    it.value() = sum / static_cast<double>(per_scene.size());
+    for (const auto& r : per_scene) sum += r.contains(item.key()) ? r[item.key()].get<double>() : NAN;
+    mean[item.key()] = sum / static_cast<double>(per_scene.size());
   }
   return mean;
 }

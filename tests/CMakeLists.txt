@@ -30,3 +30,6 @@ if(CCGS_BUILD_SAMPLES)
              -P ${CMAKE_CURRENT_SOURCE_DIR}/sdk/build_out_of_tree_plugin.cmake)
   set_tests_properties(sdk_out_of_tree_plugin PROPERTIES TIMEOUT 300 LABELS sdk)
 endif()
+
+# The SDK's option schema on its own (header-only, no framework).
+ccgs_add_test(NAME sdk_options_test SOURCES sdk/options_test.cc DEPS ccgs::sdk)

@@ -92,7 +92,7 @@ nlohmann::json RunRow(const Run& run, const AblateArgs& args, const std::string&
   config.output = (out_dir / run.Name()).string();
   config.exports.reset();
   if (!config.associator || config.associator->plugin != run.row->associator) {
-    config.associator = pipeline::StageConfig{run.row->associator, {}};
+    config.associator = pipeline::StageConfig{run.row->associator, {}, 0, {}};
     pipeline::ApplyPreset(run.preset, &config);
   }
   auto& options = config.optimizer->options;

@@ -1,5 +1,7 @@
 // `ccgs plugins`: lists the plugins the host found (and what it skipped or refused).
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "framework/cli/command.h"
@@ -7,6 +9,25 @@
 
 namespace ccgs::cli {
 namespace {
+
+// One option of a plugin's table as --json lists it: the type names of sdk::OptionSpec, the
+// default as text (absent when required), the range as numbers (absent when unbounded).
+nlohmann::json OptionJson(const sdk::OptionSpec& spec) {
+  nlohmann::json j = {{"key", spec.key}, {"type", spec.TypeName()}, {"required", spec.required}, {"help", spec.help}};
+  if (!spec.required) j["default"] = spec.default_value;
+  const sdk::OptionType type = spec.type == sdk::OptionType::kList ? spec.element_type : spec.type;
+  if (type == sdk::OptionType::kInt) {
+    if (spec.int_min != std::numeric_limits<std::int64_t>::min()) j["min"] = spec.int_min;
+    if (spec.int_max != std::numeric_limits<std::int64_t>::max()) j["max"] = spec.int_max;
+  } else if (type == sdk::OptionType::kNumber) {
+    if (std::isfinite(spec.range.min)) j[spec.range.min_open ? "above" : "min"] = spec.range.min;
+    if (std::isfinite(spec.range.max)) j[spec.range.max_open ? "below" : "max"] = spec.range.max;
+  } else if (type == sdk::OptionType::kChoice) {
+    j["choices"] = spec.choices;
+  }
+  if (!spec.RangeText().empty()) j["range"] = spec.RangeText();
+  return j;
+}
 
 CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   auto json = std::make_shared<bool>(false);
@@ -16,14 +37,17 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     if (*json) {
       nlohmann::json list = nlohmann::json::array();
       for (const auto& p : host->plugins()) {
+        nlohmann::json options = nlohmann::json::array();
+        for (const auto& spec : p.options) options.push_back(OptionJson(spec));
         list.push_back({{"id", p.id},
                         {"kind", p.kind},
                         {"version", p.version},
                         {"abi_version", p.abi_version},
                         {"api_version", p.api_version},
-                        {"toolchain", p.toolchain},
+                        {"compiler", p.abi.compiler},
+                        {"abi", p.abi.Summary()},
                         {"description", p.description},
-                        {"options", p.options_help},
+                        {"options", options},
                         {"file", p.file.string()}});
       }
       nlohmann::json problems = nlohmann::json::array();

@@ -13,18 +13,22 @@
 #include "framework/core/device.h"
 #include "framework/core/interrupt.h"
 #include "framework/core/log.h"
+#include "framework/plugin/plugin_host.h"
 
 namespace {
 
 void PrintVersion(bool json) {
   using namespace ccgs;
   const int gpus = core::CudaDeviceCount();
+  // What a plugin must match: the host library's own build facts.
+  const plugin::AbiFacts abi = plugin::AbiFacts::ThisLibrary();
   if (json) {
     nlohmann::json j = {{"version", CCGS_VERSION},
                         {"sdk_version", sdk::kSdkVersionString},
                         {"abi_version", sdk::kAbiVersion},
                         {"api_version", sdk::kApiVersion},
-                        {"toolchain", sdk::kToolchain},
+                        {"abi", abi.Summary()},
+                        {"compiler", abi.compiler},
                         {"cuda_compiled_in", core::CudaCompiledIn()},
                         {"cuda_devices", gpus},
                         {"cuda_device_name", core::CudaDeviceName(0)}};
@@ -32,8 +36,8 @@ void PrintVersion(bool json) {
     return;
   }
   std::printf("ccgs %s\n", CCGS_VERSION);
-  std::printf("plugin SDK %s: ABI version %u, API version %u, toolchain %s\n", sdk::kSdkVersionString,
-              sdk::kAbiVersion, sdk::kApiVersion, sdk::kToolchain);
+  std::printf("plugin SDK %s: ABI version %u, API version %u, %s (built with %s)\n", sdk::kSdkVersionString,
+              sdk::kAbiVersion, sdk::kApiVersion, abi.Summary().c_str(), abi.compiler.c_str());
   std::printf("CUDA back end: %s", core::CudaCompiledIn() ? "compiled in" : "not compiled in");
   if (core::CudaCompiledIn()) {
     if (gpus > 0)
@@ -54,7 +58,7 @@ int main(int argc, char** argv) {
   cli::GlobalOptions global;
   bool version = false;
   bool version_json = false;
-  app.add_flag("--version", version, "Print versions (tool, plugin ABI/API, toolchain, CUDA) and exit");
+  app.add_flag("--version", version, "Print versions (tool, plugin ABI/API and ABI facts, CUDA) and exit");
   app.add_flag("--json", version_json, "With --version: print it as JSON");
   app.add_option("--plugin-dir", global.plugin_dirs, "Also load plugins from this folder (repeatable)")
       ->type_name("DIR");

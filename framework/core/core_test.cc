@@ -8,7 +8,6 @@
 #include <string>
 #include <vector>
 
-#include "ccgs/sdk/options.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/device.h"
@@ -78,35 +77,6 @@ TEST(AtomicFile, MissingFolderIsAnErrorNamingTheFile) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent_ccgs_dir/x.ply"), std::string::npos);
   }
-}
-
-TEST(PluginOptions, TypedGettersAndUnknownKeys) {
-  sdk::PluginOptions options({{"threshold", "0.25"}, {"count", "12"}, {"flag", "yes"}, {"typo", "1"}});
-  EXPECT_DOUBLE_EQ(options.GetDouble("threshold", 1.0), 0.25);
-  EXPECT_EQ(options.GetInt("count", 0), 12);
-  EXPECT_TRUE(options.GetBool("flag", false));
-  EXPECT_EQ(options.GetString("absent", "dflt"), "dflt");
-  try {
-    options.CheckAllUsed();
-    FAIL() << "expected unknown-option error";
-  } catch (const std::invalid_argument& e) {
-    const std::string message = e.what();
-    EXPECT_NE(message.find("'typo'"), std::string::npos) << message;
-    EXPECT_NE(message.find("threshold"), std::string::npos) << message;
-  }
-}
-
-TEST(PluginOptions, BadValuesNameTheKey) {
-  sdk::PluginOptions options({{"count", "12x"}, {"rate", "fast"}, {"on", "maybe"}, {"r", "3"}});
-  EXPECT_THROW(options.GetInt("count", 0), std::invalid_argument);
-  try {
-    options.GetDouble("rate", 0);
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()), "option 'rate': expected a number, got 'fast'");
-  }
-  EXPECT_THROW(options.GetBool("on", false), std::invalid_argument);
-  EXPECT_THROW(options.GetDoubleInRange("r", 0, 0, 1), std::invalid_argument);
 }
 
 TEST(Device, ParsesSpecsAndRejectsGarbage) {

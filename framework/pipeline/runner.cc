@@ -2,6 +2,8 @@
 
 #include <cstdio>
 #include <memory>
+#include <optional>
+#include <utility>
 
 #include "framework/core/check.h"
 #include "framework/core/timer.h"
@@ -13,9 +15,43 @@ void ThrowIfFailed(const sdk::Status& status, const char* stage, const std::stri
   CCGS_CHECK(status.ok(), stage << " stage (" << plugin << ") failed: " << status.message());
 }
 
+std::string Where(const SceneConfig& config, int line) {
+  return config.source.string() + (line > 0 ? ":" + std::to_string(line) : "") + ": ";
+}
+
 }  // namespace
 
+void CheckStagePlugins(const SceneConfig& config, const plugin::PluginHost& host) {
+  std::string problems;
+  auto add = [&](const std::string& line) { problems += (problems.empty() ? "" : "\n") + line; };
+  const std::pair<const char*, const std::optional<StageConfig>*> stages[] = {
+      {"segmenter", &config.segmenter}, {"pointmap", &config.pointmap},
+      {"associator", &config.associator}, {"optimizer", &config.optimizer}};
+  for (const auto& [kind, stage] : stages) {
+    if (!*stage) continue;
+    const StageConfig& s = **stage;
+    const plugin::PluginInfo* info = host.Find(s.plugin);
+    if (!info || info->kind != kind) {
+      std::string known;
+      for (const auto& p : host.plugins()) {
+        if (p.kind == kind) known += (known.empty() ? "" : ", ") + p.id;
+      }
+      add(Where(config, s.line) + "'" + kind + ".plugin' " +
+          (info ? "'" + s.plugin + "' is a " + info->kind + " plugin" : "'" + s.plugin + "' was not found") +
+          " (" + kind + " plugins: " + (known.empty() ? "none" : known) + ")");
+      continue;
+    }
+    for (const auto& problem : host.CheckOptions(s.plugin, s.options)) {
+      const auto line = s.option_lines.find(problem.key);
+      add(Where(config, line == s.option_lines.end() ? s.line : line->second) + "'" + kind + ".options." +
+          problem.key + "' " + problem.message + " (plugin " + s.plugin + ")");
+    }
+  }
+  if (!problems.empty()) throw InputError(problems);
+}
+
 PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sdk::Frame> frames) const {
+  CheckStagePlugins(config, host_);
   CCGS_CHECK_INPUT(!frames.empty(), config.dataset.path << ": the dataset has no frames to run on");
   // Create every plugin first: a bad id or option fails before any long work starts.
   std::shared_ptr<sdk::Segmenter> segmenter;

@@ -35,8 +35,9 @@ class PipelineRunner {
   PipelineRunner(const plugin::PluginHost& host, sdk::ProgressCallback progress)
       : host_(host), progress_(std::move(progress)) {}
 
-  // Runs every configured stage on `frames`. Plugins are created (and their options checked)
-  // before any stage runs, so a typo in the last stage's options fails in the first second.
+  // Runs every configured stage on `frames`. Every stage's options are checked against its
+  // plugin's table (CheckStagePlugins), then every plugin is created, before any stage runs, so a
+  // typo in the last stage's options fails in the first second.
   // Throws ccgs::Error naming the stage and plugin when a stage fails.
   PipelineResult Run(const SceneConfig& config, std::span<const sdk::Frame> frames) const;
 
@@ -44,6 +45,12 @@ class PipelineRunner {
   const plugin::PluginHost& host_;
   sdk::ProgressCallback progress_;
 };
+
+// Checks each configured stage's plugin id (found, and of the stage's kind) and options against the
+// plugin's declared table, creating nothing. Throws ccgs::InputError with one line per problem,
+// each naming the config file, line and key, e.g.
+//   scene.yaml:7: 'segmenter.options.k' must be a number > 0, got 'six' (plugin org.ccgs.segmenter.rgbd)
+void CheckStagePlugins(const SceneConfig& config, const plugin::PluginHost& host);
 
 // A fixed-width table of the stages (time, plugin, brief) and the run's totals.
 std::string FormatSummary(const std::vector<StageRecord>& stages, double total_seconds);

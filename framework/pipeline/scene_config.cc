@@ -75,24 +75,26 @@ class ConfigReader {
     StageConfig stage;
     if (!node["plugin"]) Fail(node, key, "needs a 'plugin' id");
     stage.plugin = String(node["plugin"], Join(key, "plugin"));
+    stage.line = node["plugin"].Mark().line + 1;
     if (const YAML::Node options = node["options"]) {
       if (options.IsNull()) return stage;
       if (!options.IsMap()) Fail(options, Join(key, "options"), "must be a mapping of option names to values");
       for (const auto& item : options) {
         const std::string name = item.first.Scalar();
         stage.options[name] = ScalarOrList(item.second, Join(Join(key, "options"), name));
+        stage.option_lines[name] = item.first.Mark().line + 1;
       }
     }
     return stage;
   }
 
-  // Option values are strings for the plugin; a list becomes comma-separated text.
-  std::string ScalarOrList(const YAML::Node& node, const std::string& key) const {
+  // Option values stay text (the plugin's table types them); a list keeps its elements apart.
+  plugin::OptionValue ScalarOrList(const YAML::Node& node, const std::string& key) const {
     if (node.IsScalar()) return node.Scalar();
     if (node.IsSequence()) {
-      std::string joined;
-      for (const auto& element : node) joined += (joined.empty() ? "" : ",") + String(element, key);
-      return joined;
+      std::vector<std::string> elements;
+      for (const auto& element : node) elements.push_back(String(element, key));
+      return plugin::OptionValue::List(std::move(elements));
     }
     Fail(node, key, "must be a value or a list of values");
   }

@@ -10,6 +10,7 @@
 
 #include "framework/io/dataset.h"
 #include "framework/pipeline/presets.h"
+#include "framework/plugin/option_value.h"
 
 namespace ccgs::pipeline {
 
@@ -17,8 +18,10 @@ namespace ccgs::pipeline {
 using DatasetConfig = io::DatasetOptions;
 
 struct StageConfig {
-  std::string plugin;                         // reverse-DNS plugin id
-  std::map<std::string, std::string> options; // passed to the plugin's factory as strings
+  std::string plugin;           // reverse-DNS plugin id
+  plugin::OptionMap options;    // as written: one value, or a list's elements
+  int line = 0;                 // where the stage's 'plugin' key is (1-based; 0 when not from a file)
+  std::map<std::string, int> option_lines;  // where each option is, for messages
 };
 
 struct ExportConfig {

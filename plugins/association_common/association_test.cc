@@ -300,25 +300,35 @@ TEST(Video2dAssociation, CarriesIdsBetweenOverlappingFramesOnly) {
 }
 
 TEST(PointmapAssociation, PluginOptionsAreReadAndChecked) {
-  sdk::PluginOptions good(std::map<std::string, std::string>{{"mode", "adjacent"}, {"search", "voxel"}, {"max_cost", "0.3"}, {"refine", "false"}});
-  const PointmapAssociationOptions o = ReadPointmapAssociationOptions(good);
+  const auto& schema = PointmapAssociationSchema();
+  const PointmapAssociationOptions o =
+      schema.Parse({{"mode", "adjacent"}, {"search", "voxel"}, {"max_cost", "0.3"}, {"refine", "false"}});
   EXPECT_EQ(o.mode, AssociationMode::kAdjacent);
   EXPECT_EQ(o.search, NeighbourSearch::kVoxelHash);
   EXPECT_DOUBLE_EQ(o.max_cost, 0.3);
   EXPECT_FALSE(o.refine);
-  EXPECT_NO_THROW(good.CheckAllUsed());
-  sdk::PluginOptions defaults;
-  const PointmapAssociationOptions d = ReadPointmapAssociationOptions(defaults);
+  const PointmapAssociationOptions d = schema.Parse({});
   EXPECT_EQ(d.mode, AssociationMode::kAccumulated);
   EXPECT_DOUBLE_EQ(d.max_cost, 0.5);
   EXPECT_EQ(d.merge_min_frames, 3);
-  sdk::PluginOptions bad_mode(std::map<std::string, std::string>{{"mode", "sideways"}});
-  EXPECT_THROW(ReadPointmapAssociationOptions(bad_mode), std::invalid_argument);
-  sdk::PluginOptions bad_cost(std::map<std::string, std::string>{{"max_cost", "2"}});
-  EXPECT_THROW(ReadPointmapAssociationOptions(bad_cost), std::invalid_argument);
-  sdk::PluginOptions unknown(std::map<std::string, std::string>{{"voxel", "0.1"}});
-  ReadPointmapAssociationOptions(unknown);
-  EXPECT_THROW(unknown.CheckAllUsed(), std::invalid_argument);
+  auto error = [&](std::vector<std::pair<std::string, std::string>> pairs) {
+    try {
+      schema.Parse(pairs);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(error({{"mode", "sideways"}}), "option 'mode' must be one of accumulated, adjacent, got 'sideways'");
+  EXPECT_EQ(error({{"max_cost", "2"}}), "option 'max_cost' must be a number in [0, 1], got '2'");
+  EXPECT_EQ(error({{"sample_stride", "2147483648"}}), "option 'sample_stride' must be an integer in [0, 64], got '2147483648'");
+  EXPECT_EQ(error({{"join_fraction", "0"}}), "option 'join_fraction' must be a number in (0, 1], got '0'");
+  EXPECT_EQ(error({{"voxel", "0.1"}}).rfind("unknown option 'voxel' (known options: mode, search, voxel_size, tau,", 0), 0u)
+      << error({{"voxel", "0.1"}});
+  EXPECT_EQ(error({{"max_cost", "0.1"}, {"max_cost", "0.2"}}), "option 'max_cost' is given more than once");
+  // The help lines show the defaults of the struct itself.
+  EXPECT_EQ(schema.specs()[0].HelpLine().rfind("mode=accumulated: ", 0), 0u);
+  EXPECT_EQ(schema.specs()[4].HelpLine().rfind("max_cost=0.5: ", 0), 0u);
 }
 
 TEST(LabelField, MajorityVotesAndMerges) {

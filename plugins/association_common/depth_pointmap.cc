@@ -9,9 +9,16 @@
 
 namespace ccgs::association {
 
+const sdk::OptionSchema<DepthPointmapOptions>& DepthPointmapSchema() {
+  using O = DepthPointmapOptions;
+  static const sdk::OptionSchema<O> schema{
+      sdk::Number("min_depth", &O::min_depth, sdk::AtLeast(0), "metres; readings at or below are missing (confidence 0)"),
+      sdk::Number("max_depth", &O::max_depth, sdk::AtLeast(0), "metres; readings beyond are missing; 0 = no limit")};
+  return schema;
+}
+
 void DepthPointmapOptions::Check() const {
-  if (!(min_depth >= 0) || !std::isfinite(min_depth)) throw std::invalid_argument("option 'min_depth' must be >= 0");
-  if (!(max_depth >= 0) || !std::isfinite(max_depth)) throw std::invalid_argument("option 'max_depth' must be >= 0 (0 = no limit)");
+  DepthPointmapSchema().Check(*this);
   if (max_depth > 0 && max_depth <= min_depth) throw std::invalid_argument("option 'max_depth' must exceed 'min_depth'");
 }
 

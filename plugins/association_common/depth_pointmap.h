@@ -4,6 +4,7 @@
 // (nearest neighbour). Missing depth gives confidence 0.
 #pragma once
 
+#include "ccgs/sdk/options.h"
 #include "ccgs/sdk/types.h"
 
 namespace ccgs::association {
@@ -11,8 +12,11 @@ namespace ccgs::association {
 struct DepthPointmapOptions {
   double min_depth = 0.05;  // metres; readings at or below are treated as missing
   double max_depth = 0;     // metres; readings beyond are missing; 0 = no limit
-  void Check() const;
+  void Check() const;  // the schema's ranges and max_depth > min_depth; throws std::invalid_argument
 };
+
+// The pointmap_depth plugin's option table.
+const sdk::OptionSchema<DepthPointmapOptions>& DepthPointmapSchema();
 
 // Throws ccgs::InputError naming the frame when it has no depth or its camera is unusable.
 sdk::Pointmap DepthToPointmap(const sdk::Frame& frame, const DepthPointmapOptions& options);

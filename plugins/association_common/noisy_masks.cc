@@ -6,6 +6,7 @@
 #include <random>
 #include <set>
 #include <stdexcept>
+#include <limits>
 #include <string>
 #include <unordered_set>
 
@@ -13,17 +14,23 @@
 
 namespace ccgs::association {
 
-void MaskNoiseOptions::Check() const {
-  auto rate = [](double v, const char* name) {
-    if (!(v >= 0 && v <= 1)) throw std::invalid_argument(std::string("noise option '") + name + "' must be in [0, 1]");
-  };
-  rate(split_rate, "split_rate");
-  rate(part_rate, "part_rate");
-  rate(merge_rate, "merge_rate");
-  rate(drop_rate, "drop_rate");
-  if (boundary_px < 0 || boundary_px > 64) throw std::invalid_argument("noise option 'boundary_px' must be in [0, 64]");
-  if (min_area < 0) throw std::invalid_argument("noise option 'min_area' must be >= 0");
+const sdk::OptionSchema<MaskNoiseOptions>& MaskNoiseSchema() {
+  using O = MaskNoiseOptions;
+  using sdk::Fraction;
+  using sdk::Number;
+  static const sdk::OptionSchema<O> schema{
+      sdk::Int("seed", &O::seed, 0, std::numeric_limits<std::int64_t>::max(),
+               "noise seed (each frame draws its own noise from it)"),
+      Number("split_rate", &O::split_rate, Fraction(), "chance a mask is cut in two"),
+      Number("part_rate", &O::part_rate, Fraction(), "chance a nested part mask is carved out of a mask"),
+      Number("merge_rate", &O::merge_rate, Fraction(), "chance per touching pair that two masks come as one"),
+      Number("drop_rate", &O::drop_rate, Fraction(), "chance a mask is missing"),
+      sdk::Int("boundary_px", &O::boundary_px, 0, 64, "masks are eroded or dilated by up to this many pixels"),
+      sdk::Int("min_area", &O::min_area, 0, 1 << 30, "masks smaller than this many pixels are dropped")};
+  return schema;
 }
+
+void MaskNoiseOptions::Check() const { MaskNoiseSchema().Check(*this); }
 
 namespace {
 

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 
+#include "ccgs/sdk/options.h"
 #include "ccgs/sdk/types.h"
 
 namespace ccgs::association {
@@ -19,8 +20,11 @@ struct MaskNoiseOptions {
   double drop_rate = 0.05;   // chance a mask is missing
   int boundary_px = 2;       // each mask is eroded or dilated by 0..boundary_px pixels
   int min_area = 64;         // masks smaller than this many pixels are dropped (as SAM drops specks)
-  void Check() const;        // throws std::invalid_argument naming the bad field
+  void Check() const;        // the schema's ranges; throws std::invalid_argument naming the field
 };
+
+// The noise options' table (the segmenter_noisy_gt plugin extends it with its folder).
+const sdk::OptionSchema<MaskNoiseOptions>& MaskNoiseSchema();
 
 // Noisy masks for one frame; `frame` salts the seed so every frame draws its own noise.
 sdk::LabelImage MakeNoisyMasks(const sdk::LabelImage& ground_truth, const MaskNoiseOptions& options,

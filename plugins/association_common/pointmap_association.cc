@@ -22,23 +22,49 @@
 
 namespace ccgs::association {
 
+const sdk::OptionSchema<PointmapAssociationOptions>& PointmapAssociationSchema() {
+  using O = PointmapAssociationOptions;
+  using sdk::AtLeast;
+  using sdk::Number;
+  const sdk::Range share{0, 1, true, false};  // (0, 1]
+  static const sdk::OptionSchema<O> schema{
+      sdk::Choice("mode", &O::mode, {{"accumulated", AssociationMode::kAccumulated}, {"adjacent", AssociationMode::kAdjacent}},
+                  "'accumulated' (match against the voxelised field of all earlier frames) or 'adjacent' (the "
+                  "paper: previous frame only)"),
+      sdk::Choice("search", &O::search, {{"kdtree", NeighbourSearch::kKdTree}, {"voxel", NeighbourSearch::kVoxelHash}},
+                  "adjacent mode nearest-partner search, 'kdtree' (exact) or 'voxel' (hash, approximate)"),
+      Number("voxel_size", &O::voxel_size, AtLeast(0),
+             "voxel edge of the field and of P^s in world units; 0 = twice the median point spacing"),
+      Number("tau", &O::tau, AtLeast(0), "adjacent mode farthest partner distance; 0 = twice the voxel size"),
+      Number("max_cost", &O::max_cost, sdk::Fraction(),
+             "pairs with cost 1 - overlap/min(|Ma|,|Mb|) above this stay unmatched (new id)"),
+      sdk::Int("sample_stride", &O::sample_stride, 0, 64,
+               "match every n-th pixel in x and y; 0 = about 20000 samples per frame"),
+      Number("min_confidence", &O::min_confidence, sdk::AnyNumber(), "points with confidence <= this are ignored"),
+      Number("join_fraction", &O::join_fraction, share,
+             "an unmatched mask with this share of its points on one object joins it (while merging, in the "
+             "relabelling pass)"),
+      Number("split_share", &O::split_share, share, "least share of a mask an absorbed object must make up"),
+      Number("split_cover", &O::split_cover, share,
+             "a mask covering this fraction of an object's visible points absorbs it; a mask absorbing two "
+             "objects is split between them"),
+      sdk::Int("min_absorbed", &O::min_absorbed, 1, 1 << 30, "fewest samples of an object a mask must cover to absorb it"),
+      sdk::Int("merge_min_frames", &O::merge_min_frames, 0, 1 << 30,
+               "ids one mask covers together in this many frames of the sequence (0 = never merge) ..."),
+      Number("merge_fraction", &O::merge_fraction, share,
+             "... and in this fraction of the frames that see both become one id"),
+      Number("new_part_fraction", &O::new_part_fraction, share,
+             "a matched mask with this fraction of its points on unknown space gives that part a provisional id "
+             "(1 = off)"),
+      sdk::Flag("refine", &O::refine, "relabel every frame against the finished field")};
+  return schema;
+}
+
 void PointmapAssociationOptions::Check() const {
-  auto fail = [](const std::string& field, const std::string& why) {
-    throw std::invalid_argument("pointmap association option '" + field + "' " + why);
-  };
-  if (!(voxel_size >= 0) || !std::isfinite(voxel_size)) fail("voxel_size", "must be >= 0 (0 = automatic)");
-  if (!(tau >= 0) || !std::isfinite(tau)) fail("tau", "must be >= 0 (0 = the voxel size)");
-  if (!(max_cost >= 0 && max_cost <= 1)) fail("max_cost", "must be in [0, 1]");
-  if (sample_stride < 0 || sample_stride > 64) fail("sample_stride", "must be in [0, 64] (0 = automatic)");
-  if (!std::isfinite(min_confidence)) fail("min_confidence", "must be finite");
-  if (!(join_fraction > 0 && join_fraction <= 1)) fail("join_fraction", "must be in (0, 1]");
-  if (!(split_share > 0 && split_share <= 1)) fail("split_share", "must be in (0, 1]");
-  if (!(split_cover > 0 && split_cover <= 1)) fail("split_cover", "must be in (0, 1]");
-  if (min_absorbed < 1) fail("min_absorbed", "must be >= 1");
-  if (merge_min_frames < 0) fail("merge_min_frames", "must be >= 0 (0 disables merging)");
-  if (!(new_part_fraction > 0 && new_part_fraction <= 1)) fail("new_part_fraction", "must be in (0, 1]");
-  if (!(merge_fraction > 0 && merge_fraction <= 1)) fail("merge_fraction", "must be in (0, 1]");
-  if (max_objects < 1 || max_objects > sdk::kMaxLabel) fail("max_objects", "must be in [1, 2^31 - 1]");
+  PointmapAssociationSchema().Check(*this);
+  if (max_objects < 1 || max_objects > sdk::kMaxLabel) {
+    throw std::invalid_argument("pointmap association: 'max_objects' must be in [1, 2^31 - 1]");
+  }
 }
 
 namespace {
@@ -409,34 +435,6 @@ int MergeFragments(const PointmapAssociationOptions& opt, const sdk::Association
 }
 
 }  // namespace
-
-PointmapAssociationOptions ReadPointmapAssociationOptions(sdk::PluginOptions& o) {
-  PointmapAssociationOptions opt;
-  const std::string mode = o.GetString("mode", "accumulated");
-  if (mode == "accumulated") opt.mode = AssociationMode::kAccumulated;
-  else if (mode == "adjacent") opt.mode = AssociationMode::kAdjacent;
-  else throw std::invalid_argument("option 'mode': expected 'accumulated' or 'adjacent', got '" + mode + "'");
-  const std::string search = o.GetString("search", "kdtree");
-  if (search == "kdtree") opt.search = NeighbourSearch::kKdTree;
-  else if (search == "voxel") opt.search = NeighbourSearch::kVoxelHash;
-  else throw std::invalid_argument("option 'search': expected 'kdtree' or 'voxel', got '" + search + "'");
-  opt.voxel_size = o.GetDouble("voxel_size", opt.voxel_size);
-  opt.tau = o.GetDouble("tau", opt.tau);
-  opt.max_cost = o.GetDouble("max_cost", opt.max_cost);
-  opt.sample_stride = static_cast<int>(o.GetInt("sample_stride", opt.sample_stride));
-  opt.min_confidence = o.GetDouble("min_confidence", opt.min_confidence);
-  opt.join_fraction = o.GetDouble("join_fraction", opt.join_fraction);
-  opt.split_share = o.GetDouble("split_share", opt.split_share);
-  opt.split_cover = o.GetDouble("split_cover", opt.split_cover);
-  opt.min_absorbed = static_cast<int>(o.GetInt("min_absorbed", opt.min_absorbed));
-  opt.merge_min_frames = static_cast<int>(o.GetInt("merge_min_frames", opt.merge_min_frames));
-  opt.merge_fraction = o.GetDouble("merge_fraction", opt.merge_fraction);
-  opt.new_part_fraction = o.GetDouble("new_part_fraction", opt.new_part_fraction);
-  opt.refine = o.GetBool("refine", opt.refine);
-  opt.Check();
-  return opt;
-}
-
 
 PointmapAssociation::PointmapAssociation(PointmapAssociationOptions options) : options_(options) {
   options_.Check();

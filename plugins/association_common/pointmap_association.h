@@ -72,12 +72,12 @@ struct PointmapAssociationOptions {
   // Largest number of global ids handed out (the label type allows kMaxLabel).
   std::int64_t max_objects = 0x7fffffff;
 
-  void Check() const;  // throws std::invalid_argument naming the bad field
+  void Check() const;  // the schema's ranges and max_objects; throws std::invalid_argument naming the field
 };
 
-// Reads the options from plugin options (the keys are the field names; mode=accumulated|adjacent,
-// search=kdtree|voxel) and checks them.
-PointmapAssociationOptions ReadPointmapAssociationOptions(sdk::PluginOptions& options);
+// The associator_pointmap plugin's option table: the fields above by name (mode=accumulated|adjacent,
+// search=kdtree|voxel), each with its range.
+const sdk::OptionSchema<PointmapAssociationOptions>& PointmapAssociationSchema();
 
 class PointmapAssociation {
  public:

@@ -11,17 +11,22 @@
 
 namespace ccgs::association {
 
-void RgbdSegmentationOptions::Check() const {
-  auto positive = [](double v, const char* name) {
-    if (!(v > 0) || !std::isfinite(v)) throw std::invalid_argument(std::string("option '") + name + "' must be > 0");
-  };
-  positive(k, "k");
-  positive(depth_scale, "depth_scale");
-  if (!(colour_weight >= 0)) throw std::invalid_argument("option 'colour_weight' must be >= 0");
-  if (!(normal_weight >= 0)) throw std::invalid_argument("option 'normal_weight' must be >= 0");
-  if (!(min_region >= 0 && min_region < 1)) throw std::invalid_argument("option 'min_region' must be in [0, 1)");
-  if (!(blur >= 0 && blur <= 10)) throw std::invalid_argument("option 'blur' must be in [0, 10]");
+const sdk::OptionSchema<RgbdSegmentationOptions>& RgbdSegmentationSchema() {
+  using O = RgbdSegmentationOptions;
+  using sdk::AtLeast;
+  using sdk::Number;
+  static const sdk::OptionSchema<O> schema{
+      Number("k", &O::k, sdk::Above(0), "region size scale at 320x240, scaled with the pixel count (larger = larger regions)"),
+      Number("colour_weight", &O::colour_weight, AtLeast(0), "weight of the RGB difference"),
+      Number("depth_scale", &O::depth_scale, sdk::Above(0), "a depth jump of this fraction of the depth weighs 1"),
+      Number("normal_weight", &O::normal_weight, AtLeast(0), "weight of 1 - cos(normal angle)"),
+      Number("min_region", &O::min_region, sdk::Range{0, 1, false, true},
+             "regions below this fraction of the image are merged into a neighbour"),
+      Number("blur", &O::blur, sdk::Between(0, 10), "Gaussian sigma (pixels) on colour before segmenting")};
+  return schema;
 }
+
+void RgbdSegmentationOptions::Check() const { RgbdSegmentationSchema().Check(*this); }
 
 namespace {
 

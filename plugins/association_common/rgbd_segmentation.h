@@ -4,6 +4,7 @@
 // minimum size into their most similar neighbour. Frames without depth are segmented on colour.
 #pragma once
 
+#include "ccgs/sdk/options.h"
 #include "ccgs/sdk/types.h"
 
 namespace ccgs::association {
@@ -16,8 +17,11 @@ struct RgbdSegmentationOptions {
   double normal_weight = 2.0;   // weight of 1 - cos(angle between normals)
   double min_region = 0.002;    // regions smaller than this fraction of the image are merged away
   double blur = 0.8;            // Gaussian sigma (pixels) applied to colour before segmenting
-  void Check() const;           // throws std::invalid_argument naming the bad field
+  void Check() const;           // the schema's ranges; throws std::invalid_argument naming the field
 };
+
+// The segmenter_rgbd plugin's option table.
+const sdk::OptionSchema<RgbdSegmentationOptions>& RgbdSegmentationSchema();
 
 // Labels 1..K per pixel at the RGB resolution (0 only where the image is empty).
 sdk::LabelImage SegmentRgbd(const sdk::Frame& frame, const RgbdSegmentationOptions& options);

@@ -13,8 +13,15 @@
 
 namespace ccgs::association {
 
+const sdk::OptionSchema<Video2dAssociationOptions>& Video2dAssociationSchema() {
+  static const sdk::OptionSchema<Video2dAssociationOptions> schema{
+      sdk::Number("max_cost", &Video2dAssociationOptions::max_cost, sdk::Fraction(),
+                  "pairs with 1 - IoU above this stay unmatched (new id)")};
+  return schema;
+}
+
 void Video2dAssociationOptions::Check() const {
-  if (!(max_cost >= 0 && max_cost <= 1)) throw std::invalid_argument("video2d association option 'max_cost' must be in [0, 1]");
+  Video2dAssociationSchema().Check(*this);
   if (max_objects < 1 || max_objects > sdk::kMaxLabel) {
     throw std::invalid_argument("video2d association option 'max_objects' must be in [1, 2^31 - 1]");
   }

@@ -291,15 +291,13 @@ int main(int argc, char** argv) {
       sdk::AssociationResult ours_result;
       q["methods"]["pointmap_accumulated"] = RunPointmap(s, {}, &ours_result);
       if (!custom.empty()) {
-        std::map<std::string, std::string> values;
+        std::vector<std::pair<std::string, std::string>> values;
         for (const auto& kv : custom) {
           const auto eq = kv.find('=');
           CCGS_CHECK_INPUT(eq != std::string::npos, "--assoc " << kv << ": expected key=value");
-          values[kv.substr(0, eq)] = kv.substr(eq + 1);
+          values.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
         }
-        sdk::PluginOptions po(values);
-        const PointmapAssociationOptions o = ReadPointmapAssociationOptions(po);
-        po.CheckAllUsed();
+        const PointmapAssociationOptions o = PointmapAssociationSchema().Parse(values);
         q["methods"]["pointmap_custom"] = RunPointmap(s, o, detail ? &ours_result : nullptr);
       }
       if (detail) {

@@ -6,18 +6,11 @@
 namespace ccgs::association {
 namespace {
 
-Video2dAssociationOptions ReadOptions(sdk::PluginOptions& o) {
-  Video2dAssociationOptions opt;
-  opt.max_cost = o.GetDouble("max_cost", opt.max_cost);
-  opt.Check();
-  return opt;
-}
-
-using Video2dAssociator = AssociatorPlugin<Video2dAssociation, &ReadOptions>;
+using Video2dAssociator = AssociatorPlugin<Video2dAssociation, Video2dAssociationOptions>;
 
 }  // namespace
 }  // namespace ccgs::association
 
 CCGS_PLUGIN(ccgs::sdk::Associator, ccgs::association::Video2dAssociator, "org.ccgs.associator.video2d", "1.0.0",
             "2D baseline: consecutive frames' masks matched by a partial Hungarian assignment on mask IoU, no 3D",
-            "max_cost=0.7: pairs with 1 - IoU above this stay unmatched (new id)")
+            ccgs::association::Video2dAssociationSchema)

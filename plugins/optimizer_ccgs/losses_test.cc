@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "framework/core/check.h"
 #include "plugins/optimizer_ccgs/optimizer_options.h"
 #include "plugins/optimizer_ccgs/planes.h"
 
@@ -134,9 +135,8 @@ TEST(Planes, SkippedAndTinyClassesGetNoPlane) {
   for (int i = 0; i < 5; ++i) EXPECT_EQ(planes.valid[i], 0) << i;
 }
 
-TEST(OptimizerOptions, DefaultsAreThePapersAndBadValuesNameTheField) {
-  sdk::PluginOptions empty;
-  const OptimizerOptions d = ReadOptimizerOptions(empty);
+TEST(OptimizerOptions, DefaultsAreThePapersAndBadValuesNameTheFieldAndRange) {
+  const OptimizerOptions d = OptimizerSchema().Parse({});
   EXPECT_DOUBLE_EQ(d.lambda_dssim, 0.2);
   EXPECT_DOUBLE_EQ(d.w_plane, 10);
   EXPECT_DOUBLE_EQ(d.w_2d, 1);
@@ -145,20 +145,48 @@ TEST(OptimizerOptions, DefaultsAreThePapersAndBadValuesNameTheField) {
   EXPECT_EQ(d.plane_knn, 10);
   EXPECT_EQ(d.plane_refit_interval, 1000);
   EXPECT_EQ(d.Scaled(15000), d.iterations / 2);
-  sdk::PluginOptions bad(std::map<std::string, std::string>{{"w_plane", "-1"}});
-  try {
-    ReadOptimizerOptions(bad);
-    FAIL() << "negative w_plane accepted";
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("w_plane"), std::string::npos) << e.what();
-  }
-  sdk::PluginOptions switches(std::map<std::string, std::string>{{"plane_regularization", "false"}, {"split_projection", "off"}, {"iterations", "300"}});
-  const OptimizerOptions s = ReadOptimizerOptions(switches);
+  auto error = [](std::vector<std::pair<std::string, std::string>> pairs) {
+    try {
+      OptimizerSchema().Parse(pairs);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(error({{"w_plane", "-1"}}), "option 'w_plane' must be a number >= 0, got '-1'");
+  // Neither wraps around int nor is narrowed: both name the key and the range.
+  EXPECT_EQ(error({{"iterations", "99999999999"}}),
+            "option 'iterations' must be an integer in [1, 10000000], got '99999999999'");
+  EXPECT_EQ(error({{"iterations", "4294967301"}}),
+            "option 'iterations' must be an integer in [1, 10000000], got '4294967301'");
+  EXPECT_EQ(error({{"sh_degree", "4"}}), "option 'sh_degree' must be an integer in [0, 3], got '4'");
+  EXPECT_EQ(error({{"lr_position_init", "0"}}), "option 'lr_position_init' must be a number > 0, got '0'");
+  EXPECT_EQ(error({{"min_opacity", "1"}}), "option 'min_opacity' must be a number in [0, 1), got '1'");
+  EXPECT_EQ(error({{"w_2d", "nan"}}), "option 'w_2d' must be a number >= 0, got 'nan'");
+  const OptimizerOptions s = OptimizerSchema().Parse(
+      {{"plane_regularization", "false"}, {"split_projection", "off"}, {"iterations", "300"}});
   EXPECT_FALSE(s.plane_regularization);
   EXPECT_FALSE(s.split_projection);
   EXPECT_EQ(s.Scaled(1000), 10);
   EXPECT_EQ(s.PlaneRefitInterval(), 50);
   EXPECT_EQ(s.DensificationInterval(), 10);
+  OptimizerOptions crossed;
+  crossed.densify_from = 2000;
+  crossed.densify_until = 1000;
+  try {
+    crossed.Check();
+    FAIL() << "densify_from > densify_until accepted";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "optimizer options 'densify_from' (2000) and 'densify_until' (1000) must satisfy from <= until");
+  }
+  OptimizerOptions coded;
+  coded.identity_dim = 65;
+  try {
+    coded.Check();
+    FAIL() << "identity_dim 65 accepted";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "option 'identity_dim' must be an integer in [1, 64], got '65'");
+  }
 }
 
 }  // namespace

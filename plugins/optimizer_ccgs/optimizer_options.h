@@ -7,7 +7,6 @@
 #pragma once
 
 #include <algorithm>
-#include <array>
 #include <cstdint>
 #include <string>
 
@@ -89,10 +88,11 @@ struct OptimizerOptions {
   // many) when it has more points.
   std::int64_t max_initial_gaussians = 50000;
 
-  std::array<float, 3> background = {0, 0, 0};
+  double background = 0;  // grey level behind the scene, the same in every channel
   int progress_interval = 10;  // iterations between progress events
 
-  // Throws ccgs::InputError naming the first bad field.
+  // Throws ccgs::InputError naming the first bad field (the schema's ranges, then densify_from <=
+  // densify_until).
   void Check() const;
   // An interval or iteration of the reference schedule, scaled to `iterations` and at least
   // `floor` (intervals keep a floor so that short runs do not refit or densify every iteration).
@@ -120,9 +120,7 @@ struct OptimizerOptions {
   }
 };
 
-// Reads every option from the plugin's string map (keys as the field names), then Check()s.
-OptimizerOptions ReadOptimizerOptions(sdk::PluginOptions& options);
-// "key=default: meaning" lines for the plugin descriptor.
-extern const char* const kOptimizerOptionsHelp;
+// The plugin's option table: every field above, keyed by its name, with its range.
+const sdk::OptionSchema<OptimizerOptions>& OptimizerSchema();
 
 }  // namespace ccgs::optim

@@ -8,9 +8,11 @@ namespace ccgs::optim {
 
 class CcgsOptimizer final : public sdk::GaussianOptimizer {
  public:
-  // The device is resolved here, so that a GPU this machine lacks fails when the plugin is created,
+  // The schema has checked each option; Check() adds the cross-field rule, and the device is
+  // resolved here (its one check), so a GPU this machine lacks fails when the plugin is created,
   // before any stage runs.
-  explicit CcgsOptimizer(sdk::PluginOptions& options) : options_(ReadOptimizerOptions(options)) {
+  explicit CcgsOptimizer(const OptimizerOptions& options) : options_(options) {
+    options_.Check();
     core::ResolveDevice(options_.device);
   }
 
@@ -31,4 +33,4 @@ class CcgsOptimizer final : public sdk::GaussianOptimizer {
 CCGS_PLUGIN(ccgs::sdk::GaussianOptimizer, ccgs::optim::CcgsOptimizer, "org.ccgs.optimizer.ccgs", "0.1.0",
             "CCGS optimiser: 3DGS with identity encodings, L_2d/L_3d segmentation losses, piecewise-plane "
             "regularisation and plane-projected splits",
-            ccgs::optim::kOptimizerOptionsHelp)
+            ccgs::optim::OptimizerSchema)

@@ -310,7 +310,8 @@ void Trainer::Step() {
   color_.Resize(pixels * 3);
   features_.Resize(pixels * d);
   render::RenderOptions ropts;
-  ropts.background = options_.background;
+  const float grey = static_cast<float>(options_.background);
+  ropts.background = {grey, grey, grey};
   render::RenderOutputs outputs;
   outputs.color = color_.data();
   outputs.features = features_.data();

@@ -6,17 +6,9 @@
 namespace ccgs::association {
 namespace {
 
-DepthPointmapOptions ReadOptions(sdk::PluginOptions& o) {
-  DepthPointmapOptions opt;
-  opt.min_depth = o.GetDouble("min_depth", opt.min_depth);
-  opt.max_depth = o.GetDouble("max_depth", opt.max_depth);
-  opt.Check();
-  return opt;
-}
-
 class DepthPointmapProvider : public sdk::PointmapProvider {
  public:
-  explicit DepthPointmapProvider(sdk::PluginOptions& options) : options_(ReadOptions(options)) {}
+  explicit DepthPointmapProvider(const DepthPointmapOptions& options) : options_(options) { options_.Check(); }
   sdk::Status Compute(std::span<const sdk::Frame> frames, const sdk::ProgressCallback& progress,
                       std::vector<sdk::Pointmap>* out) override {
     return sdk::Guard([&] {
@@ -42,5 +34,4 @@ class DepthPointmapProvider : public sdk::PointmapProvider {
 
 CCGS_PLUGIN(ccgs::sdk::PointmapProvider, ccgs::association::DepthPointmapProvider, "org.ccgs.pointmap.depth",
             "1.0.0", "Back-projects depth with intrinsics and pose into world points (RGB-D datasets)",
-            "min_depth=0.05: metres; readings at or below are missing (confidence 0)\n"
-            "max_depth=0: metres; readings beyond are missing; 0 = no limit")
+            ccgs::association::DepthPointmapSchema)

@@ -7,12 +7,17 @@
 namespace ccgs::association {
 namespace {
 
+const sdk::OptionSchema<PointmapFilesOptions>& PointmapFilesSchema() {
+  using O = PointmapFilesOptions;
+  static const sdk::OptionSchema<O> schema{
+      sdk::Text("dir", &O::dir, "folder of <frame name>.npy (or <index>.npy) and optional <name>_conf.npy").Required(),
+      sdk::Number("min_confidence", &O::min_confidence, sdk::AnyNumber(), "confidences at or below become 0 (point unused)")};
+  return schema;
+}
+
 class FilesPointmapProvider : public sdk::PointmapProvider {
  public:
-  explicit FilesPointmapProvider(sdk::PluginOptions& o) {
-    options_.dir = o.GetString("dir", "");
-    options_.min_confidence = o.GetDouble("min_confidence", 0.0);
-    if (options_.dir.empty()) throw std::invalid_argument("option 'dir' is required: the folder of <frame>.npy pointmaps");
+  explicit FilesPointmapProvider(const PointmapFilesOptions& options) : options_(options) {
     if (!std::filesystem::is_directory(options_.dir)) {
       throw std::invalid_argument("option 'dir': '" + options_.dir.string() + "' is not a folder");
     }
@@ -41,5 +46,4 @@ class FilesPointmapProvider : public sdk::PointmapProvider {
 
 CCGS_PLUGIN(ccgs::sdk::PointmapProvider, ccgs::association::FilesPointmapProvider, "org.ccgs.pointmap.files", "1.0.0",
             "Reads per-frame .npy pointmaps (H x W x 3 world points, optional _conf.npy), as DUSt3R/MASt3R give",
-            "dir=(required): folder of <frame name>.npy (or <index>.npy) and optional <name>_conf.npy\n"
-            "min_confidence=0: confidences at or below become 0 (point unused)")
+            ccgs::association::PointmapFilesSchema)

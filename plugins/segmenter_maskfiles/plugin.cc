@@ -7,10 +7,20 @@
 namespace ccgs::association {
 namespace {
 
+struct MaskFilesOptions {
+  std::filesystem::path dir;
+};
+
+const sdk::OptionSchema<MaskFilesOptions>& MaskFilesSchema() {
+  static const sdk::OptionSchema<MaskFilesOptions> schema{
+      sdk::Text("dir", &MaskFilesOptions::dir, "folder holding <frame>/metadata.csv folders or <frame>.png id images")
+          .Required()};
+  return schema;
+}
+
 class MaskFilesSegmenter : public sdk::Segmenter {
  public:
-  explicit MaskFilesSegmenter(sdk::PluginOptions& o) : dir_(o.GetString("dir", "")) {
-    if (dir_.empty()) throw std::invalid_argument("option 'dir' is required: the folder of precomputed masks");
+  explicit MaskFilesSegmenter(const MaskFilesOptions& options) : dir_(options.dir) {
     if (!std::filesystem::is_directory(dir_)) throw std::invalid_argument("option 'dir': '" + dir_.string() + "' is not a folder");
   }
   sdk::Status Segment(const sdk::Frame& frame, sdk::MaskSet* out) override {
@@ -30,4 +40,4 @@ class MaskFilesSegmenter : public sdk::Segmenter {
 CCGS_PLUGIN(ccgs::sdk::Segmenter, ccgs::association::MaskFilesSegmenter, "org.ccgs.segmenter.maskfiles", "1.0.0",
             "Reads precomputed masks: SAM automatic-mask-generator folders (binary PNGs + metadata.csv, "
             "smaller on top) or single-channel id PNGs",
-            "dir=(required): folder holding <frame>/metadata.csv folders or <frame>.png id images")
+            ccgs::association::MaskFilesSchema)

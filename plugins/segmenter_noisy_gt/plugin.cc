@@ -20,21 +20,25 @@ namespace {
 
 namespace fs = std::filesystem;
 
+struct NoisyGtOptions : MaskNoiseOptions {
+  fs::path gt_dir;
+};
+
+const sdk::OptionSchema<NoisyGtOptions>& NoisyGtSchema() {
+  static const sdk::OptionSchema<NoisyGtOptions> schema{
+      MaskNoiseSchema(),
+      {sdk::Text("gt_dir", &NoisyGtOptions::gt_dir,
+                 "folder of ground-truth id PNGs (<frame>.png or semantic_instance_<i>.png), or a dataset folder "
+                 "with semantic_instance/")
+           .Required()}};
+  return schema;
+}
+
 class NoisyGtSegmenter : public sdk::Segmenter {
  public:
-  explicit NoisyGtSegmenter(sdk::PluginOptions& o) {
-    gt_dir_ = o.GetString("gt_dir", "");
-    if (gt_dir_.empty()) throw std::invalid_argument("option 'gt_dir' is required: the folder of ground-truth instance PNGs");
+  explicit NoisyGtSegmenter(const NoisyGtOptions& options) : gt_dir_(options.gt_dir), noise_(options) {
     if (fs::is_directory(gt_dir_ / "semantic_instance")) gt_dir_ /= "semantic_instance";
     if (!fs::is_directory(gt_dir_)) throw std::invalid_argument("option 'gt_dir': '" + gt_dir_.string() + "' is not a folder");
-    noise_.seed = static_cast<std::uint64_t>(o.GetInt("seed", 1));
-    noise_.split_rate = o.GetDouble("split_rate", noise_.split_rate);
-    noise_.part_rate = o.GetDouble("part_rate", noise_.part_rate);
-    noise_.merge_rate = o.GetDouble("merge_rate", noise_.merge_rate);
-    noise_.drop_rate = o.GetDouble("drop_rate", noise_.drop_rate);
-    noise_.boundary_px = static_cast<int>(o.GetInt("boundary_px", noise_.boundary_px));
-    noise_.min_area = static_cast<int>(o.GetInt("min_area", noise_.min_area));
-    noise_.Check();
   }
 
   sdk::Status Segment(const sdk::Frame& frame, sdk::MaskSet* out) override {
@@ -73,12 +77,4 @@ class NoisyGtSegmenter : public sdk::Segmenter {
 
 CCGS_PLUGIN(ccgs::sdk::Segmenter, ccgs::association::NoisyGtSegmenter, "org.ccgs.segmenter.noisy_gt", "1.0.0",
             "Benchmark tool: SAM-like inconsistent masks made from ground-truth instance images",
-            "gt_dir=(required): folder of ground-truth id PNGs (<frame>.png or semantic_instance_<i>.png), or "
-            "a dataset folder with semantic_instance/\n"
-            "seed=1: noise seed (each frame draws its own noise from it)\n"
-            "split_rate=0.15: chance a mask is cut in two\n"
-            "part_rate=0.15: chance a nested part mask is carved out of a mask\n"
-            "merge_rate=0.15: chance per touching pair that two masks come as one\n"
-            "drop_rate=0.05: chance a mask is missing\n"
-            "boundary_px=2: masks are eroded or dilated by up to this many pixels\n"
-            "min_area=64: masks smaller than this many pixels are dropped")
+            ccgs::association::NoisyGtSchema)

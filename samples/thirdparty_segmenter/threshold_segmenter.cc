@@ -9,12 +9,26 @@ namespace {
 
 using namespace ccgs::sdk;
 
+// The options, with their defaults. Each is declared once more, in the table below: key, member,
+// range, help. The host checks a config against that table before it creates anything, the SDK
+// parses and range-checks the values, and `ccgs plugins` shows the table.
+struct ThresholdOptions {
+  double threshold = 128;
+  std::int64_t min_area = 16;
+};
+
+const OptionSchema<ThresholdOptions>& ThresholdSchema() {
+  static const OptionSchema<ThresholdOptions> schema{
+      Number("threshold", &ThresholdOptions::threshold, Between(0, 255), "brightness cut-off"),
+      Int("min_area", &ThresholdOptions::min_area, 1, 1 << 30, "smallest region kept, in pixels")};
+  return schema;
+}
+
 class ThresholdSegmenter : public Segmenter {
  public:
-  // Options arrive as strings; read each one (unread keys are reported to the user as unknown).
-  explicit ThresholdSegmenter(PluginOptions& options)
-      : threshold_(options.GetDoubleInRange("threshold", 128, 0, 255)),
-        min_area_(options.GetInt("min_area", 16)) {}
+  // Receives the parsed, checked options; may throw (the message reaches the user).
+  explicit ThresholdSegmenter(const ThresholdOptions& options)
+      : threshold_(options.threshold), min_area_(options.min_area) {}
 
   Status Segment(const Frame& frame, MaskSet* out) override {
     // Guard turns any exception into an error Status: nothing may cross the plugin boundary.
@@ -72,5 +86,4 @@ class ThresholdSegmenter : public Segmenter {
 }  // namespace
 
 CCGS_PLUGIN(ccgs::sdk::Segmenter, ThresholdSegmenter, "org.example.segmenter.threshold", "1.0.0",
-            "Connected bright regions (example third-party plugin)",
-            "threshold=128: brightness cut-off 0..255\nmin_area=16: smallest region kept, in pixels")
+            "Connected bright regions (example third-party plugin)", ThresholdSchema)

@@ -39,13 +39,14 @@ Outcome RunTool(const std::string& arguments) {
 
 }  // namespace
 
-TEST(CcgsTool, VersionReportsAbiApiToolchainAndCuda) {
+TEST(CcgsTool, VersionReportsAbiApiAbiFactsAndCuda) {
   const Outcome o = RunTool("--version --json");
   ASSERT_EQ(o.exit_code, 0) << o.err;
   const auto j = nlohmann::json::parse(o.out);
   EXPECT_EQ(j["abi_version"], CCGS_SDK_ABI_VERSION);
   EXPECT_EQ(j["api_version"], CCGS_SDK_API_VERSION);
-  EXPECT_EQ(j["toolchain"], CCGS_SDK_TOOLCHAIN);
+  EXPECT_EQ(j["abi"], "libstdc++/cxx11, itanium");
+  EXPECT_EQ(j["compiler"], CCGS_SDK_COMPILER);
 #if defined(CCGS_HAVE_CUDA)
   EXPECT_TRUE(j["cuda_compiled_in"].get<bool>());
 #else
@@ -68,13 +69,28 @@ TEST(CcgsTool, PluginsJsonListsPluginsAndReportsRefusalsWithoutStopping) {
       EXPECT_EQ(p["kind"], "segmenter");
       EXPECT_EQ(p["version"], "1.0.0");
       EXPECT_EQ(p["abi_version"], CCGS_SDK_ABI_VERSION);
+      EXPECT_EQ(p["abi"], "libstdc++/cxx11, itanium");
+      const nlohmann::json expected = nlohmann::json::parse(R"([{"key": "levels", "type": "int64", "required": false,
+          "help": "number of brightness bands", "default": "4", "min": 2, "max": 64, "range": "[2, 64]"}])");
+      EXPECT_EQ(p["options"], expected) << p["options"].dump();
+    }
+    if (p["id"] == "org.ccgs.test.optimizer") {
+      ASSERT_EQ(p["options"].size(), 3u);
+      EXPECT_EQ(p["options"][1], nlohmann::json::parse(R"({"key": "scale", "type": "double", "required": false,
+          "help": "Gaussian scale", "default": "0.01", "above": 0.0, "range": "> 0"})"));
+      EXPECT_EQ(p["options"][2]["type"], "list of double");
+      EXPECT_EQ(p["options"][2]["default"], "[]");
+    }
+    if (p["id"] == "org.ccgs.test.needs_model") {
+      EXPECT_EQ(p["options"][0], nlohmann::json::parse(R"({"key": "model", "type": "string", "required": true,
+          "help": "weights file"})"));
     }
   }
   EXPECT_TRUE(found_segmenter);
   int refused = 0;
   for (const auto& d : j["problems"]) refused += d["level"] == "refused";
-  EXPECT_EQ(refused, 3);  // ABI, toolchain, newer API
-  EXPECT_NE(o.err.find("libccgs_test_other_abi.so (org.ccgs.test.other_abi): refused: built for ABI version"),
+  EXPECT_EQ(refused, 3);  // ABI, standard library, newer API
+  EXPECT_NE(o.err.find("libccgs_test_other_abi.so: refused: built for ABI version"),
             std::string::npos)
       << o.err;
   EXPECT_NE(o.err.find("warning: " + std::string(CCGS_TEST_BAD_PLUGINS) + "/libnot_a_library.so: not a loadable library"),

@@ -32,10 +32,10 @@ pipeline::SceneConfig FullConfig() {
   config.source = "test.yaml";
   config.dataset.path = "ramp";
   config.output = "out";
-  config.segmenter = pipeline::StageConfig{"org.ccgs.test.segmenter", {{"levels", "4"}}};
-  config.pointmap = pipeline::StageConfig{"org.ccgs.test.pointmap", {}};
-  config.associator = pipeline::StageConfig{"org.ccgs.test.associator", {}};
-  config.optimizer = pipeline::StageConfig{"org.ccgs.test.optimizer", {{"iterations", "25"}}};
+  config.segmenter = pipeline::StageConfig{"org.ccgs.test.segmenter", {{"levels", "4"}}, 0, {}};
+  config.pointmap = pipeline::StageConfig{"org.ccgs.test.pointmap", {}, 0, {}};
+  config.associator = pipeline::StageConfig{"org.ccgs.test.associator", {}, 0, {}};
+  config.optimizer = pipeline::StageConfig{"org.ccgs.test.optimizer", {{"iterations", "25"}}, 0, {}};
   return config;
 }
 
@@ -100,12 +100,24 @@ TEST(PipelineRunner, BadOptionFailsBeforeAnyStageRuns) {
   pipeline::PipelineRunner runner(host, [&](const sdk::ProgressEvent&) { return ++events, true; });
   auto config = FullConfig();
   config.optimizer->options["iteratoins"] = "3";
+  config.optimizer->option_lines["iteratoins"] = 12;
+  config.segmenter->options["levels"] = "six";
+  config.segmenter->option_lines["levels"] = 5;
+  config.associator->plugin = "org.ccgs.test.segmenter";
+  config.associator->line = 8;
   const auto frames = RampFrames();
   try {
     runner.Run(config, frames);
     FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown option 'iteratoins'"), std::string::npos) << e.what();
+  } catch (const InputError& e) {
+    // Every problem, each on its own line with the config's file, line and key, before anything runs.
+    EXPECT_EQ(std::string(e.what()),
+              "test.yaml:5: 'segmenter.options.levels' must be an integer in [2, 64], got 'six' (plugin "
+              "org.ccgs.test.segmenter)\n"
+              "test.yaml:8: 'associator.plugin' 'org.ccgs.test.segmenter' is a segmenter plugin (associator plugins: "
+              "org.ccgs.test.associator)\n"
+              "test.yaml:12: 'optimizer.options.iteratoins' is not an option of org.ccgs.test.optimizer (its options: "
+              "iterations, scale, weights) (plugin org.ccgs.test.optimizer)");
   }
   EXPECT_EQ(events, 0);
 }

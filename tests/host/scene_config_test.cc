@@ -52,10 +52,11 @@ export:
   EXPECT_EQ(config.output, "/base/out/room");
   ASSERT_TRUE(config.segmenter);
   EXPECT_EQ(config.segmenter->plugin, "org.ccgs.segmenter.rgbd");
-  EXPECT_EQ(config.segmenter->options.at("min_region"), "200");
-  EXPECT_EQ(config.segmenter->options.at("weights"), "1,2.5");
+  EXPECT_EQ(config.segmenter->options.at("min_region"), plugin::OptionValue("200"));
+  // A list keeps its elements apart (each reaches the plugin as its own value).
+  EXPECT_EQ(config.segmenter->options.at("weights"), plugin::OptionValue::List({"1", "2.5"}));
   EXPECT_EQ(config.pointmap->plugin, "org.ccgs.pointmap.depth");
-  EXPECT_EQ(config.optimizer->options.at("plane"), "off");
+  EXPECT_EQ(config.optimizer->options.at("plane"), plugin::OptionValue("off"));
   ASSERT_TRUE(config.exports);
   EXPECT_EQ(config.exports->formats, (std::vector<std::string>{"ply", "glb"}));
   EXPECT_TRUE(config.exports->per_object);

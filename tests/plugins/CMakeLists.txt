@@ -1,6 +1,6 @@
 # Test plugins, built into their own folders (never installed):
 #   good/  the four stage kinds, a duplicate id and a failing factory
-#   bad/   another ABI, another toolchain, a newer API, no entry point, a non-library .so
+#   bad/   another ABI, another standard library, a newer API, no entry point, a non-library .so
 #   throwing/ a factory that throws (accepted at scan time, fails at creation)
 set(good_dir "${CMAKE_CURRENT_BINARY_DIR}/good")
 set(bad_dir "${CMAKE_CURRENT_BINARY_DIR}/bad")
@@ -16,7 +16,7 @@ endforeach()
 ccgs_add_plugin(NAME test_zz_duplicate SOURCES stage_plugins.cc OUTPUT_DIRECTORY ${good_dir} NO_INSTALL
                 DEFINITIONS TEST_PLUGIN_KIND=1)
 set(mismatch_index 1)
-foreach(name test_other_abi test_other_toolchain test_newer_api)
+foreach(name test_other_abi test_other_stdlib test_newer_api)
   ccgs_add_plugin(NAME ${name} SOURCES mismatched_plugins.cc OUTPUT_DIRECTORY ${bad_dir} NO_INSTALL
                   DEFINITIONS MISMATCH=${mismatch_index})
   math(EXPR mismatch_index "${mismatch_index} + 1")
@@ -30,5 +30,5 @@ set(CCGS_TEST_PLUGIN_DIRS "${good_dir};${bad_dir};${throwing_dir}" PARENT_SCOPE)
 add_custom_target(ccgs_test_plugins DEPENDS
   ccgs_plugin_test_segmenter ccgs_plugin_test_pointmap ccgs_plugin_test_associator ccgs_plugin_test_optimizer
   ccgs_plugin_test_needs_model ccgs_plugin_test_zz_duplicate ccgs_plugin_test_other_abi
-  ccgs_plugin_test_other_toolchain ccgs_plugin_test_newer_api ccgs_plugin_test_throwing_factory
+  ccgs_plugin_test_other_stdlib ccgs_plugin_test_newer_api ccgs_plugin_test_throwing_factory
   ccgs_plugin_test_no_entry_point)

@@ -1,5 +1,5 @@
 // Plugins whose descriptors a host must refuse before creating anything: another ABI version,
-// another toolchain, a newer API, or a factory that throws across the boundary. Their create
+// another standard library, a newer API, or a factory that throws across the boundary. Their create
 // functions abort, so a host that calls one before checking fails the test loudly.
 #include <cstdlib>
 #include <stdexcept>
@@ -13,16 +13,25 @@ void* ThrowingCreate(const char* const*, const char* const*, std::size_t, char*,
 }
 void NoDestroy(void*) {}
 
+CcgsAbiFacts MakeFacts() {
+  CcgsAbiFacts facts = CCGS_SDK_ABI_FACTS;
+#if MISMATCH == 2
+  facts.stdlib = "libc++";
+  facts.stdlib_abi = "__1";
+#endif
+  return facts;
+}
+
 CcgsPluginDescriptor MakeMismatched() {
-  CcgsPluginDescriptor d{sizeof(CcgsPluginDescriptor), ccgs::sdk::kAbiVersion, ccgs::sdk::kApiVersion,
-                         ccgs::sdk::kToolchain, "segmenter", "org.ccgs.test.mismatched", "1.0.0",
-                         "mismatched (test)", "", &AbortingCreate, &NoDestroy};
+  static const CcgsAbiFacts facts = MakeFacts();
+  CcgsPluginDescriptor d{sizeof(CcgsPluginDescriptor), ccgs::sdk::kAbiVersion, ccgs::sdk::kApiVersion, &facts,
+                         "segmenter", "org.ccgs.test.mismatched", "1.0.0", "mismatched (test)", nullptr, 0,
+                         &AbortingCreate, &NoDestroy};
 #if MISMATCH == 1
   d.abi_version = ccgs::sdk::kAbiVersion + 98;
   d.id = "org.ccgs.test.other_abi";
 #elif MISMATCH == 2
-  d.toolchain = "msvc-1900/msvcstl";
-  d.id = "org.ccgs.test.other_toolchain";
+  d.id = "org.ccgs.test.other_stdlib";
 #elif MISMATCH == 3
   d.api_version = ccgs::sdk::kApiVersion + 1;
   d.id = "org.ccgs.test.newer_api";

@@ -13,13 +13,18 @@ using namespace ccgs::sdk;
 
 namespace {
 
+struct BandOptions {
+  int levels = 4;
+};
+[[maybe_unused]] const OptionSchema<BandOptions>& BandSchema() {
+  static const OptionSchema<BandOptions> schema{Int("levels", &BandOptions::levels, 2, 64, "number of brightness bands")};
+  return schema;
+}
+
 // Labels each pixel by its brightness band (levels bands, band 0 = no object).
 class BandSegmenter : public Segmenter {
  public:
-  explicit BandSegmenter(PluginOptions& options) {
-    levels_ = static_cast<int>(options.GetInt("levels", 4));
-    if (levels_ < 2 || levels_ > 64) throw std::invalid_argument("option 'levels' must be in [2, 64]");
-  }
+  explicit BandSegmenter(const BandOptions& options) : levels_(options.levels) {}
   Status Segment(const Frame& frame, MaskSet* out) override {
     return Guard([&] {
       if (frame.rgb.channels != 3) return Status::Error(frame.name + ": expected an RGB image");
@@ -48,7 +53,7 @@ class BandSegmenter : public Segmenter {
 
 class DepthPointmap : public PointmapProvider {
  public:
-  explicit DepthPointmap(PluginOptions&) {}
+  explicit DepthPointmap(const NoOptions&) {}
   Status Compute(std::span<const Frame> frames, const ProgressCallback& progress,
                  std::vector<Pointmap>* out) override {
     return Guard([&] {
@@ -78,10 +83,19 @@ class DepthPointmap : public PointmapProvider {
   }
 };
 
+struct StrideOptions {
+  std::int64_t stride = 1;
+};
+[[maybe_unused]] const OptionSchema<StrideOptions>& StrideSchema() {
+  static const OptionSchema<StrideOptions> schema{
+      Int("stride", &StrideOptions::stride, 1, 1 << 20, "take every n-th pixel")};
+  return schema;
+}
+
 // Keeps the segmenter's ids (consistent when the segmenter is) and gathers labelled points.
 class PassThroughAssociator : public Associator {
  public:
-  explicit PassThroughAssociator(PluginOptions& options) { stride_ = int(options.GetInt("stride", 1)); }
+  explicit PassThroughAssociator(const StrideOptions& options) : stride_(options.stride) {}
   Status Associate(const AssociationInput& input, const ProgressCallback& progress,
                    AssociationResult* out) override {
     return Guard([&] {
@@ -107,16 +121,27 @@ class PassThroughAssociator : public Associator {
   }
 
  private:
-  int stride_ = 1;
+  std::int64_t stride_ = 1;
 };
+
+struct CloudOptions {
+  std::int64_t iterations = 10;
+  double scale = 0.01;
+  std::vector<double> weights;  // a list option, as the host passes it
+};
+[[maybe_unused]] const OptionSchema<CloudOptions>& CloudSchema() {
+  static const OptionSchema<CloudOptions> schema{
+      Int("iterations", &CloudOptions::iterations, 0, 1'000'000, "progress steps"),
+      Number("scale", &CloudOptions::scale, Above(0), "Gaussian scale"),
+      List("weights", &CloudOptions::weights, "reported back as figures weight_<i>")};
+  return schema;
+}
 
 // One isotropic Gaussian per point; "iterations" progress steps that a callback may stop.
 class PointCloudOptimizer : public GaussianOptimizer {
  public:
-  explicit PointCloudOptimizer(PluginOptions& options) {
-    iterations_ = options.GetInt("iterations", 10);
-    scale_ = options.GetDouble("scale", 0.01);
-  }
+  explicit PointCloudOptimizer(const CloudOptions& options)
+      : iterations_(options.iterations), scale_(options.scale), weights_(options.weights) {}
   Status Optimize(const OptimizationInput& input, const ProgressCallback& progress, GaussianField* field,
                   StageSummary* summary) override {
     return Guard([&] {
@@ -143,6 +168,7 @@ class PointCloudOptimizer : public GaussianOptimizer {
       }
       *summary = {std::to_string(n) + " Gaussians", {{"iterations", double(done)}, {"gaussians", double(n)}},
                   stopped};
+      for (std::size_t i = 0; i < weights_.size(); ++i) summary->figures.push_back({"weight_" + std::to_string(i), weights_[i]});
       return Status::Ok();
     });
   }
@@ -150,14 +176,22 @@ class PointCloudOptimizer : public GaussianOptimizer {
  private:
   std::int64_t iterations_ = 10;
   double scale_ = 0.01;
+  std::vector<double> weights_;
 };
 
-// A factory that always fails, the way a plugin missing a required option does.
+struct ModelOptions {
+  std::string model;
+};
+[[maybe_unused]] const OptionSchema<ModelOptions>& ModelSchema() {
+  static const OptionSchema<ModelOptions> schema{Text("model", &ModelOptions::model, "weights file").Required()};
+  return schema;
+}
+
+// A factory that fails unless given a model, and then fails to load it (there is no model).
 class NeedsModelSegmenter : public Segmenter {
  public:
-  explicit NeedsModelSegmenter(PluginOptions& options) {
-    if (options.GetString("model", "").empty())
-      throw std::invalid_argument("option 'model' is required (path to the weights file)");
+  explicit NeedsModelSegmenter(const ModelOptions& options) {
+    throw std::invalid_argument("option 'model': cannot read '" + options.model + "'");
   }
   Status Segment(const Frame&, MaskSet*) override { return Status::Error("unreachable"); }
 };
@@ -166,16 +200,16 @@ class NeedsModelSegmenter : public Segmenter {
 
 #if TEST_PLUGIN_KIND == 1
 CCGS_PLUGIN(Segmenter, BandSegmenter, "org.ccgs.test.segmenter" TEST_PLUGIN_ID_SUFFIX, "1.0.0",
-            "Brightness-band segmenter (test)", "levels=4: number of brightness bands")
+            "Brightness-band segmenter (test)", BandSchema)
 #elif TEST_PLUGIN_KIND == 2
-CCGS_PLUGIN(PointmapProvider, DepthPointmap, "org.ccgs.test.pointmap", "1.0.0", "Depth back-projection (test)", "")
+CCGS_PLUGIN(PointmapProvider, DepthPointmap, "org.ccgs.test.pointmap", "1.0.0", "Depth back-projection (test)",
+            ccgs::sdk::NoOptionSchema)
 #elif TEST_PLUGIN_KIND == 3
-CCGS_PLUGIN(Associator, PassThroughAssociator, "org.ccgs.test.associator", "1.0.0", "Pass-through (test)",
-            "stride=1: take every n-th pixel")
+CCGS_PLUGIN(Associator, PassThroughAssociator, "org.ccgs.test.associator", "1.0.0", "Pass-through (test)", StrideSchema)
 #elif TEST_PLUGIN_KIND == 4
 CCGS_PLUGIN(GaussianOptimizer, PointCloudOptimizer, "org.ccgs.test.optimizer", "1.0.0",
-            "One Gaussian per point (test)", "iterations=10\nscale=0.01")
+            "One Gaussian per point (test)", CloudSchema)
 #elif TEST_PLUGIN_KIND == 5
 CCGS_PLUGIN(Segmenter, NeedsModelSegmenter, "org.ccgs.test.needs_model", "1.0.0", "Fails without a model (test)",
-            "model=: weights file (required)")
+            ModelSchema)
 #endif

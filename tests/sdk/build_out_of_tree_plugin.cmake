@@ -11,7 +11,7 @@ endif()
 # Nothing but the SDK may be in the prefix: headers under include/ccgs/sdk and the CMake package.
 file(GLOB_RECURSE installed RELATIVE "${prefix}" "${prefix}/*")
 foreach(f ${installed})
-  if(NOT f MATCHES "^include/ccgs/sdk/[a-z_]+\\.h$" AND NOT f MATCHES "^lib/cmake/ccgs_sdk/")
+  if(NOT f MATCHES "^include/ccgs/sdk/[a-z0-9_]+\\.h$" AND NOT f MATCHES "^lib/cmake/ccgs_sdk/")
     message(FATAL_ERROR "the SDK component installed something else: ${f}")
   endif()
 endforeach()

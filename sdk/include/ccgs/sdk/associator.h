@@ -2,6 +2,8 @@
 // segmented point cloud P^s.
 #pragma once
 
+#include "ccgs/sdk/cxx20.h"  // first: it stops a pre-C++20 build with a plain message
+
 #include <span>
 #include <vector>
 

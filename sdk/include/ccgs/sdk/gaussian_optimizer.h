@@ -1,6 +1,8 @@
 // Stage 4: fits a Gaussian segmentation field to the frames, consistent masks and P^s.
 #pragma once
 
+#include "ccgs/sdk/cxx20.h"  // first: it stops a pre-C++20 build with a plain message
+
 #include <span>
 
 #include "ccgs/sdk/status.h"

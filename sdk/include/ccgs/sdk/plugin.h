@@ -1,16 +1,20 @@
 // The plugin handshake: a C descriptor every plugin library exports through one entry point, and the
-// macro that writes it. The host reads the descriptor (versions, toolchain, kind, id) before it
-// creates anything; no exception ever crosses this boundary.
+// macro that writes it. The host reads the descriptor (versions, ABI facts, kind, id, option
+// table) before it creates anything; no exception ever crosses this boundary.
 #pragma once
+
+#include "ccgs/sdk/cxx20.h"  // first: it stops a pre-C++20 build with a plain message
 
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <exception>
-#include <map>
 #include <string>
+#include <type_traits>
 #include <utility>
+#include <vector>
 
+#include "ccgs/sdk/abi.h"
 #include "ccgs/sdk/associator.h"
 #include "ccgs/sdk/gaussian_optimizer.h"
 #include "ccgs/sdk/options.h"
@@ -30,20 +34,23 @@
 
 extern "C" {
 
-// Versioned by struct_size: fields are only ever added at the end.
+// Versioned by struct_size: fields are only ever added at the end. The host reads abi_version and
+// struct_size first, then the ABI facts, and refuses a mismatch before it calls anything else.
 struct CcgsPluginDescriptor {
   std::uint32_t struct_size;
   std::uint32_t abi_version;
   std::uint32_t api_version;
-  const char* toolchain;    // CCGS_SDK_TOOLCHAIN of the plugin's build
+  const CcgsAbiFacts* abi;  // layout facts of the plugin's build (CCGS_SDK_ABI_FACTS)
   const char* kind;         // "segmenter" | "pointmap" | "associator" | "optimizer"
   const char* id;           // reverse-DNS, e.g. "org.example.segmenter.mymodel"
   const char* version;      // the plugin's own version, e.g. "1.2.0"
   const char* description;  // one line for humans
-  const char* options_help; // "key=default: meaning" lines, may be empty
-  // Creates the stage object from `count` key/value option strings. Returns a pointer to the object's
-  // interface type (Segmenter*, PointmapProvider*, … as `kind` says) or null after writing a
-  // NUL-terminated message of at most error_size bytes into `error`.
+  const CcgsOptionSpec* options;  // the plugin's option table (OptionSchema::c_specs())
+  std::size_t option_count;
+  // Creates the stage object from `count` key/value option strings (a list option's key once per
+  // element). Returns a pointer to the object's interface type (Segmenter*, PointmapProvider*, …
+  // as `kind` says) or null after writing a NUL-terminated message of at most error_size bytes
+  // into `error`.
   void* (*create)(const char* const* keys, const char* const* values, std::size_t count, char* error,
                   std::size_t error_size);
   // Destroys an object made by `create`, inside the plugin that made it.
@@ -94,21 +101,14 @@ inline void CopyMessage(const char* message, char* error, std::size_t error_size
   error[error_size - 1] = '\0';
 }
 
-// Constructs Class from the options, then rejects any option the constructor did not read.
-template <typename Interface, typename Class>
+// Parses the options with the plugin's schema and constructs Class from the result.
+template <typename Interface, typename Class, auto Schema>
 void* CreateStage(const char* const* keys, const char* const* values, std::size_t count, char* error,
                   std::size_t error_size) noexcept {
   try {
-    std::map<std::string, std::string> map;
-    for (std::size_t i = 0; i < count; ++i) map[keys[i]] = values[i];
-    PluginOptions options(std::move(map));
-    Interface* object = new Class(options);
-    try {
-      options.CheckAllUsed();
-    } catch (...) {
-      delete object;
-      throw;
-    }
+    std::vector<std::pair<std::string, std::string>> pairs;
+    for (std::size_t i = 0; i < count; ++i) pairs.emplace_back(keys[i], values[i]);
+    Interface* object = new Class(Schema().Parse(pairs));
     return static_cast<void*>(object);
   } catch (const std::exception& e) {
     CopyMessage(e.what(), error, error_size);
@@ -125,31 +125,40 @@ void DestroyStage(void* object) noexcept {
 
 }  // namespace detail
 
-template <typename Interface, typename Class>
-CcgsPluginDescriptor MakeDescriptor(const char* id, const char* version, const char* description,
-                                    const char* options_help) {
+template <typename Interface, typename Class, auto Schema>
+CcgsPluginDescriptor MakeDescriptor(const CcgsAbiFacts* abi, const char* id, const char* version,
+                                    const char* description) {
+  static_assert(std::is_base_of_v<Interface, Class>, "the plugin class must derive from the stage interface");
+  using Options = typename std::remove_cvref_t<decltype(Schema())>::Options;
+  static_assert(std::is_constructible_v<Class, const Options&>,
+                "the plugin class needs a constructor taking the schema's options struct");
+  const auto specs = Schema().c_specs();
   return CcgsPluginDescriptor{sizeof(CcgsPluginDescriptor),
                               kAbiVersion,
                               kApiVersion,
-                              kToolchain,
+                              abi,
                               StageKind<Interface>::kName,
                               id,
                               version,
                               description,
-                              options_help,
-                              &detail::CreateStage<Interface, Class>,
+                              specs.data(),
+                              specs.size(),
+                              &detail::CreateStage<Interface, Class, Schema>,
                               &detail::DestroyStage<Interface>};
 }
 
 }  // namespace ccgs::sdk
 
-// Writes the plugin's entry point. Class must derive from Interface and have a constructor taking
-// `ccgs::sdk::PluginOptions&`; it may throw (the message becomes the factory's error).
+// Writes the plugin's entry point. `schema` names a function returning the plugin's
+// `const ccgs::sdk::OptionSchema<Options>&` (ccgs::sdk::NoOptionSchema for none); Class derives
+// from Interface and has a constructor taking `const Options&`, which may throw (the message
+// becomes the factory's error). The ABI facts are expanded here, in the plugin's own build.
 //   CCGS_PLUGIN(ccgs::sdk::Segmenter, MySegmenter, "org.example.segmenter.mine", "1.0.0",
-//               "What it does", "threshold=0.5: mask score cut-off")
-#define CCGS_PLUGIN(Interface, Class, id, version, description, options_help)                    \
-  extern "C" CCGS_PLUGIN_EXPORT const CcgsPluginDescriptor* CCGS_PLUGIN_ENTRY_POINT() {          \
-    static const CcgsPluginDescriptor descriptor =                                              \
-        ::ccgs::sdk::MakeDescriptor<Interface, Class>(id, version, description, options_help);  \
-    return &descriptor;                                                                         \
+//               "What it does", MySchema)
+#define CCGS_PLUGIN(Interface, Class, id, version, description, schema)                              \
+  extern "C" CCGS_PLUGIN_EXPORT const CcgsPluginDescriptor* CCGS_PLUGIN_ENTRY_POINT() {              \
+    static const CcgsAbiFacts abi_facts = CCGS_SDK_ABI_FACTS;                                       \
+    static const CcgsPluginDescriptor descriptor =                                                  \
+        ::ccgs::sdk::MakeDescriptor<Interface, Class, &schema>(&abi_facts, id, version, description); \
+    return &descriptor;                                                                             \
   }

@@ -1,6 +1,8 @@
 // Stage 2: per-frame pointmaps in one world frame for a whole sequence.
 #pragma once
 
+#include "ccgs/sdk/cxx20.h"  // first: it stops a pre-C++20 build with a plain message
+
 #include <span>
 #include <vector>
 

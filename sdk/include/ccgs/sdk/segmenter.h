@@ -1,6 +1,8 @@
 // Stage 1: per-frame instance segmentation. Ids need not be consistent between frames.
 #pragma once
 
+#include "ccgs/sdk/cxx20.h"  // first: it stops a pre-C++20 build with a plain message
+
 #include "ccgs/sdk/status.h"
 #include "ccgs/sdk/types.h"
 

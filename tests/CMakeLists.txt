@@ -22,11 +22,22 @@ add_dependencies(host_test ccgs_test_plugins ccgs_tool)
 # The out-of-tree sample: install the SDK component alone into a clean prefix, build the sample
 # against it with find_package(ccgs_sdk), and check that `ccgs plugins --plugin-dir` lists it.
 if(CCGS_BUILD_SAMPLES)
+  # clang from Debian builds the sample a second time (scripts/bootstrap installs it).
+  find_program(CCGS_TEST_CLANGXX NAMES clang++ clang++-14)
+  # sizeof(std::__debug::vector<float>) on this standard library, for the refusal's exact text.
+  if(NOT DEFINED CACHE{CCGS_DEBUG_VECTOR_SIZE})
+    file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/debug_vector_size.cc"
+         "#include <vector>\nint main() { return sizeof(std::vector<float>); }\n")
+    try_run(run_rc compile_ok "${CMAKE_CURRENT_BINARY_DIR}/debug_vector_size"
+            "${CMAKE_CURRENT_BINARY_DIR}/debug_vector_size.cc" COMPILE_DEFINITIONS -D_GLIBCXX_DEBUG)
+    set(CCGS_DEBUG_VECTOR_SIZE "${run_rc}" CACHE INTERNAL "sizeof(std::vector) under _GLIBCXX_DEBUG")
+  endif()
   add_test(NAME sdk_out_of_tree_plugin
            COMMAND ${CMAKE_COMMAND}
              -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
              -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/out_of_tree -DCCGS_TOOL=$<TARGET_FILE:ccgs_tool>
-             -DGENERATOR=${CMAKE_GENERATOR}
+             -DGENERATOR=${CMAKE_GENERATOR} -DCLANGXX=${CCGS_TEST_CLANGXX}
+             -DDEBUG_VECTOR_SIZE=${CCGS_DEBUG_VECTOR_SIZE}
              -P ${CMAKE_CURRENT_SOURCE_DIR}/sdk/build_out_of_tree_plugin.cmake)
   set_tests_properties(sdk_out_of_tree_plugin PROPERTIES TIMEOUT 300 LABELS sdk)
 endif()

@@ -47,6 +47,16 @@ add_subdirectory(framework)
 if(NOT CCGS_COMPUTE_CORE_ONLY)
   add_subdirectory(plugins)
   add_subdirectory(exporters)
+  # The installed host package: find_package(ccgs) (see cmake/ccgsConfig.cmake.in).
+  include(CMakePackageConfigHelpers)
+  set(CCGS_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/ccgs")
+  install(EXPORT ccgsTargets NAMESPACE ccgs:: DESTINATION ${CCGS_CMAKE_DIR} COMPONENT runtime)
+  configure_package_config_file(cmake/ccgsConfig.cmake.in "${CMAKE_CURRENT_BINARY_DIR}/ccgsConfig.cmake"
+                                INSTALL_DESTINATION ${CCGS_CMAKE_DIR} PATH_VARS CCGS_PLUGIN_SUBDIR)
+  write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/ccgsConfigVersion.cmake"
+                                   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+  install(FILES "${CMAKE_CURRENT_BINARY_DIR}/ccgsConfig.cmake" "${CMAKE_CURRENT_BINARY_DIR}/ccgsConfigVersion.cmake"
+          DESTINATION ${CCGS_CMAKE_DIR} COMPONENT runtime)
   if(CCGS_BUILD_SAMPLES)
     add_subdirectory(samples)
   endif()

@@ -1,7 +1,11 @@
 # One helper per kind of target, so every library, plugin, test and program is wired the same way.
 #
-#   ccgs_add_library(NAME core SOURCES a.cc b.cc [CUDA_SOURCES k.cu] [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
-#       -> shared library target ccgs_<NAME>, alias ccgs::<NAME>, installed
+#   ccgs_add_library(NAME core SOURCES a.cc b.cc [CUDA_SOURCES k.cu] [PUBLIC_DEPS ...] [PRIVATE_DEPS ...]
+#                    [EXPORT_AS name [PRIVATE_HEADERS x.h ...]])
+#       -> shared library target ccgs_<NAME>, alias ccgs::<NAME>, installed. With EXPORT_AS it is
+#          part of the installed `ccgs` CMake package as ccgs::<name>, and its folder's headers
+#          (but *_impl.h, *_internal.h, tests and PRIVATE_HEADERS) are installed under
+#          include/ccgs/<folder>; without, only the library is installed (for what links it).
 #   ccgs_add_plugin(NAME segmenter_rgbd SOURCES ... [DEPS ...] [OUTPUT_DIRECTORY dir NO_INSTALL])
 #       -> loadable module in lib/ccgs/plugins, hidden symbols but the entry point, installed
 #          (test plugins go to their own folder and are not installed)
@@ -22,7 +26,7 @@ function(_ccgs_common target)
 endfunction()
 
 function(ccgs_add_library)
-  cmake_parse_arguments(ARG "" "NAME" "SOURCES;CUDA_SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "NAME;EXPORT_AS" "SOURCES;CUDA_SOURCES;PUBLIC_DEPS;PRIVATE_DEPS;PRIVATE_HEADERS" ${ARGN})
   set(target ccgs_${ARG_NAME})
   set(sources ${ARG_SOURCES})
   if(CCGS_HAVE_CUDA)
@@ -36,7 +40,23 @@ function(ccgs_add_library)
     set_target_properties(${target} PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
     target_link_libraries(${target} PRIVATE CUDA::cudart)
   endif()
-  install(TARGETS ${target} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime)
+  if(NOT ARG_EXPORT_AS)
+    install(TARGETS ${target} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime)
+    return()
+  endif()
+  if(NOT ARG_EXPORT_AS STREQUAL ARG_NAME)
+    add_library(ccgs::${ARG_EXPORT_AS} ALIAS ${target})
+  endif()
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${ARG_EXPORT_AS})
+  install(TARGETS ${target} EXPORT ccgsTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime)
+  file(RELATIVE_PATH folder "${PROJECT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}")
+  set(excluded)
+  foreach(header ${ARG_PRIVATE_HEADERS})
+    list(APPEND excluded PATTERN ${header} EXCLUDE)
+  endforeach()
+  install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/" DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/ccgs/${folder}"
+          COMPONENT runtime FILES_MATCHING PATTERN "*.h"
+          PATTERN "*_impl.h" EXCLUDE PATTERN "*_internal.h" EXCLUDE PATTERN "*_test*" EXCLUDE ${excluded})
 endfunction()
 
 function(ccgs_add_plugin)

@@ -14,5 +14,3 @@ else()
     endif()
   endforeach()
 endif()
-install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ccgs/framework
-        COMPONENT runtime FILES_MATCHING PATTERN "*.h" PATTERN "*_test*" EXCLUDE)

@@ -40,6 +40,14 @@ if(CCGS_BUILD_SAMPLES)
              -DDEBUG_VECTOR_SIZE=${CCGS_DEBUG_VECTOR_SIZE}
              -P ${CMAKE_CURRENT_SOURCE_DIR}/sdk/build_out_of_tree_plugin.cmake)
   set_tests_properties(sdk_out_of_tree_plugin PROPERTIES TIMEOUT 300 LABELS sdk)
+  # The host package: install everything into a clean prefix, build samples/host_app against it.
+  add_test(NAME host_package_app
+           COMMAND ${CMAKE_COMMAND}
+             -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/host_package -DGENERATOR=${CMAKE_GENERATOR}
+             -DCLANGXX=${CCGS_TEST_CLANGXX}
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/sdk/build_host_app.cmake)
+  set_tests_properties(host_package_app PROPERTIES TIMEOUT 300 LABELS sdk)
 endif()
 
 # The SDK's option schema on its own (header-only, no framework).

@@ -1,6 +1,6 @@
 # The registry of built-in exporters, ExportScene and objects.json. Also linked into the `ccgs`
 # tool (framework/cli is configured before exporters/, so the link is added from here).
-ccgs_add_library(NAME exporters SOURCES registry.cc
+ccgs_add_library(NAME exporters EXPORT_AS exporters SOURCES registry.cc
   PUBLIC_DEPS ccgs::export_common
   PRIVATE_DEPS ccgs::export_ply_splat ccgs::export_gltf ccgs::export_pointcloud ccgs::export_mesh ccgs::export_spz ccgs::export_sog
                nlohmann_json::nlohmann_json)

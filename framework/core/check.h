@@ -8,13 +8,15 @@
 
 namespace ccgs {
 
-class Error : public std::runtime_error {
+// Default visibility even inside a library built with hidden symbols (the host library): a
+// catch in the application must see the same type the library throws.
+class __attribute__((visibility("default"))) Error : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
 
 // Bad user input (a file, an option): the CLI maps it to a usage-style message.
-class InputError : public Error {
+class __attribute__((visibility("default"))) InputError : public Error {
  public:
   using Error::Error;
 };

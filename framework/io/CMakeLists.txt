@@ -2,11 +2,11 @@
 # OpenCV is used only inside the .cc files. The PLY tables, the checked opening of input files and
 # the resource limits need nothing beyond core: they are a library of their own that the compute
 # core builds too (benchmarks read a user's field with it).
-ccgs_add_library(NAME io_base SOURCES input_file.cc limits.cc ply.cc PUBLIC_DEPS ccgs::core ccgs::sdk)
+ccgs_add_library(NAME io_base EXPORT_AS io_base SOURCES input_file.cc limits.cc ply.cc PUBLIC_DEPS ccgs::core ccgs::sdk)
 if(CCGS_COMPUTE_CORE_ONLY)
   return()
 endif()
-ccgs_add_library(NAME io
+ccgs_add_library(NAME io EXPORT_AS io
   SOURCES image_io.cc npy.cc dataset.cc dataset_replica.cc dataset_scannet.cc dataset_colmap.cc scannet_instances.cc
   PUBLIC_DEPS ccgs::core ccgs::sdk ccgs::io_base
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)

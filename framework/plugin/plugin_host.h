@@ -13,13 +13,15 @@
 #include <vector>
 
 #include "ccgs/sdk/sdk.h"
+#include "framework/core/check.h"  // ccgs::Error and ccgs::InputError, what PluginHost throws
+#include "framework/plugin/host_api.h"
 #include "framework/plugin/option_value.h"
 
 namespace ccgs::plugin {
 
 // The facts a plugin's build and this host library must share (see ccgs/sdk/abi.h), with owned
 // strings. `compiler` is reported, never compared.
-struct AbiFacts {
+struct CCGS_HOST_API AbiFacts {
   std::string cxx_abi, stdlib, stdlib_abi, container_mode;
   std::uint32_t size_string = 0, align_string = 0, size_vector = 0, align_vector = 0;
   std::uint32_t size_function = 0, align_function = 0, size_span = 0, align_span = 0;
@@ -58,7 +60,7 @@ struct Diagnostic {
 
 // What the host supports: this library's SDK versions and ABI facts. Tests may pretend to be
 // another host.
-struct HostRequirements {
+struct CCGS_HOST_API HostRequirements {
   std::uint32_t abi_version = 0;
   std::uint32_t api_version = 0;
   AbiFacts abi;
@@ -75,7 +77,7 @@ struct OptionProblem {
 
 class LoadedLibrary;  // a Boost.DLL library kept alive by every object it made
 
-class PluginHost {
+class CCGS_HOST_API PluginHost {
  public:
   explicit PluginHost(HostRequirements requirements = HostRequirements::ThisLibrary());
   ~PluginHost();

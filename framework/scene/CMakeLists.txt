@@ -1,14 +1,14 @@
 # The scene graph over a Gaussian segmentation field, its edits, and the field file (3DGS PLY with
 # labels). Exporters (exporters/) read a SceneGraph. The field file and camera lists need only the
 # PLY tables and JSON: that part is its own library, built by the compute core too.
-ccgs_add_library(NAME field_file
+ccgs_add_library(NAME field_file EXPORT_AS field_file
   SOURCES field_check.cc field_ply.cc field_from_point_cloud.cc ply_stream.cc camera_list.cc
   PUBLIC_DEPS ccgs::core ccgs::sdk ccgs::io_base
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 if(CCGS_COMPUTE_CORE_ONLY)
   return()
 endif()
-ccgs_add_library(NAME scene
+ccgs_add_library(NAME scene EXPORT_AS scene
   SOURCES scene_graph.cc sh_rotation.cc
   PUBLIC_DEPS ccgs::core ccgs::sdk ccgs::io ccgs::field_file
   PRIVATE_DEPS Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -1,14 +1,20 @@
-// A minimal host application: load plugins from a folder through the framework, create one
-// segmenter, run it on a synthetic frame and print what it found.
-//   ccgs_sample_host_app PLUGIN_DIR [SEGMENTER_ID]
+// A minimal host application: load plugins from a folder through the installed host library
+// (find_package(ccgs), target ccgs::host), create one segmenter with options from the command
+// line, run it on a synthetic frame and print what it found.
+//   ccgs_sample_host_app PLUGIN_DIR [SEGMENTER_ID [key=value ...]]
+// PluginHost never throws for a bad plugin file: it skips or refuses it with a logged line (see
+// host.diagnostics()). Create* throws ccgs::InputError for an unknown id or a bad option (checked
+// against the plugin's option table before the plugin is called) and ccgs::Error when the
+// plugin's factory fails; a stage call returns a Status instead of throwing.
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "framework/plugin/plugin_host.h"
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s PLUGIN_DIR [SEGMENTER_ID]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s PLUGIN_DIR [SEGMENTER_ID [key=value ...]]\n", argv[0]);
     return 2;
   }
   try {
@@ -17,13 +23,24 @@ int main(int argc, char** argv) {
     std::string id = argc > 2 ? argv[2] : "";
     for (const auto& p : host.plugins()) {
       std::printf("found %-10s %s %s\n", p.kind.c_str(), p.id.c_str(), p.version.c_str());
+      for (const auto& option : p.options) std::printf("    %s\n", option.HelpLine().c_str());
       if (id.empty() && p.kind == "segmenter") id = p.id;
     }
     if (id.empty()) {
       std::fprintf(stderr, "no segmenter plugin in %s\n", argv[1]);
       return 1;
     }
-    auto segmenter = host.CreateSegmenter(id);
+    ccgs::plugin::OptionMap options;
+    for (int i = 3; i < argc; ++i) {
+      const std::string arg = argv[i];
+      const auto eq = arg.find('=');
+      if (eq == std::string::npos) {
+        std::fprintf(stderr, "%s: expected key=value\n", argv[i]);
+        return 2;
+      }
+      options[arg.substr(0, eq)] = arg.substr(eq + 1);
+    }
+    auto segmenter = host.CreateSegmenter(id, options);
 
     // A 64x48 frame: dark background with a bright square in the middle.
     ccgs::sdk::Frame frame;

@@ -11,5 +11,10 @@ target_link_libraries(example_threshold_segmenter PRIVATE ccgs::sdk)
 # Export only the plugin entry point.
 set_target_properties(example_threshold_segmenter PROPERTIES CXX_VISIBILITY_PRESET hidden
                                                              VISIBILITY_INLINES_HIDDEN ON)
-# `cmake --install` puts the plugin where that ccgs installation looks for plugins.
-install(TARGETS example_threshold_segmenter LIBRARY DESTINATION "${CCGS_SDK_PLUGIN_DIR}")
+# `cmake --install` puts the plugin where the ccgs of that prefix looks for plugins. An SDK-only
+# prefix has no ccgs to look: use `ccgs --plugin-dir <build folder>` or CCGS_PLUGIN_PATH.
+if(CCGS_SDK_PLUGIN_DIR)
+  install(TARGETS example_threshold_segmenter LIBRARY DESTINATION "${CCGS_SDK_PLUGIN_DIR}")
+else()
+  message(STATUS "this SDK has no ccgs beside it: load the plugin with ccgs --plugin-dir ${CMAKE_BINARY_DIR}")
+endif()

@@ -149,14 +149,28 @@ TEST_F(PipelineEndToEnd, RunWritesConsistentMasksCloudFieldAndSummary) {
   }
 }
 
+TEST_F(PipelineEndToEnd, OutOfRangeIntegerIsRefusedNamingLineKeyAndRange) {
+  const fs::path config = dir_ / "huge.yaml";
+  fs::remove_all(dir_ / "result_huge");
+  std::ofstream(config) << Config("iterations: 99999999999", "result_huge");
+  const Outcome o = RunTool("run --quiet " + config.string(), dir_);
+  EXPECT_EQ(o.exit_code, 1);
+  EXPECT_EQ(o.err, "error: " + config.string() + ":10: 'optimizer.options.iterations' must be an integer in "
+                   "[1, 10000000], got '99999999999' (plugin org.ccgs.optimizer.ccgs)\n");
+  EXPECT_FALSE(fs::exists(dir_ / "result_huge" / "summary.json"));
+}
+
 TEST_F(PipelineEndToEnd, BadOptionFailsFastNamingItAndWritesNothing) {
   const fs::path config = dir_ / "bad.yaml";
   fs::remove_all(dir_ / "result_bad");
   std::ofstream(config) << Config("iteratoins: 10", "result_bad");
   const Outcome o = RunTool("run --quiet " + config.string(), dir_);
   EXPECT_EQ(o.exit_code, 1);
-  EXPECT_NE(o.err.find("unknown option 'iteratoins'"), std::string::npos) << o.err;
-  EXPECT_NE(o.err.find("org.ccgs.optimizer.ccgs"), std::string::npos) << o.err;
+  // Named with the config's file, line and key, before any plugin is created.
+  EXPECT_EQ(o.err.rfind("error: " + config.string() + ":10: 'optimizer.options.iteratoins' is not an option of "
+                        "org.ccgs.optimizer.ccgs (its options: iterations, device, seed,", 0), 0u)
+      << o.err;
+  EXPECT_NE(o.err.find("progress_interval) (plugin org.ccgs.optimizer.ccgs)\n"), std::string::npos) << o.err;
   EXPECT_FALSE(fs::exists(dir_ / "result_bad" / "field.ply"));
   EXPECT_FALSE(fs::exists(dir_ / "result_bad" / "summary.json"));
 }

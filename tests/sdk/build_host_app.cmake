@@ -26,6 +26,7 @@ if(NOT EXISTS "${prefix}/share/ccgs/examples/host_app/host_app.cc")
   message(FATAL_ERROR "the host_app example is not installed")
 endif()
 
+include("${CMAKE_CURRENT_LIST_DIR}/build_sample.cmake")
 set(compilers gcc)
 if(CLANGXX)
   list(APPEND compilers clang)
@@ -36,18 +37,7 @@ foreach(compiler ${compilers})
     set(extra -DCMAKE_CXX_COMPILER=${CLANGXX} -DCMAKE_CXX_COMPILER_LAUNCHER=)
   endif()
   # The installed example, configured against the prefix alone.
-  execute_process(COMMAND ${CMAKE_COMMAND} -S "${prefix}/share/ccgs/examples/host_app" -B "${WORK_DIR}/${compiler}"
-                          -G "${GENERATOR}" -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
-                          -DCMAKE_BUILD_TYPE=Release ${extra}
-                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "configuring host_app (${compiler}) against the installed package failed:\n${out}\n${err}")
-  endif()
-  execute_process(COMMAND ${CMAKE_COMMAND} --build "${WORK_DIR}/${compiler}" RESULT_VARIABLE rc OUTPUT_VARIABLE out
-                  ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "building host_app (${compiler}) against the installed package failed:\n${out}\n${err}")
-  endif()
+  build_sample("${prefix}/share/ccgs/examples/host_app" "${WORK_DIR}/${compiler}" ${extra})
   # min_region 0.05 merges the specks at the square's corners (the square is 8% of the frame).
   execute_process(COMMAND "${WORK_DIR}/${compiler}/ccgs_sample_host_app" "${prefix}/lib/ccgs/plugins"
                           org.ccgs.segmenter.rgbd min_region=0.05

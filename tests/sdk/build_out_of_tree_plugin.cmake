@@ -19,22 +19,9 @@ foreach(f ${installed})
     message(FATAL_ERROR "the SDK component installed something else: ${f}")
   endif()
 endforeach()
-# Configures and builds the sample into WORK_DIR/<name> with extra cache arguments.
-function(build_sample name)
-  execute_process(COMMAND ${CMAKE_COMMAND} -S "${SOURCE_DIR}/samples/thirdparty_segmenter" -B "${WORK_DIR}/${name}"
-                          -G "${GENERATOR}" -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
-                          -DCMAKE_BUILD_TYPE=Release ${ARGN}
-                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "configuring the out-of-tree plugin (${name}) failed:\n${out}\n${err}")
-  endif()
-  execute_process(COMMAND ${CMAKE_COMMAND} --build "${WORK_DIR}/${name}" RESULT_VARIABLE rc OUTPUT_VARIABLE out
-                  ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "building the out-of-tree plugin (${name}) failed:\n${out}\n${err}")
-  endif()
-endfunction()
-build_sample(build)
+include("${CMAKE_CURRENT_LIST_DIR}/build_sample.cmake")
+set(sample "${SOURCE_DIR}/samples/thirdparty_segmenter")
+build_sample("${sample}" "${WORK_DIR}/build")
 execute_process(COMMAND "${CCGS_TOOL}" plugins --json --plugin-dir "${WORK_DIR}/build"
                 RESULT_VARIABLE rc OUTPUT_VARIABLE listing ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
@@ -66,7 +53,7 @@ endif()
 
 # The same plugin from clang: another compiler, the same layout facts, so it loads and runs.
 if(CLANGXX)
-  build_sample(build_clang -DCMAKE_CXX_COMPILER=${CLANGXX} -DCMAKE_CXX_COMPILER_LAUNCHER=)
+  build_sample("${sample}" "${WORK_DIR}/build_clang" -DCMAKE_CXX_COMPILER=${CLANGXX} -DCMAKE_CXX_COMPILER_LAUNCHER=)
   execute_process(COMMAND "${bin_dir}/ccgs_sample_host_app" "${WORK_DIR}/build_clang" org.example.segmenter.threshold
                   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 0 OR NOT out MATCHES "found 1 masks" OR NOT out MATCHES "id 1: 256 pixels")
@@ -80,7 +67,7 @@ if(CLANGXX)
 endif()
 
 # Debug containers: refused before anything is created, one line naming the file and the difference.
-build_sample(build_debug "-DCMAKE_CXX_FLAGS=-D_GLIBCXX_DEBUG")
+build_sample("${sample}" "${WORK_DIR}/build_debug" "-DCMAKE_CXX_FLAGS=-D_GLIBCXX_DEBUG")
 file(GLOB debug_plugin "${WORK_DIR}/build_debug/*.so")
 execute_process(COMMAND "${CCGS_TOOL}" plugins --plugin-dir "${WORK_DIR}/build_debug"
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)

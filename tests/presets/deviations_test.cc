@@ -67,18 +67,19 @@ std::string Number(double v) {
   return s.str();
 }
 
+std::vector<std::pair<std::string, std::string>> Pairs(const std::map<std::string, std::string>& values) {
+  return {values.begin(), values.end()};
+}
+
 std::map<std::string, std::string> AssociationFields(const std::map<std::string, std::string>& values) {
-  sdk::PluginOptions o(values);
-  const association::PointmapAssociationOptions a = association::ReadPointmapAssociationOptions(o);
-  o.CheckAllUsed();
+  const association::PointmapAssociationOptions a = association::PointmapAssociationSchema().Parse(Pairs(values));
   return {{"mode", a.mode == association::AssociationMode::kAdjacent ? "adjacent" : "accumulated"},
           {"merge_min_frames", Number(a.merge_min_frames)}};
 }
 
 std::map<std::string, std::string> OptimizerFields(const std::map<std::string, std::string>& values) {
-  sdk::PluginOptions o(values);
-  const optim::OptimizerOptions r = optim::ReadOptimizerOptions(o);
-  o.CheckAllUsed();
+  const optim::OptimizerOptions r = optim::OptimizerSchema().Parse(Pairs(values));
+  r.Check();
   return {{"iterations", Number(r.iterations)},
           {"lr_sh_dc", Number(r.lr_sh_dc)},
           {"lr_sh_rest", Number(r.lr_sh_rest)},
@@ -107,13 +108,12 @@ TEST(Deviations, TheCcgsColumnIsEachPluginsDefaultAndThePaperColumnIsAccepted) {
 }
 
 TEST(Deviations, ThePaperPresetIsAValidOptimiserConfigurationWithThe3dgsSchedule) {
-  sdk::PluginOptions o;
   std::map<std::string, std::string> values;
   for (const PresetOption& p : PresetTable()) {
     if (p.plugin == "org.ccgs.optimizer.ccgs") values[p.key] = p.paper;
   }
-  sdk::PluginOptions paper(values);
-  const optim::OptimizerOptions r = optim::ReadOptimizerOptions(paper);
+  const optim::OptimizerOptions r = optim::OptimizerSchema().Parse(Pairs(values));
+  r.Check();
   EXPECT_EQ(r.iterations, 30000);
   EXPECT_EQ(r.DensifyFrom(), 500);
   EXPECT_EQ(r.DensifyUntil(), 15000);

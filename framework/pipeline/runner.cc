@@ -7,11 +7,23 @@
 
 #include "framework/core/check.h"
 #include "framework/core/timer.h"
+#include "framework/pipeline/stage_contract.h"
 
 namespace ccgs::pipeline {
 namespace {
 
-void ThrowIfFailed(const sdk::Status& status, const char* stage, const std::string& plugin) {
+// Calls a plugin's stage method: a failed status, or an exception that escaped the plugin's own
+// guard, becomes an error naming the stage and the plugin.
+template <typename Call>
+void CallStage(const char* stage, const std::string& plugin, Call&& call) {
+  sdk::Status status;
+  try {
+    status = call();
+  } catch (const std::exception& e) {
+    CCGS_THROW(stage << " stage (" << plugin << ") threw: " << e.what());
+  } catch (...) {
+    CCGS_THROW(stage << " stage (" << plugin << ") threw a non-standard exception");
+  }
   CCGS_CHECK(status.ok(), stage << " stage (" << plugin << ") failed: " << status.message());
 }
 
@@ -78,12 +90,8 @@ PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sd
     result.masks.resize(frames.size());
     std::int64_t mask_count = 0;
     for (std::size_t i = 0; i < frames.size(); ++i) {
-      ThrowIfFailed(segmenter->Segment(frames[i], &result.masks[i]), "segment", id);
-      CCGS_CHECK(result.masks[i].labels.width == frames[i].rgb.width &&
-                     result.masks[i].labels.height == frames[i].rgb.height,
-                 "segment stage (" << id << "): masks for frame " << frames[i].name << " are "
-                                   << result.masks[i].labels.width << "x" << result.masks[i].labels.height
-                                   << ", the frame is " << frames[i].rgb.width << "x" << frames[i].rgb.height);
+      CallStage("segment", id, [&] { return segmenter->Segment(frames[i], &result.masks[i]); });
+      CheckMaskSet(result.masks[i], frames[i], {"segment", id});
       result.masks[i].frame = frames[i].index;
       mask_count += static_cast<std::int64_t>(result.masks[i].masks.size());
       if (!keep_going({"segment", static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(frames.size()),
@@ -103,10 +111,12 @@ PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sd
   if (pointmap) {
     core::Timer timer;
     const std::string& id = config.pointmap->plugin;
-    ThrowIfFailed(pointmap->Compute(frames, keep_going, &result.pointmaps), "pointmap", id);
+    CallStage("pointmap", id, [&] { return pointmap->Compute(frames, keep_going, &result.pointmaps); });
     CCGS_CHECK(result.stopped_early || result.pointmaps.size() == frames.size(),
                "pointmap stage (" << id << ") returned " << result.pointmaps.size() << " pointmaps for "
                                   << frames.size() << " frames");
+    for (std::size_t i = 0; i < result.pointmaps.size() && i < frames.size(); ++i)
+      CheckPointmap(result.pointmaps[i], frames[i], {"pointmap", id});
     std::int64_t valid = 0;
     for (const auto& map : result.pointmaps) {
       for (float c : map.confidence) valid += c > 0;
@@ -122,7 +132,8 @@ PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sd
     core::Timer timer;
     const std::string& id = config.associator->plugin;
     sdk::AssociationInput input{frames.first(result.masks.size()), result.masks, result.pointmaps};
-    ThrowIfFailed(associator->Associate(input, keep_going, &result.association), "associate", id);
+    CallStage("associate", id, [&] { return associator->Associate(input, keep_going, &result.association); });
+    if (!result.stopped_early) CheckAssociation(result.association, input.frames, {"associate", id});
     result.stages.push_back({"associate", id, timer.Seconds(), result.association.summary});
   }
   if (result.stopped_early) return result;
@@ -135,7 +146,8 @@ PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sd
                                   << " mask sets for " << frames.size() << " frames");
     sdk::OptimizationInput input{frames, result.association.masks, &result.association.cloud};
     sdk::StageSummary summary;
-    ThrowIfFailed(optimizer->Optimize(input, keep_going, &result.field, &summary), "optimise", id);
+    CallStage("optimise", id, [&] { return optimizer->Optimize(input, keep_going, &result.field, &summary); });
+    CheckField(result.field, {"optimise", id});
     result.has_field = true;
     result.stopped_early = result.stopped_early || summary.stopped_early;
     result.stages.push_back({"optimise", id, timer.Seconds(), summary});

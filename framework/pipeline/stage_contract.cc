@@ -1,0 +1,112 @@
+#include "framework/pipeline/stage_contract.h"
+
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "framework/core/check.h"
+
+namespace ccgs::pipeline {
+namespace {
+
+// "segment stage (org.x.segmenter): frame rgb_0003: "
+std::string Prefix(const StageOf& by, const std::string& what) {
+  return by.stage + " stage (" + by.plugin + "): " + what + ": ";
+}
+
+bool Finite3(const float* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
+
+}  // namespace
+
+void CheckMaskSet(const sdk::MaskSet& m, const sdk::Frame& frame, const StageOf& by) {
+  const std::string at = Prefix(by, "frame " + frame.name);
+  CCGS_CHECK(m.labels.width == frame.rgb.width && m.labels.height == frame.rgb.height && m.labels.channels == 1 &&
+                 m.labels.pixels.size() == m.labels.pixel_count(),
+             at << "masks are " << m.labels.width << "x" << m.labels.height << "x" << m.labels.channels
+                << ", the frame is " << frame.rgb.width << "x" << frame.rgb.height << "x1");
+  std::map<sdk::label_t, std::int64_t> areas;
+  for (std::size_t i = 0; i < m.labels.pixels.size(); ++i) {
+    const sdk::label_t l = m.labels.pixels[i];
+    CCGS_CHECK(l >= 0, at << "negative id " << l << " at pixel (" << i % m.labels.width << ", "
+                          << i / m.labels.width << ")");
+    if (l != sdk::kNoObject) ++areas[l];
+  }
+  sdk::label_t previous = sdk::kNoObject;
+  for (const sdk::MaskInfo& info : m.masks) {
+    CCGS_CHECK(info.id > previous, at << "mask list id " << info.id << " is not above the one before it ("
+                                      << previous << "): ids must be > 0, ascending, each once");
+    previous = info.id;
+    const auto it = areas.find(info.id);
+    CCGS_CHECK(it != areas.end(), at << "mask list names id " << info.id << ", which no pixel carries");
+    CCGS_CHECK(info.area == it->second,
+               at << "mask " << info.id << " has area " << info.area << " in the list, " << it->second << " pixels");
+    CCGS_CHECK(std::isfinite(info.score) && info.score >= 0 && info.score <= 1,
+               at << "mask " << info.id << " has score " << info.score << ", not in [0, 1]");
+  }
+  CCGS_CHECK(areas.size() == m.masks.size(), at << areas.size() << " ids in the label image, " << m.masks.size()
+                                                << " in the mask list");
+}
+
+void CheckPointmap(const sdk::Pointmap& map, const sdk::Frame& frame, const StageOf& by) {
+  const std::string at = Prefix(by, "pointmap of frame " + frame.name);
+  CCGS_CHECK(map.width > 0 && map.height > 0, at << "size " << map.width << "x" << map.height);
+  const std::size_t n = static_cast<std::size_t>(map.width) * map.height;
+  CCGS_CHECK(map.xyz.size() == 3 * n && map.confidence.size() == n,
+             at << map.xyz.size() << " xyz values and " << map.confidence.size() << " confidences for "
+                << map.width << "x" << map.height << " pixels (expected " << 3 * n << " and " << n << ")");
+  for (std::size_t i = 0; i < n; ++i) {
+    const float c = map.confidence[i];
+    CCGS_CHECK(std::isfinite(c) && c >= 0, at << "confidence " << c << " at pixel " << i << " (must be finite, >= 0)");
+    CCGS_CHECK(c == 0 || Finite3(&map.xyz[3 * i]), at << "non-finite point at pixel " << i << " of confidence " << c);
+  }
+}
+
+void CheckAssociation(const sdk::AssociationResult& r, std::span<const sdk::Frame> frames, const StageOf& by) {
+  CCGS_CHECK(r.masks.size() == frames.size(), Prefix(by, "result") << r.masks.size() << " mask sets for "
+                                                                   << frames.size() << " frames");
+  std::set<sdk::label_t> ids;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    CheckMaskSet(r.masks[i], frames[i], by);
+    for (const sdk::MaskInfo& info : r.masks[i].masks) ids.insert(info.id);
+  }
+  const sdk::SegmentedPointCloud& c = r.cloud;
+  const std::string at = Prefix(by, "segmented point cloud");
+  CCGS_CHECK(c.xyz.size() == 3 * c.labels.size() && c.rgb.size() == 3 * c.labels.size(),
+             at << c.xyz.size() << " xyz, " << c.rgb.size() << " rgb values and " << c.labels.size()
+                << " labels (expected 3:3:1)");
+  for (std::size_t i = 0; i < c.labels.size(); ++i) {
+    CCGS_CHECK(Finite3(&c.xyz[3 * i]), at << "point " << i << " is not finite");
+    const sdk::label_t l = c.labels[i];
+    CCGS_CHECK(l == sdk::kNoObject || ids.count(l), at << "point " << i << " has label " << l
+                                                       << ", which no mask of the sequence uses");
+  }
+}
+
+void CheckField(const sdk::GaussianField& f, const StageOf& by) {
+  const std::string at = Prefix(by, "field");
+  CCGS_CHECK(f.sh_degree >= 0 && f.sh_degree <= 3, at << "SH degree " << f.sh_degree << " is not in 0..3");
+  const std::size_t n = f.size();
+  auto expect = [&](std::size_t actual, std::size_t per, const char* name) {
+    CCGS_CHECK(actual == n * per, at << name << " holds " << actual << " values, expected " << n * per << " for "
+                                     << n << " Gaussians");
+  };
+  expect(f.means.size(), 3, "means");
+  expect(f.log_scales.size(), 3, "log_scales");
+  expect(f.rotations.size(), 4, "rotations");
+  expect(f.labels.size(), 1, "labels");
+  expect(f.sh.size(), static_cast<std::size_t>(f.sh_coefficients()) * 3, "sh");
+  if (!f.identity.empty()) expect(f.identity.size(), static_cast<std::size_t>(f.identity_dim), "identity");
+  std::size_t bad = 0, first = 0;
+  auto scan = [&](const std::vector<float>& values, std::size_t per) {
+    for (std::size_t i = 0; i < values.size(); ++i)
+      if (!std::isfinite(values[i]) && bad++ == 0) first = i / per;
+  };
+  scan(f.means, 3);
+  scan(f.log_scales, 3);
+  scan(f.rotations, 4);
+  scan(f.opacity_logits, 1);
+  scan(f.sh, static_cast<std::size_t>(f.sh_coefficients()) * 3);
+  CCGS_CHECK(bad == 0, at << bad << " non-finite parameters (one in Gaussian " << first << ")");
+}
+
+}  // namespace ccgs::pipeline

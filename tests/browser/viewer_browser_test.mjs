@@ -226,11 +226,23 @@ await settle();
 const identity = await grab();
 await shot('viewer_identity.png');
 await page.screenshot({ path: path.join(shots, 'viewer_identity.jpg'), type: 'jpeg', quality: 80 });
-const colour = await page.evaluate((id) => window.ccgsViewer.objectColor(id), expected.id);
+const ids = await page.evaluate(() => [...document.querySelectorAll('#objects tr[data-id]')].map((r) => Number(r.dataset.id)));
+const colours = await page.evaluate((list) => list.map((id) => window.ccgsViewer.objectColor(id)), ids);
+const colour = colours[ids.indexOf(expected.id)];
 const i = (clickY * identity.w + clickX) * 4;
 const got = [identity.px[i], identity.px[i + 1], identity.px[i + 2]];
-const off = Math.max(...got.map((v, k) => Math.abs(v - colour[k])));
-check(off <= 12, `the identity view's colour at the click is object ${expected.id}'s`, `rgb(${got}) vs rgb(${colour})`);
+// Where the opaque splats leave a little of the black background between them, the pixel is the
+// object's colour scaled by their coverage: fit that scale for every object's colour and require
+// the clicked object's to fit (coverage at least 0.8) and to fit best.
+const fit = (c) => {
+  const k = (got[0] * c[0] + got[1] * c[1] + got[2] * c[2]) / Math.max(1, c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+  return { k, off: Math.max(...got.map((v, j) => Math.abs(v - k * c[j]))) };
+};
+const mine = fit(colour);
+const best = ids.map((id, n) => ({ id, ...fit(colours[n]) })).sort((a, b) => a.off - b.off)[0];
+check(mine.off <= 12 && mine.k >= 0.8 && mine.k <= 1.05 && best.id === expected.id,
+      `the identity view's colour at the click is object ${expected.id}'s`,
+      `rgb(${got}) vs rgb(${colour}): coverage ${mine.k.toFixed(2)}, off ${mine.off.toFixed(1)}, best fit object ${best.id}`);
 await page.keyboard.press('i');
 
 check(consoleErrors.length === 0, 'the viewer logged no console error', consoleErrors.join(' | '));

@@ -1,5 +1,5 @@
 // Helpers for CUDA translation units of the compute core (nvcc only): error checks that throw
-// naming the call, launch sizes, and warp- and block-level sums before an atomic add.
+// naming the call, launch sizes, and warp-level sums before an atomic add.
 #pragma once
 
 #include <cuda_runtime.h>
@@ -34,21 +34,11 @@ __device__ __forceinline__ T WarpSum(T v) {
   return v;
 }
 
-// Adds v of every thread of the block to *target with one atomic: a sum within each warp, then
-// over the warps in shared memory (loss sums over an image would otherwise queue thousands of
-// atomics on one address). Every thread of the block must call it, once per kernel.
+// Adds v of every thread of the warp to *target with one atomic (all 32 lanes must call it).
 template <typename T>
-__device__ __forceinline__ void BlockAtomicAdd(T* target, T v) {
-  __shared__ T warp_sums[32];
-  const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
+__device__ __forceinline__ void WarpAtomicAdd(T* target, T v) {
   v = WarpSum(v);
-  if (lane == 0) warp_sums[warp] = v;
-  __syncthreads();
-  if (warp == 0) {
-    v = lane < static_cast<int>((blockDim.x + 31) >> 5) ? warp_sums[lane] : T(0);
-    v = WarpSum(v);
-    if (lane == 0) atomicAdd(target, v);
-  }
+  if ((threadIdx.x & 31) == 0) atomicAdd(target, v);
 }
 
 }  // namespace ccgs::render::cuda

@@ -47,58 +47,6 @@ struct BlendGradientSums {
   int channels;   // C
 };
 
-// Whether tile (tx, ty) holds a pixel centre where a Gaussian's falloff exponent can be within
-// `cutoff` (SigmaCutoff of its opacity, with a margin for rounding): a tile it cannot reach would
-// only skip it at every pixel, so it is left out of that tile's list. Leaving such tiles out
-// changes no image or gradient; it shortens the lists the blend walks.
-template <typename T>
-CCGS_INLINE bool GaussianReachesTile(const Vec2<T>& mean2d, const Sym2<T>& conic, T cutoff, int tx, int ty) {
-  const T x0 = T(tx * kTileSize), y0 = T(ty * kTileSize);
-  return MinSigmaOverRect(mean2d, conic, x0, y0, x0 + T(kTileSize - 1), y0 + T(kTileSize - 1)) <= cutoff + T(1e-2);
-}
-
-// The tiles of Gaussian i's list entries: those of its tile rectangle it reaches
-// (GaussianReachesTile).
-template <typename T>
-struct TileReach {
-  Vec2<T> mean2d;
-  Sym2<T> conic;
-  T cutoff;
-  int x0, y0, x1, y1;  // tile rectangle [x0, x1) x [y0, y1)
-
-  CCGS_INLINE TileReach(std::int64_t i, const T* means2d, const T* conics, const T* opacities,
-                        const std::int32_t* radii, int tiles_x, int tiles_y)
-      : mean2d{means2d[2 * i], means2d[2 * i + 1]},
-        conic{conics[3 * i], conics[3 * i + 1], conics[3 * i + 2]},
-        cutoff(SigmaCutoff(opacities[i])) {
-    TileRect(mean2d, radii[i], tiles_x, tiles_y, kTileSize, &x0, &y0, &x1, &y1);
-  }
-  CCGS_INLINE bool Reaches(int tx, int ty) const { return GaussianReachesTile(mean2d, conic, cutoff, tx, ty); }
-  CCGS_INLINE int Count() const {
-    int count = 0;
-    for (int ty = y0; ty < y1; ++ty)
-      for (int tx = x0; tx < x1; ++tx) count += Reaches(tx, ty);
-    return count;
-  }
-  // Calls emit(tile index) exactly `count` times (Count() as the projection stored it): the
-  // reached tiles first and, should rounding in another compilation of Reaches have counted more,
-  // then tiles of the rectangle it does not reach (harmless entries that every pixel skips), so
-  // the lists always fill exactly the space the prefix sum gave them.
-  template <typename Emit>
-  CCGS_INLINE void EmitTiles(int count, int tiles_x, Emit&& emit) const {
-    int emitted = 0;
-    for (int pass = 0; pass < 2; ++pass)
-      for (int ty = y0; ty < y1; ++ty)
-        for (int tx = x0; tx < x1; ++tx) {
-          if (emitted == count) return;
-          if (Reaches(tx, ty) == (pass == 0)) {
-            emit(ty * tiles_x + tx);
-            ++emitted;
-          }
-        }
-  }
-};
-
 template <typename T>
 CCGS_INLINE void ProjectOne(std::int64_t i, const CameraView<T>& cam, const GaussianParamsT<T>& g, T low_pass,
                             int tiles_x, int tiles_y, const ProjectionBuffers<T>& out) {
@@ -121,8 +69,8 @@ CCGS_INLINE void ProjectOne(std::int64_t i, const CameraView<T>& cam, const Gaus
   out.conics[3 * i + 2] = p.conic.c;
   out.depths[i] = p.depth;
   out.radii[i] = p.radius;
+  out.tiles_touched[i] = (p.tile_max_x - p.tile_min_x) * (p.tile_max_y - p.tile_min_y);
   out.opacities[i] = Sigmoid(g.opacity_logits[i]);
-  out.tiles_touched[i] = TileReach<T>(i, out.means2d, out.conics, out.opacities, out.radii, tiles_x, tiles_y).Count();
   ShColor(g.sh_degree, g.sh + i * g.sh_coefficients * 3, mean - cam.position, out.colors + 3 * i);
 }
 

@@ -1,5 +1,5 @@
 // CUDA kernels of the image loss: one thread per element for the moments, partials and gradient,
-// one per output value for each blur pass; sums reduced within a block before one atomic add.
+// one per output value for each blur pass; sums reduced within a warp before one atomic add.
 #include "framework/render/cuda_helpers.cuh"
 #include "framework/render/image_loss.h"
 
@@ -32,14 +32,14 @@ __global__ void BlurColumnsKernel(const float* in, int w, int h, std::int64_t va
 __global__ void PartialsKernel(ImageLossInputs in, const float* blurred, float scale, float* partials, double* ssim_sum) {
   const std::int64_t i = ThreadIndex();
   const float s = i < in.count() ? WriteSsimPartialsAt(in, i, blurred, scale, partials) : 0.f;
-  cuda::BlockAtomicAdd(ssim_sum, static_cast<double>(s));
+  cuda::WarpAtomicAdd(ssim_sum, static_cast<double>(s));
 }
 
 __global__ void GradientKernel(ImageLossInputs in, const float* back, float l1_scale, float ssim_scale, float* grad,
                                double* abs_sum) {
   const std::int64_t i = ThreadIndex();
   const float d = i < in.count() ? WriteImageLossGradientAt(in, i, back, l1_scale, ssim_scale, grad) : 0.f;
-  cuda::BlockAtomicAdd(abs_sum, static_cast<double>(d));
+  cuda::WarpAtomicAdd(abs_sum, static_cast<double>(d));
 }
 
 void BlurPlanesCuda(const float* in, int w, int h, int planes, float* temp, float* out) {

@@ -1,5 +1,5 @@
 // Tests of the shared per-element maths: Adam, quaternion rotation, SH, the symmetric 3x3
-// eigen-solver, the smallest falloff over a rectangle, plane fitting, point-to-plane distance and the split projection.
+// eigen-solver, plane fitting, point-to-plane distance and the split projection.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -10,7 +10,6 @@
 #include "framework/render/adam_impl.h"
 #include "framework/render/plane_impl.h"
 #include "framework/render/projection_impl.h"
-#include "framework/render/rasterize_impl.h"
 #include "framework/render/sh_impl.h"
 
 using namespace ccgs::render;
@@ -210,32 +209,4 @@ TEST(PlaneFit, UsesTheGivenIndicesAndRejectsDegenerateSets) {
   EXPECT_FALSE(FitPlane(xyz.data(), idx, 2, &plane));  // too few points
   const std::vector<double> same = {1, 2, 3, 1, 2, 3, 1, 2, 3};
   EXPECT_FALSE(FitPlane(same.data(), static_cast<const std::int32_t*>(nullptr), 3, &plane));
-}
-
-TEST(MinSigmaOverRect, MatchesADenseSearchOfTheRectangle) {
-  // Random footprints (anisotropic, rotated) and rectangles around, beside and over the mean: the
-  // closed form must equal the minimum of sigma over a fine grid of the rectangle (the grid's
-  // minimum is at least the true one, and at most a grid step's worth above it).
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  int outside = 0;
-  for (int trial = 0; trial < 300; ++trial) {
-    const double angle = 3.2 * u(rng), s1 = std::exp(2.0 * u(rng)) * 4.0, s2 = std::exp(2.0 * u(rng)) * 4.0;
-    const double c = std::cos(angle), s = std::sin(angle);
-    // Covariance R diag(s1^2, s2^2) R^T, inverted into the conic.
-    const double xx = c * c * s1 * s1 + s * s * s2 * s2, yy = s * s * s1 * s1 + c * c * s2 * s2;
-    const double xy = c * s * (s1 * s1 - s2 * s2), det = xx * yy - xy * xy;
-    const Sym2<double> conic{yy / det, -xy / det, xx / det};
-    const Vec2<double> mean{40.0 * u(rng), 40.0 * u(rng)};
-    const double x0 = 30.0 * u(rng), y0 = 30.0 * u(rng), x1 = x0 + 15.0, y1 = y0 + 15.0;
-    const double closed = MinSigmaOverRect(mean, conic, x0, y0, x1, y1);
-    double grid = 1e300;
-    for (int i = 0; i <= 300; ++i)
-      for (int j = 0; j <= 300; ++j)
-        grid = std::min(grid, GaussianSigma(mean, conic, x0 + 15.0 * i / 300, y0 + 15.0 * j / 300));
-    outside += closed > 0.0;
-    EXPECT_LE(closed, grid + 1e-12) << "trial " << trial;
-    EXPECT_GE(closed, grid - 1e-3 * (1.0 + grid)) << "trial " << trial;
-  }
-  EXPECT_GT(outside, 200);  // most rectangles miss the mean: the edge minima are what is tested
 }

@@ -75,28 +75,6 @@ CCGS_INLINE T SigmaCutoff(T opacity) {
   return opacity * T(255) > T(0.5) ? Log(opacity * T(255)) + T(1e-3) : T(-1);
 }
 
-// The smallest falloff exponent on the edge u = const of a rectangle, the other offset t in
-// [lo, hi]: min over t of 0.5 (p u^2 + q t^2) + r u t (q > 0).
-template <typename T>
-CCGS_INLINE T EdgeMinimumSigma(T p, T q, T r, T u, T lo, T hi) {
-  const T t = Min(hi, Max(lo, q > T(0) ? -r * u / q : T(0)));
-  return T(0.5) * (p * u * u + q * t * t) + r * u * t;
-}
-
-// The smallest falloff exponent of a Gaussian over the pixel rectangle [x0, x1] x [y0, y1]
-// (continuous, so at most the smallest over the pixel centres in it): zero when the mean is inside,
-// otherwise the least of the four edges' minima.
-template <typename T>
-CCGS_INLINE T MinSigmaOverRect(const Vec2<T>& mean2d, const Sym2<T>& conic, T x0, T y0, T x1, T y1) {
-  if (mean2d.x >= x0 && mean2d.x <= x1 && mean2d.y >= y0 && mean2d.y <= y1) return T(0);
-  const T dx_lo = mean2d.x - x1, dx_hi = mean2d.x - x0, dy_lo = mean2d.y - y1, dy_hi = mean2d.y - y0;
-  const T on_x_edges = Min(EdgeMinimumSigma(conic.a, conic.c, conic.b, dx_lo, dy_lo, dy_hi),
-                           EdgeMinimumSigma(conic.a, conic.c, conic.b, dx_hi, dy_lo, dy_hi));
-  const T on_y_edges = Min(EdgeMinimumSigma(conic.c, conic.a, conic.b, dy_lo, dx_lo, dx_hi),
-                           EdgeMinimumSigma(conic.c, conic.a, conic.b, dy_hi, dx_lo, dx_hi));
-  return Min(on_x_edges, on_y_edges);
-}
-
 // Adds the gradients w.r.t. the projected mean, conic and opacity given v_alpha, the gradient
 // w.r.t. this Gaussian's alpha at pixel (px, py). Where alpha is clamped at 0.99 it does not
 // depend on the parameters.

@@ -329,48 +329,43 @@ void BlendTileBackward(const TileList<T>& tile, TileGradients<T>& grad, int chan
     }
 }
 
-// Counting sort of (Gaussian, tile) pairs by tile (the tiles each Gaussian reaches, TileReach),
-// then a stable sort by depth within each tile:
-// the same order as a radix sort of (tile, depth) keys laid out in Gaussian order. Each
-// Gaussian's tiles are found once, in parallel, into its span of a flat array; the serial count
-// and scatter then only read that array.
+// Counting sort of (Gaussian, tile) pairs by tile, then a stable sort by depth within each tile:
+// the same order as a radix sort of (tile, depth) keys laid out in Gaussian order.
 template <typename T>
 void BinAndSort(ForwardStateT<T>* s) {
   const int tiles_x = s->camera.tiles_x(), tiles_y = s->camera.tiles_y();
   const int tile_count = tiles_x * tiles_y;
   const std::int64_t n = s->count;
   const T* means2d = s->means2d.data();
-  const T* conics = s->conics.data();
-  const T* opacities = s->opacities.data();
   const std::int32_t* radii = s->radii.data();
-  const std::int32_t* touched = s->tiles_touched.data();
   std::int32_t* ranges = s->tile_ranges.data();
-  std::vector<std::int64_t> first(static_cast<std::size_t>(n) + 1, 0);  // span of Gaussian i's entries
-  for (std::int64_t i = 0; i < n; ++i) first[i + 1] = first[i] + touched[i];
-  const std::int64_t total = first[n];
-  CCGS_CHECK(total < (std::int64_t(1) << 31),
-             "render: " << total << " Gaussian-tile intersections exceed the 2^31 the tile lists address");
-  std::vector<std::int32_t> entry_tiles(static_cast<std::size_t>(total));
-  core::ParallelFor(n, [&](std::int64_t i) {
-    if (touched[i] == 0) return;
-    std::int32_t* out = entry_tiles.data() + first[i];
-    TileReach<T>(i, means2d, conics, opacities, radii, tiles_x, tiles_y)
-        .EmitTiles(touched[i], tiles_x, [&](int tile) { *out++ = tile; });
-  });
   std::vector<std::int64_t> counts(tile_count + 1, 0);
-  for (const std::int32_t tile : entry_tiles) ++counts[tile];
-  std::int64_t offset = 0;
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (radii[i] == 0) continue;
+    int x0, y0, x1, y1;
+    TileRect(Vec2<T>{means2d[2 * i], means2d[2 * i + 1]}, radii[i], tiles_x, tiles_y, kTileSize, &x0, &y0, &x1, &y1);
+    for (int ty = y0; ty < y1; ++ty)
+      for (int tx = x0; tx < x1; ++tx) ++counts[ty * tiles_x + tx];
+  }
+  std::int64_t total = 0;
   for (int t = 0; t < tile_count; ++t) {
     const std::int64_t c = counts[t];
-    counts[t] = offset;
-    offset += c;
+    counts[t] = total;
+    total += c;
   }
+  CCGS_CHECK(total < (std::int64_t(1) << 31),
+             "render: " << total << " Gaussian-tile intersections exceed the 2^31 the tile lists address");
   s->intersection_count = total;
   s->sorted_ids.Resize(static_cast<std::size_t>(total));
   std::int32_t* ids = s->sorted_ids.data();
   for (int t = 0; t < tile_count; ++t) ranges[2 * t] = static_cast<std::int32_t>(counts[t]);
-  for (std::int64_t i = 0; i < n; ++i)
-    for (std::int64_t e = first[i]; e < first[i + 1]; ++e) ids[counts[entry_tiles[e]]++] = static_cast<std::int32_t>(i);
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (radii[i] == 0) continue;
+    int x0, y0, x1, y1;
+    TileRect(Vec2<T>{means2d[2 * i], means2d[2 * i + 1]}, radii[i], tiles_x, tiles_y, kTileSize, &x0, &y0, &x1, &y1);
+    for (int ty = y0; ty < y1; ++ty)
+      for (int tx = x0; tx < x1; ++tx) ids[counts[ty * tiles_x + tx]++] = static_cast<std::int32_t>(i);
+  }
   for (int t = 0; t < tile_count; ++t) ranges[2 * t + 1] = static_cast<std::int32_t>(counts[t]);
   const T* depths = s->depths.data();
   core::ParallelFor(tile_count, [&](std::int64_t t) {

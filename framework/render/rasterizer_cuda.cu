@@ -57,19 +57,23 @@ __global__ void ProjectKernel(std::int64_t n, CameraView<float> cam, GaussianPar
   if (i < n) ProjectOne(i, cam, g, low_pass, tiles_x, tiles_y, out);
 }
 
-// One (tile, depth) key per tile each drawn Gaussian reaches (TileReach), in Gaussian order.
-__global__ void DuplicateKernel(std::int64_t n, ProjectionBuffers<float> proj, const std::int32_t* offsets,
-                                int tiles_x, int tiles_y, std::uint64_t* keys, std::int32_t* ids) {
+// One (tile, depth) key per tile each drawn Gaussian overlaps, in Gaussian order.
+__global__ void DuplicateKernel(std::int64_t n, const float* means2d, const std::int32_t* radii, const float* depths,
+                                const std::int32_t* offsets, int tiles_x, int tiles_y, std::uint64_t* keys,
+                                std::int32_t* ids) {
   const std::int64_t i = ThreadIndex();
-  if (i >= n || proj.tiles_touched[i] == 0) return;
+  if (i >= n || radii[i] == 0) return;
   std::int64_t at = i == 0 ? 0 : offsets[i - 1];
-  const std::uint64_t depth_bits = __float_as_uint(proj.depths[i]);  // depth > 0: bits sort as values
-  TileReach<float>(i, proj.means2d, proj.conics, proj.opacities, proj.radii, tiles_x, tiles_y)
-      .EmitTiles(proj.tiles_touched[i], tiles_x, [&](int tile) {
-        keys[at] = (static_cast<std::uint64_t>(tile) << 32) | depth_bits;
-        ids[at] = static_cast<std::int32_t>(i);
-        ++at;
-      });
+  int x0, y0, x1, y1;
+  TileRect(Vec2<float>{means2d[2 * i], means2d[2 * i + 1]}, radii[i], tiles_x, tiles_y, kTileSize, &x0, &y0, &x1,
+           &y1);
+  const std::uint64_t depth_bits = __float_as_uint(depths[i]);  // depth > 0: bits sort as values
+  for (int ty = y0; ty < y1; ++ty)
+    for (int tx = x0; tx < x1; ++tx) {
+      keys[at] = (static_cast<std::uint64_t>(ty * tiles_x + tx) << 32) | depth_bits;
+      ids[at] = static_cast<std::int32_t>(i);
+      ++at;
+    }
 }
 
 __global__ void TileRangesKernel(std::int64_t m, const std::uint64_t* keys, std::int32_t* ranges) {
@@ -436,7 +440,8 @@ void ForwardCuda(core::Device device, const RenderCamera& camera, const Gaussian
     ws.keys.Resize(m);
     ws.keys_sorted.Resize(m);
     ws.ids_unsorted.Resize(m);
-    DuplicateKernel<<<Blocks(n), kThreads>>>(n, proj, ws.offsets.data(), tiles_x, tiles_y, ws.keys.data(),
+    DuplicateKernel<<<Blocks(n), kThreads>>>(n, s->means2d.data(), s->radii.data(), s->depths.data(),
+                                             ws.offsets.data(), tiles_x, tiles_y, ws.keys.data(),
                                              ws.ids_unsorted.data());
     CCGS_CUDA_CHECK(cudaGetLastError());
     const int end_bit = 32 + TileBits(tile_count);

@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <random>
-#include <tuple>
 #include <vector>
 
 #include "framework/core/device.h"
@@ -93,8 +92,7 @@ double MaxAbsDifference(const std::vector<float>& a, const std::vector<float>& b
   return worst;
 }
 
-// (feature count, image width, image height).
-class CudaParity : public ::testing::TestWithParam<std::tuple<int, int, int>> {
+class CudaParity : public ::testing::TestWithParam<int> {
  protected:
   void SetUp() override {
     if (!core::CudaCompiledIn()) GTEST_SKIP() << "this build has no CUDA back end";
@@ -105,9 +103,9 @@ class CudaParity : public ::testing::TestWithParam<std::tuple<int, int, int>> {
 }  // namespace
 
 TEST_P(CudaParity, ImagesStateAndGradientsMatchTheCpuBackEnd) {
-  const auto [feature_dim, width, height] = GetParam();
+  const int feature_dim = GetParam();
   const double eye[3] = {0.2, -0.3, -0.5}, target[3] = {0.0, 0.0, 3.0};
-  const RenderCamera camera = RenderCamera::FromSdk(LookAtCamera(width, height, 70.0, eye, target));
+  const RenderCamera camera = RenderCamera::FromSdk(LookAtCamera(83, 61, 70.0, eye, target));
   const SceneBuffers<float> scene = RandomScene<float>(camera, 2000, 3, feature_dim, 17, 1.0, 6.0, 2.5);
   RenderOptions options;
   options.background = {0.1f, 0.4f, 0.7f};
@@ -154,10 +152,5 @@ TEST_P(CudaParity, ImagesStateAndGradientsMatchTheCpuBackEnd) {
   EXPECT_LT(RelativeError(gpu.v_means2d, cpu.v_means2d), 1e-3);
 }
 
-// Features: 16 (the identity encoding, compile-time path), 0 (RGB only) and 5 (run-time channel
-// count). Sizes: 83x61 (partial tiles at the borders) and 731x571 (1656 tiles, more than the SMs
-// of any card hold at once, with a ragged bottom row and right column).
-INSTANTIATE_TEST_SUITE_P(FeatureDimsAndSizes, CudaParity,
-                         ::testing::Values(std::make_tuple(16, 83, 61), std::make_tuple(0, 83, 61),
-                                           std::make_tuple(5, 83, 61), std::make_tuple(16, 731, 571),
-                                           std::make_tuple(0, 731, 571), std::make_tuple(5, 731, 571)));
+// 16 (the identity encoding, compile-time path), 0 (RGB only) and 5 (run-time channel count).
+INSTANTIATE_TEST_SUITE_P(FeatureDims, CudaParity, ::testing::Values(16, 0, 5));

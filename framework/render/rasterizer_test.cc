@@ -471,51 +471,6 @@ TEST(RasterizerForward, ElongatedFloatGaussiansMatchThePerPixelReference) {
   EXPECT_LT(WorstAgainstPerPixelReference(camera, scene), 1e-5);
 }
 
-TEST(RasterizerForward, TileListsLeaveOutOnlyTilesAGaussianCannotReach) {
-  // Thin footprints at varied opacities: every tile of a Gaussian's rectangle left out of its list
-  // must hold no pixel where the Gaussian reaches alpha 1/255, and the lists must be markedly
-  // shorter than the rectangles (the renders themselves are checked against the per-pixel
-  // reference above).
-  const RenderCamera camera = TestCamera(96, 80);
-  SceneBuffers<float> scene = RandomScene<float>(camera, 300, 1, 0, 11, 1.0, 6.0, 3.0);
-  for (std::int64_t i = 0; i < scene.count; ++i) {
-    scene.log_scales[3 * i] += 1.5f;
-    scene.log_scales[3 * i + 1] -= 1.0f;
-    scene.opacity_logits[i] = -4.0f + 0.03f * static_cast<float>(i);
-  }
-  ForwardStateT<float> state;
-  Render(camera, scene, RenderOptions{}, &state);
-  std::int64_t rectangles = 0, left_out = 0;
-  for (std::int64_t i = 0; i < scene.count; ++i) {
-    const int r = state.radii.data()[i];
-    if (r == 0) continue;
-    const Vec2<float> m{state.means2d.data()[2 * i], state.means2d.data()[2 * i + 1]};
-    const Sym2<float> q{state.conics.data()[3 * i], state.conics.data()[3 * i + 1], state.conics.data()[3 * i + 2]};
-    const float opacity = state.opacities.data()[i];
-    int x0, y0, x1, y1;
-    TileRect(m, r, camera.tiles_x(), camera.tiles_y(), kTileSize, &x0, &y0, &x1, &y1);
-    rectangles += (x1 - x0) * (y1 - y0);
-    for (int ty = y0; ty < y1; ++ty)
-      for (int tx = x0; tx < x1; ++tx) {
-        const int tile = ty * camera.tiles_x() + tx;
-        const std::int32_t* list = state.sorted_ids.data();
-        const bool listed = std::find(list + state.tile_ranges.data()[2 * tile],
-                                      list + state.tile_ranges.data()[2 * tile + 1], i) !=
-                            list + state.tile_ranges.data()[2 * tile + 1];
-        if (listed) continue;
-        ++left_out;
-        for (int py = ty * kTileSize; py < (ty + 1) * kTileSize; ++py)
-          for (int px = tx * kTileSize; px < (tx + 1) * kTileSize; ++px) {
-            float alpha, vis;
-            ASSERT_FALSE(GaussianAlpha(m, q, opacity, float(px), float(py), &alpha, &vis))
-                << "Gaussian " << i << " reaches pixel (" << px << ", " << py << ") of a tile left out of its list";
-          }
-      }
-  }
-  EXPECT_EQ(state.intersection_count, rectangles - left_out);
-  EXPECT_LT(state.intersection_count, 0.8 * static_cast<double>(rectangles));
-}
-
 TEST(RasterizerForward, PublicFloatApiMatchesAndReusesState) {
   const RenderCamera camera = TestCamera(40, 30);
   const SceneBuffers<float> scene = RandomScene<float>(camera, 100, 3, 16, 9);

@@ -1,5 +1,5 @@
 // CUDA kernels of the optimiser's per-iteration operations: one thread per element calling the
-// training_ops_impl.h body; loss sums reduced within a block before one atomic add; the classifier
+// training_ops_impl.h body; loss sums reduced within a warp before one atomic add; the classifier
 // gradient of the cross-entropy as a second pass over the stored logit gradients (chunks of rows
 // per block, one atomic per weight per block).
 #include "framework/render/cuda_helpers.cuh"
@@ -12,12 +12,9 @@ namespace {
 using render::cuda::Blocks;
 using render::cuda::kThreads;
 using render::cuda::ThreadIndex;
-using render::cuda::BlockAtomicAdd;
+using render::cuda::WarpAtomicAdd;
 
-// Rows one block of the classifier-gradient pass sums. Each thread walks them serially, so few
-// rows a block keep that walk short and the blocks many (a 640x480 image gives 4800); the price
-// is one atomic add per weight per block.
-constexpr int kRowsPerBlock = 64;
+constexpr int kRowsPerBlock = 1024;  // rows one block of the classifier-gradient pass sums
 
 __global__ void IdentityLossKernel(const float* features, std::int64_t count, const std::int32_t* targets,
                                    ClassifierBuffers c, float scale, float* v_features, float* logit_grads,
@@ -28,7 +25,7 @@ __global__ void IdentityLossKernel(const float* features, std::int64_t count, co
     loss = IdentityLossRow(c, features + i * c.dim, targets[i], scale, logit_grads + i * c.classes,
                            v_features ? v_features + i * c.dim : nullptr);
   }
-  BlockAtomicAdd(loss_sum, static_cast<double>(loss));
+  WarpAtomicAdd(loss_sum, static_cast<double>(loss));
 }
 
 // dW[k, d] += sum_i g[i, k] s[i, d] and db[k] += sum_i g[i, k] over this block's rows.
@@ -55,7 +52,7 @@ __global__ void PlaneLossKernel(const float* means, std::int64_t count, const fl
                                 const std::uint8_t* valid, float scale, float* v_means, double* loss_sum) {
   const std::int64_t i = ThreadIndex();
   const float d = i < count ? PlaneLossAt(i, means, points, normals, valid, scale, v_means) : 0.f;
-  BlockAtomicAdd(loss_sum, static_cast<double>(d));
+  WarpAtomicAdd(loss_sum, static_cast<double>(d));
 }
 
 __global__ void ScreenGradientKernel(const std::int32_t* radii, const float* v_means2d, std::int64_t count, int width,

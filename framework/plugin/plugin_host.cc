@@ -273,8 +273,10 @@ std::vector<OptionProblem> PluginHost::CheckOptions(const std::string& id, const
   std::string known;
   for (const auto& spec : info.options) known += (known.empty() ? "" : ", ") + spec.key;
   for (const auto& [key, value] : options) {
+    // A structured binding cannot be captured by clang 14 (the fuzzing build's compiler).
+    const std::string& name = key;
     const auto spec = std::find_if(info.options.begin(), info.options.end(),
-                                   [&](const sdk::OptionSpec& s) { return s.key == key; });
+                                   [&](const sdk::OptionSpec& s) { return s.key == name; });
     if (spec == info.options.end()) {
       problems.push_back({key, "is not an option of " + id + " (its options: " + (known.empty() ? "none" : known) + ")"});
     } else if (const std::string problem = spec->Problem(value.values, value.is_list); !problem.empty()) {

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "framework/core/check.h"
+#include "framework/scene/field_check.h"
 
 namespace ccgs::pipeline {
 namespace {
@@ -83,30 +84,19 @@ void CheckAssociation(const sdk::AssociationResult& r, std::span<const sdk::Fram
 }
 
 void CheckField(const sdk::GaussianField& f, const StageOf& by) {
-  const std::string at = Prefix(by, "field");
-  CCGS_CHECK(f.sh_degree >= 0 && f.sh_degree <= 3, at << "SH degree " << f.sh_degree << " is not in 0..3");
-  const std::size_t n = f.size();
-  auto expect = [&](std::size_t actual, std::size_t per, const char* name) {
-    CCGS_CHECK(actual == n * per, at << name << " holds " << actual << " values, expected " << n * per << " for "
-                                     << n << " Gaussians");
-  };
-  expect(f.means.size(), 3, "means");
-  expect(f.log_scales.size(), 3, "log_scales");
-  expect(f.rotations.size(), 4, "rotations");
-  expect(f.labels.size(), 1, "labels");
-  expect(f.sh.size(), static_cast<std::size_t>(f.sh_coefficients()) * 3, "sh");
-  if (!f.identity.empty()) expect(f.identity.size(), static_cast<std::size_t>(f.identity_dim), "identity");
+  const std::string at = by.stage + " stage (" + by.plugin + "): field";
+  // The checks of every field reader and writer; a violation here is the plugin's fault, not the
+  // user's input, so it is reported as a failure rather than an input error.
+  try {
+    scene::CheckField(f, at);
+  } catch (const InputError& e) {
+    throw Error(e.what());
+  }
   std::size_t bad = 0, first = 0;
-  auto scan = [&](const std::vector<float>& values, std::size_t per) {
-    for (std::size_t i = 0; i < values.size(); ++i)
-      if (!std::isfinite(values[i]) && bad++ == 0) first = i / per;
-  };
-  scan(f.means, 3);
-  scan(f.log_scales, 3);
-  scan(f.rotations, 4);
-  scan(f.opacity_logits, 1);
-  scan(f.sh, static_cast<std::size_t>(f.sh_coefficients()) * 3);
-  CCGS_CHECK(bad == 0, at << bad << " non-finite parameters (one in Gaussian " << first << ")");
+  for (std::size_t r = 0; r < f.size(); ++r)
+    if (!scene::FiniteGaussian(f, r) && bad++ == 0) first = r;
+  CCGS_CHECK(bad == 0, at << ": " << bad << " of " << f.size()
+                          << " Gaussians have a NaN or infinite parameter (first in row " << first << ")");
 }
 
 }  // namespace ccgs::pipeline

@@ -30,7 +30,8 @@ void CheckPointmap(const sdk::Pointmap& map, const sdk::Frame& frame, const Stag
 // every label 0 or an id the masks use.
 void CheckAssociation(const sdk::AssociationResult& result, std::span<const sdk::Frame> frames, const StageOf& by);
 
-// Array lengths of the field (as the SDK lays them out) and finite parameters.
+// The field's consistency (scene::CheckField: array lengths, SH degree, classifier) and finite
+// parameters (scene::FiniteGaussian).
 void CheckField(const sdk::GaussianField& field, const StageOf& by);
 
 }  // namespace ccgs::pipeline

@@ -129,7 +129,8 @@ TEST(StageContract, AFieldWithNonFiniteParametersIsRefused) {
   EXPECT_EQ(ErrorOf([&] { CheckField(f, by); }), "(no error)");
   f.log_scales[4] = std::numeric_limits<float>::infinity();
   EXPECT_EQ(ErrorOf([&] { CheckField(f, by); }),
-            "optimise stage (org.example.optimizer): field: 1 non-finite parameters (one in Gaussian 1)");
+            "optimise stage (org.example.optimizer): field: 1 of 2 Gaussians have a NaN or infinite parameter (first "
+            "in row 1)");
   f.labels.pop_back();
   EXPECT_EQ(ErrorOf([&] { CheckField(f, by); }),
             "optimise stage (org.example.optimizer): field: labels holds 1 values, expected 2 for 2 Gaussians");

@@ -132,24 +132,6 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
 
 namespace {
 
-// Rows whose parameters are all finite (and whose scales stay finite after exp).
-bool FiniteRow(const sdk::GaussianField& f, std::size_t r) {
-  const auto finite = [](const float* v, std::size_t n) {
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!std::isfinite(v[i])) return false;
-    }
-    return true;
-  };
-  const std::size_t sh_per = static_cast<std::size_t>(f.sh_coefficients()) * 3;
-  const std::size_t id = static_cast<std::size_t>(f.identity.empty() ? 0 : f.identity_dim);
-  for (int a = 0; a < 3; ++a) {
-    if (!(f.log_scales[r * 3 + a] < 88.0f)) return false;  // exp(88.7) is float's maximum
-  }
-  return finite(&f.means[r * 3], 3) && finite(&f.log_scales[r * 3], 3) && finite(&f.rotations[r * 4], 4) &&
-         finite(&f.opacity_logits[r], 1) && finite(&f.sh[r * sh_per], sh_per) &&
-         (id == 0 || finite(&f.identity[r * id], id));
-}
-
 void KeepRows(sdk::GaussianField& f, const std::vector<std::size_t>& rows) {
   const auto keep = [&](auto& values, std::size_t per) {
     if (values.empty() || per == 0) return;
@@ -175,7 +157,7 @@ void CheckFinite(sdk::GaussianField& field, const fs::path& path, const FieldRea
   finite.reserve(field.size());
   std::size_t first_bad = field.size();
   for (std::size_t r = 0; r < field.size(); ++r) {
-    if (FiniteRow(field, r)) {
+    if (FiniteGaussian(field, r)) {
       finite.push_back(r);
     } else if (first_bad == field.size()) {
       first_bad = r;

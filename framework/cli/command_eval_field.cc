@@ -34,6 +34,7 @@ struct EvalFieldArgs {
   std::string renders;
   std::string report;
   std::string align;
+  std::string instance_ground_truth;
   bool json = false;
 };
 
@@ -65,6 +66,10 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
                      "Dataset folder (any layout) with the poses the field was trained with, e.g. a COLMAP or "
                      "DUSt3R export: a similarity (Umeyama on the camera centres of frames of the same name) "
                      "brings the field into the ground truth's frame before mIoU_3D and Chamfer, and is reported");
+  command.add_option("--instance-gt", args->instance_ground_truth,
+                     "3D instance ground truth for mIoU_3D and Chamfer instead of the dataset's own: a PLY point "
+                     "cloud with a vertex 'label', or a mesh with a face 'object_id' (Replica's "
+                     "habitat/mesh_semantic.ply)");
   command.add_flag("--json", args->json, "Print the scores as JSON");
   return [args]() {
     core::Timer timer;
@@ -72,6 +77,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
     io::DatasetOptions options;
     options.path = args->dataset;
     options.test_every = args->test_every;
+    options.instance_ground_truth = args->instance_ground_truth;
     if (!args->size.empty()) {
       const ImageSize size = ParseImageSize(args->size, "--size");
       options.width = size.width;

@@ -17,6 +17,7 @@ struct InfoArgs {
   int max_frames = 0;
   std::string size;  // WxH, empty = native
   int test_every = 0;
+  std::string instance_ground_truth;
   bool json = false;
   bool check = false;
 };
@@ -34,6 +35,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
   command.add_option("--test-every", args->test_every, "Hold out every n-th frame for testing (0 = none)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1 << 20));
+  command.add_option("--instance-gt", args->instance_ground_truth,
+                     "3D instance ground truth instead of the dataset's own (a PLY with a vertex 'label' or a face "
+                     "'object_id', e.g. Replica's habitat/mesh_semantic.ply)");
   command.add_flag("--check", args->check,
                    "Also check every frame file: a regular, decodable image of the size its camera declares "
                    "(exit 1 naming the first bad file)");
@@ -44,6 +48,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
     options.stride = args->stride;
     options.max_frames = args->max_frames;
     options.test_every = args->test_every;
+    options.instance_ground_truth = args->instance_ground_truth;
     if (!args->size.empty()) {
       const ImageSize size = ParseImageSize(args->size, "--size");
       options.width = size.width;
@@ -72,6 +77,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
     std::printf("ground truth instance masks %s, semantic classes %s, labelled point cloud %s, mesh %s, objects %s\n",
                 YesNo(info.has_instance_masks), YesNo(info.has_semantic_classes), YesNo(info.has_point_cloud),
                 YesNo(info.has_mesh), YesNo(info.has_objects));
+    if (info.has_point_cloud) std::printf("3D instances %s\n", info.point_cloud_file.c_str());
     std::printf("camera path  x [%.3f, %.3f]  y [%.3f, %.3f]  z [%.3f, %.3f], length %.3f m\n", info.path_min[0],
                 info.path_max[0], info.path_min[1], info.path_max[1], info.path_min[2], info.path_max[2],
                 info.path_length);

@@ -1,7 +1,5 @@
 #include "framework/io/dataset.h"
 
-#include "framework/io/scannet_instances.h"
-
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -10,12 +8,13 @@
 
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
-#include "framework/io/scannet_instances.h"
 #include "framework/core/parallel_for.h"
 #include "framework/io/dataset_internal.h"
 #include "framework/io/image_io.h"
+#include "framework/io/instance_ground_truth.h"
 #include "framework/io/input_file.h"
 #include "framework/io/ply.h"
+#include "framework/io/scannet_instances.h"
 
 namespace ccgs::io {
 namespace fs = std::filesystem;
@@ -128,6 +127,12 @@ Dataset::Dataset(Contents contents, const DatasetOptions& options)
   const int total = static_cast<int>(contents_.files.size());
   CCGS_CHECK(contents_.cameras.size() == contents_.files.size(), "dataset reader gave mismatched arrays");
   CCGS_CHECK_INPUT(total > 0, contents_.path << ": the dataset holds no frames");
+  if (!options_.instance_ground_truth.empty()) {
+    CheckRegularFile(options_.instance_ground_truth);
+    contents_.point_cloud_path = options_.instance_ground_truth;
+    contents_.scannet_segments_path.clear();
+    contents_.scannet_aggregation_path.clear();
+  }
   for (int i = 0; i < total; i += options_.stride) {
     if (options_.max_frames > 0 && static_cast<int>(selected_.size()) >= options_.max_frames) break;
     selected_.push_back(i);
@@ -313,7 +318,7 @@ sdk::SegmentedPointCloud Dataset::LoadPointCloud() const {
     return ReadScanNetInstances(
         {contents_.point_cloud_path, contents_.scannet_segments_path, contents_.scannet_aggregation_path});
   }
-  return ReadSegmentedPointCloudPly(contents_.point_cloud_path);
+  return ReadInstanceGroundTruthPly(contents_.point_cloud_path);
 }
 
 std::vector<ObjectInfo> Dataset::LoadObjects() const {
@@ -345,6 +350,7 @@ DatasetInfo Dataset::Info() const {
   info.has_instance_masks = HasInstanceMasks();
   info.has_semantic_classes = HasSemanticClasses();
   info.has_point_cloud = HasPointCloud();
+  info.point_cloud_file = contents_.point_cloud_path;
   info.has_mesh = HasMesh();
   info.has_objects = HasObjects();
   for (int i = 0; i < size(); ++i) {
@@ -428,6 +434,7 @@ std::string DatasetInfoJson(const DatasetInfo& info) {
                        {"point_cloud", info.has_point_cloud},
                        {"mesh", info.has_mesh},
                        {"objects", info.has_objects}};
+  if (info.has_point_cloud) j["ground_truth"]["point_cloud_file"] = info.point_cloud_file;
   j["camera_path"] = {{"min", info.path_min}, {"max", info.path_max}, {"length", info.path_length}};
   return j.dump(2);
 }

@@ -31,6 +31,10 @@ struct DatasetOptions {
   // Hold out every test_every-th frame (frame i is a test frame when i % test_every == 0, the
   // convention of the 3DGS evaluations); 0 = no test frames.
   int test_every = 0;
+  // 3D instance ground truth to use instead of what the layout offers (a PLY: vertices with
+  // `label`, or a mesh whose faces carry `object_id` such as Replica's habitat/mesh_semantic.ply;
+  // see instance_ground_truth.h). In the frame of the dataset's poses. Empty = the layout's own.
+  std::string instance_ground_truth;
 
   // Throws ccgs::InputError naming the bad field.
   void Check() const;
@@ -61,6 +65,7 @@ struct DatasetInfo {
   bool has_instance_masks = false;
   bool has_semantic_classes = false;
   bool has_point_cloud = false;  // a labelled 3D point cloud
+  std::string point_cloud_file;  // the file it is read from (ScanNet: the scan's mesh)
   bool has_mesh = false;         // a scene mesh file
   bool has_objects = false;      // an object list (id, class, colour)
   // Camera centres over the offered frames: axis-aligned bounds and polyline length, metres.

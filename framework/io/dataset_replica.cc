@@ -2,7 +2,9 @@
 // semantic_instance/semantic_instance_<i>.png, semantic_class/semantic_class_<i>.png and
 // traj_w_c.txt (one row-major 4x4 camera-to-world per line, OpenCV axes). Intrinsics are not
 // stored: 90 degree horizontal field of view. The generator adds gt_point_cloud.ply, gt_mesh.ply
-// and gt_objects.json beside them.
+// and gt_objects.json beside them. Without gt_point_cloud.ply, the 3D instance ground truth is the
+// Replica release's habitat/mesh_semantic.ply when it sits in the sequence folder or one of its
+// two parents (instance_ground_truth.h).
 #include <algorithm>
 #include <sstream>
 
@@ -11,6 +13,7 @@
 #include "framework/io/dataset_internal.h"
 #include "framework/io/image_io.h"
 #include "framework/io/input_file.h"
+#include "framework/io/instance_ground_truth.h"
 
 namespace ccgs::io {
 namespace fs = std::filesystem;
@@ -94,7 +97,11 @@ Dataset::Contents ScanReplica(const std::string& root) {
     c.cameras.push_back(camera);
     if (has_depth) c.depth_cameras.push_back(camera);
   }
-  if (fs::is_regular_file(dir / "gt_point_cloud.ply", ec)) c.point_cloud_path = (dir / "gt_point_cloud.ply").string();
+  if (fs::is_regular_file(dir / "gt_point_cloud.ply", ec)) {
+    c.point_cloud_path = (dir / "gt_point_cloud.ply").string();
+  } else if (const fs::path mesh = FindReplicaInstanceMesh(dir); !mesh.empty()) {
+    c.point_cloud_path = mesh.string();  // the Replica release's instance mesh, beside the renders
+  }
   if (fs::is_regular_file(dir / "gt_mesh.ply", ec)) c.mesh_path = (dir / "gt_mesh.ply").string();
   if (fs::is_regular_file(dir / "gt_objects.json", ec)) c.objects_path = (dir / "gt_objects.json").string();
   return c;

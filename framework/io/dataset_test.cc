@@ -157,6 +157,89 @@ TEST(Dataset, ReplicaSceneFolderWithSequences) {
   fs::remove_all(dir);
 }
 
+// Replica's habitat/mesh_semantic.ply as the release ships it: vertices with normals and colours,
+// quads (and here two triangles) with an int object_id per face.
+void WriteReplicaSemanticMesh(const fs::path& path, std::vector<std::int32_t> corners,
+                              std::vector<std::uint32_t> offsets, std::vector<std::int32_t> object_ids) {
+  fs::create_directories(path.parent_path());
+  const std::size_t n = 10;
+  std::vector<float> x(n), y(n), z(n, 1.5f), normal(n, 0.0f);
+  for (std::size_t i = 0; i < n; ++i) x[i] = static_cast<float>(i), y[i] = static_cast<float>(i % 2);
+  PlyElement vertex("vertex", n);
+  vertex.Add("x", x).Add("y", y).Add("z", z).Add("nx", normal).Add("ny", normal).Add("nz", normal);
+  vertex.Add("red", std::vector<std::uint8_t>(n, 200))
+      .Add("green", std::vector<std::uint8_t>(n, 100))
+      .Add("blue", std::vector<std::uint8_t>(n, 50));
+  PlyElement face("face", object_ids.size());
+  face.AddList<std::int32_t>("vertex_indices", std::move(corners), std::move(offsets));
+  face.Add("object_id", std::move(object_ids));
+  PlyData mesh;
+  mesh.elements = {vertex, face};
+  WritePly(path, mesh);
+}
+
+TEST(Dataset, ReplicaInstanceGroundTruthFromTheReleaseSemanticMesh) {
+  // room_0/Sequence_1 (Semantic-NeRF's renders) beside room_0/habitat/mesh_semantic.ply (the
+  // Replica release). Each vertex takes the object of most of its faces, ties to the smaller id;
+  // a face with a negative id votes for nothing; vertex 8 is on no face.
+  const fs::path dir = TempDir("replica_semantic_mesh");
+  WriteReplica(dir / "room_0" / "Sequence_1", 2, 8, 6);
+  const fs::path mesh = dir / "room_0" / "habitat" / "mesh_semantic.ply";
+  WriteReplicaSemanticMesh(mesh, {0, 1, 2, 3, 2, 3, 4, 5, 3, 4, 6, 7, 9, 0, 1, 9, 4, 5},
+                           {0, 4, 8, 12, 15, 18}, {5, 9, 9, -1, 12});
+  DatasetOptions options;
+  options.path = (dir / "room_0").string();
+  const auto ds = OpenDataset(options);
+  ASSERT_TRUE(ds->HasPointCloud());
+  const sdk::SegmentedPointCloud cloud = ds->LoadPointCloud();
+  ASSERT_EQ(cloud.size(), 10u);
+  EXPECT_EQ(cloud.labels, (std::vector<sdk::label_t>{5, 5, 5, 9, 9, 9, 9, 9, 0, 12}));
+  EXPECT_FLOAT_EQ(cloud.xyz[3 * 7], 7.0f);
+  EXPECT_FLOAT_EQ(cloud.xyz[3 * 7 + 1], 1.0f);
+  EXPECT_FLOAT_EQ(cloud.xyz[3 * 7 + 2], 1.5f);
+  EXPECT_EQ(cloud.rgb[3 * 2 + 1], 100);
+  const DatasetInfo info = ds->Info();
+  EXPECT_EQ(fs::path(info.point_cloud_file), fs::absolute(mesh));
+  EXPECT_EQ(nlohmann::json::parse(DatasetInfoJson(info))["ground_truth"]["point_cloud_file"], info.point_cloud_file);
+
+  // A user's own instance cloud, named in the options, replaces what the layout offers.
+  const fs::path own = dir / "own_instances.ply";
+  PlyElement points("vertex", 2);
+  points.Add<float>("x", {0, 1}).Add<float>("y", {0, 0}).Add<float>("z", {0, 0}).Add<std::int32_t>("label", {4, 7});
+  PlyData own_ply;
+  own_ply.elements = {points};
+  WritePly(own, own_ply);
+  options.instance_ground_truth = own.string();
+  EXPECT_EQ(OpenDataset(options)->LoadPointCloud().labels, (std::vector<sdk::label_t>{4, 7}));
+  options.instance_ground_truth = (dir / "missing.ply").string();
+  EXPECT_MENTIONS(ErrorOf([&] { OpenDataset(options); }), "missing.ply: file not found");
+  options.instance_ground_truth.clear();
+
+  // Malformed meshes name the file and the face.
+  WriteReplicaSemanticMesh(mesh, {0, 1, 2, 40}, {0, 4}, {5});
+  EXPECT_MENTIONS(ErrorOf([&] { ds->LoadPointCloud(); }), "mesh_semantic.ply: face 0 names vertex 40 of 10");
+  {
+    PlyElement vertex("vertex", 1);
+    vertex.Add<float>("x", {0}).Add<float>("y", {0}).Add<float>("z", {0});
+    PlyElement face("face", 1);
+    face.AddList<std::int32_t>("vertex_indices", {0, 0, 0}, 3);
+    face.Add<float>("object_id", {2.5f});
+    PlyData bad;
+    bad.elements = {vertex, face};
+    WritePly(mesh, bad);
+    EXPECT_MENTIONS(ErrorOf([&] { ds->LoadPointCloud(); }), "mesh_semantic.ply: face 0 has object_id 2.5");
+    bad.elements = {vertex};
+    WritePly(mesh, bad);
+    EXPECT_MENTIONS(ErrorOf([&] { ds->LoadPointCloud(); }),
+                    "mesh_semantic.ply: neither a vertex 'label' nor a face 'object_id' property");
+  }
+
+  // Without the mesh there is no 3D ground truth.
+  fs::remove_all(dir / "room_0" / "habitat");
+  EXPECT_FALSE(OpenDataset(options)->HasPointCloud());
+  fs::remove_all(dir);
+}
+
 TEST(Dataset, ReplicaBadInputNamesTheFile) {
   const fs::path dir = TempDir("replica_bad");
   DatasetOptions options;

@@ -205,7 +205,8 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
   if (dataset.IsScalar()) {
     config.dataset.path = Resolve(base_dir, dataset.Scalar());
   } else {
-    reader.ExpectMap(dataset, "dataset", {"path", "stride", "max_frames", "width", "height", "test_every"});
+    reader.ExpectMap(dataset, "dataset", {"path", "stride", "max_frames", "width", "height", "test_every",
+                                              "instance_ground_truth"});
     if (!dataset["path"]) reader.Fail(dataset, "dataset.path", "is required");
     config.dataset.path = Resolve(base_dir, reader.String(dataset["path"], "dataset.path"));
     if (dataset["stride"]) config.dataset.stride = reader.Int(dataset["stride"], "dataset.stride", 1, 1 << 20);
@@ -215,6 +216,10 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
     if (dataset["height"]) config.dataset.height = reader.Int(dataset["height"], "dataset.height", 0, 1 << 15);
     if (dataset["test_every"])
       config.dataset.test_every = reader.Int(dataset["test_every"], "dataset.test_every", 0, 1 << 20);
+    if (dataset["instance_ground_truth"]) {
+      config.dataset.instance_ground_truth =
+          Resolve(base_dir, reader.String(dataset["instance_ground_truth"], "dataset.instance_ground_truth"));
+    }
   }
   if (!root["output"]) reader.Fail(root, "output", "is required (the folder outputs are written to)");
   config.output = Resolve(base_dir, reader.String(root["output"], "output"));

@@ -162,8 +162,8 @@ std::vector<Case> Cases() {
                "error: s.yaml:7: 'optimizer.options.iterations' is given twice, on lines 6 and 7; keep one\n"});
   c.push_back({config, "an unknown key", [](const fs::path& d) { Text(d / "s.yaml", "dataset: {path: scene, strid: 2}\noutput: o\n"); },
                "run s.yaml", 1,
-               "error: s.yaml:1: 'dataset.strid' is not a known key (expected one of: height, max_frames, path, stride, "
-               "test_every, width)\n"});
+               "error: s.yaml:1: 'dataset.strid' is not a known key (expected one of: height, instance_ground_truth, "
+               "max_frames, path, stride, test_every, width)\n"});
   c.push_back({config, "an integer too large for its key",
                [](const fs::path& d) { Text(d / "s.yaml", "dataset: {path: scene, stride: 99999999999}\noutput: o\n"); },
                "run s.yaml", 1, "error: s.yaml:1: 'dataset.stride' must be between 1 and 1048576, got 99999999999\n"});

@@ -26,6 +26,7 @@ dataset:
   width: 320
   height: 240
   test_every: 8
+  instance_ground_truth: replica/room_0/habitat/mesh_semantic.ply
 output: out/room
 segmenter:
   plugin: org.ccgs.segmenter.rgbd
@@ -49,6 +50,7 @@ export:
   EXPECT_EQ(config.dataset.width, 320);
   EXPECT_EQ(config.dataset.height, 240);
   EXPECT_EQ(config.dataset.test_every, 8);
+  EXPECT_EQ(config.dataset.instance_ground_truth, "/base/replica/room_0/habitat/mesh_semantic.ply");
   EXPECT_EQ(config.output, "/base/out/room");
   ASSERT_TRUE(config.segmenter);
   EXPECT_EQ(config.segmenter->plugin, "org.ccgs.segmenter.rgbd");
@@ -73,8 +75,8 @@ TEST(SceneConfig, UnknownKeysAreErrorsNamingKeyAndLine) {
   EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nsegmenter:\n  plugin: x\n  optoins: {a: 1}\n"),
             "scene.yaml:5: 'segmenter.optoins' is not a known key (expected one of: options, plugin)");
   EXPECT_EQ(ErrorOf("dataset: {path: d, strid: 2}\noutput: o\n"),
-            "scene.yaml:1: 'dataset.strid' is not a known key (expected one of: height, max_frames, path, "
-            "stride, test_every, width)");
+            "scene.yaml:1: 'dataset.strid' is not a known key (expected one of: height, instance_ground_truth, "
+            "max_frames, path, stride, test_every, width)");
   EXPECT_NE(ErrorOf("datset: d\noutput: o\n").find("'datset' is not a known key"), std::string::npos);
 }
 

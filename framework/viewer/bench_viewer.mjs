@@ -1,90 +1,112 @@
 // Benchmark of `ccgs view` in headless chromium: writes a random field of --gaussians Gaussians
-// (SH degree 3, --objects labelled blobs) as field.ply, serves it, and measures how long the page
-// takes to show its first splats and every chunk, then the frame rate while the camera orbits.
-// Prints one JSON object. The GL back end is chromium's software renderer unless --gpu is given.
+// (SH degree 3, --objects labelled blobs) as field.ply, serves it, and opens the page --runs
+// times, each in a fresh browser. Per run it measures when splats first show on the canvas (a
+// probe reads the canvas pixels every frame; not a page event) and what that time is made of:
+// the renderer's modules and WebGL context, the first chunk's server encode and transfer, its
+// parse in Spark's worker, the first frame. After the last run has every chunk, the frame rate
+// while the camera orbits (--seconds 0 leaves that out). Prints one JSON object: each run, then
+// min / median / max.
+// The GL back end is chromium's software renderer unless --gpu is given.
 //
-//   node framework/viewer/bench_viewer.mjs --tool build/bin/ccgs --gaussians 1000000 [--seconds 10]
-//       [--size 1280x720] [--modules .deps/viewer/node_modules] [--chromium /usr/bin/chromium] [--gpu]
+//   node framework/viewer/bench_viewer.mjs --tool build/bin/ccgs --gaussians 1000000 [--runs 5]
+//       [--seconds 10] [--size 1280x720] [--modules .deps/viewer/node_modules]
+//       [--chromium /usr/bin/chromium] [--gpu] [--field FIELD.ply]
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { createRequire } from 'node:module';
 import { fileURLToPath } from 'node:url';
+import { chromiumArgs, installFirstVisibleProbe, loadPuppeteer, parseArgs, spread, writeBenchField } from './bench_common.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
-const argv = process.argv.slice(2);
-const flag = (name) => argv.includes('--' + name);
-const option = (name, fallback) => (argv.indexOf('--' + name) >= 0 ? argv[argv.indexOf('--' + name) + 1] : fallback);
-const tool = path.resolve(option('tool', 'build/bin/ccgs'));
-const count = Number(option('gaussians', '1000000'));
-const objects = Number(option('objects', '20'));
-const seconds = Number(option('seconds', '10'));
-const [width, height] = option('size', '1280x720').split('x').map(Number);
-const modules = path.resolve(option('modules', path.join(here, '../../.deps/viewer/node_modules')));
-const puppeteer = createRequire(path.join(modules, 'noop.js'))('puppeteer-core');
+const args = parseArgs(process.argv.slice(2));
+const tool = path.resolve(args.tool || 'build/bin/ccgs');
+const count = Number(args.gaussians || 1000000);
+const runs = Math.max(1, Number(args.runs || 5));
+const seconds = Number(args.seconds || 10);
+const [width, height] = String(args.size || '1280x720').split('x').map(Number);
+const puppeteer = loadPuppeteer(path.resolve(args.modules || path.join(here, '../../.deps/viewer/node_modules')));
 
-// ---- a random field: blobs of Gaussians on a 5x4 grid, SH degree 3 (62 floats + int label each)
+// --field FILE serves that field instead (any 3DGS PLY; --gaussians is then ignored).
 const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'ccgs-bench-viewer-'));
-const names = ['x', 'y', 'z', 'nx', 'ny', 'nz', 'f_dc_0', 'f_dc_1', 'f_dc_2',
-  ...Array.from({ length: 45 }, (_, i) => `f_rest_${i}`), 'opacity', 'scale_0', 'scale_1', 'scale_2', 'rot_0', 'rot_1', 'rot_2', 'rot_3'];
-const header = `ply\nformat binary_little_endian 1.0\nelement vertex ${count}\n` +
-  names.map((n) => `property float ${n}\n`).join('') + 'property int label\nend_header\n';
-const row = names.length * 4 + 4;
-const body = Buffer.alloc(count * row);
-let seed = 1;
-const random = () => ((seed = (seed * 1664525 + 1013904223) >>> 0) / 4294967296);
-const gauss = () => Math.sqrt(-2 * Math.log(random() + 1e-12)) * Math.cos(2 * Math.PI * random());
-for (let i = 0; i < count; i++) {
-  const label = 1 + (i % objects), cx = ((label - 1) % 5) * 1.5 - 3, cy = Math.floor((label - 1) / 5) * 1.5 - 2.25;
-  const o = i * row;
-  const f = [cx + 0.4 * gauss(), cy + 0.4 * gauss(), 6 + 0.4 * gauss(), 0, 0, 0,
-    ...[0, 1, 2].map((c) => (((label * (c + 3) * 37) % 255) / 255 - 0.5) / 0.28209479),
-    ...Array.from({ length: 45 }, () => 0.05 * gauss()), 2.0, Math.log(0.01), Math.log(0.01), Math.log(0.01), 1, 0, 0, 0];
-  for (let k = 0; k < f.length; k++) body.writeFloatLE(f[k], o + k * 4);
-  body.writeInt32LE(label, o + names.length * 4);
-}
-fs.writeFileSync(path.join(dir, 'field.ply'), Buffer.concat([Buffer.from(header), body]));
+if (args.field) fs.symlinkSync(path.resolve(args.field), path.join(dir, 'field.ply'));
+else writeBenchField(path.join(dir, 'field.ply'), { count, objects: Number(args.objects || 20) });
 
-// ---- serve it and load the page
+// ---- the server: how long `ccgs view` takes to read the field and print its URL
+const serverStart = Date.now();
 const child = spawn(tool, ['--quiet', 'view', dir, '--port', '0']);
-process.on('exit', () => { if (child.exitCode === null) child.kill('SIGKILL'); });
+process.on('exit', () => {
+  if (child.exitCode === null) child.kill('SIGKILL');
+  fs.rmSync(dir, { recursive: true, force: true });
+});
 let out = '';
 child.stdout.on('data', (d) => { out += d; });
 const url = await new Promise((resolve, reject) => {
   const timer = setInterval(() => {
     const m = out.match(/http:\/\/127\.0\.0\.1:\d+\/\?token=[0-9a-f]+/);
     if (m) { clearInterval(timer); resolve(m[0]); }
-  }, 20);
+  }, 10);
   child.on('exit', (code) => reject(new Error(`ccgs view exited ${code}`)));
 });
-const gl = flag('gpu') ? ['--use-angle=vulkan', '--enable-features=Vulkan', '--ignore-gpu-blocklist']
-                       : ['--use-angle=swiftshader', '--enable-unsafe-swiftshader'];
-const browser = await puppeteer.launch({ executablePath: option('chromium', '/usr/bin/chromium'), headless: true,
-  args: ['--no-sandbox', '--disable-dev-shm-usage', ...gl] });
-const page = await browser.newPage();
-await page.setViewport({ width: width + 300, height });
-await page.goto(url);
-await page.evaluate(() => window.ccgsViewer.ready);
-const timing = await page.evaluate(() => ({
-  scene_ms: window.ccgsViewer.state.sceneMs,
-  first_chunk_fetched_ms: window.ccgsViewer.state.firstChunkMs,
-  first_chunk_parsed_ms: window.ccgsViewer.state.firstParsedMs,
-  first_frame_ms: window.ccgsViewer.state.firstFrameMs,
-  all_chunks_ms: window.ccgsViewer.state.loadedMs,
-  chunks: window.ccgsViewer.state.info.chunks,
-  // When each request of the page finished, from page start (what the first frame waits for).
-  requests_ms: Object.fromEntries(performance.getEntriesByType('resource').slice(0, 12)
-    .map((e) => [new URL(e.name).pathname, Math.round(e.responseEnd)])),
-  renderer: (() => {
-    const g = document.getElementById('canvas').getContext('webgl2');
-    const d = g.getExtension('WEBGL_debug_renderer_info');
-    return d ? g.getParameter(d.UNMASKED_RENDERER_WEBGL) : 'unknown';
-  })(),
-}));
-const fps = await page.evaluate((s) => window.ccgsViewer.measureFps(s), seconds);
-await browser.close();
+const serverReadyMs = Date.now() - serverStart;
+
+// What one page load's timings are, read in the page once splats have shown.
+function pageTimings() {
+  const s = window.ccgsViewer.state;
+  const entries = performance.getEntriesByType('resource');
+  const chunk = entries.find((e) => new URL(e.name).pathname === '/api/chunk/0.ply');
+  const vendor = entries.filter((e) => new URL(e.name).pathname.startsWith('/vendor/'));
+  const encode = chunk && chunk.serverTiming.find((t) => t.name === 'encode');
+  const round = (x) => (x === null || x === undefined ? null : Math.round(x));
+  return {
+    gaussians: s.info.gaussians,
+    first_visible_ms: round(window.__firstVisible.ms),
+    first_visible_lit: Number(window.__firstVisible.lit.toFixed(4)),
+    modules_fetched_ms: round(Math.max(...vendor.map((e) => e.responseEnd))),
+    renderer_ready_ms: round(s.rendererMs),
+    chunk0_request_ms: round(chunk && chunk.requestStart),
+    chunk0_encode_ms: encode ? Number(encode.duration.toFixed(1)) : null,
+    chunk0_received_ms: round(chunk && chunk.responseEnd),
+    chunk0_bytes: chunk ? chunk.encodedBodySize : null,
+    chunk0_parse_start_ms: round(s.firstParseStartMs),
+    chunk0_parsed_ms: round(s.firstParsedMs),
+    first_frame_submitted_ms: round(s.firstFrameMs),
+  };
+}
+
+const results = [];
+let fps = null, allChunksMs = null, chunks = null, renderer = null, gaussians = null;
+for (let r = 0; r < runs; r++) {
+  const browser = await puppeteer.launch({ executablePath: args.chromium || '/usr/bin/chromium', headless: true,
+    args: chromiumArgs(Boolean(args.gpu)) });
+  try {
+    const page = await browser.newPage();
+    await page.setViewport({ width: width + 300, height });  // the object panel is 300 px wide
+    await page.evaluateOnNewDocument(installFirstVisibleProbe, '#canvas', 0.001);
+    await page.goto(url);
+    await page.waitForFunction(() => window.__firstVisible && window.__firstVisible.ms !== null && window.ccgsViewer,
+      { timeout: 120000, polling: 50 });
+    const { gaussians: served, ...timings } = await page.evaluate(pageTimings);
+    gaussians = served;
+    results.push(timings);
+    if (r === runs - 1 && seconds > 0) {
+      await page.evaluate(() => window.ccgsViewer.ready);
+      ({ allChunksMs, chunks, renderer } = await page.evaluate(() => {
+        const g = document.getElementById('canvas').getContext('webgl2');
+        const d = g.getExtension('WEBGL_debug_renderer_info');
+        return { allChunksMs: Math.round(window.ccgsViewer.state.loadedMs), chunks: window.ccgsViewer.state.info.chunks,
+                 renderer: d ? g.getParameter(d.UNMASKED_RENDERER_WEBGL) : 'unknown' };
+      }));
+      fps = await page.evaluate((s) => window.ccgsViewer.measureFps(s), seconds);
+    }
+  } finally {
+    await browser.close();
+  }
+}
 child.kill('SIGTERM');
-fs.rmSync(dir, { recursive: true, force: true });
-console.log(JSON.stringify({ gaussians: count, canvas: `${width}x${height}`, ...timing, fps: Number(fps.toFixed(2)),
-  cpus: os.cpus().length }, null, 2));
+
+const summary = Object.fromEntries(Object.keys(results[0]).map((k) => [k, spread(results.map((x) => x[k]))]));
+console.log(JSON.stringify({
+  gaussians, canvas: `${width}x${height}`, renderer, cpus: os.cpus().length, load_average: os.loadavg().map((x) => Number(x.toFixed(2))),
+  server_ready_ms: serverReadyMs, runs: results, summary, chunks, all_chunks_ms: allChunksMs, fps: fps === null ? null : Number(fps.toFixed(2)),
+}, null, 2));

@@ -152,6 +152,9 @@ void ViewerScene::Reorder() {
   for (std::size_t size = first_chunk_size_; chunk_offsets_.back() < n; size = std::min(chunk_size_, 2 * size)) {
     chunk_offsets_.push_back(std::min<std::size_t>(n, chunk_offsets_.back() + size));
   }
+  // The first chunk is what the page waits for before anything shows: have it ready.
+  first_chunk_ply_ = chunk_count_unlocked() > 0 ? EncodeChunkPly(0) : std::string();
+  first_chunk_points_ = chunk_count_unlocked() > 0 ? EncodeChunkPoints(0) : std::string();
 }
 
 bool ViewerScene::MayServe(const fs::path& relative) const {
@@ -176,7 +179,7 @@ fs::path ViewerScene::ProgressPath() const {
 
 std::size_t ViewerScene::chunk_count() const {
   std::lock_guard lock(mutex_);
-  return chunk_offsets_.size() - 1;
+  return chunk_count_unlocked();
 }
 
 int ViewerScene::version() const {
@@ -193,6 +196,15 @@ std::vector<std::uint32_t> ViewerScene::ChunkIndices(std::size_t k) const {
 
 std::string ViewerScene::ChunkPly(std::size_t k) const {
   std::lock_guard lock(mutex_);
+  return k == 0 && chunk_count_unlocked() > 0 ? first_chunk_ply_ : EncodeChunkPly(k);
+}
+
+std::string ViewerScene::ChunkPoints(std::size_t k) const {
+  std::lock_guard lock(mutex_);
+  return k == 0 && chunk_count_unlocked() > 0 ? first_chunk_points_ : EncodeChunkPoints(k);
+}
+
+std::string ViewerScene::EncodeChunkPly(std::size_t k) const {
   const auto indices = ChunkIndices(k);
   // The field writer is the one that knows the 3DGS layout; it writes files, so the chunk goes
   // through a private temporary file.
@@ -212,8 +224,7 @@ std::string ViewerScene::ChunkPly(std::size_t k) const {
   return bytes;
 }
 
-std::string ViewerScene::ChunkPoints(std::size_t k) const {
-  std::lock_guard lock(mutex_);
+std::string ViewerScene::EncodeChunkPoints(std::size_t k) const {
   const auto indices = ChunkIndices(k);
   const sdk::GaussianField& field = graph_->field();
   std::string bytes(indices.size() * 20, '\0');

@@ -74,6 +74,11 @@ class ViewerScene {
 
  private:
   std::vector<std::uint32_t> ChunkIndices(std::size_t k) const;
+  std::string EncodeChunkPly(std::size_t k) const;
+  std::string EncodeChunkPoints(std::size_t k) const;
+  std::size_t chunk_count_unlocked() const { return chunk_offsets_.size() - 1; }
+  // Recomputes the served order and chunks, and encodes the first chunk (mutex_ held or not yet
+  // shared).
   void Reorder();
 
   std::filesystem::path root_, field_path_, save_path_, dataset_path_;
@@ -82,6 +87,7 @@ class ViewerScene {
   scene::FieldMetadata metadata_;
   std::optional<scene::SceneGraph> graph_;
   std::vector<std::uint32_t> order_;  // served position -> Gaussian index
+  std::string first_chunk_ply_, first_chunk_points_;  // chunk 0, encoded by Reorder()
   nlohmann::json cameras_ = nlohmann::json::array();
   nlohmann::json object_files_ = nlohmann::json::object();  // id -> [{format, path}]
   nlohmann::json scene_files_ = nlohmann::json::array();

@@ -3,6 +3,7 @@
 #include <httplib.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <fstream>
 #include <random>
 #include <unordered_map>
@@ -168,9 +169,14 @@ struct ViewerServer::Impl {
     http.Get(R"(/api/chunk/(\d+)\.(ply|points))", [this](const httplib::Request& req, httplib::Response& res) {
       const std::size_t k = std::stoull(req.matches[1]);
       if (k >= scene.chunk_count()) return SendError(res, 404, "no chunk " + std::to_string(k));
+      const auto start = std::chrono::steady_clock::now();
+      std::string bytes = req.matches[2] == "ply" ? scene.ChunkPly(k) : scene.ChunkPoints(k);
+      // How long the chunk took to encode, for the page's resource timing (bench_viewer reads it).
+      const double encode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      res.set_header("Server-Timing", "encode;dur=" + std::to_string(encode_ms));
       res.set_header("Cache-Control", "no-store");
       res.set_header("X-Ccgs-Version", std::to_string(scene.version()));
-      res.set_content(req.matches[2] == "ply" ? scene.ChunkPly(k) : scene.ChunkPoints(k), "application/octet-stream");
+      res.set_content(bytes, "application/octet-stream");
     });
     http.Post("/api/edit", [this](const httplib::Request& req, httplib::Response& res) {
       json request;

@@ -109,6 +109,26 @@ await page.evaluate(() => window.ccgsViewer.ready);
 const info = await page.evaluate(() => window.ccgsViewer.state.info);
 console.log(`     page loaded ${info.gaussians} Gaussians, ${info.objects.length} objects in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
 check(info.cameras.length === 8, 'the dataset poses are the viewpoints', `${info.cameras.length}`);
+// The first chunk is packed by the page itself (app/pack_ply.js), the others by Spark's PLY
+// decoder: both must give the same splats, SH included.
+const packing = await page.evaluate(async () => {
+  const { packPly } = await import('/app/pack_ply.js');
+  const { SplatMesh } = await import('@sparkjsdev/spark');
+  const bytes = await (await fetch('/api/chunk/0.ply')).arrayBuffer();
+  const ours = packPly(bytes);
+  const spark = new SplatMesh({ fileBytes: new Uint8Array(bytes.slice(0)), fileName: 'chunk0.ply' });
+  await spark.initialized;
+  const theirs = spark.packedSplats;
+  const n = theirs.numSplats;
+  const differing = (a, b, words) => { let d = 0; for (let i = 0; i < words; i++) if (a[i] !== b[i]) d++; return d; };
+  const result = { n: [ours.numSplats, n], packed: differing(ours.packedArray, theirs.packedArray, n * 4),
+    sh: ['sh1', 'sh2', 'sh3'].map((k) => (theirs.extra[k] && ours.extra[k]
+      ? differing(ours.extra[k], theirs.extra[k], n * (k === 'sh1' ? 2 : 4)) : `${k} missing`)) };
+  spark.dispose();
+  return result;
+});
+check(packing.n[0] === packing.n[1] && packing.n[0] > 0 && packing.packed === 0 && packing.sh.every((d) => d === 0),
+      'the page packs the first chunk exactly as Spark decodes it (every packed and SH word)', JSON.stringify(packing));
 await page.waitForFunction(() => !document.getElementById('training').hidden, { timeout: 10000 }).catch(() => {});
 const training = await page.evaluate(() => [document.getElementById('training').hidden, document.getElementById('training-state').textContent,
   document.querySelectorAll('#loss-plot polyline').length]);

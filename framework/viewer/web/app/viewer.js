@@ -6,6 +6,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { SparkRenderer, SplatMesh, utils } from '@sparkjsdev/spark';
+import { packPly } from './pack_ply.js';
 
 const token = new URLSearchParams(location.search).get('token') || '';
 const params = new URLSearchParams(location.search);
@@ -20,6 +21,7 @@ const camera = new THREE.PerspectiveCamera(60, 1, 0.01, 1000);
 // Spark sorts in a worker and says when a new order (or other update) is ready: draw it then.
 const spark = new SparkRenderer({ renderer, onDirty: () => requestRender(2) });
 scene.add(spark);
+const rendererMs = performance.now();
 const root = new THREE.Group();  // OpenCV field axes -> three.js axes
 root.quaternion.set(1, 0, 0, 0);
 scene.add(root);
@@ -35,10 +37,15 @@ const state = {
   selected: 0,
   box: null,            // THREE.Box3Helper of the selected object
   loadedGaussians: 0,
-  firstFrameMs: null,   // from page start to the first frame showing splats
-  firstChunkMs: null,   // from page start to the first chunk fetched (both parts) / parsed by Spark
+  // From page start (performance.now()) to: the renderer made (modules loaded, WebGL context and
+  // Spark set up), /api/scene answered, the first chunk fetched (both parts), handed to Spark,
+  // parsed by Spark, and the first frame showing splats submitted.
+  rendererMs,
+  sceneMs: null,
+  firstChunkMs: null,
+  firstParseStartMs: null,
   firstParsedMs: null,
-  sceneMs: null,        // from page start to /api/scene answered
+  firstFrameMs: null,
   loadedMs: null,       // from page start to every chunk shown
   generation: 0,        // bumped when the field is reloaded after an edit
 };
@@ -312,7 +319,12 @@ async function fetchOk(url, options) {
 }
 
 async function loadChunk(k, generation, early = null) {
-  let [ply, points] = early ? await Promise.all([early.ply, early.points]) : [null, null];
+  let [ply, points] = [null, null];
+  if (early) {
+    const parts = await Promise.all([early.ply, early.points]);
+    // What index.html fetched before the scene was known is used only if it is of this version.
+    if (parts.every((p) => p && p.version === state.info.version)) [ply, points] = parts.map((p) => p.data);
+  }
   if (!ply || !points) {
     [ply, points] = await Promise.all([
       fetchOk(`/api/chunk/${k}.ply?v=${state.info.version}`).then((r) => r.arrayBuffer()),
@@ -327,7 +339,10 @@ async function loadChunk(k, generation, early = null) {
     for (let j = 0; j < 4; j++) xyzr[i * 4 + j] = view.getFloat32(i * 20 + j * 4, true);
     labels[i] = view.getInt32(i * 20 + 16, true);
   }
-  const mesh = new SplatMesh({ fileBytes: new Uint8Array(ply), fileName: `chunk${k}.ply` });
+  if (state.firstParseStartMs === null) state.firstParseStartMs = performance.now();
+  // The first (small) chunk is packed here, at once; the others in Spark's worker (see pack_ply.js).
+  const mesh = k === 0 ? new SplatMesh({ packedSplats: packPly(ply) })
+                       : new SplatMesh({ fileBytes: new Uint8Array(ply), fileName: `chunk${k}.ply` });
   await mesh.initialized;
   if (generation !== state.generation) { mesh.dispose(); return; }
   if (state.firstParsedMs === null) state.firstParsedMs = performance.now();
@@ -354,19 +369,25 @@ async function loadField() {
   state.chunks = [];
   state.loadedGaussians = 0;
   // The first load takes what index.html already asked for.
-  const early = generation === 1 && window.ccgsEarly ? await window.ccgsEarly : null;
-  state.info = early ? early.info : await (await fetchOk('/api/scene')).json();
+  const early = generation === 1 ? window.ccgsEarly : null;
+  state.info = (early && (await early.info)) || (await (await fetchOk('/api/scene')).json());
   if (state.sceneMs === null) state.sceneMs = performance.now();
   state.objects = new Map(state.info.objects.map((o) => [o.id, o]));
   for (const id of [...state.hidden]) if (id !== 0 && !state.objects.has(id)) state.hidden.delete(id);
   status();
   renderObjectList();
-  // Two chunks in flight: one parses while the next downloads.
-  let next = 0;
+  // The first chunk alone, until Spark has sorted and drawn it: the rest would compete with it for
+  // the server, the worker and, on a busy machine, the processor. Then two chunks in flight: one
+  // parses while the next downloads.
+  if (state.info.chunks > 0) {
+    await loadChunk(0, generation, early);
+    await settle(60);
+  }
+  let next = 1;
   const worker = async () => {
     while (next < state.info.chunks && generation === state.generation) {
       const k = next++;
-      await loadChunk(k, generation, k === 0 ? early : null);
+      await loadChunk(k, generation);
     }
   };
   await Promise.all([worker(), worker()]);

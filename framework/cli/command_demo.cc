@@ -68,15 +68,26 @@ pipeline::StageRecord EvaluateMasks(const RunReport& report) {
     accumulator.AddView(masks[i].labels, report.dataset->LoadInstanceMasks(train[i]).labels);
   }
   const eval::MaskScores scores = accumulator.Finish();
-  char brief[160];
-  std::snprintf(brief, sizeof brief, "masks: mIoU_s %.1f, mIoU_m %.1f (%d objects found, %d in ground truth)",
-                100 * scores.miou_s, 100 * scores.miou_m, scores.pred_objects, scores.gt_objects);
+  // Walls, floor and ceiling should each come out as one id; a piece is an id lying mostly on the
+  // surface with at least eval::kPieceShare of its pixels.
+  const eval::SurfacePieces surfaces = eval::CountSurfacePieces(
+      scores, report.dataset->HasObjects() ? eval::StructureObjects(report.dataset->LoadObjects())
+                                           : std::vector<sdk::label_t>{});
+  char brief[240];
+  std::snprintf(brief, sizeof brief,
+                "masks: mIoU_s %.1f, mIoU_m %.1f (%d objects found, %d in ground truth); walls, floor and "
+                "ceiling: %d of %d in one id (at most %d pieces)",
+                100 * scores.miou_s, 100 * scores.miou_m, scores.pred_objects, scores.gt_objects, surfaces.in_one_id,
+                surfaces.surfaces, surfaces.most_pieces);
   return {"evaluate", "", timer.Seconds(),
           {brief,
            {{"miou_s", 100 * scores.miou_s},
             {"miou_m", 100 * scores.miou_m},
             {"pred_objects", double(scores.pred_objects)},
-            {"gt_objects", double(scores.gt_objects)}}}};
+            {"gt_objects", double(scores.gt_objects)},
+            {"surfaces", double(surfaces.surfaces)},
+            {"surfaces_in_one_id", double(surfaces.in_one_id)},
+            {"surface_most_pieces", double(surfaces.most_pieces)}}}};
 }
 
 // PSNR/SSIM of the held-out views, rendered segmentation, mIoU_3D and Chamfer against the

@@ -1,6 +1,7 @@
 #include "framework/eval/field_evaluation.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <map>
 #include <string>
@@ -49,6 +50,16 @@ SimilarityFit AlignByCameraCentres(const io::Dataset& reconstruction, const io::
   } catch (const InputError& e) {
     throw InputError("--align " + reconstruction.path() + " against " + ground_truth.path() + ": " + e.what());
   }
+}
+
+std::vector<sdk::label_t> StructureObjects(const std::vector<io::ObjectInfo>& objects) {
+  std::vector<sdk::label_t> out;
+  for (const io::ObjectInfo& o : objects) {
+    std::string name = o.class_name;
+    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
+    if (name == "wall" || name == "floor" || name == "ceiling") out.push_back(o.id);
+  }
+  return out;
 }
 
 sdk::Figures FieldScoreFigures(const FieldScores& s) {

@@ -33,6 +33,10 @@ SimilarityFit AlignByCameraCentres(const io::Dataset& reconstruction, const io::
 // into `dir` (created; atomic writes). Needs an evaluation made with keep_renders.
 void WriteEvaluationRenders(const DatasetFieldEvaluation& evaluation, const std::filesystem::path& dir);
 
+// The ids of the objects whose class name is "wall", "floor" or "ceiling" (case-insensitive, the
+// whole name: "wall-plug" is no wall), the room's structure in the generator's and Replica's classes.
+std::vector<sdk::label_t> StructureObjects(const std::vector<io::ObjectInfo>& objects);
+
 // The scores as named figures (PSNR in dB, SSIM in [0, 1], mIoUs in percent, Chamfer in scene units).
 sdk::Figures FieldScoreFigures(const FieldScores& scores);
 

@@ -14,10 +14,12 @@ std::uint64_t PairKey(sdk::label_t pred, sdk::label_t gt) {
          static_cast<std::uint32_t>(gt);
 }
 
-// Mean over ground-truth ids of the IoU of the assigned prediction.
+// Mean over ground-truth ids of the IoU of the assigned prediction; `objects` (optional) gets, per
+// ground-truth id in id order, its assigned prediction and IoU.
 double AssignedMeanIou(const std::unordered_map<std::uint64_t, std::int64_t>& intersection,
                        const std::unordered_map<sdk::label_t, std::int64_t>& pred_area,
-                       const std::unordered_map<sdk::label_t, std::int64_t>& gt_area) {
+                       const std::unordered_map<sdk::label_t, std::int64_t>& gt_area,
+                       std::vector<ObjectScore>* objects = nullptr) {
   if (gt_area.empty()) return 0.0;
   std::map<sdk::label_t, int> gt_index, pred_index;
   for (const auto& [id, area] : gt_area) gt_index.emplace(id, 0);
@@ -27,10 +29,17 @@ double AssignedMeanIou(const std::unordered_map<std::uint64_t, std::int64_t>& in
   for (const auto& [key, count] : intersection) {
     pred_index.emplace(static_cast<sdk::label_t>(key >> 32), 0);
   }
-  k = 0;
-  for (auto& [id, index] : pred_index) index = k++;
+  std::vector<sdk::label_t> pred_of_column;
+  for (auto& [id, index] : pred_index) {
+    index = static_cast<int>(pred_of_column.size());
+    pred_of_column.push_back(id);
+  }
   const int rows = static_cast<int>(gt_index.size());
   const int cols = static_cast<int>(pred_index.size());
+  if (objects) {
+    objects->clear();
+    for (const auto& [id, index] : gt_index) objects->push_back({id, gt_area.at(id)});
+  }
   if (cols == 0) return 0.0;
   std::vector<double> iou(static_cast<std::size_t>(rows) * cols, 0.0);
   for (const auto& [key, count] : intersection) {
@@ -44,7 +53,27 @@ double AssignedMeanIou(const std::unordered_map<std::uint64_t, std::int64_t>& in
   const std::vector<int> match = SolveAssignment(cost, rows, cols);
   double sum = 0;
   for (int r = 0; r < rows; ++r) {
-    if (match[r] != kUnassigned) sum += iou[static_cast<std::size_t>(r) * cols + match[r]];
+    if (match[r] == kUnassigned) continue;
+    const double value = iou[static_cast<std::size_t>(r) * cols + match[r]];
+    sum += value;
+    if (objects && value > 0) (*objects)[r].pred = pred_of_column[match[r]], (*objects)[r].iou = value;
+  }
+  if (objects) {
+    // Each prediction's largest ground-truth overlap, to tell the object it mostly lies on.
+    std::unordered_map<sdk::label_t, std::int64_t> largest;
+    for (const auto& [key, count] : intersection) {
+      std::int64_t& l = largest[static_cast<sdk::label_t>(key >> 32)];
+      l = std::max(l, count);
+    }
+    for (const auto& [key, count] : intersection) {
+      const auto pred = static_cast<sdk::label_t>(key >> 32);
+      (*objects)[gt_index[static_cast<sdk::label_t>(key & 0xffffffffu)]].ids.push_back({pred, count, count == largest[pred]});
+    }
+    for (ObjectScore& o : *objects) {
+      std::sort(o.ids.begin(), o.ids.end(), [](const IdOnObject& a, const IdOnObject& b) {
+        return a.pixels != b.pixels ? a.pixels > b.pixels : a.pred < b.pred;
+      });
+    }
   }
   return sum / rows;
 }
@@ -96,10 +125,29 @@ MaskScores MaskMetricAccumulator::Finish() const {
   scores.views = counted;
   scores.miou_s = counted ? sum / counted : 0.0;
   scores.per_view = per_view_;
-  scores.miou_m = AssignedMeanIou(intersection_, pred_area_, gt_area_);
+  scores.miou_m = AssignedMeanIou(intersection_, pred_area_, gt_area_, &scores.objects);
   scores.gt_objects = static_cast<int>(gt_area_.size());
   scores.pred_objects = static_cast<int>(pred_area_.size());
   return scores;
+}
+
+int Pieces(const ObjectScore& object, double share) {
+  int count = 0;
+  for (const IdOnObject& id : object.ids) count += id.mostly_here && id.pixels >= share * object.area;
+  return count;
+}
+
+SurfacePieces CountSurfacePieces(const MaskScores& scores, const std::vector<sdk::label_t>& objects) {
+  SurfacePieces out;
+  for (const ObjectScore& o : scores.objects) {
+    if (std::find(objects.begin(), objects.end(), o.gt) == objects.end()) continue;
+    const int pieces = Pieces(o, kPieceShare);
+    ++out.surfaces;
+    out.in_one_id += pieces == 1;
+    out.most_pieces = std::max(out.most_pieces, pieces);
+    out.pieces.push_back({o.gt, pieces});
+  }
+  return out;
 }
 
 MaskScores ScoreMasks(const std::vector<sdk::LabelImage>& predicted,

@@ -77,6 +77,35 @@ TEST(MaskMetrics, ViewsWithoutGroundTruthAreSkipped) {
   EXPECT_NEAR(scores.miou_m, 0.5, 1e-12);
 }
 
+TEST(MaskMetrics, PiecesCountIdsLyingMostlyOnAnObject) {
+  // 20 pixels: gt 1 (a wall, 12 px) is split between ids 5 (8 px) and 6 (3 px), and id 7 of its
+  // neighbour gt 2 (8 px) bleeds onto 1 pixel of it.
+  const LabelImage gt = Labels({1, 1, 1, 1, 1, 1, 1, 1, 1, 1,  //
+                                1, 1, 2, 2, 2, 2, 2, 2, 2, 2}, 10);
+  const LabelImage pred = Labels({5, 5, 5, 5, 5, 5, 5, 5, 6, 6,  //
+                                  6, 7, 7, 7, 7, 7, 7, 7, 7, 7}, 10);
+  const MaskScores scores = ScoreMasks({pred}, {gt});
+  ASSERT_EQ(scores.objects.size(), 2u);
+  const ObjectScore& wall = scores.objects[0];
+  EXPECT_EQ(wall.gt, 1);
+  EXPECT_EQ(wall.area, 12);
+  EXPECT_EQ(wall.pred, 5);
+  EXPECT_NEAR(wall.iou, 8.0 / 12.0, 1e-12);
+  ASSERT_EQ(wall.ids.size(), 3u);
+  EXPECT_EQ(wall.ids[0].pred, 5);
+  EXPECT_EQ(wall.ids[0].pixels, 8);
+  EXPECT_TRUE(wall.ids[1].mostly_here);   // id 6: all 3 of its pixels
+  EXPECT_FALSE(wall.ids[2].mostly_here);  // id 7: 1 of its 9 pixels
+  EXPECT_EQ(Pieces(wall, kPieceShare), 2);
+  EXPECT_EQ(Pieces(wall, 0.3), 1);  // id 6 holds 25% of it
+  EXPECT_EQ(Pieces(scores.objects[1], kPieceShare), 1);
+  const SurfacePieces surfaces = CountSurfacePieces(scores, {1, 2, 3});  // 3 is not in the sequence
+  EXPECT_EQ(surfaces.surfaces, 2);
+  EXPECT_EQ(surfaces.in_one_id, 1);
+  EXPECT_EQ(surfaces.most_pieces, 2);
+  EXPECT_EQ(surfaces.pieces, (std::vector<std::pair<sdk::label_t, int>>{{1, 2}, {2, 1}}));
+}
+
 TEST(MaskMetrics, RejectsMismatchedInput) {
   EXPECT_THROW(ScoreMasks({Labels({1, 1, 1, 1})}, {Labels({1, 1, 1, 1, 1, 1, 1, 1})}), ccgs::InputError);
   EXPECT_THROW(ScoreMasks({Labels({1, 1, 1, 1})}, {}), ccgs::InputError);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -195,9 +196,10 @@ TEST(PointmapAssociation, BeatsTheTwoDimensionalBaselineUnderNoise) {
   Video2dAssociation({}).Run({s.room.frames, s.masks, {}}, {}, &video);
   const eval::MaskScores baseline = Score(video, s.room.instances);
   EXPECT_GT(ours.miou_m, baseline.miou_m + 0.15) << ours.miou_m << " vs " << baseline.miou_m;
-  // Merging fragments costs this small room a little consistency (drop 0.24 with, 0.11 without,
-  // at 17 and 25 ids for 13 objects); the generated room gains (bench_association).
-  EXPECT_LT(ours.miou_s - ours.miou_m, 0.25);
+  // Merging fragments costs this small room a little consistency (drop 0.15 with, 0.09 without,
+  // at 18 and 33 ids for 13 objects, mIoU_m 0.55 both); the generated room gains (bench_association).
+  EXPECT_GT(ours.miou_m, 0.5);
+  EXPECT_LT(ours.miou_s - ours.miou_m, 0.2);
   EXPECT_LE(ours.pred_objects, 1.5 * ours.gt_objects) << ours.pred_objects << " ids for " << ours.gt_objects;
 }
 
@@ -205,7 +207,7 @@ TEST(PointmapAssociation, MergingJoinsFragmentsAndKeepsObjectsApart) {
   // The first frames come with every mask cut in two (two ids each, as a segmenter that splits
   // objects would give); every later frame sees whole objects, and every fifth merges touching
   // objects into one mask. Fragments are covered together in most frames that see both, distinct
-  // objects only in the merged fifth. Measured: 19 ids (mIoU_m 0.87) with merging, 23 (0.85)
+  // objects only in the merged fifth. Measured: 20 ids (mIoU_m 0.89) with merging, 25 (0.84)
   // without, 13 objects.
   Scene s = MakeScene({128, 96, 30, 0.9}, NoNoise());
   MaskNoiseOptions split = NoNoise();
@@ -224,6 +226,160 @@ TEST(PointmapAssociation, MergingJoinsFragmentsAndKeepsObjectsApart) {
   EXPECT_GE(without.pred_objects, with.pred_objects + 3) << without.pred_objects << " vs " << with.pred_objects;
   EXPECT_GT(with.miou_m, 0.85);
   EXPECT_GT(with.miou_m, without.miou_m) << with.miou_m << " vs " << without.miou_m;
+}
+
+// A flat wall seen head-on, 64x48 pixels 5 cm apart in the plane z = 0, with a box in front of
+// it (z = -0.5, pixels 44..51 x 18..25) and a poster on it (z = -0.01, pixels 8..19 x 8..19).
+// Every frame sees the same points; only the masks change, as `layout` draws them per pixel.
+constexpr int kWallWidth = 64, kWallHeight = 48;
+enum WallPart : sdk::label_t { kWall = 1, kBox = 2, kPoster = 3 };
+
+WallPart TrueObject(int x, int y) {
+  if (x >= 44 && x < 52 && y >= 18 && y < 26) return kBox;
+  if (x >= 8 && x < 20 && y >= 8 && y < 20) return kPoster;
+  return kWall;
+}
+
+struct WallScene {
+  std::vector<sdk::Frame> frames;
+  std::vector<sdk::MaskSet> masks;
+  std::vector<sdk::Pointmap> pointmaps;
+  std::vector<sdk::LabelImage> truth;
+};
+
+WallScene MakeWallScene(int frames, const std::function<sdk::label_t(int frame, int x, int y)>& layout) {
+  WallScene s;
+  for (int t = 0; t < frames; ++t) {
+    sdk::Frame frame;
+    frame.index = t;
+    frame.name = "wall_" + std::to_string(t);
+    frame.camera.width = kWallWidth;
+    frame.camera.height = kWallHeight;
+    sdk::Pointmap pm;
+    pm.frame = t;
+    pm.width = kWallWidth;
+    pm.height = kWallHeight;
+    sdk::LabelImage masks(kWallWidth, kWallHeight, 1, sdk::kNoObject), truth = masks;
+    for (int y = 0; y < kWallHeight; ++y) {
+      for (int x = 0; x < kWallWidth; ++x) {
+        const WallPart part = TrueObject(x, y);
+        const float z = part == kBox ? -0.5f : part == kPoster ? -0.01f : 0.0f;
+        pm.xyz.insert(pm.xyz.end(), {0.05f * x, 0.05f * y, z});
+        pm.confidence.push_back(1.0f);
+        truth.pixels[y * kWallWidth + x] = part;
+        // Fresh ids per frame, as a segmenter gives them.
+        masks.pixels[y * kWallWidth + x] = 100 * (t + 1) + layout(t, x, y);
+      }
+    }
+    s.masks.push_back(MakeMaskSet(t, std::move(masks)));
+    s.truth.push_back(std::move(truth));
+    s.pointmaps.push_back(std::move(pm));
+    s.frames.push_back(std::move(frame));
+  }
+  return s;
+}
+
+// The id each true object carries in each frame (kNoObject when its pixels carry more than one).
+std::map<std::pair<int, WallPart>, sdk::label_t> IdsOfParts(const WallScene& s, const sdk::AssociationResult& r) {
+  std::map<std::pair<int, WallPart>, sdk::label_t> ids;
+  std::set<std::pair<int, WallPart>> mixed;
+  for (int t = 0; t < static_cast<int>(s.frames.size()); ++t) {
+    for (std::size_t p = 0; p < s.truth[t].pixels.size(); ++p) {
+      const auto key = std::make_pair(t, static_cast<WallPart>(s.truth[t].pixels[p]));
+      const auto [it, fresh] = ids.emplace(key, r.masks[t].labels.pixels[p]);
+      if (!fresh && it->second != r.masks[t].labels.pixels[p]) mixed.insert(key);
+    }
+  }
+  for (const auto& key : mixed) ids[key] = sdk::kNoObject;
+  return ids;
+}
+
+sdk::AssociationResult RunOn(const WallScene& s, PointmapAssociationOptions options) {
+  sdk::AssociationResult result;
+  PointmapAssociation(options).Run({s.frames, s.masks, s.pointmaps}, {}, &result);
+  return result;
+}
+
+TEST(PointmapAssociation, AMaskMatchesWhatItLiesOnNotWhatItContains) {
+  // Frames 0-2 see the wall and the box as two masks. From frame 3 on the segmenter cuts the wall
+  // at x = 32 and gives the right half together with the whole box as one mask. The paper's
+  // min-normalised cost scores that mask 0 against the box (the box lies wholly inside it) and
+  // would hand the box's id to half the wall; the mask lies on the wall, so it is the wall.
+  const WallScene s = MakeWallScene(8, [](int t, int x, int y) -> sdk::label_t {
+    const WallPart part = TrueObject(x, y);
+    if (t < 3) return part == kBox ? 2 : 1;
+    return x < 32 ? 1 : 2;
+  });
+  const sdk::AssociationResult r = RunOn(s, {});
+  const auto ids = IdsOfParts(s, r);
+  const sdk::label_t wall = ids.at({0, kWall}), box = ids.at({0, kBox});
+  ASSERT_NE(wall, sdk::kNoObject);
+  ASSERT_NE(box, sdk::kNoObject);
+  EXPECT_NE(wall, box);
+  for (int t = 0; t < 8; ++t) {
+    EXPECT_EQ(ids.at({t, kWall}), wall) << "frame " << t;
+    EXPECT_EQ(ids.at({t, kPoster}), wall) << "frame " << t;  // no mask of its own: part of the wall mask
+  }
+  EXPECT_EQ(r.summary.figures.empty(), false);
+  std::set<sdk::label_t> all;
+  for (const auto& m : r.masks) all.merge(Ids(m.labels));
+  EXPECT_EQ(all, (std::set<sdk::label_t>{wall, box}));
+}
+
+TEST(PointmapAssociation, FragmentsOfOneWallMergeAndATouchingPosterStaysApart) {
+  // Frames 0-1 come with the wall cut in two at x = 32 (two ids for one wall); every later frame
+  // sees the wall whole, and every fourth gives the poster on it merged into the wall mask.
+  const int frames = 12;
+  const WallScene s = MakeWallScene(frames, [](int t, int x, int y) -> sdk::label_t {
+    const WallPart part = TrueObject(x, y);
+    if (part == kBox) return 2;
+    if (part == kPoster && t % 4 != 3) return 3;
+    return t < 2 && x >= 32 ? 4 : 1;
+  });
+  PointmapAssociationOptions no_merging;
+  no_merging.merge_min_frames = 0;
+  for (const bool merging : {true, false}) {
+    const auto ids = IdsOfParts(s, RunOn(s, merging ? PointmapAssociationOptions{} : no_merging));
+    std::set<sdk::label_t> wall_ids;
+    for (int t = 0; t < frames; ++t) wall_ids.insert(ids.at({t, kWall}));
+    if (!merging) {
+      EXPECT_EQ(wall_ids, std::set<sdk::label_t>{sdk::kNoObject}) << "without merging the halves keep two ids";
+      continue;
+    }
+    ASSERT_EQ(wall_ids.size(), 1u) << "the wall's halves merge into one id";
+    const sdk::label_t wall = *wall_ids.begin();
+    EXPECT_NE(wall, sdk::kNoObject);
+    for (int t = 0; t < frames; ++t) {
+      EXPECT_NE(ids.at({t, kPoster}), wall) << "frame " << t;
+      EXPECT_EQ(ids.at({t, kPoster}), ids.at({0, kPoster})) << "frame " << t;
+      EXPECT_EQ(ids.at({t, kBox}), ids.at({0, kBox})) << "frame " << t;
+    }
+  }
+}
+
+TEST(PointmapAssociation, AnIdTheFinishedFieldDoesNotHoldIsDropped) {
+  // Frame 5 of 10 has one extra mask straddling the wall, the box and the poster in equal parts
+  // (a segmenter's odd blob): it matches none of them, starts an id in the forward pass and votes
+  // it into voxels that the other nine frames outvote. That id owns no voxel of the finished
+  // field, so the relabelling pass gives the blob the id most of its points carry.
+  const WallScene s = MakeWallScene(10, [](int t, int x, int y) -> sdk::label_t {
+    const WallPart part = TrueObject(x, y);
+    const bool blob = t == 5 && ((part == kBox && y < 22) || (part == kPoster && x >= 14 && y >= 14) ||
+                                 (part == kWall && x >= 30 && x < 34 && y >= 20 && y < 28));
+    return blob ? 9 : part;
+  });
+  PointmapAssociationOptions keep;
+  keep.min_object_voxels = 0;
+  std::set<sdk::label_t> kept, dropped;
+  for (const auto& m : RunOn(s, keep).masks) kept.merge(Ids(m.labels));
+  const sdk::AssociationResult r = RunOn(s, {});
+  for (const auto& m : r.masks) dropped.merge(Ids(m.labels));
+  EXPECT_EQ(kept.size(), 4u);
+  EXPECT_EQ(dropped.size(), 3u);
+  const auto figures = std::find_if(r.summary.figures.begin(), r.summary.figures.end(),
+                                    [](const auto& f) { return f.first == "relabelled_unowned_masks"; });
+  ASSERT_NE(figures, r.summary.figures.end());
+  EXPECT_EQ(figures->second, 1.0);
 }
 
 TEST(PointmapAssociation, BadInputGivesClearMessages) {

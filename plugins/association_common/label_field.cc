@@ -74,6 +74,15 @@ sdk::label_t LabelField::MajorityLabel(std::int32_t voxel, const LabelUnion& mer
   return best;
 }
 
+std::vector<std::int32_t> LabelField::OwnedVoxels(const LabelUnion& merges, sdk::label_t max_label) const {
+  std::vector<std::int32_t> owned(static_cast<std::size_t>(max_label) + 1, 0);
+  for (std::size_t i = 0; i < voxels_.size(); ++i) {
+    const sdk::label_t label = MajorityLabel(static_cast<std::int32_t>(i), merges);
+    if (label > 0 && label <= max_label) ++owned[label];
+  }
+  return owned;
+}
+
 void LabelField::Add(const float* xyz, const std::uint8_t* rgb, sdk::label_t label) {
   const std::uint64_t key = VoxelKey(xyz, inv_voxel_);
   if (key == kNoVoxel) return;

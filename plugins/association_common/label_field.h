@@ -39,6 +39,8 @@ class LabelField {
   std::int32_t Find(const float* xyz) const;
   // Majority label of a voxel after resolving merges (kNoObject when it has no votes).
   sdk::label_t MajorityLabel(std::int32_t voxel, const LabelUnion& merges) const;
+  // Per resolved label (index), the voxels whose majority it is; sized max_label + 1.
+  std::vector<std::int32_t> OwnedVoxels(const LabelUnion& merges, sdk::label_t max_label) const;
   // Adds one observation of a point with colour and label (kNoObject adds geometry, no vote).
   void Add(const float* xyz, const std::uint8_t* rgb, sdk::label_t label);
 

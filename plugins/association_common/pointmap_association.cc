@@ -56,6 +56,9 @@ const sdk::OptionSchema<PointmapAssociationOptions>& PointmapAssociationSchema()
       Number("new_part_fraction", &O::new_part_fraction, share,
              "a matched mask with this fraction of its points on unknown space gives that part a provisional id "
              "(1 = off)"),
+      sdk::Int("min_object_voxels", &O::min_object_voxels, 0, 1 << 30,
+               "relabelling pass: a mask whose id owns fewer voxels of the finished field takes the id its points "
+               "land on most (0 = off)"),
       sdk::Flag("refine", &O::refine, "relabel every frame against the finished field")};
   return schema;
 }
@@ -132,14 +135,23 @@ Overlap CountOverlap(int masks, const std::vector<int>& sample_masks, const std:
 }
 
 // Partial Hungarian on C(a, b) = 1 - overlap / min(|M_a|, |M_b|). Returns per mask its column.
+// With `containment` (accumulated mode), C also rises to 1 - overlap / landed(M_a), landed being
+// the mask's samples that land on any object: the min-normalised cost alone matches a mask to an
+// object the mask merely contains (a wall mask holding the whole of a small bin scores 0 against
+// the bin), and a mask that takes a small object's id carries it onto everything else it covers.
+// A mask matches an object it is part of, not one that is part of it.
 std::vector<int> MatchMasks(const Overlap& o, const std::vector<int>& mask_size,
-                            const std::vector<int>& column_size, double max_cost) {
+                            const std::vector<int>& column_size, double max_cost, bool containment) {
   const int rows = o.masks, cols = static_cast<int>(o.columns.size());
+  std::vector<int> landed(rows, 0);
+  for (int m = 0; m < rows && containment; ++m) {
+    for (int c = 0; c < cols; ++c) landed[m] += o.at(m, c);
+  }
   std::vector<double> cost(static_cast<std::size_t>(rows) * cols, 1.0);
   for (int m = 0; m < rows; ++m) {
     for (int c = 0; c < cols; ++c) {
       const int overlap = o.at(m, c);
-      const int denom = std::min(mask_size[m], column_size[c]);
+      const int denom = std::max(std::min(mask_size[m], column_size[c]), containment ? landed[m] : 0);
       if (overlap > 0 && denom > 0) cost[static_cast<std::size_t>(m) * cols + c] = 1.0 - std::min(1.0, double(overlap) / denom);
     }
   }
@@ -188,7 +200,9 @@ sdk::LabelImage WriteLabels(const FrameSamples& f, const FrameResult& r) {
 struct FieldState {
   LabelField field;
   LabelUnion merges;
-  int joins = 0, splits = 0, merged = 0, new_ids = 0, new_parts = 0;
+  // Refining pass: per resolved id, the voxels of the finished field whose majority it is.
+  std::vector<std::int32_t> owned;
+  int joins = 0, splits = 0, merged = 0, new_ids = 0, new_parts = 0, unowned = 0;
   explicit FieldState(float voxel) : field(voxel) {}
 };
 
@@ -220,7 +234,7 @@ FrameResult MatchAgainstField(const PointmapAssociationOptions& opt, const sdk::
   const std::vector<sdk::label_t> sample_ids = LandSamples(*state, pointmap, f, &r.cell_landed);
   const Overlap o = CountOverlap(masks, f.sample_mask, sample_ids);
   const int cols = static_cast<int>(o.columns.size());
-  const std::vector<int> match = MatchMasks(o, f.mask_size, o.column_visible, opt.max_cost);
+  const std::vector<int> match = MatchMasks(o, f.mask_size, o.column_visible, opt.max_cost, /*containment=*/true);
   r.mask_label.assign(masks, sdk::kNoObject);
   r.absorbed.assign(masks, {});
   r.new_part.assign(masks, sdk::kNoObject);
@@ -274,6 +288,18 @@ FrameResult MatchAgainstField(const PointmapAssociationOptions& opt, const sdk::
       ++state->new_ids;
     } else {
       r.mask_label[m] = (*previous)[m];
+      // A forward-pass id that owns (almost) no voxel of the finished field is one the consensus
+      // of all views overruled: a fragment born in one frame whose voxels later masks outvoted,
+      // typically on a thin object whose neighbours' masks keep bleeding over it. Its mask takes
+      // the id most of its points carry now rather than keep an id nothing else in 3D has.
+      const sdk::label_t root = state->merges.Find(r.mask_label[m]);
+      if (static_cast<std::size_t>(root) < state->owned.size() && state->owned[root] < opt.min_object_voxels) {
+        int best = -1;
+        for (int c = 0; c < cols; ++c) {
+          if (o.at(m, c) > 0 && (best < 0 || o.at(m, c) > o.at(m, best))) best = c;
+        }
+        if (best >= 0) r.mask_label[m] = o.columns[best], ++state->unowned;
+      }
     }
   }
   if (forward && opt.new_part_fraction < 1) {
@@ -500,7 +526,7 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
       const Overlap o = CountOverlap(masks, f.sample_mask, partner);
       std::vector<int> column_size(o.columns.size());
       for (std::size_t c = 0; c < o.columns.size(); ++c) column_size[c] = previous_samples.mask_size[o.columns[c] - 1];
-      const std::vector<int> match = MatchMasks(o, f.mask_size, column_size, opt.max_cost);
+      const std::vector<int> match = MatchMasks(o, f.mask_size, column_size, opt.max_cost, /*containment=*/false);
       for (int m = 0; m < masks; ++m) {
         if (match[m] != eval::kUnassigned) r.mask_label[m] = previous_labels[o.columns[match[m]] - 1];
       }
@@ -545,6 +571,7 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
   const double merge_ms = phase.Milliseconds();
   phase.Restart();
   if (opt.mode == AssociationMode::kAccumulated && opt.refine && state && !stopped) {
+    state->owned = state->field.OwnedVoxels(state->merges, ids.last());
     for (std::size_t t = 0; t < processed; ++t) {
       const sdk::Frame& frame = input.frames[t];
       FrameSamples f = SampleFrame(frame, input.masks[t], input.pointmaps[t], StrideFor(opt, input.pointmaps[t]), opt.min_confidence);
@@ -596,6 +623,7 @@ void PointmapAssociation::Run(const sdk::AssociationInput& input, const sdk::Pro
     s.figures.push_back({"split_masks", static_cast<double>(state->splits)});
     s.figures.push_back({"merged_ids", static_cast<double>(state->merged)});
     s.figures.push_back({"new_parts", static_cast<double>(state->new_parts)});
+    s.figures.push_back({"relabelled_unowned_masks", static_cast<double>(state->unowned)});
   }
   s.figures.push_back({"skipped_points", static_cast<double>(skipped_points)});
   const double per = processed ? 1.0 / processed : 0.0;

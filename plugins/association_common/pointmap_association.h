@@ -7,13 +7,15 @@
 // a partial Hungarian assignment keeps pairs with C <= max_cost, and every unmatched mask starts a
 // new id.
 // Accumulated mode (default): every frame is matched against the voxelised labelled field of all
-// earlier frames, so an object that leaves the view and comes back gets its old id. On top of the
-// same cost and assignment it handles what dominates under SAM-like noise: merged masks (a mask
-// covering most of two established objects is split along their 3D boundary), fragments (a mask
-// mostly inside an object already matched starts a provisional id), a merging pass over the whole
-// sequence (ids that masks keep covering together become one; ids that masks keep apart stay two),
+// earlier frames, so an object that leaves the view and comes back gets its old id. The cost is
+// containment-aware: C(a, b) is at least 1 - overlap / landed(M_a), so a mask matches an object it
+// lies on, never a small object it merely contains. On top of the same assignment it handles what
+// dominates under SAM-like noise: merged masks (a mask covering most of two established objects is
+// split along their 3D boundary), fragments (a mask mostly inside an object already matched starts
+// a provisional id), a merging pass over the whole sequence (ids that masks keep covering together become one; ids that masks keep apart stay two),
 // and a final pass that relabels every frame against the finished field, where what is left of
-// the fragments joins the object they lie in.
+// the fragments joins the object they lie in (and an id that owns next to nothing of the finished
+// field is dropped for the id its points carry).
 #pragma once
 
 #include <cstdint>
@@ -69,6 +71,11 @@ struct PointmapAssociationOptions {
   double new_part_fraction = 1.0;
   // Accumulated mode: relabel every frame against the finished field.
   bool refine = true;
+  // Accumulated mode, relabelling pass: an unmatched mask whose forward-pass id owns fewer than this
+  // many voxels of the finished field (the majority of no more than that) takes the id most of its
+  // points land on; 0 disables. On the generated room this removes the fragments of the thin lamp
+  // that no later mask confirms (bench_association: 32 -> 23 ids on noise seed 1).
+  int min_object_voxels = 8;
   // Largest number of global ids handed out (the label type allows kMaxLabel).
   std::int64_t max_objects = 0x7fffffff;
 

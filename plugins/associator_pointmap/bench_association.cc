@@ -23,6 +23,7 @@
 #include "framework/core/log.h"
 #include "framework/core/parallel_for.h"
 #include "framework/core/timer.h"
+#include "framework/eval/field_evaluation.h"
 #include "framework/eval/mask_metrics.h"
 #include "framework/io/dataset.h"
 #include "framework/synth/generate.h"
@@ -45,6 +46,7 @@ struct Sequence {
   std::vector<sdk::LabelImage> gt;
   std::vector<sdk::MaskSet> masks;
   std::vector<sdk::Pointmap> pointmaps;
+  std::vector<io::ObjectInfo> objects;  // ground-truth ids and class names, when the dataset has them
 };
 
 // Generates (or reuses) the room at `dir` and prepares noisy masks and depth pointmaps.
@@ -55,6 +57,7 @@ Sequence Prepare(const synth::GenerateOptions& gen, const fs::path& dir, const M
   auto dataset = io::OpenDataset(options);
   Sequence s;
   s.frames = dataset->LoadFrames();
+  if (dataset->HasObjects()) s.objects = dataset->LoadObjects();
   s.gt.resize(s.frames.size());
   s.masks.resize(s.frames.size());
   s.pointmaps.resize(s.frames.size());
@@ -253,6 +256,8 @@ int main(int argc, char** argv) {
       q["width"] = quality.width;
       q["height"] = quality.height;
       q["prepare_seconds"] = t.Seconds();
+      std::map<sdk::label_t, std::string> classes;
+      for (const auto& o : s.objects) classes[o.id] = o.class_name;
       q["methods"]["none"] = Scores(Labels(s.masks), s.gt, 0);
       q["methods"]["oracle"] = Scores(Oracle(s), s.gt, 0);
       if (!quick) {
@@ -300,19 +305,30 @@ int main(int argc, char** argv) {
         const PointmapAssociationOptions o = PointmapAssociationSchema().Parse(values);
         q["methods"]["pointmap_custom"] = RunPointmap(s, o, detail ? &ours_result : nullptr);
       }
+      const eval::MaskScores scores = eval::ScoreMasks(Labels(ours_result.masks), s.gt);
+      const eval::SurfacePieces surfaces = eval::CountSurfacePieces(scores, eval::StructureObjects(s.objects));
       if (detail) {
-        std::map<sdk::label_t, std::map<sdk::label_t, std::int64_t>> confusion;
-        for (std::size_t f = 0; f < s.gt.size(); ++f) {
-          for (std::size_t p = 0; p < s.gt[f].pixels.size(); ++p) {
-            if (s.gt[f].pixels[p]) ++confusion[s.gt[f].pixels[p]][ours_result.masks[f].labels.pixels[p]];
-          }
+        // Per ground-truth object: the id mIoU_m gave it, its IoU, and the ids on its pixels (share of
+        // the object, then share of the id's own pixels that lie on it).
+        std::map<sdk::label_t, std::int64_t> pred_area;
+        for (const auto& m : ours_result.masks) {
+          for (sdk::label_t l : m.labels.pixels) pred_area[l] += l != sdk::kNoObject;
         }
-        for (const auto& [g, row] : confusion) {
-          std::string line;
-          for (const auto& [p, c] : row) {
-            if (c >= 500) line += " " + std::to_string(p) + ":" + std::to_string(c);
+        for (const eval::ObjectScore& o : scores.objects) {
+          json& d = q["detail"][std::to_string(o.gt)];
+          d["class"] = classes.count(o.gt) ? classes.at(o.gt) : "";
+          d["pred"] = o.pred;
+          d["iou"] = 100 * o.iou;
+          d["pieces"] = eval::Pieces(o, eval::kPieceShare);
+          std::string ids;
+          for (const eval::IdOnObject& id : o.ids) {
+            if (id.pixels < 0.01 * o.area) break;
+            char part[64];
+            std::snprintf(part, sizeof part, " %d:%.0f%%/%.0f%%", id.pred, 100.0 * id.pixels / o.area,
+                          100.0 * id.pixels / pred_area[id.pred]);
+            ids += part;
           }
-          q["detail"][std::to_string(g)] = line;
+          d["ids"] = ids;
         }
       }
       const json& ours = q["methods"]["pointmap_accumulated"];
@@ -322,7 +338,12 @@ int main(int argc, char** argv) {
                       {"ids_met", objects <= 1.5 * gt_objects},
                       {"miou_m_met", ours["miou_m"].get<double>() >= 68},
                       {"miou_s_minus_miou_m", drop},
-                      {"drop_met", drop <= 5}};
+                      {"drop_met", drop <= 5},
+                      // Walls, floor and ceiling: each one id (eval::Pieces, 5% of its pixels).
+                      {"surfaces", surfaces.surfaces},
+                      {"surfaces_in_one_id", surfaces.in_one_id},
+                      {"surface_most_pieces", surfaces.most_pieces},
+                      {"surfaces_met", surfaces.in_one_id == surfaces.surfaces}};
       if (!quick) {
         const double gain = ours["miou_m"].get<double>() - q["methods"]["video2d"]["miou_m"].get<double>();
         q["targets"]["miou_m_gain_over_video2d"] = gain;

@@ -3,6 +3,7 @@
 // a closing summary. The scene config it runs is written beside the outputs, so
 // `ccgs run OUT/scene.yaml` repeats the run.
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 
@@ -76,9 +77,13 @@ pipeline::StageRecord EvaluateMasks(const RunReport& report) {
   char brief[240];
   std::snprintf(brief, sizeof brief,
                 "masks: mIoU_s %.1f, mIoU_m %.1f (%d objects found, %d in ground truth); walls, floor and "
-                "ceiling: %d of %d in one id (at most %d pieces)",
+                "ceiling: %d of %d in one id",
                 100 * scores.miou_s, 100 * scores.miou_m, scores.pred_objects, scores.gt_objects, surfaces.in_one_id,
-                surfaces.surfaces, surfaces.most_pieces);
+                surfaces.surfaces);
+  if (surfaces.in_one_id < surfaces.surfaces) {
+    const std::size_t used = std::strlen(brief);
+    std::snprintf(brief + used, sizeof brief - used, " (the most split in %d pieces)", surfaces.most_pieces);
+  }
   return {"evaluate", "", timer.Seconds(),
           {brief,
            {{"miou_s", 100 * scores.miou_s},

@@ -247,7 +247,9 @@ struct WallScene {
   std::vector<sdk::LabelImage> truth;
 };
 
-WallScene MakeWallScene(int frames, const std::function<sdk::label_t(int frame, int x, int y)>& layout) {
+// `layout` gives each pixel's mask (0: none); pixels `seen` rejects have no point and no mask.
+WallScene MakeWallScene(int frames, const std::function<sdk::label_t(int frame, int x, int y)>& layout,
+                        const std::function<bool(int frame, int x, int y)>& seen = {}) {
   WallScene s;
   for (int t = 0; t < frames; ++t) {
     sdk::Frame frame;
@@ -264,11 +266,14 @@ WallScene MakeWallScene(int frames, const std::function<sdk::label_t(int frame, 
       for (int x = 0; x < kWallWidth; ++x) {
         const WallPart part = TrueObject(x, y);
         const float z = part == kBox ? -0.5f : part == kPoster ? -0.01f : 0.0f;
+        const bool visible = !seen || seen(t, x, y);
         pm.xyz.insert(pm.xyz.end(), {0.05f * x, 0.05f * y, z});
-        pm.confidence.push_back(1.0f);
+        pm.confidence.push_back(visible ? 1.0f : 0.0f);
+        if (!visible) continue;
         truth.pixels[y * kWallWidth + x] = part;
         // Fresh ids per frame, as a segmenter gives them.
-        masks.pixels[y * kWallWidth + x] = 100 * (t + 1) + layout(t, x, y);
+        const sdk::label_t mask = layout(t, x, y);
+        if (mask != sdk::kNoObject) masks.pixels[y * kWallWidth + x] = 100 * (t + 1) + mask;
       }
     }
     s.masks.push_back(MakeMaskSet(t, std::move(masks)));
@@ -285,6 +290,7 @@ std::map<std::pair<int, WallPart>, sdk::label_t> IdsOfParts(const WallScene& s, 
   std::set<std::pair<int, WallPart>> mixed;
   for (int t = 0; t < static_cast<int>(s.frames.size()); ++t) {
     for (std::size_t p = 0; p < s.truth[t].pixels.size(); ++p) {
+      if (s.truth[t].pixels[p] == sdk::kNoObject) continue;
       const auto key = std::make_pair(t, static_cast<WallPart>(s.truth[t].pixels[p]));
       const auto [it, fresh] = ids.emplace(key, r.masks[t].labels.pixels[p]);
       if (!fresh && it->second != r.masks[t].labels.pixels[p]) mixed.insert(key);
@@ -355,6 +361,35 @@ TEST(PointmapAssociation, FragmentsOfOneWallMergeAndATouchingPosterStaysApart) {
       EXPECT_EQ(ids.at({t, kBox}), ids.at({0, kBox})) << "frame " << t;
     }
   }
+}
+
+TEST(PointmapAssociation, TwoPiecesOfOneFlatWallMergeOnLittleEvidence) {
+  // Frames 0-3 see the left half of the wall (x < 30), frames 4-7 the right half (x >= 32): no
+  // voxel in common (a mask reaching from known voxels into new space would keep the known id),
+  // two ids. Only frame 8 sees the whole wall, as one mask: together in one frame, fewer than the
+  // three the general rule asks for; the two ids lie on one plane and touch, so they merge. The
+  // poster on the wall (1 cm in front, touching it) has its own mask in every frame and stays apart.
+  const int frames = 9;
+  const WallScene s = MakeWallScene(
+      frames,
+      [](int, int x, int y) -> sdk::label_t {
+        const WallPart part = TrueObject(x, y);
+        return part == kWall ? 1 : part;
+      },
+      [](int t, int x, int) { return t == 8 || (t < 4 ? x < 30 : x >= 32); });
+  PointmapAssociationOptions general_rule;
+  general_rule.merge_surfaces = false;
+  const auto apart = IdsOfParts(s, RunOn(s, general_rule));
+  EXPECT_NE(apart.at({0, kWall}), apart.at({4, kWall}));
+  EXPECT_EQ(apart.at({8, kWall}), sdk::kNoObject) << "split between the two ids";
+  const auto ids = IdsOfParts(s, RunOn(s, {}));
+  const sdk::label_t wall = ids.at({0, kWall});
+  ASSERT_NE(wall, sdk::kNoObject);
+  for (int t = 0; t < frames; ++t) {
+    EXPECT_EQ(ids.at({t, kWall}), wall) << "frame " << t;
+    if (t < 4 || t == 8) EXPECT_NE(ids.at({t, kPoster}), wall) << "frame " << t;
+  }
+  EXPECT_EQ(ids.at({8, kPoster}), ids.at({0, kPoster}));
 }
 
 TEST(PointmapAssociation, AnIdTheFinishedFieldDoesNotHoldIsDropped) {

@@ -41,6 +41,18 @@ class LabelField {
   sdk::label_t MajorityLabel(std::int32_t voxel, const LabelUnion& merges) const;
   // Per resolved label (index), the voxels whose majority it is; sized max_label + 1.
   std::vector<std::int32_t> OwnedVoxels(const LabelUnion& merges, sdk::label_t max_label) const;
+  // Calls fn(label, centroid) for every voxel with a majority label (resolved through `merges`).
+  template <class Fn>
+  void ForEachLabelledVoxel(const LabelUnion& merges, Fn&& fn) const {
+    for (std::size_t i = 0; i < voxels_.size(); ++i) {
+      const sdk::label_t label = MajorityLabel(static_cast<std::int32_t>(i), merges);
+      if (label == sdk::kNoObject) continue;
+      const Voxel& v = voxels_[i];
+      const float inv = 1.0f / static_cast<float>(v.count);
+      const float centroid[3] = {v.xyz_sum[0] * inv, v.xyz_sum[1] * inv, v.xyz_sum[2] * inv};
+      fn(label, centroid);
+    }
+  }
   // Adds one observation of a point with colour and label (kNoObject adds geometry, no vote).
   void Add(const float* xyz, const std::uint8_t* rgb, sdk::label_t label);
 

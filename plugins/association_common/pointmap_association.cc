@@ -18,6 +18,7 @@
 #include "plugins/association_common/frame_samples.h"
 #include "plugins/association_common/label_field.h"
 #include "plugins/association_common/mask_set.h"
+#include "plugins/association_common/surface_prior.h"
 #include "plugins/association_common/voxel_map.h"
 
 namespace ccgs::association {
@@ -53,6 +54,8 @@ const sdk::OptionSchema<PointmapAssociationOptions>& PointmapAssociationSchema()
                "ids one mask covers together in this many frames of the sequence (0 = never merge) ..."),
       Number("merge_fraction", &O::merge_fraction, share,
              "... and in this fraction of the frames that see both become one id"),
+      sdk::Flag("merge_surfaces", &O::merge_surfaces,
+                "two ids on one plane that touch (pieces of a wall) need one such frame, not merge_min_frames"),
       Number("new_part_fraction", &O::new_part_fraction, share,
              "a matched mask with this fraction of its points on unknown space gives that part a provisional id "
              "(1 = off)"),
@@ -438,10 +441,26 @@ int MergeFragments(const PointmapAssociationOptions& opt, const sdk::Association
     // Strongest evidence first, and each id joins at most one other per round: a fragment that
     // straddles two objects (born of a merged mask) is together with each of them in some frames,
     // and merging both pairs at once would chain the two objects into one.
-    std::vector<std::pair<double, std::uint64_t>> candidates;
+    // Pairs short of merge_min_frames alone merge when they are two pieces of one flat surface.
+    std::vector<std::pair<double, std::uint64_t>> candidates, coplanar;
+    std::vector<sdk::label_t> surface_ids;
     for (const auto& [key, count] : pairs) {
-      if (count.together >= opt.merge_min_frames && count.together_weight >= opt.merge_fraction * count.covisible_weight) {
-        candidates.push_back({count.together_weight / count.covisible_weight, key});
+      if (count.together == 0 || count.together_weight < opt.merge_fraction * count.covisible_weight) continue;
+      const double ratio = count.together_weight / count.covisible_weight;
+      if (count.together >= opt.merge_min_frames) {
+        candidates.push_back({ratio, key});
+      } else if (opt.merge_surfaces) {
+        coplanar.push_back({ratio, key});
+        surface_ids.push_back(static_cast<sdk::label_t>(key >> 32));
+        surface_ids.push_back(static_cast<sdk::label_t>(key & 0xffffffffu));
+      }
+    }
+    if (!coplanar.empty()) {
+      const SurfacePrior surfaces(state->field, state->merges, surface_ids);
+      for (const auto& [ratio, key] : coplanar) {
+        if (surfaces.CoplanarNeighbours(static_cast<sdk::label_t>(key >> 32), static_cast<sdk::label_t>(key & 0xffffffffu))) {
+          candidates.push_back({ratio, key});
+        }
       }
     }
     std::sort(candidates.begin(), candidates.end(), std::greater<>());

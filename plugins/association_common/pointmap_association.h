@@ -65,6 +65,10 @@ struct PointmapAssociationOptions {
   // about 2x the true count to at most 1.5x (bench_association, docs/DEVIATIONS.md).
   int merge_min_frames = 3;
   double merge_fraction = 0.5;
+  // ... except that two ids whose voxels lie on one plane and touch (surface_prior.h: two pieces of
+  // a wall, floor or ceiling seen from different places) need only one such frame, still in at
+  // least merge_fraction of the frames that see both.
+  bool merge_surfaces = true;
   // Accumulated mode: when at least this fraction of a matched mask lands on no known voxel, that
   // part gets a provisional id of its own (merged back by the evidence rule when it is the same
   // object); 1 disables.

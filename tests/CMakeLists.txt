@@ -41,11 +41,19 @@ if(CCGS_BUILD_SAMPLES)
              -P ${CMAKE_CURRENT_SOURCE_DIR}/sdk/build_out_of_tree_plugin.cmake)
   set_tests_properties(sdk_out_of_tree_plugin PROPERTIES TIMEOUT 300 LABELS sdk)
   # The host package: install everything into a clean prefix, build samples/host_app against it.
+  # In an AddressSanitizer build the installed libraries need the compiler's ASan runtime first in
+  # the process, which an application built without -fsanitize does not link (and clang's own
+  # runtime cannot stand in for gcc's): the test then preloads it, as ASan itself asks.
+  set(sanitizer_runtime "")
+  if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[a-z,]*address")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                    OUTPUT_VARIABLE sanitizer_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+  endif()
   add_test(NAME host_package_app
            COMMAND ${CMAKE_COMMAND}
              -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
              -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/host_package -DGENERATOR=${CMAKE_GENERATOR}
-             -DCLANGXX=${CCGS_TEST_CLANGXX}
+             -DCLANGXX=${CCGS_TEST_CLANGXX} -DSANITIZER_RUNTIME=${sanitizer_runtime}
              -P ${CMAKE_CURRENT_SOURCE_DIR}/sdk/build_host_app.cmake)
   set_tests_properties(host_package_app PROPERTIES TIMEOUT 300 LABELS sdk)
 endif()

@@ -1,7 +1,8 @@
 # Installs the whole tree into a clean prefix, checks that only public headers are there, builds
 # samples/host_app against the installed `ccgs` package alone (find_package(ccgs), nothing from the
 # build tree), with gcc and with clang, and runs it on the installed rgbd segmenter.
-# Invoked by ctest with -DSOURCE_DIR -DBINARY_DIR -DWORK_DIR -DGENERATOR [-DCLANGXX=...].
+# Invoked by ctest with -DSOURCE_DIR -DBINARY_DIR -DWORK_DIR -DGENERATOR [-DCLANGXX=...]
+# [-DSANITIZER_RUNTIME=libasan.so: the tree is an ASan build, so the app runs with it preloaded].
 file(REMOVE_RECURSE "${WORK_DIR}")
 set(prefix "${WORK_DIR}/prefix")
 execute_process(COMMAND ${CMAKE_COMMAND} --install "${BINARY_DIR}" --prefix "${prefix}"
@@ -31,6 +32,10 @@ set(compilers gcc)
 if(CLANGXX)
   list(APPEND compilers clang)
 endif()
+set(run_app)
+if(SANITIZER_RUNTIME)
+  set(run_app ${CMAKE_COMMAND} -E env LD_PRELOAD=${SANITIZER_RUNTIME})
+endif()
 foreach(compiler ${compilers})
   set(extra)
   if(compiler STREQUAL "clang")
@@ -39,14 +44,14 @@ foreach(compiler ${compilers})
   # The installed example, configured against the prefix alone.
   build_sample("${prefix}/share/ccgs/examples/host_app" "${WORK_DIR}/${compiler}" ${extra})
   # min_region 0.05 merges the specks at the square's corners (the square is 8% of the frame).
-  execute_process(COMMAND "${WORK_DIR}/${compiler}/ccgs_sample_host_app" "${prefix}/lib/ccgs/plugins"
+  execute_process(COMMAND ${run_app} "${WORK_DIR}/${compiler}/ccgs_sample_host_app" "${prefix}/lib/ccgs/plugins"
                           org.ccgs.segmenter.rgbd min_region=0.05
                   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 0 OR NOT out MATCHES "org.ccgs.segmenter.rgbd found 2 masks in frame 'square'\n  id 1: 2816 pixels, score 1.00\n  id 2: 256 pixels, score 1.00\n")
     message(FATAL_ERROR "host_app (${compiler}) did not run the installed rgbd segmenter:\n${out}\n${err}")
   endif()
   # A bad option is refused by the host before the plugin is created, naming key and range.
-  execute_process(COMMAND "${WORK_DIR}/${compiler}/ccgs_sample_host_app" "${prefix}/lib/ccgs/plugins"
+  execute_process(COMMAND ${run_app} "${WORK_DIR}/${compiler}/ccgs_sample_host_app" "${prefix}/lib/ccgs/plugins"
                           org.ccgs.segmenter.rgbd blur=11
                   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 1 OR NOT err STREQUAL

@@ -28,14 +28,14 @@ export function chromiumArgs(gpu) {
 
 // The random field: `count` Gaussians in `objects` blobs (labels 1..objects) on a 5-wide grid in
 // front of the camera at the origin (OpenCV axes: x right, y down, z forward; the blobs sit around
-// z = 6), SH degree 3 (DC from the label, small random higher bands, so the view-dependent terms
-// matter in a fidelity comparison), isotropic scale `scale` and opacity sigmoid(2.0). Written as a
-// 3DGS PLY with an int `label` column. Deterministic for a given count.
+// z = 6), SH degree 3 (DC from the label, higher bands random with standard deviation `sh`, so
+// the view-dependent terms matter in a fidelity comparison), isotropic scale `scale` and opacity
+// sigmoid(2.0). Written as a 3DGS PLY with an int `label` column. Deterministic for given options.
 export const FIELD_PROPERTIES = ['x', 'y', 'z', 'nx', 'ny', 'nz', 'f_dc_0', 'f_dc_1', 'f_dc_2',
   ...Array.from({ length: 45 }, (_, i) => `f_rest_${i}`), 'opacity', 'scale_0', 'scale_1', 'scale_2',
   'rot_0', 'rot_1', 'rot_2', 'rot_3'];
 
-export function writeBenchField(file, { count, objects = 20, scale = 0.01, spread = 0.4 }) {
+export function writeBenchField(file, { count, objects = 20, scale = 0.01, spread = 0.4, sh = 0.05 }) {
   const header = `ply\nformat binary_little_endian 1.0\nelement vertex ${count}\n` +
     FIELD_PROPERTIES.map((n) => `property float ${n}\n`).join('') + 'property int label\nend_header\n';
   const row = FIELD_PROPERTIES.length * 4 + 4;
@@ -51,7 +51,7 @@ export function writeBenchField(file, { count, objects = 20, scale = 0.01, sprea
     f.fill(0);
     f[0] = cx + spread * gauss(); f[1] = cy + spread * gauss(); f[2] = 6 + spread * gauss();
     for (let c = 0; c < 3; c++) f[6 + c] = (((label * (c + 3) * 37) % 255) / 255 - 0.5) / 0.28209479;
-    for (let k = 0; k < 45; k++) f[9 + k] = 0.05 * gauss();
+    for (let k = 0; k < 45; k++) f[9 + k] = sh * gauss();
     f[54] = 2.0;
     f[55] = f[56] = f[57] = logScale;
     f[58] = 1;

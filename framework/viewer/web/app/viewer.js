@@ -1,8 +1,10 @@
-// The `ccgs view` page. The server hands the field over in chunks (3DGS PLY, parsed with its SH by
-// Spark) in a scattered order, so the scene appears at once and fills in. Beside each chunk come
-// its Gaussians' centres, pick radii and labels (`.points`), which drive show / hide / isolate,
-// the identity colours and picking. Field coordinates use OpenCV axes (y down, z forward); the
-// scene root turns them 180 degrees about x into three.js axes (y up, looking down -z).
+// The `ccgs view` page. The server hands the field over in chunks (3DGS PLY with SH) in a scattered
+// order, so the scene appears at once and fills in: the first, small one is packed on this thread
+// (pack_ply.js) and drawn before the others are asked for; Spark's worker parses the rest, two in
+// flight. Beside each chunk come its Gaussians' centres, pick radii and labels (`.points`), which
+// drive show / hide / isolate, the identity colours and picking. Field coordinates use OpenCV axes
+// (y down, z forward); the scene root turns them 180 degrees about x into three.js axes (y up,
+// looking down -z).
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { SparkRenderer, SplatMesh, utils } from '@sparkjsdev/spark';

@@ -3,8 +3,8 @@
 // start a worker and instantiate its WebAssembly there, which on a busy machine's software
 // renderer is most of the time to the first splats; a few thousand Gaussians take milliseconds
 // here. Later chunks (larger) still go through Spark's worker, which keeps the page responsive.
-// The result equals what Spark's own PLY decoder gives (the browser test checks it, word for word
-// up to rounding).
+// The result is what Spark's own PLY decoder gives, word for word but for a rare value that falls
+// between two codes and is rounded the other way (the browser test checks it).
 import { PackedSplats, utils } from '@sparkjsdev/spark';
 
 const SH_C0 = 0.28209479177387814;

@@ -283,10 +283,15 @@ void KillAtEveryStage(const std::vector<std::string>& arguments, const fs::path&
                       bool deterministic, const std::function<void()>& settle = {}) {
   Result r = RunTool(arguments, dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto start = Clock::now();
-  r = RunTool(arguments, dir);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto duration = Clock::now() - start;
+  // The quickest of three runs: on a busy machine one slow reference run would put most kill
+  // moments after a quicker run has already finished.
+  auto duration = Clock::duration::max();
+  for (int i = 0; i < 3; ++i) {
+    const auto start = Clock::now();
+    r = RunTool(arguments, dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    duration = std::min(duration, Clock::now() - start);
+  }
   const Snapshot finished = Take(output);
   constexpr int kMoments = 12;
   int killed_while_running = 0;

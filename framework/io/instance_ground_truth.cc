@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <variant>
 #include <vector>
 
 #include "framework/core/check.h"
@@ -22,8 +21,7 @@ std::vector<sdk::label_t> VertexLabelsFromFaces(const PlyElement& face, std::siz
       face.Has("vertex_indices") ? face.Property("vertex_indices") : face.Property("vertex_index");
   CCGS_CHECK_INPUT(indices.is_list, path.string() << ": face property '" << indices.name << "' is not a list");
   const std::vector<double> object_ids = face.GetDouble("object_id");
-  const std::vector<double> corners = std::visit(
-      [](const auto& values) { return std::vector<double>(values.begin(), values.end()); }, indices.values);
+  const std::vector<double> corners = face.GetDouble(indices.name);  // every row's items, concatenated
 
   CCGS_CHECK_INPUT(vertex_count <= 0xffffffffu, path.string() << ": " << vertex_count << " vertices (at most 2^32 - 1)");
   std::vector<std::uint64_t> votes;

@@ -1,12 +1,12 @@
 # `ccgs view`: the local HTTP server (cpp-httplib), the scene it serves, and the web page with its
-# splat renderer (three.js + Spark from npm, installed by scripts/install_viewer). The page and the
+# splat renderer (PlayCanvas's engine from npm, installed by scripts/install_viewer). The page and the
 # renderer are copied to <build>/share/ccgs/viewer and installed to <prefix>/share/ccgs/viewer, so
 # the viewer needs no network.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(httplib REQUIRED IMPORTED_TARGET cpp-httplib)
 
 set(CCGS_VIEWER_NODE_MODULES "${PROJECT_SOURCE_DIR}/.deps/viewer/node_modules" CACHE PATH
-    "node_modules folder holding three and @sparkjsdev/spark (scripts/install_viewer fills it)")
+    "node_modules folder holding playcanvas (scripts/install_viewer fills it)")
 set(viewer_subdir "${CMAKE_INSTALL_DATADIR}/ccgs/viewer")
 set(viewer_out "${CMAKE_BINARY_DIR}/${viewer_subdir}")
 file(RELATIVE_PATH viewer_dir_from_bin "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${viewer_subdir}")
@@ -17,10 +17,7 @@ foreach(f ${web_files})
   configure_file("web/${f}" "${viewer_out}/${f}" COPYONLY)
 endforeach()
 # The renderer: only the module files the page imports (see the import map in web/index.html).
-set(vendor_files
-  "three/build/three.module.js" "three/build/three.core.js"
-  "three/examples/jsm/controls/OrbitControls.js" "three/examples/jsm/postprocessing/Pass.js"
-  "@sparkjsdev/spark/dist/spark.module.js")
+set(vendor_files "playcanvas/build/playcanvas.min.mjs" "playcanvas/LICENSE")
 foreach(f ${vendor_files})
   if(EXISTS "${CCGS_VIEWER_NODE_MODULES}/${f}")
     get_filename_component(name "${f}" NAME)

@@ -199,7 +199,7 @@ ViewerServer::ViewerServer(ViewerScene& scene, ViewerServerOptions options)
     : impl_(std::make_unique<Impl>(scene, std::move(options))) {
   auto& o = impl_->options;
   if (o.token.empty()) o.token = NewToken();
-  for (const char* needed : {"index.html", "app/viewer.js", "vendor/spark.module.js", "vendor/three.module.js"}) {
+  for (const char* needed : {"index.html", "app/viewer.js", "app/read_ply.js", "vendor/playcanvas.min.mjs"}) {
     CCGS_CHECK_INPUT(fs::is_regular_file(o.assets / needed),
                      "view: the viewer's files are missing: " << (o.assets / needed).string()
                          << " (build with the viewer renderer installed: scripts/install_viewer, then reconfigure)");

@@ -41,8 +41,8 @@ class ViewerServerTest : public ::testing::Test {
     WriteText(dir_ / "secret.txt", "outside the result folder");
     WriteText(dir_ / "assets" / "index.html", "<!doctype html>page");
     WriteText(dir_ / "assets" / "app" / "viewer.js", "// js");
-    WriteText(dir_ / "assets" / "vendor" / "spark.module.js", "// spark");
-    WriteText(dir_ / "assets" / "vendor" / "three.module.js", "// three");
+    WriteText(dir_ / "assets" / "app" / "read_ply.js", "// js");
+    WriteText(dir_ / "assets" / "vendor" / "playcanvas.min.mjs", "// renderer");
     ViewerSceneOptions scene_options;
     scene_options.input = dir_ / "result";
     scene_options.chunk_size = 64;

@@ -109,53 +109,26 @@ await page.evaluate(() => window.ccgsViewer.ready);
 const info = await page.evaluate(() => window.ccgsViewer.state.info);
 console.log(`     page loaded ${info.gaussians} Gaussians, ${info.objects.length} objects in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
 check(info.cameras.length === 8, 'the dataset poses are the viewpoints', `${info.cameras.length}`);
-// The first chunk is packed by the page itself (app/pack_ply.js), the others by Spark's PLY
-// decoder: both must give the same splats, SH included. Each packed word holds several quantised
-// fields (RGBA bytes; half-float centre; scale and octahedral quaternion bytes; SH codes of 6 to
-// 8 bits); where the two round a value that falls between two codes differently, a field may
-// differ by one code, in at most one word in a thousand.
-const packing = await page.evaluate(async () => {
-  const { packPly } = await import('/app/pack_ply.js');
-  const { SplatMesh } = await import('@sparkjsdev/spark');
-  const bytes = await (await fetch('/api/chunk/0.ply')).arrayBuffer();
-  const ours = packPly(bytes);
-  const spark = new SplatMesh({ fileBytes: new Uint8Array(bytes.slice(0)), fileName: 'chunk0.ply' });
-  await spark.initialized;
-  const theirs = spark.packedSplats;
-  const n = theirs.numSplats;
-  // Words that differ, and the largest difference of one field, the words cut into `fields`
-  // (bit widths, low bits first).
-  const compare = (a, b, words, fieldsOfWord) => {
-    let differing = 0, step = 0;
-    for (let i = 0; i < words; i++) {
-      if (a[i] === b[i]) continue;
-      differing++;
-      let shift = 0;
-      for (const bits of fieldsOfWord(i)) {
-        const mask = bits === 32 ? 0xffffffff : (1 << bits) - 1;
-        step = Math.max(step, Math.abs(((a[i] >>> shift) & mask) - ((b[i] >>> shift) & mask)));
-        shift += bits;
-      }
-    }
-    return { differing, of: words, step };
-  };
-  const packedFields = (i) => [[8, 8, 8, 8], [16, 16], [16, 8, 8], [8, 8, 8, 8]][i % 4];
-  const result = { n: [ours.numSplats, n], packed: compare(ours.packedArray, theirs.packedArray, n * 4, packedFields) };
-  // SH codes: 7 bits (band 1), 8 bits (band 2), 6 bits (band 3), packed across word boundaries;
-  // compared whole here, so `step` is only meaningful as "some differ".
-  for (const k of ['sh1', 'sh2', 'sh3']) {
-    result[k] = theirs.extra[k] && ours.extra[k]
-      ? compare(ours.extra[k], theirs.extra[k], n * (k === 'sh1' ? 2 : 4), () => (k === 'sh2' ? [8, 8, 8, 8] : [32]))
-      : `${k} missing`;
+// The page reads each chunk's PLY itself (app/read_ply.js): the first chunk's Gaussians must come
+// out as the server's pick data has them (same count, the same centres to the bit) with the SH
+// degree the field has, and the splat resources the page made must hold every Gaussian served.
+const reading = await page.evaluate(async () => {
+  const { readPly } = await import('/app/read_ply.js');
+  const [ply, points] = await Promise.all(['/api/chunk/0.ply', '/api/chunk/0.points'].map(async (u) => (await fetch(u)).arrayBuffer()));
+  const data = readPly(ply);
+  const n = points.byteLength / 20, view = new DataView(points);
+  const [x, y, z] = ['x', 'y', 'z'].map((k) => data.getProp(k));
+  let differing = 0;
+  for (let i = 0; i < n; i++) {
+    if (x[i] !== view.getFloat32(i * 20, true) || y[i] !== view.getFloat32(i * 20 + 4, true) || z[i] !== view.getFloat32(i * 20 + 8, true)) differing++;
   }
-  spark.dispose();
-  return result;
+  const s = window.ccgsViewer.state;
+  return { splats: data.numSplats, n, differing, bands: data.shBands, resources: s.chunks.reduce((t, c) => t + c.resource.numSplats, 0),
+           served: s.info.gaussians, degree: s.info.sh_degree };
 });
-const fewAndSmall = (c) => typeof c === 'object' && c.differing <= c.of / 1000 && (c.step <= 1 || c.differing === 0);
-check(packing.n[0] === packing.n[1] && packing.n[0] > 0 && fewAndSmall(packing.packed) &&
-      ['sh1', 'sh2', 'sh3'].every((k) => typeof packing[k] === 'object' && packing[k].differing <= packing[k].of / 1000),
-      'the page packs the first chunk as Spark decodes it (every packed and SH word, up to one rounding step)',
-      JSON.stringify(packing));
+check(reading.splats === reading.n && reading.n > 0 && reading.differing === 0 && reading.bands === reading.degree &&
+      reading.resources === reading.served, 'the page reads the chunks as served (count, centres, SH degree) and draws every Gaussian',
+      JSON.stringify(reading));
 await page.waitForFunction(() => !document.getElementById('training').hidden, { timeout: 10000 }).catch(() => {});
 const training = await page.evaluate(() => [document.getElementById('training').hidden, document.getElementById('training-state').textContent,
   document.querySelectorAll('#loss-plot polyline').length]);

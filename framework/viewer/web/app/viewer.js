@@ -1,47 +1,62 @@
-// The `ccgs view` page. The server hands the field over in chunks (3DGS PLY with SH) in a scattered
-// order, so the scene appears at once and fills in: the first, small one is packed on this thread
-// (pack_ply.js) and drawn before the others are asked for; Spark's worker parses the rest, two in
-// flight. Beside each chunk come its Gaussians' centres, pick radii and labels (`.points`), which
-// drive show / hide / isolate, the identity colours and picking. Field coordinates use OpenCV axes
-// (y down, z forward); the scene root turns them 180 degrees about x into three.js axes (y up,
-// looking down -z).
-import * as THREE from 'three';
-import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
-import { SparkRenderer, SplatMesh, utils } from '@sparkjsdev/spark';
-import { packPly } from './pack_ply.js';
+// The `ccgs view` page, drawn with PlayCanvas's engine (its unified Gaussian splat renderer: every
+// chunk's splats are sorted together, in a worker). The server hands the field over in chunks
+// (3DGS PLY with SH) in a scattered order, so the scene appears at once and fills in: the first,
+// small one is drawn before the others are asked for, then two are in flight. Each chunk is read
+// on this thread (read_ply.js) into its own splat resource. Beside each chunk come its Gaussians'
+// centres, pick radii and labels (`.points`), which drive show / hide / isolate, the identity
+// colours and picking. Field coordinates use OpenCV axes (y down, z forward); the scene root
+// turns them 180 degrees about x into the engine's axes (y up, looking down -z).
+import * as pc from 'playcanvas';
+import { readPly } from './read_ply.js';
 
 const token = new URLSearchParams(location.search).get('token') || '';
 const params = new URLSearchParams(location.search);
 const $ = (id) => document.getElementById(id);
 
 const canvas = $('canvas');
-const renderer = new THREE.WebGLRenderer({ canvas, antialias: false, preserveDrawingBuffer: true });
-renderer.setPixelRatio(1);
-renderer.setClearColor(0x000000, 1);
-const scene = new THREE.Scene();
-const camera = new THREE.PerspectiveCamera(60, 1, 0.01, 1000);
-// Spark sorts in a worker and says when a new order (or other update) is ready: draw it then.
-const spark = new SparkRenderer({ renderer, onDirty: () => requestRender(2) });
-scene.add(spark);
+const app = new pc.Application(canvas, {
+  graphicsDeviceOptions: { deviceTypes: ['webgl2'], antialias: false, alpha: false, preserveDrawingBuffer: true },
+});
+app.graphicsDevice.maxPixelRatio = 1;
+app.setCanvasFillMode(pc.FILLMODE_NONE);
+app.autoRender = false;  // drawn on demand (see requestRender)
+const camera = new pc.Entity('camera');
+camera.addComponent('camera', { clearColor: new pc.Color(0, 0, 0, 1), fov: 60, nearClip: 0.01, farClip: 1000 });
+app.root.addChild(camera);
+const root = new pc.Entity('field');  // OpenCV field axes -> the engine's axes
+root.setLocalEulerAngles(180, 0, 0);
+app.root.addChild(root);
+app.start();
 const rendererMs = performance.now();
-const root = new THREE.Group();  // OpenCV field axes -> three.js axes
-root.quaternion.set(1, 0, 0, 0);
-scene.add(root);
-const controls = new OrbitControls(camera, canvas);
-controls.enableDamping = false;
+
+// The identity view draws each splat in the flat colour its resource holds, without the
+// view-dependent (SH) terms: the work buffer's colour is replaced by the stored one.
+const FLAT_COLOUR = {
+  glsl: `
+uniform float ccgsFlat;
+void modifySplatCenter(inout vec3 center) {}
+void modifySplatRotationScale(vec3 originalCenter, vec3 modifiedCenter, inout vec4 rotation, inout vec3 scale) {}
+void modifySplatColor(vec3 center, inout vec4 color) { if (ccgsFlat > 0.5) color = getColor(); }
+`,
+  wgsl: `
+uniform ccgsFlat: f32;
+fn modifySplatCenter(center: ptr<function, vec3f>) {}
+fn modifySplatRotationScale(originalCenter: vec3f, modifiedCenter: vec3f, rotation: ptr<function, vec4f>, scale: ptr<function, vec3f>) {}
+fn modifySplatColor(center: vec3f, color: ptr<function, vec4f>) { if (uniform.ccgsFlat > 0.5) { *color = getColor(); } }
+`,
+};
 
 const state = {
   info: null,           // /api/scene
-  chunks: [],           // {mesh, labels: Int32Array, points: Float32Array (x y z radius per Gaussian), base, identity}
+  chunks: [],           // {entity, resource, labels: Int32Array, points: Float32Array (x y z radius per Gaussian), base, identity}
   objects: new Map(),   // id -> object of info.objects
   hidden: new Set(),    // ids not shown
   identity: false,
   selected: 0,
-  box: null,            // THREE.Box3Helper of the selected object
   loadedGaussians: 0,
-  // From page start (performance.now()) to: the renderer made (modules loaded, WebGL context and
-  // Spark set up), /api/scene answered, the first chunk fetched (both parts), handed to Spark,
-  // parsed by Spark, and the first frame showing splats submitted.
+  // From page start (performance.now()) to: the renderer made (engine loaded, WebGL context),
+  // /api/scene answered, the first chunk fetched (both parts), its reading started and its splat
+  // resource made, and the first frame showing splats submitted.
   rendererMs,
   sceneMs: null,
   firstChunkMs: null,
@@ -52,18 +67,42 @@ const state = {
   generation: 0,        // bumped when the field is reloaded after an edit
 };
 
-// ---- drawing on demand: a change asks for a few frames (Spark sorts in a worker, so the frames
-// after a change show the re-sorted splats); nothing is drawn while nothing changes.
-let framesWanted = 0, framesDrawn = 0, frameWaiters = [];
+// ---- drawing on demand: a change asks for a few frames, and a frame is drawn whenever the
+// engine's sort (which runs in a worker) has a new order for it; nothing is drawn while nothing
+// changes. The engine says with each frame whether what it drew holds every splat it has been
+// given (`frame:ready`).
+let framesWanted = 0, framesDrawn = 0, frameWaiters = [], worldReady = true;
 const fpsTimes = [];
-function requestRender(frames = 8) {
-  const idle = framesWanted === 0;
+function requestRender(frames = 2) {
   framesWanted = Math.max(framesWanted, frames);
-  if (idle) requestAnimationFrame(draw);
 }
-function draw() {
+// The unified splat renderer's sort state, from the engine's own objects (the pinned version's
+// GSplatManager and its CPU sorter; there is no public event for "sorted for this camera"):
+// `needed` when a sort is due (it is sent to the worker while a frame is drawn), `running` while
+// the worker sorts, `ready` when a finished order waits to be drawn.
+function sortState() {
+  const out = { needed: false, running: false, ready: false };
+  for (const cameraData of app.renderer.gsplatDirector?.camerasMap?.values() ?? []) {
+    for (const layerData of cameraData.layersMap.values()) {
+      const manager = layerData.gsplatManager, sorter = manager?.cpuSorter;
+      if (!manager) continue;
+      out.needed ||= manager.sortNeeded;
+      out.running ||= Boolean(sorter && sorter.jobsInFlight > 0);
+      out.ready ||= Boolean(sorter && sorter.pendingSorted);
+    }
+  }
+  return out;
+}
+app.on('update', () => {
   resize();
-  renderer.render(scene, camera);
+  const sort = sortState();
+  if (framesWanted > 0 || frameWaiters.length || sort.needed || sort.ready) {
+    app.renderNextFrame = true;
+    framesWanted = Math.max(0, framesWanted - 1);
+  }
+});
+app.systems.gsplat.on('frame:ready', (cam, layer, ready, loading) => { worldReady = ready && !loading; });
+app.on('postrender', () => {
   framesDrawn++;
   const now = performance.now();
   fpsTimes.push(now);
@@ -71,121 +110,168 @@ function draw() {
   if (fpsTimes.length > 1) $('fps').textContent = `${(1000 * (fpsTimes.length - 1) / (now - fpsTimes[0])).toFixed(1)} fps`;
   if (state.firstFrameMs === null && state.loadedGaussians > 0) state.firstFrameMs = now;
   frameWaiters = frameWaiters.filter((w) => (framesDrawn >= w.until ? (w.resolve(), false) : true));
-  framesWanted--;
-  if (framesWanted > 0 || frameWaiters.length) requestAnimationFrame(draw);
-  else framesWanted = 0;
-}
+});
+app.on('update', drawSelectionBox);
 // Resolves after `frames` more frames have been drawn.
 function frames(count) {
-  return new Promise((resolve) => {
-    frameWaiters.push({ until: framesDrawn + count, resolve });
-    requestRender(count);
-  });
+  return new Promise((resolve) => frameWaiters.push({ until: framesDrawn + count, resolve }));
 }
-// Resolves once Spark has no sort running or pending for three frames in a row: the picture on
-// the canvas is then the final one for the current camera and splats.
-async function settle(limit = 600) {
+const tick = () => new Promise((resolve) => app.once('frameend', resolve));
+// Resolves once nothing is left to draw for three ticks in a row (no frame asked for, no sort
+// waiting, every splat in the drawn frame) and one more frame is drawn: the picture on the
+// canvas is then the final one for the current camera and splats.
+async function settle(limitMs = 30000) {
+  const start = performance.now();
   let quiet = 0;
-  for (let i = 0; i < limit && quiet < 3; i++) {
-    await frames(1);
-    quiet = spark.sorting || spark.sortDirty ? 0 : quiet + 1;
+  while (quiet < 3 && performance.now() - start < limitMs) {
+    await tick();
+    const sort = sortState();
+    quiet = framesWanted > 0 || sort.needed || sort.running || sort.ready || !worldReady ? 0 : quiet + 1;
   }
   await frames(1);
 }
 function resize() {
   const w = canvas.clientWidth, h = canvas.clientHeight;
-  if (canvas.width !== w || canvas.height !== h) {
-    renderer.setSize(w, h, false);
-    camera.aspect = w / h;
-    camera.updateProjectionMatrix();
+  if (w > 0 && h > 0 && (canvas.width !== w || canvas.height !== h)) {
+    app.setCanvasResolution(pc.RESOLUTION_FIXED, w, h);
+    requestRender();
   }
 }
-controls.addEventListener('change', () => requestRender());
 window.addEventListener('resize', () => requestRender());
 
-// ---- coordinates
-const toThree = (x, y, z) => new THREE.Vector3(x, -y, -z);
+// ---- coordinates: field (OpenCV) to the engine's world
+const toWorld = (x, y, z) => new pc.Vec3(x, -y, -z);
 function objectColor(id) {
   const o = state.objects.get(id);
   return o ? o.color : [0, 0, 0];
 }
 
-// Puts the camera at dataset viewpoint i (OpenCV camera-to-world, row major).
+// ---- navigation: orbit about a target (drag), pan (right-drag), zoom (wheel), fly (W A S D Q E)
+const orbit = { target: new pc.Vec3() };
+function cameraMoved() {
+  requestRender();
+}
+function orbitBy(yaw, pitch) {
+  const offset = camera.getPosition().clone().sub(orbit.target);
+  const r = offset.length();
+  let theta = Math.atan2(offset.x, offset.z) - yaw;
+  let phi = Math.asin(Math.max(-1, Math.min(1, offset.y / r))) + pitch;
+  phi = Math.max(-1.55, Math.min(1.55, phi));
+  camera.setPosition(orbit.target.x + r * Math.cos(phi) * Math.sin(theta), orbit.target.y + r * Math.sin(phi),
+                     orbit.target.z + r * Math.cos(phi) * Math.cos(theta));
+  camera.lookAt(orbit.target);
+  cameraMoved();
+}
+function moveBy(delta) {
+  camera.setPosition(camera.getPosition().clone().add(delta));
+  orbit.target.add(delta);
+  cameraMoved();
+}
+function zoomBy(factor) {
+  const offset = camera.getPosition().clone().sub(orbit.target).mulScalar(factor);
+  camera.setPosition(orbit.target.clone().add(offset));
+  cameraMoved();
+}
+function wireNavigation() {
+  let drag = null;
+  canvas.addEventListener('contextmenu', (e) => e.preventDefault());
+  canvas.addEventListener('pointerdown', (e) => {
+    drag = { x: e.offsetX, y: e.offsetY, button: e.button, startX: e.offsetX, startY: e.offsetY };
+    canvas.setPointerCapture(e.pointerId);
+  });
+  canvas.addEventListener('pointermove', (e) => {
+    if (!drag) return;
+    const dx = e.offsetX - drag.x, dy = e.offsetY - drag.y;
+    drag.x = e.offsetX; drag.y = e.offsetY;
+    if (!dx && !dy) return;
+    if (drag.button === 0) orbitBy((dx * 2 * Math.PI) / canvas.clientHeight, (dy * Math.PI) / canvas.clientHeight);
+    else {
+      const distance = camera.getPosition().distance(orbit.target);
+      const perPixel = (2 * distance * Math.tan((camera.camera.fov * Math.PI) / 360)) / canvas.clientHeight;
+      moveBy(camera.right.clone().mulScalar(-dx * perPixel).add(camera.up.clone().mulScalar(dy * perPixel)));
+    }
+  });
+  canvas.addEventListener('pointerup', (e) => {
+    // A click that did not drag picks.
+    if (drag && drag.button === 0 && Math.hypot(e.offsetX - drag.startX, e.offsetY - drag.startY) < 4) select(pick(e.offsetX, e.offsetY));
+    drag = null;
+  });
+  canvas.addEventListener('wheel', (e) => { e.preventDefault(); zoomBy(Math.exp(e.deltaY * 0.001)); }, { passive: false });
+}
+
+// Puts the camera at dataset viewpoint i (OpenCV camera-to-world, row major): the pose between
+// the two axis flips diag(1, -1, -1).
 function setViewpoint(i) {
   const c = state.info.cameras[i];
   if (!c) return false;
-  const m = c.cam_to_world;
-  const flip = new THREE.Matrix4().makeScale(1, -1, -1);
-  const pose = new THREE.Matrix4().set(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], 0, 0, 0, 1);
-  const world = new THREE.Matrix4().multiplyMatrices(flip, pose).multiply(flip);
-  world.decompose(camera.position, camera.quaternion, new THREE.Vector3());
-  camera.fov = (2 * Math.atan(c.height / (2 * c.fy)) * 180) / Math.PI;
-  camera.updateProjectionMatrix();
-  camera.updateMatrixWorld(true);
-  const forward = new THREE.Vector3(0, 0, -1).applyQuaternion(camera.quaternion);
-  controls.target.copy(camera.position).addScaledVector(forward, Math.max(0.5, sceneRadius() * 0.5));
-  controls.update();
-  camera.quaternion.setFromRotationMatrix(new THREE.Matrix4().extractRotation(world));
+  const m = c.cam_to_world, f = [1, -1, -1];
+  const r = (row, col) => f[row] * f[col] * m[row * 4 + col];
+  const pose = new pc.Mat4().set([r(0, 0), r(1, 0), r(2, 0), 0, r(0, 1), r(1, 1), r(2, 1), 0, r(0, 2), r(1, 2), r(2, 2), 0,
+    m[3], -m[7], -m[11], 1]);
+  camera.setPosition(pose.getTranslation());
+  camera.setRotation(new pc.Quat().setFromMat4(pose));
+  camera.camera.fov = (2 * Math.atan(c.height / (2 * c.fy)) * 180) / Math.PI;
+  orbit.target.copy(camera.getPosition()).add(camera.forward.clone().mulScalar(Math.max(0.5, sceneRadius() * 0.5)));
   $('viewpoints').value = String(i);
-  requestRender();
+  cameraMoved();
   return true;
 }
 
 function sceneBox() {
-  const box = new THREE.Box3();
+  let min = null, max = null;
   for (const o of state.info.objects) {
-    box.expandByPoint(toThree(...o.bbox.min));
-    box.expandByPoint(toThree(...o.bbox.max));
+    for (const p of [toWorld(...o.bbox.min), toWorld(...o.bbox.max)]) {
+      min = min ? new pc.Vec3(Math.min(min.x, p.x), Math.min(min.y, p.y), Math.min(min.z, p.z)) : p.clone();
+      max = max ? new pc.Vec3(Math.max(max.x, p.x), Math.max(max.y, p.y), Math.max(max.z, p.z)) : p.clone();
+    }
   }
-  return box;
+  return min ? { min, max } : null;
 }
 function sceneRadius() {
   const box = sceneBox();
-  return box.isEmpty() ? 1 : box.getSize(new THREE.Vector3()).length() / 2;
+  return box ? box.max.distance(box.min) / 2 : 1;
 }
 function overview() {
   const box = sceneBox();
-  const center = box.isEmpty() ? new THREE.Vector3() : box.getCenter(new THREE.Vector3());
+  const center = box ? box.min.clone().add(box.max).mulScalar(0.5) : new pc.Vec3();
   const r = sceneRadius();
-  camera.fov = 60;
-  camera.updateProjectionMatrix();
-  camera.position.copy(center).add(new THREE.Vector3(0, r * 0.6, r * 2.2));
-  controls.target.copy(center);
-  controls.update();
-  requestRender();
+  camera.camera.fov = 60;
+  camera.setPosition(center.x, center.y + r * 0.6, center.z + r * 2.2);
+  camera.lookAt(center);
+  orbit.target.copy(center);
+  cameraMoved();
 }
 
-// ---- colours and visibility: each chunk keeps its Gaussians' own first packed word (RGBA8) and
-// an identity version of it; the shown word is chosen per Gaussian and the alpha zeroed if hidden.
-// The identity view draws every Gaussian of opacity >= 0.1 opaque in its object's colour (and
-// leaves fainter ones out), so each pixel shows the object that owns it rather than a blend of
-// its colour with the background; the Gaussian falloff still softens the edges.
+// ---- colours and visibility: each chunk keeps its Gaussians' own colour and opacity (RGBA as
+// half floats, what the engine's colour texture holds) and an identity version of them; the shown
+// one is chosen per Gaussian, its opacity zeroed if hidden, and written to the texture. The
+// identity view draws every Gaussian of opacity >= 0.1 opaque in its object's colour (and leaves
+// fainter ones out), so each pixel shows the object that owns it rather than a blend of its
+// colour with the background; the Gaussian falloff still softens the edges.
+const HALF_ONE = pc.FloatPacking.float2Half(1);
 function prepareChunk(chunk) {
-  const packed = chunk.mesh.packedSplats;
-  const n = packed.numSplats;
-  chunk.base = new Uint32Array(n);
-  chunk.identity = new Uint32Array(n);
-  const scratch = new Uint32Array(4);
+  const texture = chunk.resource.streams.getTexture('splatColor');
+  const n = chunk.labels.length;
+  chunk.base = texture.lock().slice(0, n * 4);
+  texture.unlock();
+  chunk.identity = new Uint16Array(n * 4);
+  const opaqueFrom = pc.FloatPacking.float2Half(0.1);  // half floats of positive values order as integers
   for (let i = 0; i < n; i++) {
-    const word = packed.packedArray[i * 4];
-    chunk.base[i] = word;
     const [r, g, b] = objectColor(chunk.labels[i]);
-    scratch[0] = word;
-    utils.setPackedSplatRgb(scratch, 0, r / 255, g / 255, b / 255, packed.splatEncoding);
-    chunk.identity[i] = (scratch[0] & 0x00ffffff) | ((word >>> 24) >= 26 ? 0xff000000 : 0);
+    chunk.identity[i * 4] = pc.FloatPacking.float2Half(r / 255);
+    chunk.identity[i * 4 + 1] = pc.FloatPacking.float2Half(g / 255);
+    chunk.identity[i * 4 + 2] = pc.FloatPacking.float2Half(b / 255);
+    chunk.identity[i * 4 + 3] = chunk.base[i * 4 + 3] >= opaqueFrom && chunk.base[i * 4 + 3] < 0x8000 ? HALF_ONE : 0;
   }
 }
 function applyChunk(chunk) {
-  const packed = chunk.mesh.packedSplats;
-  const words = packed.packedArray, labels = chunk.labels;
-  const source = state.identity ? chunk.identity : chunk.base;
-  const hidden = state.hidden;
-  for (let i = 0; i < labels.length; i++) {
-    words[i * 4] = hidden.has(labels[i]) ? source[i] & 0x00ffffff : source[i];
-  }
-  packed.setMaxSh(state.identity ? 0 : 3);  // identity colours are flat, without view dependence
-  packed.needsUpdate = true;
-  chunk.mesh.updateVersion();
+  const texture = chunk.resource.streams.getTexture('splatColor');
+  const data = texture.lock();
+  const source = state.identity ? chunk.identity : chunk.base, labels = chunk.labels, hidden = state.hidden;
+  data.set(source);
+  if (hidden.size) for (let i = 0; i < labels.length; i++) if (hidden.has(labels[i])) data[i * 4 + 3] = 0;
+  texture.unlock();
+  chunk.entity.gsplat.setParameter('ccgsFlat', state.identity ? 1 : 0);  // also redraws its splats
 }
 function applyAll() {
   for (const chunk of state.chunks) applyChunk(chunk);
@@ -213,24 +299,33 @@ function setIdentity(on) {
 // ---- picking: the nearest visible Gaussian whose centre lies within its pick radius (or 3
 // pixels) of the cursor's ray, by depth along the view. Deterministic: it reads only the served
 // centres, radii and labels and the camera.
+function viewOf() {
+  const view = new pc.Mat4().copy(camera.getWorldTransform()).invert().data;
+  const h = canvas.clientHeight;
+  return { view, w: canvas.clientWidth, h, focal: h / (2 * Math.tan((camera.camera.fov * Math.PI) / 360)) };
+}
+// A world point to canvas pixels and depth along the view (x y depth), null behind the camera.
+function projectPoint(v, p) {
+  const m = v.view;
+  const x = m[0] * p.x + m[4] * p.y + m[8] * p.z + m[12];
+  const y = m[1] * p.x + m[5] * p.y + m[9] * p.z + m[13];
+  const depth = -(m[2] * p.x + m[6] * p.y + m[10] * p.z + m[14]);
+  return { x: v.w / 2 + (v.focal * x) / depth, y: v.h / 2 - (v.focal * y) / depth, depth };
+}
 function pick(px, py) {
-  camera.updateMatrixWorld(true);
-  const view = camera.matrixWorldInverse, proj = camera.projectionMatrix;
-  const w = canvas.clientWidth, h = canvas.clientHeight;
-  const focal = h / (2 * Math.tan((camera.fov * Math.PI) / 360));
-  const v = new THREE.Vector3();
+  const v = viewOf(), m = v.view, near = camera.camera.nearClip;
   let best = 0, bestDepth = Infinity;
   for (const chunk of state.chunks) {
     const p = chunk.points, labels = chunk.labels;
     for (let i = 0; i < labels.length; i++) {
       const radius = p[i * 4 + 3];
       if (radius <= 0 || state.hidden.has(labels[i])) continue;
-      v.set(p[i * 4], -p[i * 4 + 1], -p[i * 4 + 2]).applyMatrix4(view);
-      const depth = -v.z;
-      if (depth <= camera.near || depth >= bestDepth) continue;
-      v.applyMatrix4(proj);
-      const sx = (v.x * 0.5 + 0.5) * w, sy = (0.5 - v.y * 0.5) * h;
-      const reach = Math.max(3, (radius * focal) / depth);
+      const wx = p[i * 4], wy = -p[i * 4 + 1], wz = -p[i * 4 + 2];
+      const depth = -(m[2] * wx + m[6] * wy + m[10] * wz + m[14]);
+      if (depth <= near || depth >= bestDepth) continue;
+      const sx = v.w / 2 + (v.focal * (m[0] * wx + m[4] * wy + m[8] * wz + m[12])) / depth;
+      const sy = v.h / 2 - (v.focal * (m[1] * wx + m[5] * wy + m[9] * wz + m[13])) / depth;
+      const reach = Math.max(3, (radius * v.focal) / depth);
       const dx = sx - px, dy = sy - py;
       if (dx * dx + dy * dy <= reach * reach) {
         best = labels[i];
@@ -245,27 +340,34 @@ function pick(px, py) {
 function projectBox(id) {
   const o = state.objects.get(id);
   if (!o) return null;
-  camera.updateMatrixWorld(true);
-  const w = canvas.clientWidth, h = canvas.clientHeight;
+  const v = viewOf();
   let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
   for (let k = 0; k < 8; k++) {
-    const c = toThree(k & 1 ? o.bbox.max[0] : o.bbox.min[0], k & 2 ? o.bbox.max[1] : o.bbox.min[1],
-                      k & 4 ? o.bbox.max[2] : o.bbox.min[2]).project(camera);
-    x0 = Math.min(x0, (c.x * 0.5 + 0.5) * w); x1 = Math.max(x1, (c.x * 0.5 + 0.5) * w);
-    y0 = Math.min(y0, (0.5 - c.y * 0.5) * h); y1 = Math.max(y1, (0.5 - c.y * 0.5) * h);
+    const c = projectPoint(v, toWorld(k & 1 ? o.bbox.max[0] : o.bbox.min[0], k & 2 ? o.bbox.max[1] : o.bbox.min[1],
+                                      k & 4 ? o.bbox.max[2] : o.bbox.min[2]));
+    x0 = Math.min(x0, c.x); x1 = Math.max(x1, c.x);
+    y0 = Math.min(y0, c.y); y1 = Math.max(y1, c.y);
   }
   return { x0, y0, x1, y1 };
 }
 
+// The selected object's box, as lines drawn with each frame.
+const BOX_COLOUR = new pc.Color(1, 1, 0);
+function drawSelectionBox() {
+  const o = state.objects.get(state.selected);
+  if (!o || !app.renderNextFrame) return;
+  const corner = (k) => toWorld(k & 1 ? o.bbox.max[0] : o.bbox.min[0], k & 2 ? o.bbox.max[1] : o.bbox.min[1],
+                                k & 4 ? o.bbox.max[2] : o.bbox.min[2]);
+  const lines = [];
+  for (let k = 0; k < 8; k++) for (const bit of [1, 2, 4]) if (!(k & bit)) lines.push(corner(k), corner(k | bit));
+  app.drawLines(lines, BOX_COLOUR);
+}
+
 function select(id) {
   state.selected = id;
-  if (state.box) { root.remove(state.box); state.box.dispose(); state.box = null; }
   const o = state.objects.get(id);
   $('selection').hidden = !o;
   if (o) {
-    const box = new THREE.Box3(new THREE.Vector3(...o.bbox.min), new THREE.Vector3(...o.bbox.max));
-    state.box = new THREE.Box3Helper(box, new THREE.Color(1, 1, 0));
-    root.add(state.box);
     $('selected-name').textContent = `${o.name} (id ${o.id})`;
     const f = (a) => a.map((x) => x.toFixed(2)).join(', ');
     $('selected-box').textContent = `${o.gaussians} Gaussians · box [${f(o.bbox.min)}] – [${f(o.bbox.max)}]`;
@@ -342,17 +444,18 @@ async function loadChunk(k, generation, early = null) {
     labels[i] = view.getInt32(i * 20 + 16, true);
   }
   if (state.firstParseStartMs === null) state.firstParseStartMs = performance.now();
-  // The first (small) chunk is packed here, at once; the others in Spark's worker (see pack_ply.js).
-  const mesh = k === 0 ? new SplatMesh({ packedSplats: packPly(ply) })
-                       : new SplatMesh({ fileBytes: new Uint8Array(ply), fileName: `chunk${k}.ply` });
-  await mesh.initialized;
-  if (generation !== state.generation) { mesh.dispose(); return; }
+  const data = readPly(ply);
+  if (data.numSplats !== n) throw new Error(`chunk ${k}: ${data.numSplats} splats, ${n} labels`);
+  if (generation !== state.generation) return;
+  const resource = new pc.GSplatResource(app.graphicsDevice, data);
   if (state.firstParsedMs === null) state.firstParsedMs = performance.now();
-  if (mesh.packedSplats.numSplats !== n) throw new Error(`chunk ${k}: ${mesh.packedSplats.numSplats} splats, ${n} labels`);
-  const chunk = { mesh, labels, points: xyzr };
+  const entity = new pc.Entity(`chunk ${k}`);
+  entity.addComponent('gsplat', { resource });
+  entity.gsplat.setWorkBufferModifier(FLAT_COLOUR);
+  const chunk = { entity, resource, labels, points: xyzr };
   prepareChunk(chunk);
   applyChunk(chunk);
-  root.add(mesh);
+  root.addChild(entity);
   state.chunks.push(chunk);
   state.loadedGaussians += n;
   status();
@@ -367,7 +470,7 @@ function status(extra = '') {
 
 async function loadField() {
   const generation = ++state.generation;
-  for (const chunk of state.chunks) { root.remove(chunk.mesh); chunk.mesh.dispose(); }
+  for (const chunk of state.chunks) { chunk.entity.destroy(); chunk.resource.destroy(); }
   state.chunks = [];
   state.loadedGaussians = 0;
   // The first load takes what index.html already asked for.
@@ -378,12 +481,12 @@ async function loadField() {
   for (const id of [...state.hidden]) if (id !== 0 && !state.objects.has(id)) state.hidden.delete(id);
   status();
   renderObjectList();
-  // The first chunk alone, until Spark has sorted and drawn it: the rest would compete with it for
-  // the server, the worker and, on a busy machine, the processor. Then two chunks in flight: one
-  // parses while the next downloads.
+  // The first chunk alone, until it is sorted and drawn: the rest would compete with it for the
+  // server, the sort worker and, on a busy machine, the processor. Then two chunks in flight: one
+  // is read while the next downloads.
   if (state.info.chunks > 0) {
     await loadChunk(0, generation, early);
-    await settle(60);
+    await settle(10000);
   }
   let next = 1;
   const worker = async () => {
@@ -434,25 +537,12 @@ function wireControls() {
     if (e.target.tagName === 'INPUT') return;
     if (e.key === 'i' || e.key === 'I') setIdentity(!state.identity);
     const step = sceneRadius() * 0.05;
-    const forward = new THREE.Vector3(0, 0, -1).applyQuaternion(camera.quaternion);
-    const right = new THREE.Vector3(1, 0, 0).applyQuaternion(camera.quaternion);
-    const up = new THREE.Vector3(0, 1, 0).applyQuaternion(camera.quaternion);
-    const moves = { w: forward, s: forward.clone().negate(), d: right, a: right.clone().negate(), e: up, q: up.clone().negate() };
+    const moves = { w: camera.forward, s: camera.forward.clone().mulScalar(-1), d: camera.right,
+      a: camera.right.clone().mulScalar(-1), e: camera.up, q: camera.up.clone().mulScalar(-1) };
     const m = moves[e.key.toLowerCase()];
-    if (m) {
-      camera.position.addScaledVector(m, step);
-      controls.target.addScaledVector(m, step);
-      controls.update();
-      requestRender();
-    }
+    if (m) moveBy(m.clone().mulScalar(step));
   });
-  // A click that did not drag picks.
-  let down = null;
-  canvas.addEventListener('pointerdown', (e) => { down = [e.offsetX, e.offsetY]; });
-  canvas.addEventListener('pointerup', (e) => {
-    if (down && Math.hypot(e.offsetX - down[0], e.offsetY - down[1]) < 4) select(pick(e.offsetX, e.offsetY));
-    down = null;
-  });
+  wireNavigation();
 }
 
 function fillViewpoints() {
@@ -488,13 +578,10 @@ async function showProgress() {
 
 // Frames per second while the camera orbits the target (a full redraw and re-sort every frame).
 async function measureFps(seconds = 5) {
-  const axis = new THREE.Vector3(0, 1, 0);
   const start = performance.now();
   let n = 0;
   while (performance.now() - start < seconds * 1000) {
-    const offset = camera.position.clone().sub(controls.target).applyAxisAngle(axis, 0.01);
-    camera.position.copy(controls.target).add(offset);
-    camera.lookAt(controls.target);
+    orbitBy(0.01, 0);
     await frames(1);
     n++;
   }

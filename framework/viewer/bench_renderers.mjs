@@ -1,5 +1,5 @@
-// Which WebGL splat renderer `ccgs view` should use: Spark 2 (on three.js, what it uses) or
-// PlayCanvas's engine, measured in headless chromium on the same SH-degree-3 field.
+// Which WebGL splat renderer `ccgs view` should use: PlayCanvas's engine (what it uses) or Spark 2
+// (on three.js), measured in headless chromium on the same SH-degree-3 field.
 // For each --counts field (random blobs, bench_common.mjs) and each renderer it reports
 //   - load_ms: from navigation to the whole field loaded (each renderer's own PLY loader) and three
 //     frames drawn;
@@ -10,7 +10,7 @@
 //     same cameras (two views, 1280x720 unless --size says otherwise), both computed by
 //     `ccgs eval field`: the renderer's screenshots become the "ground truth" images of a COLMAP
 //     dataset holding those cameras, so the metrics and the camera model are ccgs's own.
-// Needs PlayCanvas's engine: scripts/install_viewer --compare. Prints one JSON object. The GL back
+// Needs Spark and three.js: scripts/install_viewer --compare. Prints one JSON object. The GL back
 // end is chromium's software renderer unless --gpu is given.
 //
 //   node framework/viewer/bench_renderers.mjs --tool build/bin/ccgs [--counts 100000,1000000]
@@ -43,9 +43,11 @@ const vendor = {
   'Pass.js': 'three/examples/jsm/postprocessing/Pass.js', 'spark.module.js': '@sparkjsdev/spark/dist/spark.module.js',
   'playcanvas.mjs': 'playcanvas/build/playcanvas.mjs',
 };
-if (renderers.includes('playcanvas') && !fs.existsSync(path.join(modules, vendor['playcanvas.mjs']))) {
-  console.error(`bench_renderers: ${path.join(modules, vendor['playcanvas.mjs'])} is missing; run scripts/install_viewer --compare`);
-  process.exit(1);
+for (const [name, file] of [['spark', 'spark.module.js'], ['playcanvas', 'playcanvas.mjs']]) {
+  if (renderers.includes(name) && !fs.existsSync(path.join(modules, vendor[file]))) {
+    console.error(`bench_renderers: ${path.join(modules, vendor[file])} is missing; run scripts/install_viewer --compare`);
+    process.exit(1);
+  }
 }
 
 // ---- the cameras (OpenCV: x right, y down, z forward), both looking at the blobs' centre

@@ -3,7 +3,7 @@
 // times, each in a fresh browser. Per run it measures when splats first show on the canvas (a
 // probe reads the canvas pixels every frame; not a page event) and what that time is made of:
 // the renderer's modules and WebGL context, the first chunk's server encode and transfer, its
-// parse in Spark's worker, the first frame. After the last run has every chunk, the frame rate
+// reading on the page into the renderer's splat resource, the first frame. After the last run has every chunk, the frame rate
 // while the camera orbits (--seconds 0 leaves that out). Prints one JSON object: each run, then
 // min / median / max.
 // The GL back end is chromium's software renderer unless --gpu is given.
@@ -71,11 +71,14 @@ function pageTimings() {
     chunk0_parse_start_ms: round(s.firstParseStartMs),
     chunk0_parsed_ms: round(s.firstParsedMs),
     first_frame_submitted_ms: round(s.firstFrameMs),
+    longest_task_before_first_visible_ms: round(Math.max(0, ...window.__longTasks
+      .filter((t) => t.startTime < window.__firstVisible.ms).map((t) => t.duration))),
   };
 }
 
 const results = [];
 let fps = null, allChunksMs = null, chunks = null, renderer = null, gaussians = null;
+let longestTaskWhileLoading = null, longTasksWhileLoading = null;
 for (let r = 0; r < runs; r++) {
   const browser = await puppeteer.launch({ executablePath: args.chromium || '/usr/bin/chromium', headless: true,
     args: chromiumArgs(Boolean(args.gpu)) });
@@ -83,6 +86,12 @@ for (let r = 0; r < runs; r++) {
     const page = await browser.newPage();
     await page.setViewport({ width: width + 300, height });  // the object panel is 300 px wide
     await page.evaluateOnNewDocument(installFirstVisibleProbe, '#canvas', 0.001);
+    // The page's long tasks (over 50 ms on its thread, when it answers no input): how long the
+    // page is unresponsive while it loads.
+    await page.evaluateOnNewDocument(() => {
+      window.__longTasks = [];
+      new PerformanceObserver((list) => window.__longTasks.push(...list.getEntries())).observe({ type: 'longtask', buffered: true });
+    });
     await page.goto(url);
     await page.waitForFunction(() => window.__firstVisible && window.__firstVisible.ms !== null && window.ccgsViewer,
       { timeout: 120000, polling: 50 });
@@ -91,10 +100,13 @@ for (let r = 0; r < runs; r++) {
     results.push(timings);
     if (r === runs - 1 && seconds > 0) {
       await page.evaluate(() => window.ccgsViewer.ready);
-      ({ allChunksMs, chunks, renderer } = await page.evaluate(() => {
+      ({ allChunksMs, chunks, renderer, longestTaskWhileLoading, longTasksWhileLoading } = await page.evaluate(() => {
         const g = document.getElementById('canvas').getContext('webgl2');
         const d = g.getExtension('WEBGL_debug_renderer_info');
+        const loading = window.__longTasks.filter((t) => t.startTime < window.ccgsViewer.state.loadedMs).map((t) => t.duration);
         return { allChunksMs: Math.round(window.ccgsViewer.state.loadedMs), chunks: window.ccgsViewer.state.info.chunks,
+                 longestTaskWhileLoading: Math.round(Math.max(0, ...loading)),
+                 longTasksWhileLoading: loading.length,
                  renderer: d ? g.getParameter(d.UNMASKED_RENDERER_WEBGL) : 'unknown' };
       }));
       fps = await page.evaluate((s) => window.ccgsViewer.measureFps(s), seconds);
@@ -108,5 +120,6 @@ child.kill('SIGTERM');
 const summary = Object.fromEntries(Object.keys(results[0]).map((k) => [k, spread(results.map((x) => x[k]))]));
 console.log(JSON.stringify({
   gaussians, canvas: `${width}x${height}`, renderer, cpus: os.cpus().length, load_average: os.loadavg().map((x) => Number(x.toFixed(2))),
-  server_ready_ms: serverReadyMs, runs: results, summary, chunks, all_chunks_ms: allChunksMs, fps: fps === null ? null : Number(fps.toFixed(2)),
+  server_ready_ms: serverReadyMs, runs: results, summary, chunks, all_chunks_ms: allChunksMs,
+  longest_task_while_loading_ms: longestTaskWhileLoading, long_tasks_while_loading: longTasksWhileLoading, fps: fps === null ? null : Number(fps.toFixed(2)),
 }, null, 2));

@@ -459,7 +459,24 @@ async function loadChunk(k, generation, early = null) {
   state.chunks.push(chunk);
   state.loadedGaussians += n;
   status();
-  requestRender();
+  showLoadedChunks(k === 0);
+}
+
+// Each frame that shows new chunks makes the engine lay every splat out and sort them again, so
+// while the field loads a frame is drawn for new chunks at most every LOAD_FRAME_GAP_MS (chunks
+// that arrive in between are shown together); the first chunk and the last are drawn at once.
+const LOAD_FRAME_GAP_MS = 1000;
+let lastLoadFrameMs = -Infinity, loadFrameTimer = null;
+function showLoadedChunks(now) {
+  const due = lastLoadFrameMs + LOAD_FRAME_GAP_MS - performance.now();
+  if (now || due <= 0 || state.loadedGaussians === state.info.gaussians) {
+    clearTimeout(loadFrameTimer);
+    loadFrameTimer = null;
+    lastLoadFrameMs = performance.now();
+    requestRender();
+  } else if (loadFrameTimer === null) {
+    loadFrameTimer = setTimeout(() => { loadFrameTimer = null; showLoadedChunks(true); }, due);
+  }
 }
 
 function status(extra = '') {

@@ -26,6 +26,10 @@ const modules = path.resolve(args.modules || path.join(here, '../../.deps/viewer
 const chromium = args.chromium || '/usr/bin/chromium';
 const puppeteer = createRequire(path.join(modules, 'noop.js'))('puppeteer-core');
 
+// The viewer's picture against ccgs's own render of the same camera (see the check). A wrong axis,
+// camera, colour or SH convention gives far less than this.
+const FIDELITY_PSNR_DB = 28;
+
 let failures = 0;
 function check(condition, what, detail = '') {
   console.log(`${condition ? 'ok  ' : 'FAIL'} ${what}${detail ? ' — ' + detail : ''}`);
@@ -167,6 +171,41 @@ const pixels = rgb.w * rgb.h, mean = sum / pixels, sd = Math.sqrt(sum2 / pixels 
 check(lit / pixels > 0.3 && sd > 10, 'the canvas is not blank',
       `${(100 * lit / pixels).toFixed(1)}% pixels differ from the background, luminance sd ${sd.toFixed(1)}`);
 await shot('viewer_rgb.png');
+
+// ---- the page draws the field as ccgs renders it: the canvas at viewpoint 0 becomes the one
+// picture of a COLMAP dataset with that camera (scaled to the canvas, principal point at its
+// centre, as the page draws), and `ccgs eval field` scores ccgs's own render of the field against it.
+const canvasPng = await page.evaluate(() => document.getElementById('canvas').toDataURL('image/png').split(',')[1]);
+const camera0 = info.cameras[0];
+const fidelityDir = path.join(work, 'viewer_picture');
+fs.mkdirSync(path.join(fidelityDir, 'sparse/0'), { recursive: true });
+fs.mkdirSync(path.join(fidelityDir, 'images'), { recursive: true });
+fs.writeFileSync(path.join(fidelityDir, 'images/view0.png'), Buffer.from(canvasPng, 'base64'));
+const scale = rgb.h / camera0.height;
+fs.writeFileSync(path.join(fidelityDir, 'sparse/0/cameras.txt'),
+  `1 PINHOLE ${rgb.w} ${rgb.h} ${camera0.fy * scale} ${camera0.fy * scale} ${rgb.w / 2} ${rgb.h / 2}\n`);
+{
+  // World-to-camera: R^T and -R^T c of the camera-to-world pose; R^T as a unit quaternion (w x y z).
+  const m = camera0.cam_to_world;
+  const R = [0, 1, 2].map((i) => [0, 1, 2].map((j) => m[j * 4 + i]));  // R^T
+  const c = [m[3], m[7], m[11]];
+  const t = R.map((row) => -(row[0] * c[0] + row[1] * c[1] + row[2] * c[2]));
+  const trace = R[0][0] + R[1][1] + R[2][2];
+  let q;
+  if (trace > 0) {
+    const k = 2 * Math.sqrt(1 + trace);
+    q = [k / 4, (R[2][1] - R[1][2]) / k, (R[0][2] - R[2][0]) / k, (R[1][0] - R[0][1]) / k];
+  } else {
+    const i = R[0][0] >= R[1][1] && R[0][0] >= R[2][2] ? 0 : R[1][1] >= R[2][2] ? 1 : 2, j = (i + 1) % 3, l = (i + 2) % 3;
+    const k = 2 * Math.sqrt(1 + R[i][i] - R[j][j] - R[l][l]);
+    q = [(R[l][j] - R[j][l]) / k, 0, 0, 0];
+    q[1 + i] = k / 4; q[1 + j] = (R[j][i] + R[i][j]) / k; q[1 + l] = (R[l][i] + R[i][l]) / k;
+  }
+  fs.writeFileSync(path.join(fidelityDir, 'sparse/0/images.txt'), `1 ${q.join(' ')} ${t.join(' ')} 1 view0.png\n\n`);
+}
+const scores = JSON.parse(run(['--quiet', 'eval', 'field', 'result/field.ply', '--dataset', fidelityDir, '--test-every', '0', '--json']).stdout);
+check(scores.psnr >= FIDELITY_PSNR_DB, `the canvas matches ccgs's own render of the field at viewpoint 0 (PSNR ≥ ${FIDELITY_PSNR_DB} dB)`,
+      `PSNR ${scores.psnr.toFixed(2)} dB, SSIM ${scores.ssim.toFixed(3)}`);
 
 // ---- hiding an object changes the pixels inside its projected box and not far outside
 const boxes = await page.evaluate(() => window.ccgsViewer.state.info.objects.map((o) =>

@@ -11,7 +11,7 @@
 //   node framework/viewer/bench_viewer.mjs --tool build/bin/ccgs --gaussians 1000000 [--runs 5]
 //       [--seconds 10] [--size 1280x720] [--modules .deps/viewer/node_modules]
 //       [--chromium /usr/bin/chromium] [--gpu] [--field FIELD.ply]
-import { spawn } from 'node:child_process';
+import { spawn, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
@@ -78,7 +78,7 @@ function pageTimings() {
 
 const results = [];
 let fps = null, allChunksMs = null, chunks = null, renderer = null, gaussians = null;
-let longestTaskWhileLoading = null, longTasksWhileLoading = null;
+let longestTaskWhileLoading = null, longTasksWhileLoading = null, memory = null;
 for (let r = 0; r < runs; r++) {
   const browser = await puppeteer.launch({ executablePath: args.chromium || '/usr/bin/chromium', headless: true,
     args: chromiumArgs(Boolean(args.gpu)) });
@@ -109,6 +109,20 @@ for (let r = 0; r < runs; r++) {
                  longTasksWhileLoading: loading.length,
                  renderer: d ? g.getParameter(d.UNMASKED_RENDERER_WEBGL) : 'unknown' };
       }));
+      // Memory with the whole field on the page: the page's JavaScript heap (typed arrays included)
+      // and the resident memory of the browser's renderer and GPU processes (Linux: ps).
+      memory = { js_heap_mb: Math.round((await page.evaluate(() => performance.memory.usedJSHeapSize)) / 1048576) };
+      const ps = spawnSync('ps', ['-eo', 'pid=,ppid=,rss=,args='], { encoding: 'utf8' }).stdout.trim().split('\n')
+        .map((l) => l.trim().split(/\s+/)).map(([pid, ppid, rss, ...argv]) => ({ pid: Number(pid), ppid: Number(ppid), rss: Number(rss), args: argv.join(' ') }));
+      const ours = new Set([browser.process().pid]);  // this browser's process tree
+      for (let grown = true; grown;) {
+        grown = false;
+        for (const p of ps) if (ours.has(p.ppid) && !ours.has(p.pid)) { ours.add(p.pid); grown = true; }
+      }
+      for (const type of ['renderer', 'gpu-process']) {
+        const kb = ps.filter((p) => ours.has(p.pid) && p.args.includes(`--type=${type}`)).reduce((sum, p) => sum + p.rss, 0);
+        memory[`${type.replace('-process', '')}_rss_mb`] = Math.round(kb / 1024);
+      }
       fps = await page.evaluate((s) => window.ccgsViewer.measureFps(s), seconds);
     }
   } finally {
@@ -121,5 +135,5 @@ const summary = Object.fromEntries(Object.keys(results[0]).map((k) => [k, spread
 console.log(JSON.stringify({
   gaussians, canvas: `${width}x${height}`, renderer, cpus: os.cpus().length, load_average: os.loadavg().map((x) => Number(x.toFixed(2))),
   server_ready_ms: serverReadyMs, runs: results, summary, chunks, all_chunks_ms: allChunksMs,
-  longest_task_while_loading_ms: longestTaskWhileLoading, long_tasks_while_loading: longTasksWhileLoading, fps: fps === null ? null : Number(fps.toFixed(2)),
+  longest_task_while_loading_ms: longestTaskWhileLoading, long_tasks_while_loading: longTasksWhileLoading, memory, fps: fps === null ? null : Number(fps.toFixed(2)),
 }, null, 2));

@@ -249,6 +249,7 @@ function overview() {
 // fainter ones out), so each pixel shows the object that owns it rather than a blend of its
 // colour with the background; the Gaussian falloff still softens the edges.
 const HALF_ONE = pc.FloatPacking.float2Half(1);
+const EMPTY_COLUMN = new Float32Array(0);
 function prepareChunk(chunk) {
   const texture = chunk.resource.streams.getTexture('splatColor');
   const n = chunk.labels.length;
@@ -448,6 +449,13 @@ async function loadChunk(k, generation, early = null) {
   if (data.numSplats !== n) throw new Error(`chunk ${k}: ${data.numSplats} splats, ${n} labels`);
   if (generation !== state.generation) return;
   const resource = new pc.GSplatResource(app.graphicsDevice, data);
+  // The resource holds the Gaussians in its textures (and their centres, for the sort) from here
+  // on; the columns read from the PLY are dropped (a 1M field's are about 250 MB). The engine still
+  // asks which properties there are (their names give the SH degree), so the names stay.
+  for (const property of data.getElement('vertex').properties) property.storage = EMPTY_COLUMN;
+  // Nor does the page keep the textures' own copies once they are on the GPU, but the colours',
+  // which it rewrites (show / hide, identity view).
+  for (const [name, texture] of resource.streams.textures) if (name !== 'splatColor') texture.setReleaseSourceAfterUpload();
   if (state.firstParsedMs === null) state.firstParsedMs = performance.now();
   const entity = new pc.Entity(`chunk ${k}`);
   entity.addComponent('gsplat', { resource });

@@ -121,12 +121,12 @@ class DuplicateKeyFinder : public YAML::EventHandler {
   }
   void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
     Value(mark, "");
-    frames_.push_back({false});
+    frames_.emplace_back().is_map = false;
   }
   void OnSequenceEnd() override { frames_.pop_back(); }
   void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
     Value(mark, "");
-    frames_.push_back({true});
+    frames_.emplace_back().is_map = true;
   }
   void OnMapEnd() override { frames_.pop_back(); }
 

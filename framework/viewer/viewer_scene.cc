@@ -164,7 +164,9 @@ bool ViewerScene::MayServe(const fs::path& relative) const {
 }
 
 fs::path ViewerScene::ProgressPath() const {
-  const std::string prefix = "." + root_.filename().string() + ".staging-";
+  std::string prefix = ".";  // built in steps: GCC 12 warns (-Wrestrict) on the one-line concatenation
+  prefix += root_.filename().string();
+  prefix += ".staging-";
   fs::path newest;
   fs::file_time_type newest_time{};
   std::error_code ec;

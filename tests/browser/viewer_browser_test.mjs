@@ -1,11 +1,12 @@
 // `ccgs view` in a real browser: Debian's chromium, headless, driven by puppeteer-core, rendering
 // WebGL2 on its software renderer (SwiftShader). On a small generated result it checks that the
-// canvas shows the field, that hiding an object changes the pixels inside its projected box and
-// not far outside, that a click picks the object the run's own masks put under that pixel, that
-// the identity view paints that pixel in that object's colour, that the server refuses paths
-// outside the result folder and changes without the token, that edits go through the server, that
-// a taken port is a clear error, and that report.html renders with every image and no console
-// error. Screenshots go to --shots.
+// page reads the chunks as served, that the canvas shows the field and matches ccgs's own render
+// of the same camera, that hiding an object changes the pixels inside its projected box and not
+// far outside, that the field comes back after a lost WebGL context, that a click picks the
+// object the run's own masks put under that pixel, that the identity view paints that pixel in
+// that object's colour, that the server refuses paths outside the result folder and changes
+// without the token, that edits go through the server, that a taken port is a clear error, and
+// that report.html renders with every image and no console error. Screenshots go to --shots.
 //
 //   node tests/browser/viewer_browser_test.mjs --tool build/bin/ccgs --work /tmp/w --shots build/browser
 //       [--modules .deps/viewer/node_modules] [--chromium /usr/bin/chromium]
@@ -240,6 +241,24 @@ const shownAgain = await grab();
 let restored = 0;
 for (let i = 0; i < rgb.px.length; i += 4) restored += Math.abs(rgb.px[i] - shownAgain.px[i]) < 8;
 check(restored / pixels > 0.99, 'show all brings the same picture back', `${(100 * restored / pixels).toFixed(2)}% equal`);
+
+// ---- a lost WebGL context: the page keeps no copy of most splat textures, so once the context is
+// back it fetches and draws the field again; the picture must be the same.
+await page.evaluate(async () => {
+  const ext = document.getElementById('canvas').getContext('webgl2').getExtension('WEBGL_lose_context');
+  const restored = new Promise((resolve) => document.getElementById('canvas').addEventListener('webglcontextrestored', resolve, { once: true }));
+  ext.loseContext();
+  await new Promise((resolve) => setTimeout(resolve, 200));
+  ext.restoreContext();
+  await restored;
+});
+await page.waitForFunction(() => window.ccgsViewer.state.loadedGaussians === window.ccgsViewer.state.info.gaussians &&
+  window.ccgsViewer.state.generation === 2, { timeout: 60000 });
+await settle();
+const afterLoss = await grab();
+let same = 0;
+for (let i = 0; i < rgb.px.length; i += 4) same += Math.abs(rgb.px[i] - afterLoss.px[i]) < 8;
+check(same / pixels > 0.99, 'after a lost and restored WebGL context the page draws the same picture', `${(100 * same / pixels).toFixed(2)}% equal`);
 
 // ---- a click picks the object the run's mask of frame 0 has under that pixel
 const expected = await page.evaluate(async (maskUrl) => {

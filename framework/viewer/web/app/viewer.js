@@ -619,6 +619,12 @@ window.ccgsViewer = {
   settle, measureFps, ready: null,
 };
 
+// The page keeps no copy of most splat textures (see loadChunk): if the browser loses the WebGL
+// context, the field is fetched and drawn again once the context is back.
+app.graphicsDevice.on('devicerestored', () => {
+  loadField().catch((e) => { $('status').textContent = 'error: ' + e.message; });
+});
+
 async function main() {
   wireControls();
   const loading = loadField();

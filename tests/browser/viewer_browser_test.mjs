@@ -4,7 +4,8 @@
 // of the same camera, that hiding an object changes the pixels inside its projected box and not
 // far outside, that the field comes back after a lost WebGL context, that a click picks the
 // object the run's own masks put under that pixel, that the identity view paints that pixel in
-// that object's colour, that the server refuses paths outside the result folder and changes
+// that object's colour, that drag / wheel / W navigate and a viewpoint restores the dataset pose,
+// that the server refuses paths outside the result folder and changes
 // without the token, that edits go through the server, that a taken port is a clear error, and
 // that report.html renders with every image and no console error. Screenshots go to --shots.
 //
@@ -322,6 +323,39 @@ check(mine.off <= 12 && mine.k >= 0.8 && mine.k <= 1.05 && best.id === expected.
       `the identity view's colour at the click is object ${expected.id}'s`,
       `rgb(${got}) vs rgb(${colour}): coverage ${mine.k.toFixed(2)}, off ${mine.off.toFixed(1)}, best fit object ${best.id}`);
 await page.keyboard.press('i');
+
+// ---- navigation: a drag orbits about the target (the distance to it stays), the wheel zooms
+// (towards the target), W flies forward (camera and target together), and the viewpoint list
+// puts the camera back on the dataset's pose
+{
+  const pose = () => page.evaluate(() => window.ccgsViewer.cameraPose());
+  const sub = (a, b) => a.map((x, k) => x - b[k]);
+  const norm = (a) => Math.hypot(...a);
+  const start = await pose();
+  const distance = norm(sub(start.position, start.target));
+  await page.mouse.move(300 + 320, 240);
+  await page.mouse.down();
+  await page.mouse.move(300 + 360, 250, { steps: 4 });
+  await page.mouse.up();
+  const orbited = await pose();
+  check(norm(sub(orbited.position, start.position)) > 0.05 * distance &&
+        Math.abs(norm(sub(orbited.position, orbited.target)) - distance) < 1e-3 * distance,
+        'a drag orbits the camera about its target', `moved ${norm(sub(orbited.position, start.position)).toFixed(3)}, distance ${distance.toFixed(3)}`);
+  await page.mouse.wheel({ deltaY: 200 });
+  const zoomed = await pose();
+  const ratio = norm(sub(zoomed.position, zoomed.target)) / distance;
+  check(Math.abs(ratio - Math.exp(0.2)) < 1e-3, 'the wheel zooms out by e^(deltaY/1000)', `distance ×${ratio.toFixed(4)}`);
+  await page.keyboard.press('w');
+  const flown = await pose();
+  const step = sub(flown.position, zoomed.position), along = step.reduce((t, x, k) => t + x * zoomed.forward[k], 0);
+  check(along > 0 && Math.abs(along - norm(step)) < 1e-4 * Math.max(1, norm(step)) &&
+        norm(sub(sub(flown.target, zoomed.target), step)) < 1e-5, 'W flies forward, target and camera together', `step ${norm(step).toFixed(3)}`);
+  await page.select('#viewpoints', '0');
+  const back = await pose();
+  check(norm(sub(back.position, start.position)) < 1e-4 && norm(sub(back.forward, start.forward)) < 1e-4,
+        'choosing viewpoint 0 puts the camera back on the dataset pose', JSON.stringify(back.position));
+  await settle();
+}
 
 check(consoleErrors.length === 0, 'the viewer logged no console error', consoleErrors.join(' | '));
 

@@ -614,9 +614,15 @@ async function measureFps(seconds = 5) {
 }
 
 // What the browser tests (and anyone scripting the page) use.
+// The camera (engine world axes) and the orbit target.
+function cameraPose() {
+  const v = (p) => [p.x, p.y, p.z];
+  return { position: v(camera.getPosition()), forward: v(camera.forward), target: v(orbit.target), fov: camera.camera.fov };
+}
+
 window.ccgsViewer = {
   state, pick, projectBox, objectColor, setHidden, isolate, showAll, setIdentity, setViewpoint, select, frames,
-  settle, measureFps, ready: null,
+  settle, measureFps, cameraPose, ready: null,
 };
 
 // The page keeps no copy of most splat textures (see loadChunk): if the browser loses the WebGL

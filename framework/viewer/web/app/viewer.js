@@ -64,7 +64,7 @@ const state = {
   firstParsedMs: null,
   firstFrameMs: null,
   loadedMs: null,       // from page start to every chunk shown
-  generation: 0,        // bumped when the field is reloaded after an edit
+  generation: 0,        // bumped when the field is (re)loaded: at start, after an edit, after a lost context
 };
 
 // ---- drawing on demand: a change asks for a few frames, and a frame is drawn whenever the

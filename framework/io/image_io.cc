@@ -1,9 +1,11 @@
 #include "framework/io/image_io.h"
 
 #include <algorithm>
+#include <cctype>
 #include <climits>
 #include <cmath>
 #include <fstream>
+#include <initializer_list>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -34,6 +36,25 @@ std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
                    path.string() << ": read failed");
   CCGS_CHECK_INPUT(!bytes.empty(), path.string() << ": file is empty");
   return bytes;
+}
+
+// The formats read, by their leading bytes: PNG, JPEG, TIFF (and BigTIFF), BMP, WebP and
+// PNM (P1..P6). OpenCV would otherwise hand any other bytes to whichever of its decoders claims
+// them, among them DICOM through GDCM, which aborts the process on a malformed file (the image
+// fuzzer found one); an unknown format is an error naming the file before any decoder runs.
+const char* KnownImageFormat(const std::vector<std::uint8_t>& b) {
+  const auto starts = [&](std::initializer_list<std::uint8_t> magic, std::size_t at = 0) {
+    return b.size() >= at + magic.size() && std::equal(magic.begin(), magic.end(), b.begin() + static_cast<std::ptrdiff_t>(at));
+  };
+  if (starts({0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A})) return "PNG";
+  if (starts({0xFF, 0xD8, 0xFF})) return "JPEG";
+  if (starts({'I', 'I', 0x2A, 0x00}) || starts({'M', 'M', 0x00, 0x2A}) || starts({'I', 'I', 0x2B, 0x00}) ||
+      starts({'M', 'M', 0x00, 0x2B}))
+    return "TIFF";
+  if (starts({'B', 'M'})) return "BMP";
+  if (starts({'R', 'I', 'F', 'F'}) && starts({'W', 'E', 'B', 'P'}, 8)) return "WebP";
+  if (b.size() >= 3 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6' && std::isspace(b[2])) return "PNM";
+  return nullptr;
 }
 
 // OpenCV's decoders fill a truncated JPEG with grey and sometimes accept a PNG cut after its last
@@ -91,6 +112,8 @@ void CheckDeclaredSize(const fs::path& path, const std::vector<std::uint8_t>& b)
 
 cv::Mat Decode(const fs::path& path) {
   const std::vector<std::uint8_t> bytes = ReadBytes(path);
+  CCGS_CHECK_INPUT(KnownImageFormat(bytes) != nullptr,
+                   path.string() << ": not an image of a format read here (PNG, JPEG, TIFF, BMP, WebP or PNM)");
   CheckComplete(path, bytes);
   CheckDeclaredSize(path, bytes);
   cv::Mat mat;

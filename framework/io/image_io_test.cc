@@ -125,6 +125,36 @@ TEST(ImageIo, ErrorsNameTheFile) {
   fs::remove_all(dir);
 }
 
+TEST(ImageIo, OnlyKnownFormatsReachTheDecoders) {
+  const fs::path dir = TempDir("formats");
+  // What the image fuzzer found: 'DICM' at byte 128 makes OpenCV hand the bytes to GDCM's DICOM
+  // reader, which aborts the process on this input. It must be an error naming the file.
+  std::string dicom(120, 'c');
+  dicom += std::string("\x89PNG\r\n\x1a\nDICMND\x1a", 16);
+  { std::ofstream(dir / "frame.png", std::ios::binary) << dicom; }
+  std::string message = ErrorOf([&] { ReadImageRgb8(dir / "frame.png"); });
+  EXPECT_NE(message.find("frame.png"), std::string::npos) << message;
+  EXPECT_NE(message.find("not an image of a format read here"), std::string::npos) << message;
+  // A well-formed image of another kind OpenCV could decode (Radiance HDR) is refused the same way.
+  { std::ofstream(dir / "sky.png", std::ios::binary) << "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 1\n\x80\x80\x80\x80"; }
+  message = ErrorOf([&] { ReadImageRgb8(dir / "sky.png"); });
+  EXPECT_NE(message.find("not an image of a format read here"), std::string::npos) << message;
+  // The formats read still are (OpenCV writes each by the file's extension).
+  sdk::ImageRgb8 image(8, 6, 3);
+  for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = static_cast<std::uint8_t>(i * 7);
+  for (const char* name : {"a.png", "a.jpg", "a.tif", "a.bmp", "a.ppm"}) {
+    const fs::path file = dir / name;
+    WriteImagePng(file, image);  // the format follows the file name
+    const sdk::ImageRgb8 read = ReadImageRgb8(file);
+    EXPECT_EQ(read.width, 8) << name;
+    EXPECT_EQ(read.height, 6) << name;
+    if (std::string(name) != "a.jpg") {
+      EXPECT_EQ(read.pixels, image.pixels) << name;  // the lossless formats give the pixels back
+    }
+  }
+  fs::remove_all(dir);
+}
+
 TEST(ImageIo, ResizeNearestKeepsIdsAndAreaAverages) {
   sdk::LabelImage labels(4, 4, 1);
   for (int y = 0; y < 4; ++y)

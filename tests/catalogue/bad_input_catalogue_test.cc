@@ -240,6 +240,13 @@ std::vector<Case> Cases() {
   c.push_back({dataset, "a truncated frame (found by --check)",
                [](const fs::path& d) { CopyScene(d); fs::resize_file(d / "scene/rgb/rgb_4.png", 100); },
                "info scene --check", 1, "error: scene/rgb/rgb_4.png: truncated PNG (no IEND chunk at the end)\n"});
+  c.push_back({dataset, "a frame in a format not read (DICOM bytes that abort OpenCV's DICOM reader)",
+               [](const fs::path& d) {
+                 CopyScene(d);
+                 Text(d / "scene/rgb/rgb_3.png", std::string(120, 'c') + std::string("\x89PNG\r\n\x1a\nDICMND\x1a", 16));
+               },
+               "info scene --check", 1,
+               "error: scene/rgb/rgb_3.png: not an image of a format read here (PNG, JPEG, TIFF, BMP, WebP or PNM)\n"});
   c.push_back({dataset, "an empty frame file (found by --check)",
                [](const fs::path& d) { CopyScene(d); fs::resize_file(d / "scene/depth/depth_2.png", 0); },
                "info scene --check", 1, "error: scene/depth/depth_2.png: depth file is empty\n"});

@@ -36,21 +36,45 @@ std::string ReadAll(const fs::path& path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
+// How a tool process will end: on its own (or by a signal it handles), or by a SIGKILL at a moment
+// the test chooses.
+enum class Ending { kOwn, kKilled };
+
+// The environment of a tool the test will SIGKILL: in a sanitizer run (ASAN_OPTIONS set) without
+// the leak check at exit, which a SIGKILL can interrupt half-way; the check's half-written
+// complaint (for instance "Unable to get registers from thread N") would then read as a report.
+// A killed process frees nothing, so there is no leak to find in it.
+std::vector<std::string> EnvironmentFor(Ending ending) {
+  std::vector<std::string> env;
+  for (char** e = environ; *e; ++e) env.emplace_back(*e);
+  if (ending != Ending::kKilled) return env;
+  for (auto& variable : env) {
+    if (variable.rfind("ASAN_OPTIONS=", 0) == 0) variable += ":detect_leaks=0";
+  }
+  return env;
+}
+
 // The tool, started with fork/exec so the test can signal it; stdout and stderr go to files.
 class Tool {
  public:
-  Tool(const std::vector<std::string>& arguments, const fs::path& dir) : out_(dir / "out.txt"), err_(dir / "err.txt") {
+  Tool(const std::vector<std::string>& arguments, const fs::path& dir, Ending ending = Ending::kOwn)
+      : out_(dir / "out.txt"), err_(dir / "err.txt") {
+    // Everything the child needs is made before the fork: it only opens, duplicates and executes.
+    std::vector<std::string> env_strings = EnvironmentFor(ending);
+    std::vector<char*> envp;
+    for (auto& v : env_strings) envp.push_back(v.data());
+    envp.push_back(nullptr);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(CCGS_TOOL));
+    for (const auto& a : arguments) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
     pid_ = ::fork();
     if (pid_ == 0) {
       const int out = ::open(out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       const int err = ::open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       ::dup2(out, 1);
       ::dup2(err, 2);
-      std::vector<char*> argv;
-      argv.push_back(const_cast<char*>(CCGS_TOOL));
-      for (const auto& a : arguments) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      ::execv(CCGS_TOOL, argv.data());
+      ::execve(CCGS_TOOL, argv.data(), envp.data());
       ::_exit(127);
     }
   }
@@ -298,7 +322,7 @@ void KillAtEveryStage(const std::vector<std::string>& arguments, const fs::path&
   for (int k = 0; k < kMoments; ++k) {
     if (settle) settle();
     const Snapshot before = Take(output);
-    Tool tool(arguments, dir);
+    Tool tool(arguments, dir, Ending::kKilled);
     std::this_thread::sleep_for(duration * k / kMoments);
     tool.Signal(SIGKILL);
     killed_while_running += tool.Wait() == 128 + SIGKILL;

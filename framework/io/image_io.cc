@@ -42,32 +42,33 @@ std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
 // PNM (P1..P6). OpenCV would otherwise hand any other bytes to whichever of its decoders claims
 // them, among them DICOM through GDCM, which aborts the process on a malformed file (the image
 // fuzzer found one); an unknown format is an error naming the file before any decoder runs.
-const char* KnownImageFormat(const std::vector<std::uint8_t>& b) {
+enum class ImageFormat { kUnknown, kPng, kJpeg, kTiff, kBmp, kWebp, kPnm };
+
+ImageFormat FormatOf(const std::vector<std::uint8_t>& b) {
   const auto starts = [&](std::initializer_list<std::uint8_t> magic, std::size_t at = 0) {
     return b.size() >= at + magic.size() && std::equal(magic.begin(), magic.end(), b.begin() + static_cast<std::ptrdiff_t>(at));
   };
-  if (starts({0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A})) return "PNG";
-  if (starts({0xFF, 0xD8, 0xFF})) return "JPEG";
+  if (starts({0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A})) return ImageFormat::kPng;
+  if (starts({0xFF, 0xD8, 0xFF})) return ImageFormat::kJpeg;
   if (starts({'I', 'I', 0x2A, 0x00}) || starts({'M', 'M', 0x00, 0x2A}) || starts({'I', 'I', 0x2B, 0x00}) ||
       starts({'M', 'M', 0x00, 0x2B}))
-    return "TIFF";
-  if (starts({'B', 'M'})) return "BMP";
-  if (starts({'R', 'I', 'F', 'F'}) && starts({'W', 'E', 'B', 'P'}, 8)) return "WebP";
-  if (b.size() >= 3 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6' && std::isspace(b[2])) return "PNM";
-  return nullptr;
+    return ImageFormat::kTiff;
+  if (starts({'B', 'M'})) return ImageFormat::kBmp;
+  if (starts({'R', 'I', 'F', 'F'}) && starts({'W', 'E', 'B', 'P'}, 8)) return ImageFormat::kWebp;
+  if (b.size() >= 3 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6' && std::isspace(b[2])) return ImageFormat::kPnm;
+  return ImageFormat::kUnknown;
 }
 
 // OpenCV's decoders fill a truncated JPEG with grey and sometimes accept a PNG cut after its last
 // IDAT chunk, so look for the end markers ourselves.
-void CheckComplete(const fs::path& path, const std::vector<std::uint8_t>& b) {
-  static const std::uint8_t kPng[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
-  if (b.size() >= 8 && std::equal(kPng, kPng + 8, b.begin())) {
+void CheckComplete(const fs::path& path, const std::vector<std::uint8_t>& b, ImageFormat format) {
+  if (format == ImageFormat::kPng) {
     static const std::uint8_t kIend[4] = {'I', 'E', 'N', 'D'};
     const std::size_t tail = std::min<std::size_t>(b.size(), 64);
     const bool found =
         std::search(b.end() - static_cast<std::ptrdiff_t>(tail), b.end(), kIend, kIend + 4) != b.end();
     CCGS_CHECK_INPUT(found, path.string() << ": truncated PNG (no IEND chunk at the end)");
-  } else if (b.size() >= 2 && b[0] == 0xFF && b[1] == 0xD8) {
+  } else if (format == ImageFormat::kJpeg) {
     const std::size_t tail = std::min<std::size_t>(b.size(), 1024);
     bool found = false;
     for (std::size_t i = b.size() - tail; i + 1 < b.size(); ++i) {
@@ -79,15 +80,15 @@ void CheckComplete(const fs::path& path, const std::vector<std::uint8_t>& b) {
 
 // The size a PNG or JPEG header declares, checked against the pixel limit before the decoder
 // allocates for it ({0, 0} for other formats, which OpenCV bounds with CV_IO_MAX_IMAGE_PIXELS).
-void CheckDeclaredSize(const fs::path& path, const std::vector<std::uint8_t>& b) {
+void CheckDeclaredSize(const fs::path& path, const std::vector<std::uint8_t>& b, ImageFormat format) {
   const auto be32 = [&](std::size_t at) {
     return (std::uint64_t{b[at]} << 24) | (std::uint64_t{b[at + 1]} << 16) | (std::uint64_t{b[at + 2]} << 8) | b[at + 3];
   };
-  if (b.size() >= 24 && b[0] == 0x89 && b[1] == 'P' && std::equal(b.begin() + 12, b.begin() + 16, "IHDR")) {
+  if (format == ImageFormat::kPng && b.size() >= 24 && std::equal(b.begin() + 12, b.begin() + 16, "IHDR")) {
     CheckImageSize(path, be32(16), be32(20));
     return;
   }
-  if (b.size() < 4 || b[0] != 0xFF || b[1] != 0xD8) return;
+  if (format != ImageFormat::kJpeg) return;
   // JPEG: walk the marker segments to the first start-of-frame.
   std::size_t at = 2;
   while (at + 9 < b.size()) {
@@ -112,10 +113,11 @@ void CheckDeclaredSize(const fs::path& path, const std::vector<std::uint8_t>& b)
 
 cv::Mat Decode(const fs::path& path) {
   const std::vector<std::uint8_t> bytes = ReadBytes(path);
-  CCGS_CHECK_INPUT(KnownImageFormat(bytes) != nullptr,
+  const ImageFormat format = FormatOf(bytes);
+  CCGS_CHECK_INPUT(format != ImageFormat::kUnknown,
                    path.string() << ": not an image of a format read here (PNG, JPEG, TIFF, BMP, WebP or PNM)");
-  CheckComplete(path, bytes);
-  CheckDeclaredSize(path, bytes);
+  CheckComplete(path, bytes, format);
+  CheckDeclaredSize(path, bytes, format);
   cv::Mat mat;
   try {
     mat = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<std::uint8_t*>(bytes.data())),

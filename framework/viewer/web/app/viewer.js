@@ -257,11 +257,12 @@ function prepareChunk(chunk) {
   texture.unlock();
   chunk.identity = new Uint16Array(n * 4);
   const opaqueFrom = pc.FloatPacking.float2Half(0.1);  // half floats of positive values order as integers
+  const halves = new Map();  // object id -> its colour as half floats, converted once per object
   for (let i = 0; i < n; i++) {
-    const [r, g, b] = objectColor(chunk.labels[i]);
-    chunk.identity[i * 4] = pc.FloatPacking.float2Half(r / 255);
-    chunk.identity[i * 4 + 1] = pc.FloatPacking.float2Half(g / 255);
-    chunk.identity[i * 4 + 2] = pc.FloatPacking.float2Half(b / 255);
+    const id = chunk.labels[i];
+    let colour = halves.get(id);
+    if (!colour) halves.set(id, (colour = objectColor(id).map((c) => pc.FloatPacking.float2Half(c / 255))));
+    chunk.identity.set(colour, i * 4);
     chunk.identity[i * 4 + 3] = chunk.base[i * 4 + 3] >= opaqueFrom && chunk.base[i * 4 + 3] < 0x8000 ? HALF_ONE : 0;
   }
 }
@@ -338,14 +339,19 @@ function pick(px, py) {
 }
 
 // The object's bounding box (of its centres) projected to canvas pixels.
+// Corner k (0..7; bit b set: the box's maximum along axis b) of an object's box, in world axes.
+function boxCorner(o, k) {
+  const b = o.bbox;
+  return toWorld(k & 1 ? b.max[0] : b.min[0], k & 2 ? b.max[1] : b.min[1], k & 4 ? b.max[2] : b.min[2]);
+}
+
 function projectBox(id) {
   const o = state.objects.get(id);
   if (!o) return null;
   const v = viewOf();
   let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
   for (let k = 0; k < 8; k++) {
-    const c = projectPoint(v, toWorld(k & 1 ? o.bbox.max[0] : o.bbox.min[0], k & 2 ? o.bbox.max[1] : o.bbox.min[1],
-                                      k & 4 ? o.bbox.max[2] : o.bbox.min[2]));
+    const c = projectPoint(v, boxCorner(o, k));
     x0 = Math.min(x0, c.x); x1 = Math.max(x1, c.x);
     y0 = Math.min(y0, c.y); y1 = Math.max(y1, c.y);
   }
@@ -357,10 +363,8 @@ const BOX_COLOUR = new pc.Color(1, 1, 0);
 function drawSelectionBox() {
   const o = state.objects.get(state.selected);
   if (!o || !app.renderNextFrame) return;
-  const corner = (k) => toWorld(k & 1 ? o.bbox.max[0] : o.bbox.min[0], k & 2 ? o.bbox.max[1] : o.bbox.min[1],
-                                k & 4 ? o.bbox.max[2] : o.bbox.min[2]);
   const lines = [];
-  for (let k = 0; k < 8; k++) for (const bit of [1, 2, 4]) if (!(k & bit)) lines.push(corner(k), corner(k | bit));
+  for (let k = 0; k < 8; k++) for (const bit of [1, 2, 4]) if (!(k & bit)) lines.push(boxCorner(o, k), boxCorner(o, k | bit));
   app.drawLines(lines, BOX_COLOUR);
 }
 

@@ -1,7 +1,7 @@
 # Cross-cutting tests: plugin loading and every refusal, the scene config, the runner driven
 # through test plugins, the `ccgs` tool, and the out-of-tree plugin built against the installed SDK.
 add_subdirectory(plugins)
-foreach(folder exporters pipeline catalogue browser presets)
+foreach(folder exporters pipeline catalogue browser presets scripts)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${folder}/CMakeLists.txt")
     add_subdirectory(${folder})
   endif()

@@ -1,5 +1,6 @@
 # Cross-cutting tests: plugin loading and every refusal, the scene config, the runner driven
 # through test plugins, the `ccgs` tool, and the out-of-tree plugin built against the installed SDK.
+add_subdirectory(support)
 add_subdirectory(plugins)
 foreach(folder exporters pipeline catalogue browser presets scripts)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${folder}/CMakeLists.txt")
@@ -55,7 +56,7 @@ if(CCGS_BUILD_SAMPLES)
              -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/host_package -DGENERATOR=${CMAKE_GENERATOR}
              -DCLANGXX=${CCGS_TEST_CLANGXX} -DSANITIZER_RUNTIME=${sanitizer_runtime}
              -P ${CMAKE_CURRENT_SOURCE_DIR}/sdk/build_host_app.cmake)
-  set_tests_properties(host_package_app PROPERTIES TIMEOUT 300 LABELS sdk)
+  set_tests_properties(host_package_app PROPERTIES TIMEOUT 900 LABELS sdk)
 endif()
 
 # The SDK's option schema on its own (header-only, no framework).

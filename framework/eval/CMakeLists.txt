@@ -1,19 +1,19 @@
-# Metrics: 2D mask metrics (mIoU_s, mIoU_m) and field metrics (PSNR, SSIM, mIoU_3D, Chamfer).
+# Metrics only: 2D mask metrics (mIoU_s, mIoU_m) and field metrics (PSNR, SSIM, mIoU_3D, Chamfer).
+# No production target links it (the k-d tree and assignment solver are in framework/algorithms).
 # Every .cc here is part of the library; every *_test.cc is its own test binary.
 file(GLOB eval_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cc")
 list(FILTER eval_sources EXCLUDE REGEX "_test\\.cc$")
 if(NOT TARGET ccgs_io)  # compute-core build: the evaluation on datasets needs io
   list(FILTER eval_sources EXCLUDE REGEX "field_evaluation\\.cc$")
 endif()
-set(eval_deps ccgs::core ccgs::sdk Eigen3::Eigen)
-foreach(optional ccgs_io ccgs_render)
+set(eval_deps ccgs::core ccgs::sdk ccgs::algorithms ccgs::render Eigen3::Eigen)
+foreach(optional ccgs_io)
   if(TARGET ${optional})
     list(APPEND eval_deps ${optional})
   endif()
 endforeach()
 if(eval_sources)
-  ccgs_add_library(NAME eval SOURCES ${eval_sources} PUBLIC_DEPS ${eval_deps}
-                   PRIVATE_DEPS nanoflann::nanoflann)
+  ccgs_add_library(NAME eval SOURCES ${eval_sources} PUBLIC_DEPS ${eval_deps})
   file(GLOB eval_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc")
   if(NOT TARGET ccgs_io)
     list(FILTER eval_tests EXCLUDE REGEX "field_evaluation_test\\.cc$")

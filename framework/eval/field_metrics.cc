@@ -5,13 +5,14 @@
 #include <cmath>
 #include <limits>
 
+#include "framework/algorithms/linear_assignment.h"
+#include "framework/algorithms/point_index.h"
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
 #include "framework/eval/mask_metrics.h"
+#include "framework/render/field_render.h"
 #include "framework/render/image_loss.h"
 #include "framework/render/rasterizer.h"
-#include "framework/eval/point_index.h"
-#include "framework/eval/linear_assignment.h"
 
 namespace ccgs::eval {
 
@@ -75,7 +76,7 @@ Miou3dResult Miou3d(std::span<const float> gaussian_means, std::span<const sdk::
   std::vector<sdk::label_t> carried(n, options.ignore_label);
   std::vector<char> far(n, 0);
   if (!gt_labels.empty()) {
-    PointIndex index(gt_xyz);
+    algorithms::PointIndex index(gt_xyz);
     const float gamma2 = static_cast<float>(options.gamma * options.gamma);
     core::ParallelFor(static_cast<std::int64_t>(n), [&](std::int64_t i) {
       float d2 = 0;
@@ -126,11 +127,11 @@ Miou3dResult Miou3d(std::span<const float> gaussian_means, std::span<const sdk::
       iou[a * p + b] = u > 0 ? inter[a * p + b] / u : 0;
     }
   }
-  std::vector<int> match(g, kUnassigned);
+  std::vector<int> match(g, algorithms::kUnassigned);
   if (p > 0) {
     std::vector<double> cost(iou.size());
     for (std::size_t i = 0; i < iou.size(); ++i) cost[i] = 1.0 - iou[i];
-    match = SolveAssignment(cost, static_cast<int>(g), static_cast<int>(p));
+    match = algorithms::SolveAssignment(cost, static_cast<int>(g), static_cast<int>(p));
   }
   double total = 0;
   for (std::size_t a = 0; a < g; ++a) {
@@ -148,59 +149,17 @@ ChamferResult Chamfer(std::span<const float> gaussian_means, std::span<const flo
                                                               << gaussian_means.size() / 3 << " centres, "
                                                               << gt_xyz.size() / 3 << " ground-truth points)");
   ChamferResult result;
-  const PointIndex gt_index(gt_xyz);
-  const PointIndex field_index(gaussian_means);
+  const algorithms::PointIndex gt_index(gt_xyz);
+  const algorithms::PointIndex field_index(gaussian_means);
   auto mean = [](const std::vector<float>& v) {
     double s = 0;
     for (float x : v) s += x;
     return s / static_cast<double>(v.size());
   };
-  result.field_to_gt = mean(NearestDistances(gt_index, gaussian_means));
-  result.gt_to_field = mean(NearestDistances(field_index, gt_xyz));
+  result.field_to_gt = mean(algorithms::NearestDistances(gt_index, gaussian_means));
+  result.gt_to_field = mean(algorithms::NearestDistances(field_index, gt_xyz));
   result.chamfer = 0.5 * (result.field_to_gt + result.gt_to_field);
   return result;
-}
-
-void RenderField(const sdk::GaussianField& field, const sdk::Camera& camera, sdk::Image<float>* rgb,
-                 sdk::LabelImage* labels, float alpha_threshold) {
-  const int w = camera.width, h = camera.height;
-  const std::size_t pixels = static_cast<std::size_t>(w) * h;
-  const int k = static_cast<int>(field.class_labels.size());
-  const int d = field.identity_dim;
-  const bool segment = labels && k > 0 && !field.identity.empty() &&
-                       field.classifier_weights.size() == static_cast<std::size_t>(k) * d &&
-                       field.classifier_bias.size() == static_cast<std::size_t>(k);
-  std::vector<float> color(pixels * 3), features(segment ? pixels * d : 0), alpha(pixels);
-  render::RenderOutputs outputs;
-  outputs.color = color.data();
-  outputs.features = segment ? features.data() : nullptr;
-  outputs.alpha = alpha.data();
-  render::ForwardState state;
-  render::Forward(core::Device{}, render::RenderCamera::FromSdk(camera), render::ViewOf(field), render::RenderOptions{},
-                  outputs, &state);
-  if (rgb) {
-    *rgb = sdk::Image<float>(w, h, 3);
-    for (std::size_t i = 0; i < color.size(); ++i) rgb->pixels[i] = std::clamp(color[i], 0.f, 1.f);
-  }
-  if (labels) {
-    *labels = sdk::LabelImage(w, h, 1, sdk::kNoObject);
-    if (!segment) return;
-    core::ParallelFor(static_cast<std::int64_t>(pixels), [&](std::int64_t p) {
-      if (alpha[p] < alpha_threshold) return;
-      const float* s = features.data() + p * d;
-      int best = 0;
-      float best_logit = -INFINITY;
-      for (int c = 0; c < k; ++c) {
-        float logit = field.classifier_bias[c];
-        for (int j = 0; j < d; ++j) logit += field.classifier_weights[c * d + j] * s[j];
-        if (logit > best_logit) {
-          best_logit = logit;
-          best = c;
-        }
-      }
-      labels->pixels[p] = field.class_labels[best];
-    }, 1024);
-  }
 }
 
 FieldScores EvaluateField(const sdk::GaussianField& field, std::span<const sdk::Frame> frames,
@@ -219,7 +178,7 @@ FieldScores EvaluateField(const sdk::GaussianField& field, std::span<const sdk::
     const sdk::Frame& frame = frames[i];
     sdk::Image<float> rgb;
     sdk::LabelImage labels;
-    RenderField(field, frame.camera, &rgb, scores.has_masks || segmentations ? &labels : nullptr,
+    render::RenderField(field, frame.camera, &rgb, scores.has_masks || segmentations ? &labels : nullptr,
                 options.alpha_threshold);
     const sdk::Image<float> truth = ToFloatImage(frame.rgb);
     const double psnr = Psnr(rgb, truth);

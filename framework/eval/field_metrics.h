@@ -58,12 +58,6 @@ struct ChamferResult {
 // Symmetric Chamfer distance (unsquared, mean of the two directions).
 ChamferResult Chamfer(std::span<const float> gaussian_means, std::span<const float> gt_xyz);
 
-// Renders `field` from `camera` on the CPU: colour in [0, 1] (3 channels, clamped) and, when
-// `labels` is given and the field has a classifier, the segmentation (argmax of the classifier
-// on the rendered identity feature; kNoObject where the accumulated alpha is below alpha_threshold).
-void RenderField(const sdk::GaussianField& field, const sdk::Camera& camera, sdk::Image<float>* rgb,
-                 sdk::LabelImage* labels = nullptr, float alpha_threshold = 0.5f);
-
 struct FieldEvaluationOptions {
   Miou3dOptions miou3d;
   // Applied to the Gaussian centres before mIoU_3D and Chamfer (the field's frame -> the ground

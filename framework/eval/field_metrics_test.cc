@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "framework/eval/point_index.h"
+#include "framework/render/field_render.h"
 
 namespace ccgs::eval {
 namespace {
@@ -128,7 +128,7 @@ TEST(FieldMetrics, RenderedFieldScoresPerfectlyAgainstItself) {
   frame.camera.cy = 14.5;
   sdk::Image<float> rgb;
   sdk::LabelImage labels;
-  RenderField(field, frame.camera, &rgb, &labels);
+  render::RenderField(field, frame.camera, &rgb, &labels);
   // Left half class 5, right half class 6, corners empty.
   EXPECT_EQ(labels.at(10, 15)[0], 5);
   EXPECT_EQ(labels.at(30, 15)[0], 6);
@@ -153,19 +153,6 @@ TEST(FieldMetrics, RenderedFieldScoresPerfectlyAgainstItself) {
   EXPECT_NEAR(s.miou_m, 1.0, 1e-12);
   EXPECT_NEAR(s.miou_3d, 1.0, 1e-12);
   EXPECT_NEAR(s.chamfer.chamfer, 0.0, 1e-9);
-}
-
-TEST(PointIndex, NearestNeighboursAreSortedAndExact) {
-  std::vector<float> xyz = {0, 0, 0, 1, 0, 0, 3, 0, 0, 10, 0, 0};
-  PointIndex index(xyz);
-  const float q[3] = {2.9f, 0, 0};
-  std::uint32_t ids[3];
-  float d2[3];
-  ASSERT_EQ(index.Nearest(q, 3, ids, d2), 3);
-  EXPECT_EQ(ids[0], 2u);
-  EXPECT_EQ(ids[1], 1u);
-  EXPECT_EQ(ids[2], 0u);
-  EXPECT_NEAR(d2[1], 1.9f * 1.9f, 1e-5);
 }
 
 }  // namespace

@@ -4,7 +4,7 @@
 #include <map>
 
 #include "framework/core/check.h"
-#include "framework/eval/linear_assignment.h"
+#include "framework/algorithms/linear_assignment.h"
 
 namespace ccgs::eval {
 namespace {
@@ -50,10 +50,10 @@ double AssignedMeanIou(const std::unordered_map<std::uint64_t, std::int64_t>& in
   }
   std::vector<double> cost(iou.size());
   std::transform(iou.begin(), iou.end(), cost.begin(), [](double v) { return 1.0 - v; });
-  const std::vector<int> match = SolveAssignment(cost, rows, cols);
+  const std::vector<int> match = algorithms::SolveAssignment(cost, rows, cols);
   double sum = 0;
   for (int r = 0; r < rows; ++r) {
-    if (match[r] == kUnassigned) continue;
+    if (match[r] == algorithms::kUnassigned) continue;
     const double value = iou[static_cast<std::size_t>(r) * cols + match[r]];
     sum += value;
     if (objects && value > 0) (*objects)[r].pred = pred_of_column[match[r]], (*objects)[r].iou = value;

@@ -4,8 +4,8 @@ set(render_cuda_sources)
 if(CCGS_HAVE_CUDA)
   set(render_cuda_sources rasterizer_cuda.cu image_loss_cuda.cu)
 endif()
-ccgs_add_library(NAME render
-  SOURCES device_array.cc image_loss.cc rasterizer.cc rasterizer_cpu.cc
+ccgs_add_library(NAME render EXPORT_AS render
+  SOURCES device_array.cc field_render.cc image_loss.cc rasterizer.cc rasterizer_cpu.cc
   CUDA_SOURCES ${render_cuda_sources}
   PUBLIC_DEPS ccgs::core ccgs::sdk Eigen3::Eigen)
 if(CCGS_HAVE_CUDA)

@@ -1,21 +1,21 @@
-#include "framework/report/run_report.h"
 
+
+#include "framework/core/atomic_file.h"
+#include "framework/core/check.h"
+#include "framework/core/log.h"
+#include "framework/io/dataset.h"
+#include "framework/io/image_io.h"
+#include "framework/render/field_render.h"
+#include "framework/report/html.h"
+#include "framework/report/progress_log.h"
+#include "framework/report/run_report.h"
+#include "framework/scene/field_ply.h"
+#include "framework/scene/scene_graph.h"
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
-
-#include "framework/core/atomic_file.h"
-#include "framework/core/check.h"
-#include "framework/core/log.h"
-#include "framework/eval/field_metrics.h"
-#include "framework/io/dataset.h"
-#include "framework/io/image_io.h"
-#include "framework/report/html.h"
-#include "framework/report/progress_log.h"
-#include "framework/scene/field_ply.h"
-#include "framework/scene/scene_graph.h"
 
 namespace ccgs::report {
 namespace fs = std::filesystem;
@@ -281,7 +281,7 @@ std::string ObjectsSection(const fs::path& dir, const json& summary, const RunRe
   for (const scene::ObjectNode* node : nodes) {
     const sdk::GaussianField object = graph.ExtractObject(node->id);
     sdk::Image<float> rgb;
-    eval::RenderField(object, ThumbnailCamera(node->bounds, forward, options.thumbnail_width, options.thumbnail_height), &rgb,
+    render::RenderField(object, ThumbnailCamera(node->bounds, forward, options.thumbnail_width, options.thumbnail_height), &rgb,
                       nullptr);
     sdk::ImageRgb8 image(rgb.width, rgb.height, 3);
     for (std::size_t p = 0; p < rgb.pixels.size(); ++p) image.pixels[p] = static_cast<std::uint8_t>(std::lround(rgb.pixels[p] * 255.f));

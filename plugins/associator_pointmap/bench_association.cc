@@ -27,19 +27,24 @@
 #include "framework/eval/mask_metrics.h"
 #include "framework/io/dataset.h"
 #include "framework/synth/generate.h"
-#include "plugins/association_common/depth_pointmap.h"
-#include "plugins/association_common/mask_set.h"
-#include "plugins/association_common/noisy_masks.h"
-#include "plugins/association_common/label_field.h"
-#include "plugins/association_common/pointmap_association.h"
-#include "plugins/association_common/rgbd_segmentation.h"
-#include "plugins/association_common/video2d_association.h"
+#include "plugins/association/label_field.h"
+#include "plugins/association/pointmap_association.h"
+#include "plugins/association/video2d_association.h"
+#include "plugins/common/mask_set.h"
+#include "plugins/pointmap_depth/depth_pointmap.h"
+#include "plugins/segmenter_noisy_gt/noisy_masks.h"
+#include "plugins/segmenter_rgbd/rgbd_segmentation.h"
 
 namespace ccgs::association {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using pointmap_depth::DepthToPointmap;
+using segmenter_noisy_gt::MakeNoisyMasks;
+using segmenter_noisy_gt::MaskNoiseOptions;
+using segmenter_noisy_gt::MaskNoiseSchema;
+using segmenter_rgbd::SegmentRgbd;
 
 struct Sequence {
   std::vector<sdk::Frame> frames;
@@ -63,7 +68,7 @@ Sequence Prepare(const synth::GenerateOptions& gen, const fs::path& dir, const M
   s.pointmaps.resize(s.frames.size());
   core::ParallelFor(static_cast<std::int64_t>(s.frames.size()), [&](std::int64_t i) {
     s.gt[i] = dataset->LoadInstanceMasks(static_cast<int>(i)).labels;
-    s.masks[i] = MakeMaskSet(s.frames[i].index, MakeNoisyMasks(s.gt[i], noise, s.frames[i].index));
+    s.masks[i] = plugins::MakeMaskSet(s.frames[i].index, MakeNoisyMasks(s.gt[i], noise, s.frames[i].index));
   });
   for (std::size_t i = 0; i < s.frames.size(); ++i) s.pointmaps[i] = DepthToPointmap(s.frames[i], {});
   return s;
@@ -178,7 +183,7 @@ json RunRealData(const std::string& path) {
   s.masks.resize(s.frames.size());
   core::Timer t;
   core::ParallelFor(static_cast<std::int64_t>(s.frames.size()), [&](std::int64_t i) {
-    s.masks[i] = MakeMaskSet(s.frames[i].index, SegmentRgbd(s.frames[i], {}));
+    s.masks[i] = plugins::MakeMaskSet(s.frames[i].index, SegmentRgbd(s.frames[i], {}));
   });
   json out;
   out["path"] = path;
@@ -209,6 +214,8 @@ json RunRealData(const std::string& path) {
 int main(int argc, char** argv) {
   using namespace ccgs;
   using namespace ccgs::association;
+  using segmenter_noisy_gt::MaskNoiseOptions;
+  using segmenter_rgbd::SegmentRgbd;
   CLI::App app("Association benchmark: quality on the generated room under noisy masks, and speed");
   synth::GenerateOptions quality;
   quality.frames = 120;
@@ -266,7 +273,7 @@ int main(int argc, char** argv) {
           // segmenter_rgbd on the same frames: its per-view quality and what association makes of it.
           Sequence rgbd = s;
           core::ParallelFor(static_cast<std::int64_t>(rgbd.frames.size()), [&](std::int64_t i) {
-            rgbd.masks[i] = MakeMaskSet(rgbd.frames[i].index, SegmentRgbd(rgbd.frames[i], {}));
+            rgbd.masks[i] = plugins::MakeMaskSet(rgbd.frames[i].index, SegmentRgbd(rgbd.frames[i], {}));
           });
           q["methods"]["rgbd_none"] = Scores(Labels(rgbd.masks), rgbd.gt, 0);
           q["methods"]["rgbd_video2d"] = RunVideo2d(rgbd, Video2dAssociationOptions{}.max_cost);

@@ -1,8 +1,8 @@
 // The associator_pointmap plugin: the CCGS pointmap association (accumulated-field mode by default,
 // the paper's adjacent-frame mode selectable) behind the sdk::Associator interface.
 #include "ccgs/sdk/plugin.h"
-#include "plugins/association_common/associator_plugin.h"
-#include "plugins/association_common/pointmap_association.h"
+#include "plugins/association/associator_plugin.h"
+#include "plugins/association/pointmap_association.h"
 
 namespace ccgs::association {
 namespace {

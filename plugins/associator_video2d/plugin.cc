@@ -1,7 +1,7 @@
 // The associator_video2d plugin: the 2D baseline (Hungarian on mask IoU between consecutive frames).
 #include "ccgs/sdk/plugin.h"
-#include "plugins/association_common/associator_plugin.h"
-#include "plugins/association_common/video2d_association.h"
+#include "plugins/association/associator_plugin.h"
+#include "plugins/association/video2d_association.h"
 
 namespace ccgs::association {
 namespace {

@@ -9,7 +9,7 @@ ccgs_add_library(NAME optimizer_ccgs_core
   SOURCES optimizer_options.cc losses.cc planes.cc initialize.cc gaussian_state.cc densify.cc training_ops.cc
           trainer.cc
   CUDA_SOURCES ${optimizer_cuda_sources}
-  PUBLIC_DEPS ccgs::sdk ccgs::core ccgs::render ccgs::eval)
+  PUBLIC_DEPS ccgs::sdk ccgs::core ccgs::render ccgs::algorithms)
 if(optimizer_cuda_sources)
   target_compile_definitions(ccgs_optimizer_ccgs_core PRIVATE CCGS_OPTIM_CUDA=1)
   set_target_properties(ccgs_optimizer_ccgs_core PROPERTIES CUDA_STANDARD 17)
@@ -18,11 +18,11 @@ ccgs_add_plugin(NAME optimizer_ccgs SOURCES optimizer_plugin.cc DEPS ccgs::optim
 
 ccgs_add_test(NAME optimizer_ccgs_test
   SOURCES losses_test.cc densify_test.cc trainer_test.cc training_ops_test.cc
-  DEPS ccgs::optimizer_ccgs_core)
+  DEPS ccgs::optimizer_ccgs_core ccgs::eval)
 
 if(CCGS_BUILD_BENCHMARKS)
   # The generated-room fit (--room) needs the dataset and generator libraries of the full build.
-  set(bench_deps ccgs::optimizer_ccgs_core ccgs::field_file nlohmann_json::nlohmann_json)
+  set(bench_deps ccgs::optimizer_ccgs_core ccgs::eval ccgs::field_file nlohmann_json::nlohmann_json)
   if(TARGET ccgs_io AND TARGET ccgs_synth)
     list(APPEND bench_deps ccgs::io ccgs::synth)
   endif()

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <random>
 
+#include "framework/algorithms/point_index.h"
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
-#include "framework/eval/point_index.h"
 #include "framework/render/sh_impl.h"
 
 namespace ccgs::optim {
@@ -116,7 +116,7 @@ InitialField InitializeField(const sdk::SegmentedPointCloud& cloud, const std::v
                      "optimiser: point " << j << " of the segmented point cloud is not finite");
   }
   // Scale: root of the mean squared distance to the 3 nearest other points.
-  const eval::PointIndex index(f.means);
+  const algorithms::PointIndex index(f.means);
   core::ParallelFor(static_cast<std::int64_t>(n), [&](std::int64_t i) {
     std::uint32_t ids[4];
     float d2[4];

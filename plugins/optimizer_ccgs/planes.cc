@@ -2,9 +2,9 @@
 
 #include <algorithm>
 
+#include "framework/algorithms/point_index.h"
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
-#include "framework/eval/point_index.h"
 #include "framework/render/plane_impl.h"
 #include "plugins/optimizer_ccgs/training_ops.h"
 
@@ -29,7 +29,7 @@ LocalPlanes FitLocalPlanes(const float* means, std::int64_t count, const std::in
     for (std::size_t j = 0; j < ids.size(); ++j) {
       for (int c = 0; c < 3; ++c) xyz[j * 3 + c] = means[ids[j] * 3 + c];
     }
-    const eval::PointIndex index(xyz);
+    const algorithms::PointIndex index(xyz);
     const int kk = static_cast<int>(std::min<std::size_t>(k, ids.size()));
     core::ParallelForRange(static_cast<std::int64_t>(ids.size()), 512, [&](std::int64_t begin, std::int64_t end) {
       std::vector<std::uint32_t> near(kk);

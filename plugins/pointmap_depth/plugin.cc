@@ -1,9 +1,9 @@
 // The pointmap_depth plugin: world points from depth, intrinsics and pose (confidence 0 where depth
 // is missing; depth at its own resolution is sampled along each colour pixel's ray).
 #include "ccgs/sdk/plugin.h"
-#include "plugins/association_common/depth_pointmap.h"
+#include "plugins/pointmap_depth/depth_pointmap.h"
 
-namespace ccgs::association {
+namespace ccgs::pointmap_depth {
 namespace {
 
 class DepthPointmapProvider : public sdk::PointmapProvider {
@@ -30,8 +30,8 @@ class DepthPointmapProvider : public sdk::PointmapProvider {
 };
 
 }  // namespace
-}  // namespace ccgs::association
+}  // namespace ccgs::pointmap_depth
 
-CCGS_PLUGIN(ccgs::sdk::PointmapProvider, ccgs::association::DepthPointmapProvider, "org.ccgs.pointmap.depth",
+CCGS_PLUGIN(ccgs::sdk::PointmapProvider, ccgs::pointmap_depth::DepthPointmapProvider, "org.ccgs.pointmap.depth",
             "1.0.0", "Back-projects depth with intrinsics and pose into world points (RGB-D datasets)",
-            ccgs::association::DepthPointmapSchema)
+            ccgs::pointmap_depth::DepthPointmapSchema)

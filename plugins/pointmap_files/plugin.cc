@@ -4,7 +4,7 @@
 #include "ccgs/sdk/plugin.h"
 #include "plugins/pointmap_files/pointmap_files.h"
 
-namespace ccgs::association {
+namespace ccgs::pointmap_files {
 namespace {
 
 const sdk::OptionSchema<PointmapFilesOptions>& PointmapFilesSchema() {
@@ -42,8 +42,8 @@ class FilesPointmapProvider : public sdk::PointmapProvider {
 };
 
 }  // namespace
-}  // namespace ccgs::association
+}  // namespace ccgs::pointmap_files
 
-CCGS_PLUGIN(ccgs::sdk::PointmapProvider, ccgs::association::FilesPointmapProvider, "org.ccgs.pointmap.files", "1.0.0",
+CCGS_PLUGIN(ccgs::sdk::PointmapProvider, ccgs::pointmap_files::FilesPointmapProvider, "org.ccgs.pointmap.files", "1.0.0",
             "Reads per-frame .npy pointmaps (H x W x 3 world points, optional _conf.npy), as DUSt3R/MASt3R give",
-            ccgs::association::PointmapFilesSchema)
+            ccgs::pointmap_files::PointmapFilesSchema)

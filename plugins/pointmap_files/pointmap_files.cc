@@ -6,10 +6,10 @@
 #include "framework/core/log.h"
 #include "framework/io/limits.h"
 #include "framework/io/npy.h"
-#include "plugins/association_common/frame_samples.h"
-#include "plugins/association_common/mask_set.h"
+#include "plugins/common/frame_samples.h"
+#include "plugins/common/mask_set.h"
 
-namespace ccgs::association {
+namespace ccgs::pointmap_files {
 
 namespace fs = std::filesystem;
 
@@ -27,7 +27,7 @@ fs::path FindFile(const PointmapFilesOptions& options, const sdk::Frame& frame, 
 
 sdk::Pointmap ReadFramePointmap(const sdk::Frame& frame, const PointmapFilesOptions& options) {
   const fs::path points_path = FindFile(options, frame, "");
-  CCGS_CHECK_INPUT(!points_path.empty(), DescribeFrame(frame) << ": no pointmap file; looked for "
+  CCGS_CHECK_INPUT(!points_path.empty(), plugins::DescribeFrame(frame) << ": no pointmap file; looked for "
                                                               << (options.dir / (frame.name + ".npy")).string()
                                                               << " and " << (options.dir / (std::to_string(frame.index) + ".npy")).string());
   const io::NpyArray points = io::ReadNpy(points_path);
@@ -46,7 +46,7 @@ sdk::Pointmap ReadFramePointmap(const sdk::Frame& frame, const PointmapFilesOpti
                      conf_path.string() << ": expected shape (" << h << ", " << w << ") to match " << points_path.filename().string());
     conf = c.AsFloat();
   }
-  auto [fw, fh] = FrameSize(frame);
+  auto [fw, fh] = plugins::FrameSize(frame);
   if (fw <= 0 || fh <= 0) fw = w, fh = h;
   if (fw != w || fh != h) {
     CCGS_WARN(points_path.string() << ": pointmap is " << w << "x" << h << ", resized to the frame's " << fw << "x" << fh
@@ -80,4 +80,4 @@ sdk::Pointmap ReadFramePointmap(const sdk::Frame& frame, const PointmapFilesOpti
   return pm;
 }
 
-}  // namespace ccgs::association
+}  // namespace ccgs::pointmap_files

@@ -15,7 +15,7 @@
 
 #include "ccgs/sdk/types.h"
 
-namespace ccgs::association {
+namespace ccgs::pointmap_files {
 
 struct PointmapFilesOptions {
   std::filesystem::path dir;
@@ -25,4 +25,4 @@ struct PointmapFilesOptions {
 // Throws ccgs::InputError naming the file when it is missing or has the wrong shape or dtype.
 sdk::Pointmap ReadFramePointmap(const sdk::Frame& frame, const PointmapFilesOptions& options);
 
-}  // namespace ccgs::association
+}  // namespace ccgs::pointmap_files

@@ -1,7 +1,6 @@
 #include "plugins/pointmap_files/pointmap_files.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -10,8 +9,9 @@
 #include "framework/core/check.h"
 #include "framework/core/log.h"
 #include "framework/io/npy.h"
+#include "tests/support/temp_dir.h"
 
-namespace ccgs::association {
+namespace ccgs::pointmap_files {
 namespace {
 
 namespace fs = std::filesystem;
@@ -19,14 +19,11 @@ namespace fs = std::filesystem;
 class PointmapFiles : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("ccgs_pointmap_files_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
     frame_.index = 3;
     frame_.name = "frame_0003";
     frame_.camera.width = 4;
     frame_.camera.height = 2;
   }
-  void TearDown() override { fs::remove_all(dir_); }
   // Point of pixel (x, y) is (x, y, 10 + x + y).
   void WritePoints(const std::string& stem, int w, int h) {
     std::vector<float> xyz;
@@ -35,7 +32,8 @@ class PointmapFiles : public ::testing::Test {
     }
     io::WriteNpy(dir_ / (stem + ".npy"), xyz, {h, w, 3});
   }
-  fs::path dir_;
+  test_support::TempDir temp_{"pointmap_files"};
+  fs::path dir_ = temp_.path();
   sdk::Frame frame_;
 };
 
@@ -151,4 +149,4 @@ TEST_F(PointmapFiles, TheDust3rExportScriptWritesWhatThePluginReads) {
 }
 
 }  // namespace
-}  // namespace ccgs::association
+}  // namespace ccgs::pointmap_files

@@ -11,10 +11,10 @@
 #include "framework/io/image_io.h"
 #include "framework/io/input_file.h"
 #include "framework/io/limits.h"
-#include "plugins/association_common/frame_samples.h"
-#include "plugins/association_common/mask_set.h"
+#include "plugins/common/frame_samples.h"
+#include "plugins/common/mask_set.h"
 
-namespace ccgs::association {
+namespace ccgs::segmenter_maskfiles {
 
 namespace fs = std::filesystem;
 
@@ -157,10 +157,10 @@ sdk::MaskSet ReadFrameMasks(const sdk::Frame& frame, const fs::path& dir) {
       break;
     }
   }
-  CCGS_CHECK_INPUT(!source.empty(), DescribeFrame(frame) << ": no masks in " << dir.string() << " (looked for "
+  CCGS_CHECK_INPUT(!source.empty(), plugins::DescribeFrame(frame) << ": no masks in " << dir.string() << " (looked for "
                                                          << stems.front() << ".png and " << stems.front()
                                                          << "/metadata.csv)");
-  auto [w, h] = FrameSize(frame);
+  auto [w, h] = plugins::FrameSize(frame);
   if (labels.empty()) {
     CCGS_WARN(source.string() << ": no masks");
     labels = sdk::LabelImage(w, h, 1, sdk::kNoObject);
@@ -170,7 +170,7 @@ sdk::MaskSet ReadFrameMasks(const sdk::Frame& frame, const fs::path& dir) {
                               << w << "x" << h << " (nearest neighbour)");
     labels = io::ResizeLabels(labels, w, h);
   }
-  sdk::MaskSet set = MakeMaskSet(frame.index, std::move(labels));
+  sdk::MaskSet set = plugins::MakeMaskSet(frame.index, std::move(labels));
   for (auto& info : set.masks) {
     const auto it = scores.find(info.id);
     if (it != scores.end()) info.score = it->second;
@@ -178,4 +178,4 @@ sdk::MaskSet ReadFrameMasks(const sdk::Frame& frame, const fs::path& dir) {
   return set;
 }
 
-}  // namespace ccgs::association
+}  // namespace ccgs::segmenter_maskfiles

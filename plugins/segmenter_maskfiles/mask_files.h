@@ -15,9 +15,9 @@
 
 #include "ccgs/sdk/types.h"
 
-namespace ccgs::association {
+namespace ccgs::segmenter_maskfiles {
 
 // Throws ccgs::InputError naming the file or folder at fault.
 sdk::MaskSet ReadFrameMasks(const sdk::Frame& frame, const std::filesystem::path& dir);
 
-}  // namespace ccgs::association
+}  // namespace ccgs::segmenter_maskfiles

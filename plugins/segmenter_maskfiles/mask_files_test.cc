@@ -1,15 +1,15 @@
 #include "plugins/segmenter_maskfiles/mask_files.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <fstream>
 
 #include "framework/core/check.h"
 #include "framework/core/log.h"
 #include "framework/io/image_io.h"
+#include "tests/support/temp_dir.h"
 
-namespace ccgs::association {
+namespace ccgs::segmenter_maskfiles {
 namespace {
 
 namespace fs = std::filesystem;
@@ -17,14 +17,11 @@ namespace fs = std::filesystem;
 class MaskFiles : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("ccgs_mask_files_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
     frame_.index = 2;
     frame_.name = "rgb_2";
     frame_.camera.width = 6;
     frame_.camera.height = 4;
   }
-  void TearDown() override { fs::remove_all(dir_); }
   // A binary mask PNG covering the box [x0, x1) x [y0, y1).
   static void WriteBinary(const fs::path& path, int x0, int y0, int x1, int y1) {
     sdk::LabelImage m(6, 4, 1, 0);
@@ -33,7 +30,8 @@ class MaskFiles : public ::testing::Test {
     }
     io::WriteLabelPng(path, m);
   }
-  fs::path dir_;
+  test_support::TempDir temp_{"mask_files"};
+  fs::path dir_ = temp_.path();
   sdk::Frame frame_;
 };
 
@@ -94,4 +92,4 @@ TEST_F(MaskFiles, MissingAndBadFilesNameThePlace) {
 }
 
 }  // namespace
-}  // namespace ccgs::association
+}  // namespace ccgs::segmenter_maskfiles

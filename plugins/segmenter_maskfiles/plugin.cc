@@ -4,7 +4,7 @@
 #include "ccgs/sdk/plugin.h"
 #include "plugins/segmenter_maskfiles/mask_files.h"
 
-namespace ccgs::association {
+namespace ccgs::segmenter_maskfiles {
 namespace {
 
 struct MaskFilesOptions {
@@ -35,9 +35,9 @@ class MaskFilesSegmenter : public sdk::Segmenter {
 };
 
 }  // namespace
-}  // namespace ccgs::association
+}  // namespace ccgs::segmenter_maskfiles
 
-CCGS_PLUGIN(ccgs::sdk::Segmenter, ccgs::association::MaskFilesSegmenter, "org.ccgs.segmenter.maskfiles", "1.0.0",
+CCGS_PLUGIN(ccgs::sdk::Segmenter, ccgs::segmenter_maskfiles::MaskFilesSegmenter, "org.ccgs.segmenter.maskfiles", "1.0.0",
             "Reads precomputed masks: SAM automatic-mask-generator folders (binary PNGs + metadata.csv, "
             "smaller on top) or single-channel id PNGs",
-            ccgs::association::MaskFilesSchema)
+            ccgs::segmenter_maskfiles::MaskFilesSchema)

@@ -12,10 +12,10 @@
 #include "framework/core/check.h"
 #include "framework/core/log.h"
 #include "framework/io/image_io.h"
-#include "plugins/association_common/mask_set.h"
-#include "plugins/association_common/noisy_masks.h"
+#include "plugins/common/mask_set.h"
+#include "plugins/segmenter_noisy_gt/noisy_masks.h"
 
-namespace ccgs::association {
+namespace ccgs::segmenter_noisy_gt {
 namespace {
 
 namespace fs = std::filesystem;
@@ -47,11 +47,11 @@ class NoisyGtSegmenter : public sdk::Segmenter {
       const int w = frame.camera.width > 0 ? frame.camera.width : frame.rgb.width;
       const int h = frame.camera.height > 0 ? frame.camera.height : frame.rgb.height;
       if (gt.width != w || gt.height != h) {
-        CCGS_WARN(DescribeFrame(frame) << ": ground truth is " << gt.width << "x" << gt.height << ", resized to "
+        CCGS_WARN(plugins::DescribeFrame(frame) << ": ground truth is " << gt.width << "x" << gt.height << ", resized to "
                                        << w << "x" << h << " (nearest neighbour)");
         gt = io::ResizeLabels(gt, w, h);
       }
-      *out = MakeMaskSet(frame.index, MakeNoisyMasks(gt, noise_, frame.index));
+      *out = plugins::MakeMaskSet(frame.index, MakeNoisyMasks(gt, noise_, frame.index));
       return sdk::Status::Ok();
     });
   }
@@ -63,7 +63,7 @@ class NoisyGtSegmenter : public sdk::Segmenter {
     for (const auto& c : candidates) {
       if (fs::exists(c)) return c;
     }
-    CCGS_CHECK_INPUT(false, DescribeFrame(frame) << ": no ground-truth instance image; looked for "
+    CCGS_CHECK_INPUT(false, plugins::DescribeFrame(frame) << ": no ground-truth instance image; looked for "
                                                  << candidates.front().string());
     return {};
   }
@@ -73,8 +73,8 @@ class NoisyGtSegmenter : public sdk::Segmenter {
 };
 
 }  // namespace
-}  // namespace ccgs::association
+}  // namespace ccgs::segmenter_noisy_gt
 
-CCGS_PLUGIN(ccgs::sdk::Segmenter, ccgs::association::NoisyGtSegmenter, "org.ccgs.segmenter.noisy_gt", "1.0.0",
+CCGS_PLUGIN(ccgs::sdk::Segmenter, ccgs::segmenter_noisy_gt::NoisyGtSegmenter, "org.ccgs.segmenter.noisy_gt", "1.0.0",
             "Benchmark tool: SAM-like inconsistent masks made from ground-truth instance images",
-            ccgs::association::NoisyGtSchema)
+            ccgs::segmenter_noisy_gt::NoisyGtSchema)

@@ -1,9 +1,9 @@
 // The segmenter_rgbd plugin: weight-free graph-based RGB-D segmentation; see rgbd_segmentation.h.
 #include "ccgs/sdk/plugin.h"
-#include "plugins/association_common/mask_set.h"
-#include "plugins/association_common/rgbd_segmentation.h"
+#include "plugins/common/mask_set.h"
+#include "plugins/segmenter_rgbd/rgbd_segmentation.h"
 
-namespace ccgs::association {
+namespace ccgs::segmenter_rgbd {
 namespace {
 
 class RgbdSegmenter : public sdk::Segmenter {
@@ -11,7 +11,7 @@ class RgbdSegmenter : public sdk::Segmenter {
   explicit RgbdSegmenter(const RgbdSegmentationOptions& options) : options_(options) {}
   sdk::Status Segment(const sdk::Frame& frame, sdk::MaskSet* out) override {
     return sdk::Guard([&] {
-      *out = MakeMaskSet(frame.index, SegmentRgbd(frame, options_));
+      *out = plugins::MakeMaskSet(frame.index, SegmentRgbd(frame, options_));
       return sdk::Status::Ok();
     });
   }
@@ -21,9 +21,9 @@ class RgbdSegmenter : public sdk::Segmenter {
 };
 
 }  // namespace
-}  // namespace ccgs::association
+}  // namespace ccgs::segmenter_rgbd
 
-CCGS_PLUGIN(ccgs::sdk::Segmenter, ccgs::association::RgbdSegmenter, "org.ccgs.segmenter.rgbd", "1.0.0",
+CCGS_PLUGIN(ccgs::sdk::Segmenter, ccgs::segmenter_rgbd::RgbdSegmenter, "org.ccgs.segmenter.rgbd", "1.0.0",
             "Weight-free RGB-D segmentation: graph-based regions over colour, depth and normal "
             "discontinuities, small regions merged",
-            ccgs::association::RgbdSegmentationSchema)
+            ccgs::segmenter_rgbd::RgbdSegmentationSchema)

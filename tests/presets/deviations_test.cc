@@ -15,7 +15,7 @@
 #include "framework/core/check.h"
 #include "framework/pipeline/presets.h"
 #include "framework/pipeline/scene_config.h"
-#include "plugins/association_common/pointmap_association.h"
+#include "plugins/association/pointmap_association.h"
 #include "plugins/optimizer_ccgs/optimizer_options.h"
 
 namespace ccgs::pipeline {

@@ -24,6 +24,7 @@
 #include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
 #include "framework/cli/run_pipeline.h"
+#include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/timer.h"
 #include "framework/eval/field_evaluation.h"
@@ -102,7 +103,11 @@ nlohmann::json RunRow(const Run& run, const AblateArgs& args, const std::string&
   if (args.iterations > 0) options["iterations"] = std::to_string(args.iterations);
   config.Check();
   core::Timer timer;
-  RunReport report = RunPipeline(config, global);
+  // A row keeps its figures, not its outputs: nothing is staged or written (`ccgs run` on the same
+  // config with the row's options gives the folder).
+  RunOptions in_memory;
+  in_memory.write_outputs = false;
+  RunReport report = RunPipeline(config, global, in_memory);
   CCGS_CHECK(report.result.has_field, "ablation row '" << run.Name() << "': the pipeline produced no field");
   eval::FieldEvaluationOptions eval_options;
   eval_options.miou3d.gamma = args.gamma;
@@ -187,7 +192,8 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       }
       rows.push_back(per_scene.size() == 1 ? per_scene.front() : Average(per_scene));
     }
-    // report.html beside the rows' outputs: the table as charts.
+    // ablate/report.html: the table as charts. The rows keep their figures only (RunRow).
+    core::EnsureWritableDirectory(ablate_dir);
     nlohmann::json stages = nlohmann::json::array();
     for (const auto& r : rows) {
       stages.push_back({{"stage", r["row"]}, {"plugin", r["associator"]}, {"seconds", r["seconds"]}, {"brief", r["label"]}});
@@ -211,7 +217,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       std::printf("%-40s %8.1f %8.1f %8.1f %9.4f %7.2f\n", r["label"].get<std::string>().c_str(), value(r, "miou_s"),
                   value(r, "miou_m"), value(r, "miou_3d"), value(r, "chamfer"), value(r, "psnr"));
     }
-    std::printf("(%.0f s; outputs in %s)\n", total.Seconds(), ablate_dir.string().c_str());
+    std::printf("(%.0f s; report in %s)\n", total.Seconds(), (ablate_dir / "report.html").string().c_str());
     return 0;
   };
 }

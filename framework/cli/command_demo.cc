@@ -9,15 +9,15 @@
 
 #include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
-#include "framework/cli/generate_dataset.h"
-#include "framework/core/interrupt.h"
 #include "framework/cli/run_pipeline.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
+#include "framework/core/interrupt.h"
 #include "framework/core/progress.h"
 #include "framework/core/timer.h"
 #include "framework/eval/field_evaluation.h"
 #include "framework/eval/mask_metrics.h"
+#include "framework/run/generate_dataset.h"
 #include "framework/synth/generate.h"
 
 namespace ccgs::cli {
@@ -101,7 +101,7 @@ pipeline::StageRecord EvaluateField(const RunReport& report) {
   core::Timer timer;
   const eval::DatasetFieldEvaluation evaluation =
       eval::EvaluateFieldOnDataset(report.result.field, *report.dataset, {}, /*keep_renders=*/true);
-  eval::WriteEvaluationRenders(evaluation, report.output->path() / "renders");
+  eval::WriteEvaluationRenders(evaluation, report.staging() / "renders");
   const eval::FieldScores& s = evaluation.scores;
   char brief[200];
   std::snprintf(brief, sizeof brief, "field: PSNR %.2f dB, SSIM %.3f on %d held-out views; mIoU_3D %.1f, Chamfer %.4f",
@@ -145,7 +145,11 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     generate.seed = args->seed;
     generate.preset = args->preset;
     core::Timer timer;
-    const synth::GenerateSummary generated = GenerateDataset(generate, out / "scene", global.quiet);
+    core::ProgressReporter reporter(global.quiet ? core::ProgressReporter::Style::kSilent
+                                                 : core::ProgressReporter::Style::kAuto);
+    const synth::GenerateSummary generated = run::GenerateDataset(
+        generate, out / "scene", [&](const sdk::ProgressEvent& event) { return reporter.Report(event); });
+    reporter.Finish();
     const pipeline::StageRecord generate_step{
         "generate", "", timer.Seconds(),
         {std::to_string(generated.frames) + " frames, " + std::to_string(generated.objects) + " objects",

@@ -7,8 +7,9 @@
 #include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
 #include "framework/core/check.h"
-#include "framework/cli/generate_dataset.h"
 #include "framework/core/interrupt.h"
+#include "framework/core/progress.h"
+#include "framework/run/generate_dataset.h"
 #include "framework/synth/generate.h"
 
 namespace ccgs::cli {
@@ -47,7 +48,11 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     options->mesh_y_up = !args->mesh_z_up;
     options->Check();
     const core::InterruptScope interrupts;
-    const synth::GenerateSummary summary = GenerateDataset(*options, args->out, global.quiet || args->json);
+    core::ProgressReporter reporter(global.quiet || args->json ? core::ProgressReporter::Style::kSilent
+                                                               : core::ProgressReporter::Style::kAuto);
+    const synth::GenerateSummary summary = run::GenerateDataset(
+        *options, args->out, [&](const sdk::ProgressEvent& event) { return reporter.Report(event); });
+    reporter.Finish();
     if (args->json) {
       const nlohmann::json j = {{"out", summary.out_dir},
                                 {"frames", summary.frames},

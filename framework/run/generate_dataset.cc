@@ -1,31 +1,28 @@
-#include "framework/cli/generate_dataset.h"
+#include "framework/run/generate_dataset.h"
 
 #include "framework/core/interrupt.h"
-#include "framework/core/progress.h"
 #include "framework/core/staged_output.h"
 
-namespace ccgs::cli {
+namespace ccgs::run {
 
 synth::GenerateSummary GenerateDataset(const synth::GenerateOptions& options, const std::filesystem::path& out,
-                                       bool quiet) {
+                                       const sdk::ProgressCallback& progress) {
   options.Check();
   core::StagedOutput staged(out, "generate");
-  core::ProgressReporter reporter(quiet ? core::ProgressReporter::Style::kSilent : core::ProgressReporter::Style::kAuto);
-  const auto progress = [&](const sdk::ProgressEvent& event) {
-    return !core::InterruptSignal() && reporter.Report(event);
+  const auto generate_progress = [&](const sdk::ProgressEvent& event) {
+    return !core::InterruptSignal() && (!progress || progress(event));
   };
   synth::GenerateSummary summary;
   try {
-    summary = synth::GenerateRoom(options, staged.path().string(), progress);
+    summary = synth::GenerateRoom(options, staged.path().string(), generate_progress);
   } catch (const Error&) {
     core::ThrowIfInterrupted(out.string() + ": the previous dataset is unchanged");
     throw;
   }
-  reporter.Finish();
   core::ThrowIfInterrupted(out.string() + ": the previous dataset is unchanged");
   staged.Commit();
   summary.out_dir = out.string();
   return summary;
 }
 
-}  // namespace ccgs::cli
+}  // namespace ccgs::run

@@ -1,4 +1,4 @@
-#include "framework/pipeline/run_outputs.h"
+#include "framework/run/run_outputs.h"
 
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
@@ -7,10 +7,10 @@
 #include "framework/io/ply.h"
 #include "framework/scene/field_ply.h"
 
-namespace ccgs::pipeline {
+namespace ccgs::run {
 namespace fs = std::filesystem;
 
-std::vector<std::string> WriteRunOutputs(const PipelineResult& result, std::span<const sdk::Frame> frames,
+std::vector<std::string> WriteRunOutputs(const pipeline::PipelineResult& result, std::span<const sdk::Frame> frames,
                                          const fs::path& output_dir) {
   core::EnsureWritableDirectory(output_dir);
   std::vector<std::string> written;
@@ -35,4 +35,4 @@ std::vector<std::string> WriteRunOutputs(const PipelineResult& result, std::span
   return written;
 }
 
-}  // namespace ccgs::pipeline
+}  // namespace ccgs::run

@@ -12,11 +12,11 @@
 
 #include "framework/pipeline/runner.h"
 
-namespace ccgs::pipeline {
+namespace ccgs::run {
 
 // Returns the files written (relative to `output_dir`). Creates the folder; throws naming the
 // folder when it cannot be written.
-std::vector<std::string> WriteRunOutputs(const PipelineResult& result, std::span<const sdk::Frame> frames,
+std::vector<std::string> WriteRunOutputs(const pipeline::PipelineResult& result, std::span<const sdk::Frame> frames,
                                          const std::filesystem::path& output_dir);
 
-}  // namespace ccgs::pipeline
+}  // namespace ccgs::run

@@ -45,7 +45,7 @@ if(NOT found)
   message(FATAL_ERROR "ccgs plugins --plugin-dir did not list org.example.segmenter.threshold:\n${listing}\n${err}")
 endif()
 get_filename_component(bin_dir "${CCGS_TOOL}" DIRECTORY)
-execute_process(COMMAND "${bin_dir}/ccgs_sample_host_app" "${WORK_DIR}/build" org.example.segmenter.threshold
+execute_process(COMMAND "${bin_dir}/ccgs_sample_host_app" segment "${WORK_DIR}/build" org.example.segmenter.threshold
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0 OR NOT out MATCHES "found 1 masks" OR NOT out MATCHES "id 1: 256 pixels")
   message(FATAL_ERROR "the sample host app did not segment the square with the plugin:\n${out}\n${err}")
@@ -54,7 +54,7 @@ endif()
 # The same plugin from clang: another compiler, the same layout facts, so it loads and runs.
 if(CLANGXX)
   build_sample("${sample}" "${WORK_DIR}/build_clang" -DCMAKE_CXX_COMPILER=${CLANGXX} -DCMAKE_CXX_COMPILER_LAUNCHER=)
-  execute_process(COMMAND "${bin_dir}/ccgs_sample_host_app" "${WORK_DIR}/build_clang" org.example.segmenter.threshold
+  execute_process(COMMAND "${bin_dir}/ccgs_sample_host_app" segment "${WORK_DIR}/build_clang" org.example.segmenter.threshold
                   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 0 OR NOT out MATCHES "found 1 masks" OR NOT out MATCHES "id 1: 256 pixels")
     message(FATAL_ERROR "the clang-built plugin did not load and segment:\n${out}\n${err}")
@@ -78,7 +78,7 @@ if(NOT rc EQUAL 0 OR NOT err STREQUAL expected)
   message(FATAL_ERROR "the _GLIBCXX_DEBUG plugin was not refused with the expected line:\n"
                       "expected: ${expected}got:      ${err}\n${out}")
 endif()
-execute_process(COMMAND "${bin_dir}/ccgs_sample_host_app" "${WORK_DIR}/build_debug" org.example.segmenter.threshold
+execute_process(COMMAND "${bin_dir}/ccgs_sample_host_app" segment "${WORK_DIR}/build_debug" org.example.segmenter.threshold
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 1 OR NOT err MATCHES "refused: built with container mode _GLIBCXX_DEBUG")
   message(FATAL_ERROR "the sample host app did not refuse the _GLIBCXX_DEBUG plugin (exit ${rc}):\n${out}\n${err}")

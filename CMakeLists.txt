@@ -35,6 +35,7 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}"
 set(CCGS_PLUGIN_SUBDIR "${CMAKE_INSTALL_LIBDIR}/ccgs/plugins")
 set(CCGS_PLUGIN_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${CCGS_PLUGIN_SUBDIR}")
 file(RELATIVE_PATH CCGS_PLUGIN_DIR_FROM_BIN "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${CCGS_PLUGIN_SUBDIR}")
+file(RELATIVE_PATH CCGS_PLUGIN_DIR_FROM_LIB "/prefix/${CMAKE_INSTALL_LIBDIR}" "/prefix/${CCGS_PLUGIN_SUBDIR}")
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 set(CMAKE_BUILD_RPATH_USE_ORIGIN ON)
 
@@ -69,6 +70,25 @@ if(NOT CCGS_COMPUTE_CORE_ONLY)
 else()
   # The optimiser's training loop, its tests and benchmark are part of the compute core.
   add_subdirectory(plugins/optimizer_ccgs)
+endif()
+
+# The dependency rules of docs/ARCHITECTURE.md, checked by a test on the target graph.
+if(CCGS_BUILD_TESTS AND NOT CCGS_COMPUTE_CORE_ONLY)
+  include(CcgsDependencyGraph)
+  ccgs_write_dependency_graph("${CMAKE_CURRENT_BINARY_DIR}/dependency_graph.txt")
+  add_test(NAME dependency_rules COMMAND ${CMAKE_COMMAND} -DGRAPH=${CMAKE_CURRENT_BINARY_DIR}/dependency_graph.txt
+                                         -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_dependencies.cmake)
+  # The check itself: a graph that breaks three rules is refused, naming each.
+  file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/dependency_graph_broken.txt"
+       "ccgs_core SHARED_LIBRARY framework/core: ccgs_sdk\n"
+       "ccgs_optimizer_ccgs_core SHARED_LIBRARY plugins/optimizer_ccgs: ccgs_core ccgs_eval\n"
+       "ccgs_render SHARED_LIBRARY framework/render: ccgs_core ccgs_scene\n"
+       "bench_x EXECUTABLE plugins/x: ccgs_core ccgs_test_support\n")
+  add_test(NAME dependency_rules_refuse COMMAND ${CMAKE_COMMAND} -DMIN_TARGETS=1
+                                                -DGRAPH=${CMAKE_CURRENT_BINARY_DIR}/dependency_graph_broken.txt
+                                                -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_dependencies.cmake)
+  set_tests_properties(dependency_rules_refuse PROPERTIES PASS_REGULAR_EXPRESSION
+    "ccgs_optimizer_ccgs_core \\(plugins/optimizer_ccgs\\) may not link ccgs_eval.*ccgs_render \\(framework/render\\) may not link ccgs_scene.*bench_x \\(plugins/x\\) links the test helpers")
 endif()
 
 message(STATUS "ccgs ${PROJECT_VERSION}: CUDA back end ${CCGS_HAVE_CUDA}, compute core only ${CCGS_COMPUTE_CORE_ONLY}")

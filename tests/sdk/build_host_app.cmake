@@ -5,6 +5,7 @@
 # on the same config written as a file.
 # Invoked by ctest with -DSOURCE_DIR -DBINARY_DIR -DWORK_DIR -DGENERATOR [-DCLANGXX=...]
 # [-DSANITIZER_RUNTIME=libasan.so: the tree is an ASan build, so the app runs with it preloaded].
+cmake_policy(SET CMP0057 NEW)  # if(IN_LIST)
 file(REMOVE_RECURSE "${WORK_DIR}")
 set(prefix "${WORK_DIR}/prefix")
 execute_process(COMMAND ${CMAKE_COMMAND} --install "${BINARY_DIR}" --prefix "${prefix}"

@@ -18,4 +18,5 @@ write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/ccgs_sdkConfigVers
                                  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/ccgs_sdkConfig.cmake"
               "${CMAKE_CURRENT_BINARY_DIR}/ccgs_sdkConfigVersion.cmake"
+              "${CMAKE_CURRENT_SOURCE_DIR}/cmake/ccgs_add_plugin.cmake"
         DESTINATION ${CCGS_SDK_CMAKE_DIR} COMPONENT sdk)

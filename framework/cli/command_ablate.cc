@@ -180,6 +180,12 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     if (scenes.empty()) scenes.push_back("");  // the config's own dataset
     const pipeline::SceneConfig base = pipeline::LoadSceneConfig(args->config);
     const fs::path ablate_dir = fs::path(base.output) / "ablate";
+    // Every row's output lies in ablate_dir: checked against every dataset before the first row.
+    std::vector<core::InputPath> inputs = run::RunInputs(base);
+    for (const std::string& scene : scenes) {
+      if (!scene.empty()) inputs.push_back({scene, "the dataset", true});
+    }
+    core::CheckOutputApart(ablate_dir, "output folder", inputs);
 
     nlohmann::json rows = nlohmann::json::array();
     nlohmann::json scene_rows = nlohmann::json::array();

@@ -12,6 +12,7 @@
 #include "framework/cli/command.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
+#include "framework/core/output_paths.h"
 #include "framework/core/timer.h"
 #include "framework/io/image_io.h"
 #include "framework/render/rasterizer.h"
@@ -28,7 +29,9 @@ std::pair<sdk::label_t, std::vector<double>> ParseSpec(const std::string& spec, 
   long id = -1;
   try {
     CCGS_CHECK_INPUT(colon != std::string::npos, "");
-    id = std::stol(spec.substr(0, colon));
+    std::size_t id_used = 0;
+    id = std::stol(spec.substr(0, colon), &id_used);
+    CCGS_CHECK_INPUT(id_used == colon, "");  // "1abc" is not object 1
     std::stringstream in(spec.substr(colon + 1));
     std::string part;
     while (std::getline(in, part, ',')) {
@@ -39,10 +42,13 @@ std::pair<sdk::label_t, std::vector<double>> ParseSpec(const std::string& spec, 
   } catch (const std::exception&) {
     numbers.clear();
   }
-  const bool finite = std::all_of(numbers.begin(), numbers.end(), [](double v) { return std::isfinite(v); });
+  // Finite as the float a field stores: 1e39 would become infinity.
+  const bool finite = std::all_of(numbers.begin(), numbers.end(),
+                                  [](double v) { return std::isfinite(v) && std::abs(v) <= 1e30; });
   if (!(id > 0 && id <= std::numeric_limits<sdk::label_t>::max() && numbers.size() == values && finite)) {
     throw UsageError(std::string(option) + " '" + spec + "': expected ID:" +
-                     (values == 3 ? "dx,dy,dz" : "ax,ay,az,degrees") + " with a positive ID and finite numbers");
+                     (values == 3 ? "dx,dy,dz" : "ax,ay,az,degrees") +
+                     " with a positive ID and finite numbers (at most 1e30 in size)");
   }
   return {static_cast<sdk::label_t>(id), numbers};
 }
@@ -131,6 +137,16 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     for (const auto& spec : args->rotate) rotations.push_back(ParseSpec(spec, 4, "--rotate"));
     if (args->remove.empty() && moves.empty() && rotations.empty() && args->extract == sdk::kNoObject) {
       throw UsageError("edit: nothing to do (give --remove, --move, --rotate or --extract)");
+    }
+    // The output never replaces the input (the field, its sidecar) nor a render replaces either.
+    scene::CheckFieldOutputApart(args->out, args->field, "output");
+    if (!args->render_dir.empty()) {
+      for (const char* name : {"before.png", "after.png"}) {
+        core::CheckOutputApart(std::filesystem::path(args->render_dir) / name, "render",
+                               {{args->field, "the field", false},
+                                {scene::FieldSidecarPath(args->field), "the field's sidecar", false},
+                                {args->out, "the output", false}});
+      }
     }
     scene::FieldMetadata metadata;
     sdk::GaussianField field = scene::ReadFieldOrPointCloudPly(args->field, args->point_scale, &metadata, args->read);

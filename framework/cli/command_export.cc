@@ -10,6 +10,7 @@
 #include "framework/core/check.h"
 #include "framework/core/interrupt.h"
 #include "framework/core/log.h"
+#include "framework/core/output_paths.h"
 #include "framework/core/staged_output.h"
 #include "framework/core/timer.h"
 #include "framework/scene/field_ply.h"
@@ -76,6 +77,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
         throw UsageError(std::string("--format: ") + e.what());
       }
     }
+    core::CheckOutputApart(args->out, "output folder",
+                           {{args->field, "the field", false},
+                            {scene::FieldSidecarPath(args->field), "the field's sidecar", false}});
     core::StagedOutput staged(args->out, "export");
     scene::FieldMetadata metadata;
     sdk::GaussianField field = scene::ReadFieldOrPointCloudPly(args->field, args->point_scale, &metadata, args->read);

@@ -34,6 +34,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   command.add_flag("--json", *json, "Machine-readable list");
   return [&global, json]() {
     const auto host = LoadPlugins(global);
+    // A refused plugin (another ABI, a newer API) is an error: its stages would not run.
+    std::size_t refused = 0;
+    for (const auto& d : host->diagnostics()) refused += d.level == plugin::Diagnostic::Level::kRefused;
     if (*json) {
       nlohmann::json list = nlohmann::json::array();
       for (const auto& p : host->plugins()) {
@@ -57,7 +60,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
                             {"message", d.message}});
       }
       std::printf("%s\n", nlohmann::json{{"plugins", list}, {"problems", problems}}.dump(2).c_str());
-      return 0;
+      return refused > 0 ? 1 : 0;
     }
     std::printf("%-40s %-10s %-8s %-7s %s\n", "id", "kind", "version", "abi/api", "file");
     for (const auto& p : host->plugins()) {
@@ -68,6 +71,10 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     std::printf("%zu plugin%s loaded, %zu file%s skipped or refused\n", host->plugins().size(),
                 host->plugins().size() == 1 ? "" : "s", host->diagnostics().size(),
                 host->diagnostics().size() == 1 ? "" : "s");
+    if (refused > 0) {
+      std::fprintf(stderr, "error: %zu plugin%s refused (see above)\n", refused, refused == 1 ? " was" : "s were");
+      return 1;
+    }
     return 0;
   };
 }

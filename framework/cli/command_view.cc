@@ -22,7 +22,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   };
   auto args = std::make_shared<Args>();
   command.add_option("INPUT", args->input, "Result folder of `ccgs run` / `ccgs demo`, or a field PLY")->required();
-  command.add_option("--port", args->port, "Port to listen on (0: any free port)")->capture_default_str();
+  command.add_option("--port", args->port, "Port to listen on (0: any free port)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
   command.add_option("--host", args->host,
                      "Address to bind; anything but 127.0.0.1 makes the viewer reachable from other machines")
       ->capture_default_str();
@@ -68,7 +70,12 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     server.Run();
     serving = false;
     watcher.join();
-    if (core::InterruptSignal()) std::printf("ccgs view: stopped by %s\n", core::SignalName(core::InterruptSignal()));
+    // Stopped by a signal: the exit status says so (130 for SIGINT, 143 for SIGTERM), as for
+    // every other command.
+    if (const int signal = core::InterruptSignal()) {
+      std::printf("ccgs view: stopped by %s\n", core::SignalName(signal));
+      return 128 + signal;
+    }
     return 0;
   };
 }

@@ -90,6 +90,40 @@ TEST(Device, ParsesSpecsAndRejectsGarbage) {
   }
 }
 
+namespace {
+
+std::string Read(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+std::string Field(const std::string& name) { return std::to_string(name.size()) + ":" + name; }
+
+// A journal as AtomicFileSet::Commit writes it (the format its header documents).
+std::string JournalText(const std::vector<std::pair<std::string, core::FileDigest>>& renames_from,
+                        const std::vector<std::string>& renames_to, const std::vector<std::string>& removals) {
+  std::string text = "ccgs-file-set 2\n";
+  for (std::size_t i = 0; i < renames_from.size(); ++i) {
+    text += "rename " + Field(renames_from[i].first) + " " + Field(renames_to[i]) + " " +
+            std::to_string(renames_from[i].second.bytes) + " " + renames_from[i].second.checksum + "\n";
+  }
+  for (const auto& r : removals) text += "remove " + Field(r) + "\n";
+  return text + "checksum " + core::ChecksumOf(text) + "\n";
+}
+
+void WritePrivate(const fs::path& path, const std::string& text, fs::perms perms = fs::perms::owner_read | fs::perms::owner_write) {
+  std::ofstream(path, std::ios::binary) << text;
+  fs::permissions(path, perms);
+}
+
+int Entries(const fs::path& dir) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) n += e.path().filename().string().size() > 0;
+  return n;
+}
+
+}  // namespace
+
 TEST(AtomicFileSet, AKilledCommitIsFinishedByTheNextReader) {
   const fs::path dir = fs::temp_directory_path() / ("ccgs_core_test_fileset_" + std::to_string(::getpid()));
   fs::remove_all(dir);
@@ -98,25 +132,27 @@ TEST(AtomicFileSet, AKilledCommitIsFinishedByTheNextReader) {
   std::ofstream(dir / "a.json") << "old b";
   {
     core::AtomicFileSet files(dir / ".a.commit");
-    std::ofstream(files.Stage(dir / "a.ply")) << "new a";
+    const fs::path staged = files.Stage(dir / "a.ply");
+    // Staged files are private until committed.
+    EXPECT_EQ(fs::status(staged).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+    std::ofstream(staged) << "new a";
     files.Remove(dir / "a.json");
     files.Commit();
   }
-  EXPECT_TRUE(fs::exists(dir / "a.ply"));
+  EXPECT_EQ(Read(dir / "a.ply"), "new a");
   EXPECT_FALSE(fs::exists(dir / "a.json"));
   EXPECT_FALSE(fs::exists(dir / ".a.commit"));
+  EXPECT_EQ(Entries(dir), 1);
   // What a writer killed right after writing its journal leaves: the journal and one temporary
   // already moved, the other not.
-  std::ofstream(dir / ".a.tmp-1-0.ply") << "newer a";
-  std::ofstream(dir / "a.json") << "newer b";
-  std::ofstream(dir / ".a.commit") << "rename\t.a.tmp-1-0.ply\ta.ply\nrename\t.a.tmp-1-1.json\ta.json\n";
+  WritePrivate(dir / ".a.tmp-1-0.ply", "newer a");
+  const core::FileDigest a = core::DigestFile(dir / ".a.tmp-1-0.ply");
+  WritePrivate(dir / "a.json", "newer b");
+  const core::FileDigest b = core::DigestFile(dir / "a.json");
+  WritePrivate(dir / ".a.commit", JournalText({{".a.tmp-1-0.ply", a}, {".a.tmp-1-1.json", b}}, {"a.ply", "a.json"}, {}));
   core::CompleteFileSet(dir / ".a.commit");
-  std::ifstream a(dir / "a.ply"), b(dir / "a.json");
-  std::string ta, tb;
-  std::getline(a, ta);
-  std::getline(b, tb);
-  EXPECT_EQ(ta, "newer a");
-  EXPECT_EQ(tb, "newer b");
+  EXPECT_EQ(Read(dir / "a.ply"), "newer a");
+  EXPECT_EQ(Read(dir / "a.json"), "newer b");
   EXPECT_FALSE(fs::exists(dir / ".a.commit"));
   EXPECT_FALSE(fs::exists(dir / ".a.tmp-1-0.ply"));
   // A temporary of a process that is gone is removed; one of a live process is not.
@@ -124,5 +160,97 @@ TEST(AtomicFileSet, AKilledCommitIsFinishedByTheNextReader) {
   std::ofstream(dir / (".a.tmp-" + std::to_string(::getpid()) + "-7.ply")) << "mine";
   EXPECT_EQ(core::RemoveStaleTemporaries(dir / "a.ply"), 1);
   EXPECT_TRUE(fs::exists(dir / (".a.tmp-" + std::to_string(::getpid()) + "-7.ply")));
+  fs::remove_all(dir);
+}
+
+TEST(AtomicFileSet, NamesWithNewlinesAndTabsCannotSplitARecord) {
+  const fs::path dir = fs::temp_directory_path() / ("ccgs_core_test_names_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "keep.ply") << "keep";
+  const fs::path odd = dir / "x\nremove\tkeep.ply";
+  {
+    core::AtomicFileSet files(dir / ".x.commit");
+    std::ofstream(files.Stage(odd)) << "new";
+    files.Commit();
+  }
+  EXPECT_EQ(Read(odd), "new");
+  EXPECT_EQ(Read(dir / "keep.ply"), "keep");
+  EXPECT_EQ(Entries(dir), 2) << "a temporary or the journal was left";
+  // The same name through a journal replayed after a kill.
+  WritePrivate(dir / ".x.tmp-1-0.ply", "newer");
+  WritePrivate(dir / ".x.commit", JournalText({{".x.tmp-1-0.ply", core::DigestFile(dir / ".x.tmp-1-0.ply")}},
+                                              {odd.filename().string()}, {}));
+  core::CompleteFileSet(dir / ".x.commit");
+  EXPECT_EQ(Read(odd), "newer");
+  EXPECT_EQ(Read(dir / "keep.ply"), "keep");
+  EXPECT_EQ(Entries(dir), 2);
+  fs::remove_all(dir);
+}
+
+TEST(AtomicFileSet, AJournalThatDoesNotMatchItsFilesIsSetAsideUnreplayed) {
+  const fs::path dir = fs::temp_directory_path() / ("ccgs_core_test_planted_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "keep.ply") << "keep";
+  std::ofstream(dir / "a.ply") << "restored by hand";
+  WritePrivate(dir / ".a.tmp-1-0.ply", "staged");
+  const core::FileDigest staged = core::DigestFile(dir / ".a.tmp-1-0.ply");
+  const auto replayed_nothing = [&](const std::string& journal, const std::string& why,
+                                    fs::perms perms = fs::perms::owner_read | fs::perms::owner_write) {
+    WritePrivate(dir / ".a.commit", journal, perms);
+    core::CompleteFileSet(dir / ".a.commit");
+    EXPECT_EQ(Read(dir / "keep.ply"), "keep") << why;
+    EXPECT_EQ(Read(dir / "a.ply"), "restored by hand") << why;
+    EXPECT_TRUE(fs::exists(dir / ".a.tmp-1-0.ply")) << why;
+    EXPECT_FALSE(fs::exists(dir / ".a.commit")) << why;
+    const fs::path aside = dir / (".a.commit.rejected-" + std::to_string(::getpid()));
+    EXPECT_EQ(Read(aside), journal) << why;
+    fs::remove(aside);
+  };
+  // The old tab-separated format (a name with a tab or newline could split its records).
+  replayed_nothing("remove\tkeep.ply\n", "old format");
+  // A record changed after the checksum was written.
+  std::string tampered = JournalText({{".a.tmp-1-0.ply", staged}}, {"a.ply"}, {});
+  tampered.replace(tampered.find("a.ply"), 5, "b.ply");
+  replayed_nothing(tampered, "tampered");
+  // Cut short: no checksum record.
+  const std::string whole = JournalText({{".a.tmp-1-0.ply", staged}}, {"a.ply"}, {"keep.ply"});
+  replayed_nothing(whole.substr(0, whole.find("checksum")), "cut short");
+  // A temporary whose bytes differ from the journal's record.
+  core::FileDigest other = staged;
+  other.checksum = "0000000000000000";
+  replayed_nothing(JournalText({{".a.tmp-1-0.ply", other}}, {"a.ply"}, {"keep.ply"}), "wrong checksum");
+  // A stale journal over a pair restored by hand: its temporary gone, the target another file.
+  replayed_nothing(JournalText({{".a.tmp-9-9.ply", staged}}, {"a.ply"}, {"keep.ply"}), "stale");
+  // A name leaving the folder.
+  replayed_nothing(JournalText({{".a.tmp-1-0.ply", staged}}, {"../a.ply"}, {}), "leaves the folder");
+  // A journal others may write (ccgs writes 0600).
+  replayed_nothing(JournalText({{".a.tmp-1-0.ply", staged}}, {"a.ply"}, {"keep.ply"}), "mode 0666",
+                   fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write |
+                       fs::perms::group_read | fs::perms::others_read);
+  // A link as the journal.
+  std::ofstream(dir / "elsewhere") << JournalText({{".a.tmp-1-0.ply", staged}}, {"a.ply"}, {"keep.ply"});
+  fs::create_symlink("elsewhere", dir / ".a.commit");
+  core::CompleteFileSet(dir / ".a.commit");
+  EXPECT_EQ(Read(dir / "keep.ply"), "keep");
+  EXPECT_EQ(Read(dir / "a.ply"), "restored by hand");
+  fs::remove_all(dir);
+}
+
+TEST(AtomicFile, DigestsDifferForOneChangedByteAndAgreeWithMemory) {
+  const fs::path dir = fs::temp_directory_path() / ("ccgs_core_test_digest_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string bytes(3 * (1 << 20) + 13, '\0');
+  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<char>((i * 2654435761u) >> 13);
+  std::ofstream(dir / "a", std::ios::binary) << bytes;
+  const core::FileDigest a = core::DigestFile(dir / "a");
+  EXPECT_EQ(a.bytes, bytes.size());
+  EXPECT_EQ(a.checksum, core::ChecksumOf(bytes));
+  EXPECT_EQ(a.checksum.size(), 16u);
+  bytes[(1 << 20) + 5] ^= 1;
+  EXPECT_NE(core::ChecksumOf(bytes), a.checksum);
+  EXPECT_NE(core::ChecksumOf(bytes.substr(0, bytes.size() - 1)), core::ChecksumOf(bytes.substr(0, bytes.size() - 1) + '\0'));
   fs::remove_all(dir);
 }

@@ -12,6 +12,7 @@
 #include <system_error>
 
 #include "framework/core/check.h"
+#include "framework/core/crash_report.h"
 #include "framework/core/log.h"
 
 namespace ccgs::core {
@@ -68,16 +69,26 @@ std::string LeftoverPid(const std::string& file, const std::string& prefix) {
 
 }  // namespace
 
-bool IsReplaceableOutput(const fs::path& path) {
+bool IsGeneratedDataset(const fs::path& path) {
+  std::error_code ec;
+  if (fs::exists(path / StagedOutput::kDatasetMarkerName, ec)) return true;
+  std::ifstream marker(path / StagedOutput::kMarkerName);
+  std::string line;
+  return marker && std::getline(marker, line) && line == "written by ccgs generate";
+}
+
+bool IsReplaceableOutput(const fs::path& path, StagedOutput::Contents contents) {
   std::error_code ec;
   const fs::file_status status = fs::status(path, ec);
   if (!fs::exists(status)) return true;
   if (!fs::is_directory(status)) return false;
-  if (fs::exists(path / StagedOutput::kMarkerName, ec)) return true;
-  return fs::is_empty(path, ec) && !ec;
+  if (fs::is_empty(path, ec) && !ec) return true;
+  if (contents == StagedOutput::Contents::kDataset) return IsGeneratedDataset(path);
+  return fs::exists(path / StagedOutput::kMarkerName, ec) && !IsGeneratedDataset(path);
 }
 
-StagedOutput::StagedOutput(const fs::path& target, const std::string& command) : target_(target) {
+StagedOutput::StagedOutput(const fs::path& target, const std::string& command, Contents contents)
+    : target_(target), contents_(contents) {
   CCGS_CHECK_INPUT(!target.empty(), "the output folder name is empty");
   fs::path absolute = fs::absolute(target).lexically_normal();
   if (!absolute.has_filename()) absolute = absolute.parent_path();  // "out/" names "out"
@@ -102,19 +113,32 @@ StagedOutput::StagedOutput(const fs::path& target, const std::string& command) :
     const fs::file_status status = fs::status(resolved_, ec);
     CCGS_CHECK_INPUT(!fs::exists(status) || fs::is_directory(status),
                      target.string() << ": exists and is not a folder; choose another output folder");
-    CCGS_CHECK_INPUT(IsReplaceableOutput(resolved_),
+    const bool dataset = contents_ == Contents::kDataset;
+    CCGS_CHECK_INPUT(dataset || !IsGeneratedDataset(resolved_),
+                     target.string() << ": the folder is a dataset written by ccgs generate, not a result a run may "
+                                        "replace; choose another output folder");
+    CCGS_CHECK_INPUT(!dataset || IsGeneratedDataset(resolved_) || !fs::exists(resolved_ / kMarkerName, ec),
+                     target.string() << ": the folder holds a result ccgs wrote, not a dataset generate may replace; "
+                                        "choose another output folder");
+    CCGS_CHECK_INPUT(IsReplaceableOutput(resolved_, contents_),
                      target.string() << ": the folder exists, is not empty and was not written by ccgs (it has no "
-                                     << kMarkerName << "); choose another output folder or remove it");
+                                     << (dataset ? kDatasetMarkerName : kMarkerName)
+                                     << "); choose another output folder or remove it");
     staging_ = parent / ("." + name + ".staging-" + std::to_string(::getpid()));
     fs::create_directory(staging_, ec);
     CCGS_CHECK_INPUT(!ec, target.string() << ": cannot create the staging folder " << staging_.string() << ": "
                                           << ec.message());
-    std::ofstream marker(staging_ / kMarkerName);
+    // A crash inside a plugin removes the staging folder and the lock like a failure would.
+    RegisterCrashCleanup(staging_.string());
+    RegisterCrashCleanup(lock_path_.string());
+    std::ofstream marker(staging_ / (dataset ? kDatasetMarkerName : kMarkerName));
     marker << "written by ccgs " << command << "\n";
     CCGS_CHECK_INPUT(marker.good(), target.string() << ": cannot write into the staging folder " << staging_.string()
                                                     << " (disk full?)");
   } catch (...) {
     if (!staging_.empty()) fs::remove_all(staging_, ec);
+    UnregisterCrashCleanup(staging_.string());
+    UnregisterCrashCleanup(lock_path_.string());
     fs::remove(lock_path_, ec);
     ::close(lock_fd_);
     throw;
@@ -122,6 +146,8 @@ StagedOutput::StagedOutput(const fs::path& target, const std::string& command) :
 }
 
 StagedOutput::~StagedOutput() {
+  UnregisterCrashCleanup(staging_.string());
+  UnregisterCrashCleanup(lock_path_.string());
   std::error_code ec;
   if (!done_ && !staging_.empty()) fs::remove_all(staging_, ec);
   if (lock_fd_ >= 0) {
@@ -196,6 +222,7 @@ void StagedOutput::PlaceStagingAt(const fs::path& destination) {
     fs::remove_all(previous, ec);
   }
   done_ = true;
+  UnregisterCrashCleanup(staging_.string());
 }
 
 fs::path StagedOutput::FinalPathOf(const fs::path& staged) const {

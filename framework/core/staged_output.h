@@ -22,12 +22,18 @@ namespace ccgs::core {
 
 class StagedOutput {
  public:
+  // What the folder holds: a command's result (run, export, demo), or a dataset (generate). A
+  // result never replaces a dataset and a dataset never replaces a result; each carries its own
+  // marker.
+  enum class Contents { kResult, kDataset };
+
   // Takes the lock on `target`, cleans up after killed writers and creates an empty staging
   // folder. `command` ("run", "export", …) is recorded in the output's marker file. Throws
   // ccgs::InputError naming the folder when it cannot be written, when another process holds the
   // lock (naming its pid), or when `target` exists and is not a folder ccgs wrote (so a run never
-  // replaces, say, a home folder named by mistake).
-  StagedOutput(const std::filesystem::path& target, const std::string& command);
+  // replaces, say, a home folder named by mistake, or a dataset).
+  StagedOutput(const std::filesystem::path& target, const std::string& command,
+               Contents contents = Contents::kResult);
   // Removes the staging folder unless committed or kept; releases the lock.
   ~StagedOutput();
   StagedOutput(const StagedOutput&) = delete;
@@ -48,6 +54,8 @@ class StagedOutput {
 
   // The file every staged output holds, so a later writer knows the folder is ccgs's to replace.
   static constexpr const char* kMarkerName = ".ccgs-output";
+  // The file a dataset written by `ccgs generate` holds instead (so no result replaces it).
+  static constexpr const char* kDatasetMarkerName = ".ccgs-dataset";
 
  private:
   void CleanUpAfterKilledWriters();
@@ -57,11 +65,17 @@ class StagedOutput {
   std::filesystem::path resolved_; // absolute, through symbolic links of the folder itself
   std::filesystem::path staging_;
   std::filesystem::path lock_path_;
+  Contents contents_ = Contents::kResult;
   int lock_fd_ = -1;
   bool done_ = false;
 };
 
-// True when `path` is missing, an empty folder, or a folder holding StagedOutput's marker.
-bool IsReplaceableOutput(const std::filesystem::path& path);
+// True when `path` is missing, an empty folder, or a folder holding StagedOutput's marker for
+// `contents` (a dataset written before datasets had their own marker: a .ccgs-output saying
+// "written by ccgs generate").
+bool IsReplaceableOutput(const std::filesystem::path& path,
+                         StagedOutput::Contents contents = StagedOutput::Contents::kResult);
+// True when `path` is a folder that `ccgs generate` wrote.
+bool IsGeneratedDataset(const std::filesystem::path& path);
 
 }  // namespace ccgs::core

@@ -130,6 +130,32 @@ TEST_F(StagedOutputTest, AFolderCcgsDidNotWriteIsNeverReplaced) {
   EXPECT_EQ(Read(out / "notes.txt"), "mine");
 }
 
+TEST_F(StagedOutputTest, ADatasetAndAResultNeverReplaceEachOther) {
+  using Contents = core::StagedOutput::Contents;
+  const fs::path dataset = dir_ / "scene", result = dir_ / "result", old = dir_ / "old";
+  {
+    core::StagedOutput staged(dataset, "generate", Contents::kDataset);
+    std::ofstream(staged.path() / "rgb.png") << "frame";
+    staged.Commit();
+  }
+  EXPECT_TRUE(fs::exists(dataset / core::StagedOutput::kDatasetMarkerName));
+  EXPECT_FALSE(fs::exists(dataset / core::StagedOutput::kMarkerName));
+  EXPECT_TRUE(core::IsGeneratedDataset(dataset));
+  EXPECT_FALSE(core::IsReplaceableOutput(dataset));
+  EXPECT_TRUE(core::IsReplaceableOutput(dataset, Contents::kDataset));
+  EXPECT_THROW(core::StagedOutput(dataset, "run"), InputError);
+  EXPECT_NO_THROW(core::StagedOutput(dataset, "generate", Contents::kDataset).Commit());
+  { core::StagedOutput(result, "run").Commit(); }
+  EXPECT_THROW(core::StagedOutput(result, "generate", Contents::kDataset), InputError);
+  // A dataset generated before datasets had their own marker carries the result marker saying so.
+  fs::create_directories(old);
+  std::ofstream(old / core::StagedOutput::kMarkerName) << "written by ccgs generate\n";
+  std::ofstream(old / "rgb.png") << "frame";
+  EXPECT_THROW(core::StagedOutput(old, "run"), InputError);
+  EXPECT_NO_THROW(core::StagedOutput(old, "generate", Contents::kDataset).Commit());
+  EXPECT_FALSE(fs::exists(old / "rgb.png"));
+}
+
 TEST_F(StagedOutputTest, APartialResultCanBeKeptAside) {
   const fs::path out = dir_ / "out";
   {

@@ -32,6 +32,9 @@ const ResourceLimits& Limits() {
     FromEnvironment("CCGS_MAX_TABLE_ROWS", &l.max_table_rows);
     FromEnvironment("CCGS_MAX_MASKS_PER_FRAME", &l.max_masks_per_frame);
     FromEnvironment("CCGS_MAX_FILE_ROWS", &l.max_file_rows);
+    FromEnvironment("CCGS_MAX_CONFIG_BYTES", &l.max_config_bytes);
+    FromEnvironment("CCGS_MAX_CONFIG_DEPTH", &l.max_config_depth);
+    FromEnvironment("CCGS_MAX_WORKING_PIXELS", &l.max_working_pixels);
     return l;
   }();
   return limits;

@@ -7,6 +7,12 @@
 //   CCGS_MAX_TABLE_ROWS       rows of one PLY element (points, Gaussians)   default 268435456 (2^28)
 //   CCGS_MAX_MASKS_PER_FRAME  masks (ids) of one frame                       default 4096
 //   CCGS_MAX_FILE_ROWS        lines of one text table (CSV, COLMAP .txt)    default 16777216 (2^24)
+//   CCGS_MAX_CONFIG_BYTES     bytes of a scene config, and of its text once
+//                             every YAML alias is expanded                  default 1048576 (1 MiB)
+//   CCGS_MAX_CONFIG_DEPTH     nesting of maps and lists in a scene config   default 64
+//   CCGS_MAX_WORKING_PIXELS   pixels of the working resolution a run uses
+//                             (dataset.width x dataset.height, or the
+//                             frames' own size)                             default 16777216 (4096²)
 #pragma once
 
 #include <cstdint>
@@ -20,6 +26,9 @@ struct ResourceLimits {
   std::uint64_t max_table_rows = std::uint64_t{1} << 28;
   std::uint64_t max_masks_per_frame = 4096;
   std::uint64_t max_file_rows = std::uint64_t{1} << 24;
+  std::uint64_t max_config_bytes = std::uint64_t{1} << 20;
+  std::uint64_t max_config_depth = 64;
+  std::uint64_t max_working_pixels = std::uint64_t{1} << 24;
 };
 
 // The limits in force (defaults, raised or lowered by the environment variables above).

@@ -6,6 +6,8 @@
 #include <utility>
 
 #include "framework/core/check.h"
+#include "framework/core/crash_report.h"
+#include "framework/core/spelling.h"
 #include "framework/core/timer.h"
 #include "framework/pipeline/stage_contract.h"
 
@@ -16,6 +18,8 @@ namespace {
 // guard, becomes an error naming the stage and the plugin.
 template <typename Call>
 void CallStage(const char* stage, const std::string& plugin, Call&& call) {
+  // A crash inside the plugin's code names the stage and the plugin (and the frame, when known).
+  const core::StageCrashScope crash_scope(stage, plugin);
   sdk::Status status;
   try {
     status = call();
@@ -45,12 +49,21 @@ void CheckStagePlugins(const SceneConfig& config, const plugin::PluginHost& host
     const plugin::PluginInfo* info = host.Find(s.plugin);
     if (!info || info->kind != kind) {
       std::string known;
+      std::vector<std::string> ids;
       for (const auto& p : host.plugins()) {
+        ids.push_back(p.id);
         if (p.kind == kind) known += (known.empty() ? "" : ", ") + p.id;
       }
-      add(Where(config, s.line) + "'" + kind + ".plugin' " +
-          (info ? "'" + s.plugin + "' is a " + info->kind + " plugin" : "'" + s.plugin + "' was not found") +
-          " (" + kind + " plugins: " + (known.empty() ? "none" : known) + ")");
+      // A plugin the host found but refused (another ABI, say) was reported when it was loaded.
+      bool refused = false;
+      for (const auto& d : host.diagnostics()) {
+        refused = refused || (d.level == plugin::Diagnostic::Level::kRefused && d.plugin_id == s.plugin);
+      }
+      const std::string what = info      ? "'" + s.plugin + "' is a " + info->kind + " plugin"
+                               : refused ? "'" + s.plugin + "' was refused (see above)"
+                                         : "'" + s.plugin + "' was not found" + core::DidYouMean(s.plugin, ids);
+      add(Where(config, s.line) + "'" + kind + ".plugin' " + what + " (" + kind +
+          " plugins: " + (known.empty() ? "none" : known) + ")");
       continue;
     }
     for (const auto& problem : host.CheckOptions(s.plugin, s.options)) {
@@ -79,6 +92,11 @@ PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sd
 
   PipelineResult result;
   auto keep_going = [&](const sdk::ProgressEvent& event) {
+    // Where a stage that works on all frames at once is, for a crash report.
+    if (event.total > 0) {
+      core::StageCrashScope::SetWhere("after " + std::to_string(event.done) + " of " + std::to_string(event.total) +
+                                      " " + event.step + " steps");
+    }
     const bool go = sdk::ReportProgress(progress_, event);
     if (!go) result.stopped_early = true;
     return go;
@@ -90,7 +108,10 @@ PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sd
     result.masks.resize(frames.size());
     std::int64_t mask_count = 0;
     for (std::size_t i = 0; i < frames.size(); ++i) {
-      CallStage("segment", id, [&] { return segmenter->Segment(frames[i], &result.masks[i]); });
+      CallStage("segment", id, [&] {
+        core::StageCrashScope::SetWhere("on frame " + std::to_string(frames[i].index) + " (" + frames[i].name + ")");
+        return segmenter->Segment(frames[i], &result.masks[i]);
+      });
       CheckMaskSet(result.masks[i], frames[i], {"segment", id});
       result.masks[i].frame = frames[i].index;
       mask_count += static_cast<std::int64_t>(result.masks[i].masks.size());

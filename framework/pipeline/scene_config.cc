@@ -11,6 +11,9 @@
 #include <vector>
 
 #include "framework/core/check.h"
+#include "framework/core/spelling.h"
+#include "framework/io/input_file.h"
+#include "framework/io/limits.h"
 #include "framework/pipeline/presets.h"
 
 namespace ccgs::pipeline {
@@ -37,7 +40,9 @@ class ConfigReader {
       if (!allowed.count(name)) {
         std::string expected;
         for (const auto& a : allowed) expected += (expected.empty() ? "" : ", ") + a;
-        Fail(item.first, Join(key, name), "is not a known key (expected one of: " + expected + ")");
+        Fail(item.first, Join(key, name),
+             "is not a known key (expected one of: " + expected + ")" +
+                 core::DidYouMean(name, std::vector<std::string>(allowed.begin(), allowed.end())));
       }
     }
   }
@@ -108,27 +113,41 @@ class ConfigReader {
 // YAML readers disagree on which of two equal keys wins (yaml-cpp keeps the first and drops the
 // other before a node tree exists), so repeated keys are found in the parser's event stream and
 // are an error naming both lines.
+//
+// The same pass bounds what the text can make the tree grow to, before the tree is built: the
+// nesting depth, and the size of the config with every alias expanded (an alias copies its
+// anchor's nodes, so a few lines can stand for gigabytes). An alias as a key is refused: after
+// expansion it could repeat a key no duplicate check saw.
 class DuplicateKeyFinder : public YAML::EventHandler {
  public:
   explicit DuplicateKeyFinder(fs::path source) : source_(std::move(source)) {}
 
   void OnDocumentStart(const YAML::Mark&) override {}
   void OnDocumentEnd() override {}
-  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { Value(mark, ""); }
-  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { Value(mark, ""); }
-  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t, const std::string& value) override {
-    Value(mark, value);
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t anchor) override {
+    Value(mark, "", false);
+    Leaf(mark, anchor, 1);
   }
-  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
-    Value(mark, "");
-    frames_.emplace_back().is_map = false;
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t anchor) override {
+    Value(mark, "", true);
+    const auto it = anchor_bytes_.find(anchor);
+    Grow(mark, it == anchor_bytes_.end() ? 1 : it->second);
   }
-  void OnSequenceEnd() override { frames_.pop_back(); }
-  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
-    Value(mark, "");
-    frames_.emplace_back().is_map = true;
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor, const std::string& value) override {
+    Value(mark, value, false);
+    Leaf(mark, anchor, value.size() + 1);
   }
-  void OnMapEnd() override { frames_.pop_back(); }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                       YAML::EmitterStyle::value) override {
+    Value(mark, "", false);
+    Open(mark, anchor).is_map = false;
+  }
+  void OnSequenceEnd() override { Close(); }
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor, YAML::EmitterStyle::value) override {
+    Value(mark, "", false);
+    Open(mark, anchor).is_map = true;
+  }
+  void OnMapEnd() override { Close(); }
 
  private:
   struct Frame {
@@ -136,15 +155,53 @@ class DuplicateKeyFinder : public YAML::EventHandler {
     bool expecting_key = true;
     std::string key;                        // the key whose value comes next
     std::map<std::string, int> first_line;  // keys seen, with the line of the first
+    YAML::anchor_t anchor = YAML::NullAnchor;
+    std::uint64_t bytes_at_start = 0;       // expanded_ when the node began
   };
 
+  Frame& Open(const YAML::Mark& mark, YAML::anchor_t anchor) {
+    const std::uint64_t depth_limit = io::Limits().max_config_depth;
+    if (frames_.size() + 1 > depth_limit) {
+      throw InputError(source_.string() + ":" + std::to_string(mark.line + 1) + ": maps and lists are nested more than " +
+                       std::to_string(depth_limit) + " deep, above the limit (raise it with CCGS_MAX_CONFIG_DEPTH)");
+    }
+    Grow(mark, 1);
+    Frame& frame = frames_.emplace_back();
+    frame.anchor = anchor;
+    frame.bytes_at_start = expanded_ - 1;
+    return frame;
+  }
+  void Close() {
+    const Frame frame = std::move(frames_.back());
+    frames_.pop_back();
+    if (frame.anchor != YAML::NullAnchor) anchor_bytes_[frame.anchor] = expanded_ - frame.bytes_at_start;
+  }
+  void Leaf(const YAML::Mark& mark, YAML::anchor_t anchor, std::uint64_t bytes) {
+    Grow(mark, bytes);
+    if (anchor != YAML::NullAnchor) anchor_bytes_[anchor] = bytes;
+  }
+  // The tree's size so far, counting each node and scalar byte, aliases expanded.
+  void Grow(const YAML::Mark& mark, std::uint64_t bytes) {
+    expanded_ += bytes;
+    const std::uint64_t limit = io::Limits().max_config_bytes;
+    if (expanded_ > limit) {
+      throw InputError(source_.string() + ":" + std::to_string(mark.line + 1) +
+                       ": the config with its aliases expanded is larger than " + std::to_string(limit) +
+                       " bytes, above the limit (raise it with CCGS_MAX_CONFIG_BYTES)");
+    }
+  }
+
   // A node starts: in a map it is a key or a value, alternately.
-  void Value(const YAML::Mark& mark, const std::string& scalar) {
+  void Value(const YAML::Mark& mark, const std::string& scalar, bool alias) {
     if (frames_.empty() || !frames_.back().is_map) return;
     Frame& frame = frames_.back();
     if (!frame.expecting_key) {
       frame.expecting_key = true;
       return;
+    }
+    if (alias) {
+      throw InputError(source_.string() + ":" + std::to_string(mark.line + 1) +
+                       ": an alias (*name) as a key is not supported in a config; write the key itself");
     }
     frame.expecting_key = false;
     frame.key = scalar;
@@ -162,6 +219,8 @@ class DuplicateKeyFinder : public YAML::EventHandler {
 
   fs::path source_;
   std::vector<Frame> frames_;
+  std::map<YAML::anchor_t, std::uint64_t> anchor_bytes_;  // expanded size of each anchored node
+  std::uint64_t expanded_ = 0;
 };
 
 std::string Resolve(const fs::path& base, const std::string& path) {
@@ -183,6 +242,11 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
     // The first document only, as YAML::Load reads (yaml-cpp 0.7 can report "another document"
     // forever on some malformed input, which a loop over documents turned into a hang).
     parser.HandleNextDocument(finder);
+    // One document: a second one ('---') would be ignored without a word.
+    DuplicateKeyFinder second(source);
+    if (parser.HandleNextDocument(second)) {
+      throw InputError(source.string() + ": holds more than one YAML document ('---'); a config is one document");
+    }
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(source.string() + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
@@ -251,6 +315,10 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
 }
 
 SceneConfig LoadSceneConfig(const fs::path& file, std::optional<Preset> preset) {
+  // By stat before opening: a FIFO would block the open, a device would read forever.
+  io::CheckRegularFile(file);
+  const std::uint64_t bytes = io::RegularFileSize(file);
+  io::CheckLimit(file, "the config's size in bytes", bytes, io::Limits().max_config_bytes, "CCGS_MAX_CONFIG_BYTES");
   std::ifstream in(file);
   CCGS_CHECK_INPUT(in, file.string() << ": cannot open the config file");
   std::stringstream text;
@@ -264,6 +332,12 @@ void SceneConfig::Check() const {
   CCGS_CHECK_INPUT(!output.empty(), where << "'output' is empty");
   CCGS_CHECK_INPUT((dataset.width == 0) == (dataset.height == 0),
                    where << "'dataset.width' and 'dataset.height' must be given together");
+  // Every frame is held at this size, with several images per frame: bounded before anything loads.
+  const std::uint64_t pixels = std::uint64_t(dataset.width) * std::uint64_t(dataset.height);
+  CCGS_CHECK_INPUT(pixels <= io::Limits().max_working_pixels,
+                   where << "'dataset.width' x 'dataset.height' is " << dataset.width << "x" << dataset.height << " = "
+                         << pixels << " pixels, above the limit of " << io::Limits().max_working_pixels
+                         << " (raise it with CCGS_MAX_WORKING_PIXELS)");
   CCGS_CHECK_INPUT(!associator || segmenter,
                    where << "'associator' needs masks: configure a 'segmenter' stage");
   CCGS_CHECK_INPUT(!optimizer || associator,

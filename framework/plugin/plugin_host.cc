@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "framework/core/check.h"
+#include "framework/core/spelling.h"
 #include "framework/core/log.h"
 #include "framework/plugin/elf_check.h"
 
@@ -121,8 +122,9 @@ std::vector<fs::path> PluginHost::SearchPath(const fs::path& install_dir,
   return path;
 }
 
-void PluginHost::Note(Diagnostic::Level level, const fs::path& file, const std::string& message) {
-  diagnostics_.push_back({level, file, message});
+void PluginHost::Note(Diagnostic::Level level, const fs::path& file, const std::string& message,
+                      const std::string& plugin_id) {
+  diagnostics_.push_back({level, file, message, plugin_id});
   if (level == Diagnostic::Level::kRefused) {
     core::Log(core::LogLevel::kError, message);
   } else {
@@ -207,20 +209,22 @@ bool PluginHost::LoadLibrary(const fs::path& file) {
   // Refuse before creating anything: the descriptor's C fields are all we have read.
   const AbiFacts facts = AbiFacts::FromC(*descriptor->abi);
   if (const std::string difference = requirements_.abi.Difference(facts); !difference.empty()) {
-    Note(Diagnostic::Level::kRefused, file, label + difference);
+    Note(Diagnostic::Level::kRefused, file, label + difference, id);
     return false;
   }
   if (descriptor->api_version > requirements_.api_version) {
     Note(Diagnostic::Level::kRefused, file,
          label + "built against API version " + std::to_string(descriptor->api_version) +
-             ", this host supports up to API version " + std::to_string(requirements_.api_version));
+             ", this host supports up to API version " + std::to_string(requirements_.api_version),
+         id);
     return false;
   }
   if (!IsKnownKind(descriptor->kind) || id.empty() || !descriptor->create || !descriptor->destroy ||
       (descriptor->option_count > 0 && !descriptor->options)) {
     Note(Diagnostic::Level::kRefused, file,
          label + "descriptor incomplete (kind '" + Text(descriptor->kind) +
-             "', id, create, destroy and the option table are required)");
+             "', id, create, destroy and the option table are required)",
+         id);
     return false;
   }
   if (const PluginInfo* existing = Find(id)) {
@@ -271,14 +275,19 @@ std::vector<OptionProblem> PluginHost::CheckOptions(const std::string& id, const
   const PluginInfo& info = FindEntry(id, nullptr).info;
   std::vector<OptionProblem> problems;
   std::string known;
-  for (const auto& spec : info.options) known += (known.empty() ? "" : ", ") + spec.key;
+  std::vector<std::string> keys;
+  for (const auto& spec : info.options) {
+    known += (known.empty() ? "" : ", ") + spec.key;
+    keys.push_back(spec.key);
+  }
   for (const auto& [key, value] : options) {
     // A structured binding cannot be captured by clang 14 (the fuzzing build's compiler).
     const std::string& name = key;
     const auto spec = std::find_if(info.options.begin(), info.options.end(),
                                    [&](const sdk::OptionSpec& s) { return s.key == name; });
     if (spec == info.options.end()) {
-      problems.push_back({key, "is not an option of " + id + " (its options: " + (known.empty() ? "none" : known) + ")"});
+      problems.push_back({key, "is not an option of " + id + " (its options: " + (known.empty() ? "none" : known) + ")" +
+                                   core::DidYouMean(key, keys)});
     } else if (const std::string problem = spec->Problem(value.values, value.is_list); !problem.empty()) {
       problems.push_back({key, problem});
     }

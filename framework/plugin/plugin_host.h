@@ -56,6 +56,7 @@ struct Diagnostic {
   Level level = Level::kSkipped;
   std::filesystem::path file;
   std::string message;  // one line, starts with the file name
+  std::string plugin_id;  // the id the plugin declares, when it was read before the refusal
 };
 
 // What the host supports: this library's SDK versions and ABI facts. Tests may pretend to be
@@ -129,7 +130,8 @@ class CCGS_HOST_API PluginHost {
                   std::shared_ptr<void>* keep_alive, void (**destroy)(void*)) const;
   template <typename Interface>
   std::shared_ptr<Interface> Create(const std::string& id, const OptionMap& options) const;
-  void Note(Diagnostic::Level level, const std::filesystem::path& file, const std::string& message);
+  void Note(Diagnostic::Level level, const std::filesystem::path& file, const std::string& message,
+            const std::string& plugin_id = "");
 
   HostRequirements requirements_;
   std::vector<Entry> entries_;

@@ -1,6 +1,7 @@
 #include "framework/run/generate_dataset.h"
 
 #include "framework/core/interrupt.h"
+#include "framework/core/output_paths.h"
 #include "framework/core/staged_output.h"
 
 namespace ccgs::run {
@@ -8,7 +9,8 @@ namespace ccgs::run {
 synth::GenerateSummary GenerateDataset(const synth::GenerateOptions& options, const std::filesystem::path& out,
                                        const sdk::ProgressCallback& progress) {
   options.Check();
-  core::StagedOutput staged(out, "generate");
+  core::CheckOutputApart(out, "output folder", {{options.mesh_path, "the mesh", false}});
+  core::StagedOutput staged(out, "generate", core::StagedOutput::Contents::kDataset);
   const auto generate_progress = [&](const sdk::ProgressEvent& event) {
     return !core::InterruptSignal() && (!progress || progress(event));
   };

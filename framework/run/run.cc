@@ -66,6 +66,26 @@ void StopIfInterrupted(const pipeline::SceneConfig& config, const RunOptions& op
 
 }  // namespace
 
+std::vector<core::InputPath> RunInputs(const pipeline::SceneConfig& config) {
+  std::vector<core::InputPath> inputs = {{config.dataset.path, "the dataset", true},
+                                         {config.source, "the config", false},
+                                         {config.dataset.instance_ground_truth, "the instance ground truth", true}};
+  const std::pair<const char*, const std::optional<pipeline::StageConfig>*> stages[] = {
+      {"segmenter", &config.segmenter}, {"pointmap", &config.pointmap}, {"associator", &config.associator},
+      {"optimizer", &config.optimizer}};
+  for (const auto& [role, stage] : stages) {
+    if (!*stage) continue;
+    for (const auto& [key, value] : (*stage)->options) {
+      for (const std::string& text : value.values) {
+        std::error_code ec;
+        if (text.empty() || text.size() > 4096 || !std::filesystem::exists(text, ec)) continue;
+        inputs.push_back({text, std::string("the ") + role + " option '" + key + "'", true});
+      }
+    }
+  }
+  return inputs;
+}
+
 const std::filesystem::path& RunState::staging() const {
   CCGS_CHECK(output, "the run writes no outputs, or was already finished");
   return output->path();
@@ -76,6 +96,7 @@ RunState StartRun(const pipeline::SceneConfig& config, const plugin::PluginHost&
   RunState state;
   if (options.write_outputs) {
     CheckExportFormats(config);
+    core::CheckOutputApart(config.output, "output folder", RunInputs(config));
     state.output = std::make_unique<core::StagedOutput>(config.output, "run");
   }
   // The loss curves of report.html, written as training goes so a running job can be watched
@@ -145,8 +166,10 @@ RunSummary FinishRun(const pipeline::SceneConfig& config, RunState& state, doubl
                                : options.report_title;
     report::WriteRunReport(state.output->path(), report_options);
   } catch (const Error& e) {
-    // The run's results are written; a report that cannot be made should not turn them into a failure.
-    CCGS_WARN("report.html not written: " << e.what());
+    // The report is part of the output: a run whose report cannot be written (a full disk, say)
+    // fails, and the previous complete output, report included, stays as it was.
+    throw Error(config.output + ": report.html could not be written (" + e.what() +
+                "); the previous output is unchanged");
   }
   if (const int signal = core::InterruptSignal()) {
     std::string message = config.output + ": the previous output is unchanged";

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "ccgs/sdk/sdk.h"
+#include "framework/core/output_paths.h"
 #include "framework/core/staged_output.h"
 #include "framework/io/dataset.h"
 #include "framework/pipeline/runner.h"
@@ -57,6 +58,12 @@ struct RunSummary {
   std::filesystem::path output;               // the committed result folder
   double total_seconds = 0;
 };
+
+// Everything a run reads that exists on disk: the dataset, the config, the instance ground truth
+// and every stage option naming an existing file or folder (mask and pointmap folders). The run's
+// output may be none of them, hold none and lie inside none (core::CheckOutputApart, which
+// StartRun calls before any work).
+std::vector<core::InputPath> RunInputs(const pipeline::SceneConfig& config);
 
 // Checks everything that can be checked before the expensive stages (export formats, that the
 // output can be written and is not locked by another run, the frame files, every plugin's

@@ -10,6 +10,7 @@
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/log.h"
+#include "framework/core/output_paths.h"
 #include "framework/io/input_file.h"
 #include "framework/io/ply.h"
 #include "framework/scene/ply_stream.h"
@@ -48,15 +49,9 @@ fs::path FieldJournalPath(const fs::path& ply_path) {
 }
 }  // namespace
 
-void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const FieldPlyOptions& options,
-                   const FieldMetadata* metadata, const std::vector<std::uint32_t>* indices) {
-  CheckField(field, path.string());
-  const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
-  CCGS_CHECK_INPUT(fs::is_directory(parent), path.string() << ": output folder " << parent.string() << " does not exist");
-  core::CompleteFileSet(FieldJournalPath(path));
-  core::RemoveStaleTemporaries(path);
-  core::RemoveStaleTemporaries(FieldSidecarPath(path));
-  core::AtomicFileSet files(FieldJournalPath(path));
+void WriteFieldPly(std::ostream& out, const sdk::GaussianField& field, const FieldPlyOptions& options,
+                   const std::vector<std::uint32_t>* indices) {
+  CheckField(field, "the field");
   const std::size_t n = indices ? indices->size() : field.size();
   auto row = [&](std::size_t r) -> std::size_t { return indices ? (*indices)[r] : r; };
   const int k = field.sh_coefficients();
@@ -76,7 +71,7 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
   }
   const std::size_t sh_per = static_cast<std::size_t>(k) * 3;
   const std::size_t floats_per_row = PlyRowBytes(columns) / 4;
-  WritePlyRows(files.Stage(path), {"ccgs Gaussian segmentation field: 3DGS layout, int label (0 = unlabelled)"}, "vertex",
+  WritePlyRows(out, {"ccgs Gaussian segmentation field: 3DGS layout, int label (0 = unlabelled)"}, "vertex",
                columns, n, [&](std::size_t begin, std::size_t end, char* out) {
                  float* o = reinterpret_cast<float*>(out);
                  for (std::size_t r = begin; r < end; ++r, o += floats_per_row) {
@@ -98,6 +93,28 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
                  }
                });
 
+}
+
+void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const FieldPlyOptions& options,
+                   const FieldMetadata* metadata, const std::vector<std::uint32_t>* indices) {
+  CheckField(field, path.string());
+  const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  CCGS_CHECK_INPUT(fs::is_directory(parent), path.string() << ": output folder " << parent.string() << " does not exist");
+  core::CompleteFileSet(FieldJournalPath(path));
+  core::RemoveStaleTemporaries(path);
+  core::RemoveStaleTemporaries(FieldSidecarPath(path));
+  core::RemoveStaleTemporaries(FieldJournalPath(path));  // a journal a killed writer had half-written
+  core::AtomicFileSet files(FieldJournalPath(path));
+  const fs::path staged = files.Stage(path);
+  {
+    std::ofstream out(staged, std::ios::binary | std::ios::trunc);
+    CCGS_CHECK(out, path.string() << ": cannot open " << staged.string() << " for writing");
+    WriteFieldPly(out, field, options, indices);
+    out.flush();
+    CCGS_CHECK(out.good(), path.string() << ": write failed (disk full?)");
+  }
+  const bool identity = options.identity && !field.identity.empty() && field.identity_dim > 0;
+  const std::size_t id_dim = static_cast<std::size_t>(field.identity_dim);
   const fs::path sidecar_path = FieldSidecarPath(path);
   if (!options.sidecar) {
     files.Commit();
@@ -111,7 +128,11 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
     files.Commit();
     return;
   }
-  json doc = {{"format", "ccgs-field"}, {"version", 1}, {"identity_dim", field.identity_dim}};
+  const core::FileDigest ply = core::DigestFile(staged);
+  json doc = {{"format", "ccgs-field"},
+              {"version", 1},
+              {"identity_dim", field.identity_dim},
+              {"ply", {{"bytes", ply.bytes}, {"checksum", ply.checksum}}}};
   if (has_classifier) {
     json weights = json::array();
     for (std::size_t c = 0; c < field.class_labels.size(); ++c) {
@@ -126,7 +147,13 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
     doc["class_names"] = names;
   }
   // max_digits10 output keeps every float exact through the text.
-  core::WriteStreamAtomically(files.Stage(sidecar_path), [&](std::ostream& out) { out << doc.dump(1) << "\n"; }, false);
+  {
+    const fs::path staged_sidecar = files.Stage(sidecar_path);
+    std::ofstream out(staged_sidecar, std::ios::trunc);
+    out << doc.dump(1) << "\n";
+    out.flush();
+    CCGS_CHECK(out.good(), sidecar_path.string() << ": write failed (disk full?)");
+  }
   files.Commit();
 }
 
@@ -175,6 +202,13 @@ void CheckFinite(sdk::GaussianField& field, const fs::path& path, const FieldRea
 }
 
 }  // namespace
+
+void CheckFieldOutputApart(const fs::path& out, const fs::path& input, const std::string& what) {
+  const std::vector<core::InputPath> inputs = {{input, "the field", false},
+                                               {FieldSidecarPath(input), "the field's sidecar", false}};
+  core::CheckOutputApart(out, what, inputs);
+  core::CheckOutputApart(FieldSidecarPath(out), what + "'s sidecar", inputs, what);
+}
 
 sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata, const FieldReadOptions& options) {
   // A writer killed while replacing the field and its sidecar left a journal: finish its commit,
@@ -253,6 +287,16 @@ sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata, c
                                                                            << path.string() << " has " << id_dim
                                                                            << " obj_dc_* columns");
       field.identity_dim = dim;
+      if (doc.contains("ply")) {
+        // The sidecar belongs to one PLY; beside another (a mixed pair) it would attach the wrong
+        // classifier or names.
+        const core::FileDigest expected{doc["ply"].at("bytes").get<std::uint64_t>(),
+                                        doc["ply"].at("checksum").get<std::string>()};
+        CCGS_CHECK_INPUT(core::DigestFile(path) == expected,
+                         sidecar_path.string() << ": was written for another version of " << path.filename().string()
+                                               << " (its recorded size and checksum differ); restore the pair the "
+                                                  "two were written as, or remove the sidecar");
+      }
       if (doc.contains("classifier")) {
         const json& c = doc["classifier"];
         field.class_labels = c.at("class_labels").get<std::vector<sdk::label_t>>();

@@ -14,11 +14,14 @@
 // Reading then writing a field reproduces every value bit for bit. The PLY and its sidecar change
 // together (core::AtomicFileSet, journal `.<name>.ply.commit`): a writer killed at any moment
 // leaves the old pair or the new one, and the next reader or writer finishes a pending commit.
+// The sidecar records the PLY it belongs to ("ply": {"bytes": N, "checksum": "…"}); a reader
+// refuses a sidecar beside another PLY (a pair mixed by hand or by a tool that is not ccgs).
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -50,6 +53,16 @@ std::filesystem::path FieldSidecarPath(const std::filesystem::path& ply_path);
 void WriteFieldPly(const std::filesystem::path& path, const sdk::GaussianField& field,
                    const FieldPlyOptions& options = {}, const FieldMetadata* metadata = nullptr,
                    const std::vector<std::uint32_t>* indices = nullptr);
+
+// The PLY bytes WriteFieldPly writes (never a sidecar), to a stream: for a field served or kept in
+// memory (the viewer's chunks) rather than stored.
+void WriteFieldPly(std::ostream& out, const sdk::GaussianField& field, const FieldPlyOptions& options = {},
+                   const std::vector<std::uint32_t>* indices = nullptr);
+
+// Refuses (ccgs::InputError naming `out`) a field to be written at `out` whose PLY or sidecar
+// would be, hold or replace the input field `input` or its sidecar (core::CheckOutputApart).
+void CheckFieldOutputApart(const std::filesystem::path& out, const std::filesystem::path& input,
+                           const std::string& what);
 
 // Reads a field file (or any 3DGS PLY: a missing `label` column means every Gaussian is
 // unlabelled, with a warning). Throws ccgs::InputError naming the file and the missing column.

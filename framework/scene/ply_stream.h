@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <ostream>
 #include <functional>
 #include <string>
 #include <vector>
@@ -27,6 +28,10 @@ std::size_t PlyRowBytes(const std::vector<PlyColumn>& columns);
 // Written atomically.
 void WritePlyRows(const std::filesystem::path& path, const std::vector<std::string>& comments,
                   const std::string& element, const std::vector<PlyColumn>& columns, std::size_t rows,
+                  const std::function<void(std::size_t begin, std::size_t end, char* out)>& fill);
+// The same bytes to a stream (for a PLY kept in memory or written into a staged file).
+void WritePlyRows(std::ostream& out, const std::vector<std::string>& comments, const std::string& element,
+                  const std::vector<PlyColumn>& columns, std::size_t rows,
                   const std::function<void(std::size_t begin, std::size_t end, char* out)>& fill);
 
 }  // namespace ccgs::scene

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <numeric>
 #include <sstream>
 #include <unistd.h>
@@ -73,6 +74,11 @@ ViewerScene::ViewerScene(const ViewerSceneOptions& options)
 
   save_path_ = options.save_path.empty() ? field_path_.parent_path() / (field_path_.stem().string() + "_edited.ply")
                                          : fs::absolute(options.save_path);
+  // Save never replaces what is being viewed (the field or its sidecar).
+  // (Named in messages as the user gave them.)
+  const fs::path field_as_given = whole_folder_ ? fs::path(options.input) / field_path_.filename() : fs::path(options.input);
+  scene::CheckFieldOutputApart(options.save_path.empty() ? save_path_ : fs::path(options.save_path), field_as_given,
+                               "save file");
 
   // Viewpoints: the dataset the user names, else the one the run's summary names.
   dataset_path_ = options.dataset;
@@ -208,21 +214,14 @@ std::string ViewerScene::ChunkPoints(std::size_t k) const {
 
 std::string ViewerScene::EncodeChunkPly(std::size_t k) const {
   const auto indices = ChunkIndices(k);
-  // The field writer is the one that knows the 3DGS layout; it writes files, so the chunk goes
-  // through a private temporary file.
-  static std::atomic<int> counter{0};
-  const fs::path temporary = fs::temp_directory_path() /
-                             ("ccgs-view-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".ply");
+  // Encoded in memory: no file, so nothing for another user to plant or read in a shared folder.
   scene::FieldPlyOptions ply_options;
   ply_options.identity = false;
   ply_options.sidecar = false;
-  scene::WriteFieldPly(temporary, graph_->field(), ply_options, nullptr, &indices);
-  std::ifstream in(temporary, std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  in.close();
-  std::error_code ec;
-  fs::remove(temporary, ec);
-  CCGS_CHECK(!bytes.empty(), temporary.string() << ": chunk " << k << " could not be read back");
+  std::ostringstream out(std::ios::binary);
+  scene::WriteFieldPly(out, graph_->field(), ply_options, &indices);
+  std::string bytes = std::move(out).str();
+  CCGS_CHECK(!bytes.empty(), "chunk " << k << " could not be encoded");
   return bytes;
 }
 
@@ -284,8 +283,14 @@ json ViewerScene::Edit(const json& request) {
   }
   json done = json::array();
   // Check every id before changing anything, so a bad request leaves the scene as it was.
+  // Ids are checked as 64-bit numbers: 4294967298 is not object 2.
   const auto check_id = [&](const json& id) {
     CCGS_CHECK_INPUT(id.is_number_integer(), "edit: object id " << id.dump() << " is not an integer");
+    const bool fits = id.is_number_unsigned() ? id.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<sdk::label_t>::max())
+                                              : id.get<std::int64_t>() > 0 &&
+                                                    id.get<std::int64_t>() <= std::numeric_limits<sdk::label_t>::max();
+    CCGS_CHECK_INPUT(fits, "edit: object id " << id.dump() << " is not an object id (1 to "
+                                              << std::numeric_limits<sdk::label_t>::max() << ")");
     graph_->Object(id.get<sdk::label_t>());
   };
   const json removes = request.value("remove", json::array());
@@ -296,7 +301,11 @@ json ViewerScene::Edit(const json& request) {
                          move["offset"].size() == 3,
                      "edit: a move is {\"id\": ID, \"offset\": [dx, dy, dz]}, got " << move.dump());
     check_id(move["id"]);
-    for (const auto& v : move["offset"]) CCGS_CHECK_INPUT(v.is_number(), "edit: offset " << move["offset"].dump() << " is not three numbers");
+    for (const auto& v : move["offset"]) {
+      // Finite as a float too: 1e39 would move the object to infinity.
+      CCGS_CHECK_INPUT(v.is_number() && std::isfinite(v.get<double>()) && std::abs(v.get<double>()) < 1e30,
+                       "edit: offset " << move["offset"].dump() << " is not three finite numbers (below 1e30)");
+    }
   }
   for (const auto& move : moves) {
     const auto id = move["id"].get<sdk::label_t>();

@@ -1,6 +1,8 @@
 #include "framework/viewer/viewer_server.h"
 
 #include <httplib.h>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -73,19 +75,74 @@ void SendError(httplib::Response& res, int status, const std::string& message) {
   res.set_content(json{{"error", message}}.dump(), "application/json");
 }
 
+// An open file descriptor, closed with its last owner.
+struct FileHandle {
+  int fd = -1;
+  explicit FileHandle(int f) : fd(f) {}
+  ~FileHandle() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+// Opens `file` for serving: never through a link (O_NOFOLLOW, so a link swapped in after the
+// check is refused), never a FIFO or device (O_NONBLOCK, then fstat), never a file with a second
+// hard link (its other name may lie outside the served folder). "" and the handle on success,
+// else why not.
+std::string OpenServable(const fs::path& file, std::shared_ptr<FileHandle>* handle, std::uint64_t* size) {
+  const int fd = ::open(file.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return "cannot be opened";
+  auto h = std::make_shared<FileHandle>(fd);
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) return "is not a regular file";
+  if (st.st_nlink != 1) return "has another hard link";
+  *size = static_cast<std::uint64_t>(st.st_size);
+  *handle = std::move(h);
+  return "";
+}
+
 // Streams a file (downloads can be hundreds of megabytes) without holding it in memory.
-void SendFile(httplib::Response& res, const fs::path& file) {
-  const auto size = static_cast<std::size_t>(fs::file_size(file));
-  auto stream = std::make_shared<std::ifstream>(file, std::ios::binary);
+void SendFile(httplib::Response& res, const fs::path& file, const std::string& name) {
+  std::shared_ptr<FileHandle> handle;
+  std::uint64_t size = 0;
+  if (const std::string problem = OpenServable(file, &handle, &size); !problem.empty()) {
+    res.status = 403;
+    res.set_content(json{{"error", "refused: '" + name + "' " + problem}}.dump(), "application/json");
+    return;
+  }
   res.set_header("Cache-Control", "no-store");
-  res.set_content_provider(size, ContentTypeOf(file),
-                           [stream](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+  res.set_content_provider(static_cast<std::size_t>(size), ContentTypeOf(file),
+                           [handle](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
                              std::vector<char> buffer(std::min<std::size_t>(length, 1 << 20));
-                             stream->seekg(static_cast<std::streamoff>(offset));
-                             stream->read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-                             sink.write(buffer.data(), static_cast<std::size_t>(stream->gcount()));
-                             return stream->gcount() > 0;
+                             const ssize_t n = ::pread(handle->fd, buffer.data(), buffer.size(),
+                                                       static_cast<off_t>(offset));
+                             if (n <= 0) return false;
+                             sink.write(buffer.data(), static_cast<std::size_t>(n));
+                             return true;
                            });
+}
+
+// JSON parsed with its nesting bounded while it is read (a deeply nested body would otherwise
+// grow a tree whose recursive handling overflows the stack).
+constexpr int kMaxJsonDepth = 16;
+json ParseBoundedJson(const std::string& body) {
+  return json::parse(body, [](int depth, json::parse_event_t, json&) {
+    if (depth > kMaxJsonDepth) {
+      throw InputError("edit: the request is nested more than " + std::to_string(kMaxJsonDepth) + " deep");
+    }
+    return true;
+  });
+}
+
+// The largest body each endpoint reads (checked from Content-Length before the body is read;
+// payload_max_length bounds a body sent without one).
+constexpr std::size_t kMaxEditBody = 1 << 20;
+constexpr std::uint64_t kMaxProgressLog = std::uint64_t{256} << 20;
+
+bool HasDotDotComponent(const std::string& relative) {
+  for (const auto& part : fs::path(relative)) {
+    if (part == "..") return true;
+  }
+  return false;
 }
 
 bool IsLoopback(const std::string& host) { return host == "127.0.0.1" || host == "localhost" || host == "::1"; }
@@ -104,12 +161,18 @@ struct ViewerServer::Impl {
   void ServeFrom(const fs::path& root, const std::string& relative, httplib::Response& res) {
     const auto file = ResolveInside(root, relative);
     if (!file) {
-      const bool escapes = relative.find("..") != std::string::npos || (!relative.empty() && relative[0] == '/');
+      const bool escapes = HasDotDotComponent(relative) || (!relative.empty() && relative[0] == '/');
       SendError(res, escapes ? 403 : 404,
                 escapes ? "refused: '" + relative + "' is outside the served folder" : "not found: " + relative);
       return;
     }
-    SendFile(res, *file);
+    SendFile(res, *file, relative);
+  }
+
+  // Same origin: the page this server served has Origin http://<the Host header it was fetched from>.
+  static bool OriginAllowed(const httplib::Request& req, const std::string& origin) {
+    const std::string host = req.get_header_value("Host");
+    return !host.empty() && origin == "http://" + host;
   }
 
   bool HostAllowed(const httplib::Request& req) const {
@@ -126,8 +189,26 @@ struct ViewerServer::Impl {
         SendError(res, 403, "refused: the Host header '" + req.get_header_value("Host") + "' is not this machine");
         return httplib::Server::HandlerResponse::Handled;
       }
-      if (req.method != "GET" && req.method != "HEAD" && req.get_header_value("X-Ccgs-Token") != options.token) {
+      const bool changes = req.method != "GET" && req.method != "HEAD";
+      if (changes && req.get_header_value("X-Ccgs-Token") != options.token) {
         SendError(res, 403, "refused: changes need the token `ccgs view` printed (header X-Ccgs-Token)");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      // A page of another site may not make changes even with the token (it could only have it
+      // by a leak, but the check costs nothing).
+      const std::string origin = req.get_header_value("Origin");
+      if (changes && !origin.empty() && !OriginAllowed(req, origin)) {
+        SendError(res, 403, "refused: changes from the page of another origin (" + origin + ")");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      // Bodies: only /api/edit has one, and it is small. Refused before it is read.
+      const std::size_t declared =
+          req.has_header("Content-Length") ? std::strtoull(req.get_header_value("Content-Length").c_str(), nullptr, 10) : 0;
+      const std::size_t allowed = req.path == "/api/edit" ? kMaxEditBody : 0;
+      if (declared > allowed) {
+        SendError(res, 413, "refused: a body of " + std::to_string(declared) + " bytes for " + req.path +
+                                " (at most " + std::to_string(allowed) + ")");
+        res.set_header("Connection", "close");
         return httplib::Server::HandlerResponse::Handled;
       }
       return httplib::Server::HandlerResponse::Unhandled;
@@ -152,7 +233,12 @@ struct ViewerServer::Impl {
     });
     http.Get(R"(/files/(.*))", [this](const httplib::Request& req, httplib::Response& res) {
       const std::string relative = req.matches[1];
-      if (relative.find("..") == std::string::npos && !scene.MayServe(relative)) {
+      // The allow-list applies to every name ("backup..2024.txt" included); ".." components are
+      // refused by ResolveInside whatever the list says.
+      if (HasDotDotComponent(relative)) {
+        return SendError(res, 403, "refused: '" + relative + "' is outside the served folder");
+      }
+      if (!scene.MayServe(relative)) {
         return SendError(res, 403, "refused: '" + relative + "' is not part of the field `ccgs view` shows");
       }
       ServeFrom(scene.root(), relative, res);
@@ -164,7 +250,20 @@ struct ViewerServer::Impl {
     // The run's progress log as it stands (it grows while a run is still going).
     http.Get("/api/progress", [this](const httplib::Request&, httplib::Response& res) {
       res.set_header("Cache-Control", "no-store");
-      res.set_content(json(report::ReadProgressLog(scene.root() / "progress.jsonl")).dump(), "application/json");
+      // Only a regular file of a bounded size: a FIFO or /dev/zero planted as progress.jsonl would
+      // hang or fill the server.
+      const fs::path log = scene.root() / "progress.jsonl";
+      std::shared_ptr<FileHandle> handle;
+      std::uint64_t size = 0;
+      std::error_code ec;
+      if (!fs::exists(fs::symlink_status(log, ec))) {
+        res.set_content("[]", "application/json");
+        return;
+      }
+      if (const std::string problem = OpenServable(log, &handle, &size); !problem.empty() || size > kMaxProgressLog) {
+        return SendError(res, 403, "refused: progress.jsonl " + (problem.empty() ? "is larger than any run writes" : problem));
+      }
+      res.set_content(json(report::ReadProgressLog(log)).dump(), "application/json");
     });
     http.Get(R"(/api/chunk/(\d+)\.(ply|points))", [this](const httplib::Request& req, httplib::Response& res) {
       const std::size_t k = std::stoull(req.matches[1]);
@@ -181,7 +280,7 @@ struct ViewerServer::Impl {
     http.Post("/api/edit", [this](const httplib::Request& req, httplib::Response& res) {
       json request;
       try {
-        request = json::parse(req.body);
+        request = ParseBoundedJson(req.body);
       } catch (const json::exception& e) {
         return SendError(res, 400, std::string("edit: the request is not JSON (") + e.what() + ")");
       }
@@ -206,6 +305,15 @@ ViewerServer::ViewerServer(ViewerScene& scene, ViewerServerOptions options)
   }
   CCGS_CHECK_INPUT(o.port >= 0 && o.port <= 65535, "view: --port " << o.port << " is not a port number (0..65535)");
   impl_->Routes();
+  // Slow or stalled clients: a read that waits longer than this ends the connection, a body sent
+  // without Content-Length is bounded, and enough workers serve that a few slow clients cannot
+  // hold them all.
+  impl_->http.set_read_timeout(5, 0);
+  impl_->http.set_write_timeout(10, 0);
+  impl_->http.set_keep_alive_timeout(5);
+  impl_->http.set_keep_alive_max_count(1000);
+  impl_->http.set_payload_max_length(kMaxEditBody);
+  impl_->http.new_task_queue = [] { return new httplib::ThreadPool(64); };
   // httplib's default also sets SO_REUSEPORT, which lets a second server share a taken port
   // (each would get some of the requests); keep only SO_REUSEADDR, so a restart binds at once.
   impl_->http.set_socket_options([](socket_t sock) {

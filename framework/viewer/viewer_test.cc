@@ -3,6 +3,10 @@
 // is tested in a browser (tests/browser).
 #include <gtest/gtest.h>
 #include <httplib.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -198,6 +202,89 @@ TEST_F(ViewerServerTest, ChangesNeedTheToken) {
   EXPECT_EQ(std::count(edited.labels.begin(), edited.labels.end(), 1), 0);
   // The input is untouched.
   EXPECT_EQ(scene::ReadFieldPly(dir_ / "result" / "field.ply").size(), 150u);
+}
+
+// One raw request (headers only), answered before any body is sent: the status line.
+std::string RawStatusLine(int port, const std::string& request) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<std::uint16_t>(port));
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) {
+    ::close(fd);
+    return "no connection";
+  }
+  ::send(fd, request.data(), request.size(), MSG_NOSIGNAL);
+  std::string answer;
+  char buffer[4096];
+  timeval timeout{5, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  while (answer.find("\r\n") == std::string::npos) {
+    const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+    if (n <= 0) break;
+    answer.append(buffer, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  return answer.substr(0, answer.find("\r\n"));
+}
+
+TEST_F(ViewerServerTest, SurvivesHostileRequests) {
+  // A deeply nested body (with the token) is refused, not followed down.
+  const std::string nested = std::string(100000, '[') + std::string(100000, ']');
+  const auto deep = client_->Post("/api/edit", WithToken(), nested, "application/json");
+  ASSERT_TRUE(deep);
+  EXPECT_EQ(deep->status, 400);
+  EXPECT_NE(deep->body.find("nested more than 16 deep"), std::string::npos) << deep->body;
+  // A huge body is refused from its Content-Length, before it is read: the token first, then the size.
+  const std::string big = "POST /api/edit HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 600000000\r\n";
+  EXPECT_EQ(RawStatusLine(server_->port(), big + "\r\n"), "HTTP/1.1 403 Forbidden");
+  EXPECT_EQ(RawStatusLine(server_->port(), big + "X-Ccgs-Token: " + server_->token() + "\r\n\r\n"),
+            "HTTP/1.1 413 Payload Too Large");
+  // Another site's page, even with the token.
+  httplib::Headers foreign = WithToken();
+  foreign.emplace("Origin", "http://evil.example");
+  EXPECT_EQ(client_->Post("/api/edit", foreign, R"({"remove": [1]})", "application/json")->status, 403);
+  // 64-bit ids are checked, not wrapped to 32 bits (4294967298 is not object 2), and offsets are finite as floats.
+  const auto wrapped = client_->Post("/api/edit", WithToken(), R"({"remove": [4294967298]})", "application/json");
+  EXPECT_EQ(wrapped->status, 400);
+  EXPECT_NE(wrapped->body.find("4294967298 is not an object id"), std::string::npos) << wrapped->body;
+  const auto far = client_->Post("/api/edit", WithToken(), R"({"move": [{"id": 1, "offset": [1e39, 0, 0]}]})",
+                                 "application/json");
+  EXPECT_EQ(far->status, 400);
+  EXPECT_EQ(scene_->version(), 0);
+  // A hard link to a file outside the folder is not served; nor is a FIFO as the progress log.
+  fs::create_hard_link(dir_ / "secret.txt", dir_ / "result" / "hard.txt");
+  const auto hard = client_->Get("/files/hard.txt");
+  EXPECT_EQ(hard->status, 403);
+  EXPECT_EQ(hard->body.find("outside the result folder"), std::string::npos);
+  ASSERT_EQ(::mkfifo((dir_ / "result" / "progress.jsonl").c_str(), 0644), 0);
+  const auto fifo = client_->Get("/api/progress");
+  ASSERT_TRUE(fifo);
+  EXPECT_EQ(fifo->status, 403);
+  EXPECT_EQ(client_->Get("/files/progress.jsonl")->status, 403);
+}
+
+TEST_F(ViewerServerTest, TheAllowListAppliesToEveryName) {
+  WriteText(dir_ / "result" / "backup..2024.txt", "not part of the field");
+  ViewerSceneOptions options;
+  options.input = dir_ / "result" / "field.ply";
+  ViewerScene alone(options);
+  ViewerServerOptions server_options;
+  server_options.port = 0;
+  server_options.assets = dir_ / "assets";
+  ViewerServer server(alone, server_options);
+  std::thread thread([&] { server.Run(); });
+  httplib::Client client("127.0.0.1", server.port());
+  for (int i = 0; i < 200 && !client.Get("/api/scene"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const auto res = client.Get("/files/backup..2024.txt");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 403);
+  EXPECT_NE(res->body, "not part of the field");
+  EXPECT_NE(res->body.find("refused"), std::string::npos) << res->body;
+  EXPECT_EQ(client.Get("/files/field.ply")->status, 200);
+  server.Stop();
+  thread.join();
 }
 
 TEST_F(ViewerServerTest, AMoveShiftsEveryGaussianOfTheObjectAndNoOther) {

@@ -2,6 +2,7 @@
 // segmentation field optimiser behind the SDK's GaussianOptimizer interface.
 #include "ccgs/sdk/plugin.h"
 #include "framework/core/device.h"
+#include "plugins/optimizer_ccgs/memory_estimate.h"
 #include "plugins/optimizer_ccgs/trainer.h"
 
 namespace ccgs::optim {
@@ -19,6 +20,12 @@ class CcgsOptimizer final : public sdk::GaussianOptimizer {
   sdk::Status Optimize(const sdk::OptimizationInput& input, const sdk::ProgressCallback& progress,
                        sdk::GaussianField* field, sdk::StageSummary* summary) override {
     return sdk::Guard([&] {
+      // Refused with the figures before anything is allocated when it cannot fit.
+      const MemoryEstimate estimate =
+          EstimateMemory(options_, InitialGaussianCount(options_, input), input.frames);
+      if (const std::string problem = CheckMemory(estimate, AvailableMemoryBytes(), options_); !problem.empty()) {
+        return sdk::Status::Error(problem);
+      }
       RunOptimization(options_, input, progress, field, summary);
       return sdk::Status::Ok();
     });

@@ -6,15 +6,7 @@ project(example_threshold_segmenter VERSION 1.0.0 LANGUAGES CXX)
 
 find_package(ccgs_sdk 0.1 REQUIRED)
 
-add_library(example_threshold_segmenter MODULE threshold_segmenter.cc)
-target_link_libraries(example_threshold_segmenter PRIVATE ccgs::sdk)
-# Export only the plugin entry point.
-set_target_properties(example_threshold_segmenter PROPERTIES CXX_VISIBILITY_PRESET hidden
-                                                             VISIBILITY_INLINES_HIDDEN ON)
-# `cmake --install` puts the plugin where the ccgs of that prefix looks for plugins. An SDK-only
-# prefix has no ccgs to look: use `ccgs --plugin-dir <build folder>` or CCGS_PLUGIN_PATH.
-if(CCGS_SDK_PLUGIN_DIR)
-  install(TARGETS example_threshold_segmenter LIBRARY DESTINATION "${CCGS_SDK_PLUGIN_DIR}")
-else()
-  message(STATUS "this SDK has no ccgs beside it: load the plugin with ccgs --plugin-dir ${CMAKE_BINARY_DIR}")
-endif()
+# C++20, hidden symbols but the entry point, its static libraries kept to itself
+# (-Wl,--exclude-libs,ALL), and installed where the ccgs of the SDK's prefix looks for plugins
+# (an SDK-only prefix has no ccgs to look: use `ccgs --plugin-dir <build folder>` or CCGS_PLUGIN_PATH).
+ccgs_add_plugin(example_threshold_segmenter INSTALL SOURCES threshold_segmenter.cc)

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -127,11 +128,19 @@ std::vector<Case> Cases() {
   c.push_back({usage, "frame count of zero", none, "generate --out g --frames 0", 2,
                "--frames: Value 0 not in range 1 to 100000\nRun with --help for more information.\n"});
   c.push_back({usage, "a move with a non-number", none, "edit f.ply --out g.ply --move 2:abc", 2,
-               "error: --move '2:abc': expected ID:dx,dy,dz with a positive ID and finite numbers\n"});
+               "error: --move '2:abc': expected ID:dx,dy,dz with a positive ID and finite numbers (at most 1e30 in size)\n"});
   c.push_back({usage, "a move of object 0", none, "edit f.ply --out g.ply --move 0:1,2,3", 2,
-               "error: --move '0:1,2,3': expected ID:dx,dy,dz with a positive ID and finite numbers\n"});
+               "error: --move '0:1,2,3': expected ID:dx,dy,dz with a positive ID and finite numbers (at most 1e30 in size)\n"});
   c.push_back({usage, "a move by NaN", none, "edit f.ply --out g.ply --move 1:nan,0,0", 2,
-               "error: --move '1:nan,0,0': expected ID:dx,dy,dz with a positive ID and finite numbers\n"});
+               "error: --move '1:nan,0,0': expected ID:dx,dy,dz with a positive ID and finite numbers (at most 1e30 in size)\n"});
+  c.push_back({usage, "a move beyond a float's range", none, "edit f.ply --out g.ply --move 1:1e39,0,0", 2,
+               "error: --move '1:1e39,0,0': expected ID:dx,dy,dz with a positive ID and finite numbers (at most 1e30 in "
+               "size)\n"});
+  c.push_back({usage, "a move of object '1abc'", none, "edit f.ply --out g.ply --move 1abc:1,0,0", 2,
+               "error: --move '1abc:1,0,0': expected ID:dx,dy,dz with a positive ID and finite numbers (at most 1e30 "
+               "in size)\n"});
+  c.push_back({usage, "a viewer port beyond 65535", none, "view f.ply --port 65536", 2,
+               "--port: Value 65536 not in range 0 to 65535\nRun with --help for more information.\n"});
   c.push_back({usage, "a rotation about a zero axis", [](const fs::path& d) { Text(d / "f.ply", FieldPly()); },
                "edit f.ply --out g.ply --rotate 1:0,0,0,90", 2, "error: --rotate 1: the axis is zero\n"});
   c.push_back({usage, "render width beyond the limit", none, "edit f.ply --out g.ply --remove 1 --render r --render-width 100000", 2,
@@ -163,7 +172,7 @@ std::vector<Case> Cases() {
   c.push_back({config, "an unknown key", [](const fs::path& d) { Text(d / "s.yaml", "dataset: {path: scene, strid: 2}\noutput: o\n"); },
                "run s.yaml", 1,
                "error: s.yaml:1: 'dataset.strid' is not a known key (expected one of: height, instance_ground_truth, "
-               "max_frames, path, stride, test_every, width)\n"});
+               "max_frames, path, stride, test_every, width); did you mean 'stride'?\n"});
   c.push_back({config, "an integer too large for its key",
                [](const fs::path& d) { Text(d / "s.yaml", "dataset: {path: scene, stride: 99999999999}\noutput: o\n"); },
                "run s.yaml", 1, "error: s.yaml:1: 'dataset.stride' must be between 1 and 1048576, got 99999999999\n"});
@@ -187,6 +196,48 @@ std::vector<Case> Cases() {
   c.push_back({config, "a missing dataset", [](const fs::path& d) { Text(d / "s.yaml", "dataset: nowhere\noutput: o\n"); },
                "run --quiet s.yaml", 1, "error: nowhere: dataset folder not found\n"});
 
+  c.push_back({config, "a config that is a FIFO", [](const fs::path& d) { ::mkfifo((d / "s.yaml").c_str(), 0644); },
+               "run s.yaml", 1, "error: s.yaml: is a FIFO, not a regular file\n"});
+  c.push_back({config, "a device as the config", none, "run /dev/zero", 1,
+               "error: /dev/zero: is a character device, not a regular file\n"});
+  c.push_back({config, "a config of 2 MiB",
+               [](const fs::path& d) { Text(d / "s.yaml", "dataset: scene\noutput: o\n#" + std::string(2 << 20, 'x') + "\n"); },
+               "run s.yaml", 1,
+               "error: s.yaml: the config's size in bytes is 2097179, above the limit of 1048576 (raise it with "
+               "CCGS_MAX_CONFIG_BYTES)\n"});
+  c.push_back({config, "an alias list expanding a 200 kB string to 1.4 MB",
+               [](const fs::path& d) {
+                 Text(d / "s.yaml", "dataset: scene\noutput: o\nsegmenter:\n  plugin: org.ccgs.segmenter.rgbd\n  options:\n"
+                                    "    a: &big \"" + std::string(200000, 'x') + "\"\n"
+                                    "    b: [*big, *big, *big, *big, *big, *big]\n");
+               },
+               "run s.yaml", 1,
+               "error: s.yaml:7: the config with its aliases expanded is larger than 1048576 bytes, above the limit "
+               "(raise it with CCGS_MAX_CONFIG_BYTES)\n"});
+  c.push_back({config, "lists nested 1000 deep",
+               [](const fs::path& d) {
+                 Text(d / "s.yaml", "dataset: scene\noutput: o\nx: " + std::string(1000, '[') + std::string(1000, ']') + "\n");
+               },
+               "run s.yaml", 1,
+               "error: s.yaml:3: maps and lists are nested more than 64 deep, above the limit (raise it with "
+               "CCGS_MAX_CONFIG_DEPTH)\n"});
+  c.push_back({config, "a second YAML document",
+               [](const fs::path& d) { Text(d / "s.yaml", "dataset: scene\noutput: o\n---\noutput: other\n"); }, "run s.yaml", 1,
+               "error: s.yaml: holds more than one YAML document ('---'); a config is one document\n"});
+  c.push_back({config, "an alias as a key (a duplicate once expanded)",
+               [](const fs::path& d) { Text(d / "s.yaml", "dataset: scene\noutput: &o o\n*o : x\n"); }, "run s.yaml", 1,
+               "error: s.yaml:3: an alias (*name) as a key is not supported in a config; write the key itself\n"});
+  c.push_back({config, "a working resolution of 32768x32768",
+               [](const fs::path& d) { Text(d / "s.yaml", "dataset: {path: scene, width: 32768, height: 32768}\noutput: o\n"); },
+               "run s.yaml", 1,
+               "error: s.yaml: 'dataset.width' x 'dataset.height' is 32768x32768 = 1073741824 pixels, above the limit of "
+               "16777216 (raise it with CCGS_MAX_WORKING_PIXELS)\n"});
+  c.push_back({config, "a working resolution of 8192x8192",
+               [](const fs::path& d) { Text(d / "s.yaml", "dataset: {path: scene, width: 8192, height: 8192}\noutput: o\n"); },
+               "run s.yaml", 1,
+               "error: s.yaml: 'dataset.width' x 'dataset.height' is 8192x8192 = 67108864 pixels, above the limit of "
+               "16777216 (raise it with CCGS_MAX_WORKING_PIXELS)\n"});
+
   // ---- outputs
   const std::string output = "Output folders (exit 1, nothing replaced)";
   c.push_back({output, "the output folder holds files ccgs did not write",
@@ -205,6 +256,190 @@ std::vector<Case> Cases() {
                  Text(d / "s.yaml", StageConfig("segmenter: {plugin: org.ccgs.segmenter.rgbd}\n"));
                },
                "run --quiet s.yaml", 1, "error: out: exists and is not a folder; choose another output folder\n"});
+
+  // ---- outputs that would replace inputs: refused before any work, nothing changed
+  const std::string apart = "Outputs that would replace inputs (exit 1, nothing changed)";
+  // A dataset that `ccgs generate` wrote before datasets had their own marker: it carries the
+  // result marker, so only the input check stands between a run and the dataset.
+  const auto generated_scene = [](const fs::path& d) {
+    CopyScene(d);
+    Text(d / "scene" / ".ccgs-output", "written by ccgs generate\n");
+  };
+  const std::string rgbd = "segmenter: {plugin: org.ccgs.segmenter.rgbd}\n";
+  c.push_back({apart, "a run's output that is its dataset",
+               [=](const fs::path& d) {
+                 generated_scene(d);
+                 Text(d / "s.yaml", "dataset: scene\noutput: scene\n" + rgbd);
+               },
+               "run --quiet s.yaml", 1,
+               "error: scene: the output folder is the dataset (scene); choose another output folder\n"});
+  c.push_back({apart, "a run's output that is its dataset through a symbolic link",
+               [=](const fs::path& d) {
+                 generated_scene(d);
+                 fs::create_directory_symlink("scene", d / "link");
+                 Text(d / "s.yaml", "dataset: scene\noutput: link\n" + rgbd);
+               },
+               "run --quiet s.yaml", 1,
+               "error: link: the output folder is the dataset (scene); choose another output folder\n"});
+  c.push_back({apart, "a run's output inside its dataset",
+               [=](const fs::path& d) {
+                 generated_scene(d);
+                 Text(d / "s.yaml", "dataset: scene\noutput: scene/result\n" + rgbd);
+               },
+               "run --quiet s.yaml", 1,
+               "error: scene/result: the output folder lies inside the dataset (scene); choose another output "
+               "folder\n"});
+  c.push_back({apart, "a run's output holding its dataset",
+               [=](const fs::path& d) {
+                 fs::create_directories(d / "work");
+                 fs::copy(SharedScene(), d / "work" / "scene", fs::copy_options::recursive);
+                 Text(d / "work" / ".ccgs-output", "written by ccgs run\n");
+                 Text(d / "s.yaml", "dataset: work/scene\noutput: work\n" + rgbd);
+               },
+               "run --quiet s.yaml", 1,
+               "error: work: the output folder holds the dataset (work/scene), which writing it would replace; "
+               "choose another output folder\n"});
+  c.push_back({apart, "a run's output holding its config",
+               [=](const fs::path& d) {
+                 LinkScene(d);
+                 Text(d / "s.yaml", "dataset: scene\noutput: .\n" + rgbd);
+               },
+               "run --quiet s.yaml", 1,
+               "error: .: the output folder holds the config (s.yaml), which writing it would replace; choose "
+               "another output folder\n"});
+  c.push_back({apart, "a run's output that is its mask folder",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 Text(d / "masks" / ".ccgs-output", "written by ccgs run\n");
+                 Text(d / "masks" / "rgb_0" / "metadata.csv", "id,area\n0,10\n");
+                 Text(d / "s.yaml", "dataset: scene\noutput: masks\n" + kMaskStage);
+               },
+               "run --quiet s.yaml", 1,
+               "error: masks: the output folder is the segmenter option 'dir' (masks); choose another output "
+               "folder\n"});
+  c.push_back({apart, "a run's output inside its pointmap folder",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 Text(d / "pm" / "rgb_0.npy", Npy("(24, 32, 3)", 24 * 32 * 3 * 4));
+                 Text(d / "s.yaml", "dataset: scene\noutput: pm/out\n" + kPointmapStage);
+               },
+               "run --quiet s.yaml", 1,
+               "error: pm/out: the output folder lies inside the pointmap option 'dir' (pm); choose another "
+               "output folder\n"});
+  c.push_back({apart, "a run's output that is a dataset ccgs generated",
+               [=](const fs::path& d) {
+                 LinkScene(d);
+                 Text(d / "other" / ".ccgs-dataset", "written by ccgs generate\n");
+                 Text(d / "other" / "rgb" / "rgb_0.png", "frame");
+                 Text(d / "s.yaml", "dataset: scene\noutput: other\n" + rgbd);
+               },
+               "run --quiet s.yaml", 1,
+               "error: other: the folder is a dataset written by ccgs generate, not a result a run may replace; "
+               "choose another output folder\n"});
+  c.push_back({apart, "a dataset generated over a run's result",
+               [](const fs::path& d) {
+                 Text(d / "out" / ".ccgs-output", "written by ccgs run\n");
+                 Text(d / "out" / "field.ply", "field");
+               },
+               "generate --out out --frames 2 --size 32x24", 1,
+               "error: out: the folder holds a result ccgs wrote, not a dataset generate may replace; choose "
+               "another output folder\n"});
+  const auto result_folder = [](const fs::path& d) {
+    Text(d / "out" / ".ccgs-output", "written by ccgs run\n");
+    Text(d / "out" / "field.ply", FieldPly());
+    Text(d / "out" / "report.html", "<html></html>");
+  };
+  c.push_back({apart, "an export over the run folder holding its field", result_folder, "export out/field.ply --out out", 1,
+               "error: out: the output folder holds the field (out/field.ply), which writing it would replace; "
+               "choose another output folder\n"});
+  c.push_back({apart, "an export over the run folder through a symbolic link",
+               [=](const fs::path& d) {
+                 result_folder(d);
+                 fs::create_directory_symlink("out", d / "link");
+               },
+               "export out/field.ply --out link", 1,
+               "error: link: the output folder holds the field (out/field.ply), which writing it would replace; "
+               "choose another output folder\n"});
+  c.push_back({apart, "an export whose output is the field", [](const fs::path& d) { Text(d / "f.ply", FieldPly()); },
+               "export f.ply --out f.ply", 1,
+               "error: f.ply: the output folder is the field (f.ply); choose another output folder\n"});
+  const auto field_and_sidecar = [](const fs::path& d) {
+    Text(d / "f.ply", FieldPly());
+    Text(d / "f.field.json", R"({"format": "ccgs-field", "version": 1, "identity_dim": 0, "class_names": {"1": "chair"}})");
+  };
+  c.push_back({apart, "an edit written over its input", field_and_sidecar, "edit f.ply --out f.ply --remove 1", 1,
+               "error: f.ply: the output is the field (f.ply); choose another output\n"});
+  c.push_back({apart, "an edit written over its input's sidecar", field_and_sidecar,
+               "edit f.ply --out f.field.json --remove 1", 1,
+               "error: f.field.json: the output is the field's sidecar (f.field.json); choose another output\n"});
+  c.push_back({apart, "an edit whose sidecar would replace the input",
+               [](const fs::path& d) { Text(d / "f.field.json", FieldPly()); },
+               "edit f.field.json --out f.ply --remove 1", 1,
+               "error: f.field.json: the output's sidecar is the field (f.field.json); choose another output\n"});
+  c.push_back({apart, "an edit written over a hard link to its input",
+               [=](const fs::path& d) {
+                 field_and_sidecar(d);
+                 fs::create_hard_link(d / "f.ply", d / "h.ply");
+               },
+               "edit f.ply --out h.ply --remove 1", 1,
+               "error: h.ply: the output is the field (f.ply); choose another output\n"});
+  c.push_back({apart, "an edit whose render replaces its input",
+               [](const fs::path& d) { Text(d / "r" / "before.png", FieldPly()); },
+               "edit r/before.png --out g.ply --remove 1 --render r", 1,
+               "error: r/before.png: the render is the field (r/before.png); choose another render\n"});
+  c.push_back({apart, "an edit output name with a newline", field_and_sidecar, "edit f.ply --out 'new\nname.ply' --remove 1", 1,
+               "error: new\\x0aname.ply: the output name has a control character (a newline, tab or escape); choose "
+               "a plain name\n"});
+  c.push_back({apart, "an edit output name with a newline and a tab (naming another file)",
+               [=](const fs::path& d) {
+                 field_and_sidecar(d);
+                 Text(d / "keep.ply", "keep");
+               },
+               "edit f.ply --out 'x\nremove\tkeep.ply' --remove 1", 1,
+               "error: x\\x0aremove\\x09keep.ply: the output name has a control character (a newline, tab or "
+               "escape); choose a plain name\n"});
+  c.push_back({apart, "an output name that is not UTF-8",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 Text(d / "s.yaml", std::string("dataset: scene\noutput: out") + '\xff' +
+                                        "\nsegmenter: {plugin: org.ccgs.segmenter.rgbd}\n");
+               },
+               "run --quiet s.yaml", 1,
+               "error: out\\xff: the output folder name is not valid UTF-8; choose another name\n"});
+  c.push_back({apart, "a viewer save file that is the field viewed", field_and_sidecar, "view f.ply --save f.ply --port 0", 1,
+               "error: f.ply: the save file is the field (f.ply); choose another save file\n"});
+  c.push_back({apart, "an ablation whose rows would lie inside its dataset",
+               [=](const fs::path& d) {
+                 generated_scene(d);
+                 Text(d / "s.yaml", "dataset: scene\noutput: scene\nsegmenter: {plugin: org.ccgs.segmenter.rgbd}\n"
+                                    "associator: {plugin: org.ccgs.associator.pointmap}\n"
+                                        "pointmap: {plugin: org.ccgs.pointmap.depth}\n"
+                                        "optimizer: {plugin: org.ccgs.optimizer.ccgs}\n");
+               },
+               "ablate --quiet s.yaml", 1,
+               "error: scene/ablate: the output folder lies inside the dataset (scene); choose another output "
+               "folder\n"});
+
+  // ---- plugins
+  const std::string plugins = "Plugins (named when they fail)";
+  c.push_back({plugins, "a segmenter that dereferences null on frame 2",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 fs::create_directory_symlink(CCGS_TEST_CRASHING_PLUGINS, d / "plugins");
+                 Text(d / "s.yaml", StageConfig("segmenter: {plugin: org.ccgs.test.crashing}\n"));
+               },
+               "--plugin-dir plugins run --quiet s.yaml", 139,
+               "error: segment stage (org.ccgs.test.crashing) crashed (SIGSEGV) on frame 2 (rgb_2)\n"});
+  c.push_back({plugins, "a misspelt plugin option",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 Text(d / "s.yaml", StageConfig("segmenter: {plugin: org.ccgs.segmenter.maskfiles, options: {dri: masks}}\n"));
+               },
+               "run --quiet s.yaml", 1,
+               "error: s.yaml:3: 'segmenter.options.dri' is not an option of org.ccgs.segmenter.maskfiles (its options: "
+               "dir); did you mean 'dir'? (plugin org.ccgs.segmenter.maskfiles)\n"
+               "s.yaml:3: 'segmenter.options.dir' is required: folder holding <frame>/metadata.csv folders or <frame>.png "
+               "id images (plugin org.ccgs.segmenter.maskfiles)\n"});
 
   // ---- dataset folders
   const std::string dataset = "Dataset folders (exit 1, naming the file)";
@@ -378,6 +613,16 @@ std::vector<Case> Cases() {
                "error: f.field.json: parse error at line 1, column 3: syntax error while parsing object key - invalid "
                "literal; last read: '{no'; expected string literal\n"});
 
+  c.push_back({field, "a sidecar written for another version of the PLY",
+               [](const fs::path& d) {
+                 Text(d / "f.ply", FieldPly());
+                 Text(d / "f.field.json", R"({"format": "ccgs-field", "version": 1, "identity_dim": 0, )"
+                                          R"("ply": {"bytes": 12, "checksum": "0123456789abcdef"}})");
+               },
+               "export f.ply --out e", 1,
+               "error: f.field.json: was written for another version of f.ply (its recorded size and checksum differ); "
+               "restore the pair the two were written as, or remove the sidecar\n"});
+
   // ---- pointmap files
   const std::string npy = "Pointmap .npy files (exit 1, naming the file)";
   const auto pointmap = [](const std::string& content) {
@@ -436,6 +681,29 @@ std::vector<Case> Cases() {
   return c;
 }
 
+// Every file, folder and link under `dir` (through linked folders, so a linked shared scene counts)
+// with its content, to show that a refused command changed nothing.
+std::map<std::string, std::string> Snapshot(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(dir, fs::directory_options::follow_directory_symlink, ec);
+       it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    const fs::path& p = it->path();
+    const std::string name = p.lexically_relative(dir).string();
+    if (name == "err.txt") continue;
+    const fs::file_status link = fs::symlink_status(p, ec);
+    if (fs::is_symlink(link)) {
+      files[name] = "link to " + fs::read_symlink(p, ec).string();
+    } else if (fs::is_regular_file(link)) {
+      std::ifstream in(p, std::ios::binary);
+      files[name] = std::string(std::istreambuf_iterator<char>(in), {});
+    } else {
+      files[name] = fs::is_directory(link) ? "folder" : "special";
+    }
+  }
+  return files;
+}
+
 struct Outcome {
   int exit_code = -1;
   std::string err;
@@ -458,7 +726,9 @@ std::string Markdown(const std::vector<Case>& cases) {
      << "command line, runs `ccgs` on it and checks the exit code and the message; the test also checks that\n"
      << "this file is what its table generates. Regenerate it after changing a case with\n\n"
      << "    CCGS_WRITE_CATALOGUE=docs/BAD_INPUTS.md build/bin/bad_input_catalogue_test\n\n"
-     << "Exit codes: 1 for a bad file or value found at run time, 2 for command-line misuse, 130 for Ctrl-C.\n"
+     << "Exit codes: 1 for a bad file or value found at run time, 2 for command-line misuse, 130 for Ctrl-C,\n"
+     << "128 + the signal's number for a plugin that crashes (139 for SIGSEGV). A refused command changes\n"
+     << "nothing: the test compares every file of the case's folder (and the dataset it links) before and after.\n"
      << "A message ending in `…` continues with a list (of formats, for instance). " << cases.size() << " cases.\n";
   std::string group;
   for (const Case& c : cases) {
@@ -475,7 +745,14 @@ std::string Markdown(const std::vector<Case>& cases) {
       else if (ch == '|') cell += "\\|";
       else cell += ch;
     }
-    md << "| " << c.problem << " | `ccgs " << c.command << "` | " << c.exit_code << " | `" << cell << "` |\n";
+    std::string command;
+    for (char ch : c.command) {
+      if (ch == '\n') command += "\\n";
+      else if (ch == '\t') command += "\\t";
+      else if (ch == '|') command += "\\|";
+      else command += ch;
+    }
+    md << "| " << c.problem << " | `ccgs " << command << "` | " << c.exit_code << " | `" << cell << "` |\n";
   }
   return md.str();
 }
@@ -516,6 +793,7 @@ TEST_F(BadInputCatalogue, EveryCaseGivesItsExitCodeAndMessage) {
     const fs::path dir = root / std::to_string(i);
     fs::create_directories(dir);
     c.setup(dir);
+    const auto before = Snapshot(dir);
     const Outcome o = RunIn(dir, c.command);
     EXPECT_EQ(o.exit_code, c.exit_code) << c.problem << ": ccgs " << c.command << "\n" << o.err;
     // A message given without its final newline is a prefix (the rest is a list).
@@ -523,6 +801,16 @@ TEST_F(BadInputCatalogue, EveryCaseGivesItsExitCodeAndMessage) {
       EXPECT_EQ(o.err.substr(0, c.message.size()), c.message) << c.problem << ": ccgs " << c.command;
     } else {
       EXPECT_EQ(o.err, c.message) << c.problem << ": ccgs " << c.command;
+    }
+    // Nothing changed: a refused command leaves every file it was given (and everything beside
+    // them) as it was, and writes no output.
+    const auto after = Snapshot(dir);
+    for (const auto& [name, content] : before) {
+      const auto it = after.find(name);
+      EXPECT_TRUE(it != after.end() && it->second == content) << c.problem << ": " << name << " was changed or removed";
+    }
+    for (const auto& [name, content] : after) {
+      EXPECT_TRUE(before.count(name)) << c.problem << ": " << name << " was written";
     }
     // Nothing half-written: no output folder or staging folder is left by a failed command.
     for (const auto& e : fs::directory_iterator(dir)) {

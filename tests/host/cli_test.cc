@@ -1,5 +1,8 @@
 // Drives the `ccgs` executable as a user would and checks exit codes and output.
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -10,6 +13,7 @@
 #include "ccgs/sdk/version.h"
 
 namespace {
+namespace fs = std::filesystem;
 
 struct Outcome {
   int exit_code = -1;
@@ -59,7 +63,8 @@ TEST(CcgsTool, VersionReportsAbiApiAbiFactsAndCuda) {
 TEST(CcgsTool, PluginsJsonListsPluginsAndReportsRefusalsWithoutStopping) {
   const Outcome o = RunTool(std::string("plugins --json --plugin-dir ") + CCGS_TEST_BAD_PLUGINS +
                             " --plugin-dir " + CCGS_TEST_GOOD_PLUGINS);
-  ASSERT_EQ(o.exit_code, 0) << o.err;
+  // Every plugin is listed, and the refusals make the exit status 1.
+  ASSERT_EQ(o.exit_code, 1) << o.err;
   const auto j = nlohmann::json::parse(o.out);
   bool found_segmenter = false;
   for (const auto& p : j["plugins"]) {
@@ -96,6 +101,34 @@ TEST(CcgsTool, PluginsJsonListsPluginsAndReportsRefusalsWithoutStopping) {
   EXPECT_NE(o.err.find("warning: " + std::string(CCGS_TEST_BAD_PLUGINS) + "/libnot_a_library.so: not a loadable library"),
             std::string::npos)
       << o.err;
+  // Only the good plugins: nothing refused, exit 0.
+  EXPECT_EQ(RunTool(std::string("plugins --plugin-dir ") + CCGS_TEST_GOOD_PLUGINS).exit_code, 0);
+  const Outcome text = RunTool(std::string("plugins --plugin-dir ") + CCGS_TEST_BAD_PLUGINS);
+  EXPECT_EQ(text.exit_code, 1);
+  EXPECT_NE(text.err.find("error: 3 plugins were refused (see above)\n"), std::string::npos) << text.err;
+}
+
+TEST(CcgsTool, ARunNamesARefusedPluginAsRefusedAndAMisspeltOneWithASuggestion) {
+  const fs::path dir = fs::temp_directory_path() / ("ccgs_cli_refused_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  ASSERT_EQ(RunTool("generate --quiet --frames 2 --size 32x24 --out " + (dir / "scene").string()).exit_code, 0);
+  std::ofstream(dir / "s.yaml") << "dataset: " << (dir / "scene").string() << "\noutput: " << (dir / "out").string()
+                                << "\nsegmenter: {plugin: org.ccgs.test.other_stdlib}\n";
+  const Outcome refused = RunTool("run --quiet --plugin-dir " + std::string(CCGS_TEST_BAD_PLUGINS) + " " +
+                                  (dir / "s.yaml").string());
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.err.find("'segmenter.plugin' 'org.ccgs.test.other_stdlib' was refused (see above)"), std::string::npos)
+      << refused.err;
+  EXPECT_EQ(refused.err.find("was not found"), std::string::npos) << refused.err;
+  std::ofstream(dir / "s.yaml") << "dataset: " << (dir / "scene").string() << "\noutput: " << (dir / "out").string()
+                                << "\nsegmenter: {plugin: org.ccgs.segmenter.rgdb}\n";
+  const Outcome misspelt = RunTool("run --quiet " + (dir / "s.yaml").string());
+  EXPECT_EQ(misspelt.exit_code, 1);
+  EXPECT_NE(misspelt.err.find("'org.ccgs.segmenter.rgdb' was not found; did you mean 'org.ccgs.segmenter.rgbd'?"),
+            std::string::npos)
+      << misspelt.err;
+  fs::remove_all(dir);
 }
 
 TEST(CcgsTool, UsageErrorsExitWithTwo) {

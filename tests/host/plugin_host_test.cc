@@ -180,7 +180,7 @@ TEST(PluginHost, FactoryFailuresAreErrorsNotCrashes) {
   EXPECT_EQ(error("org.ccgs.test.needs_model", {}), "plugin 'org.ccgs.test.needs_model': option 'model' is required: weights file");
   EXPECT_EQ(error("org.ccgs.test.segmenter", {{"levles", "3"}}),
             "plugin 'org.ccgs.test.segmenter': option 'levles' is not an option of org.ccgs.test.segmenter (its options: "
-            "levels)");
+            "levels); did you mean 'levels'?");
   EXPECT_EQ(error("org.ccgs.test.segmenter", {{"levels", "100"}}),
             "plugin 'org.ccgs.test.segmenter': option 'levels' must be an integer in [2, 64], got '100'");
   EXPECT_EQ(error("org.ccgs.test.segmenter", {{"levels", plugin::OptionValue::List({"3", "4"})}}),
@@ -233,7 +233,8 @@ TEST(PluginHost, CheckOptionsReportsEveryProblemWithoutCreating) {
   EXPECT_EQ(problems[0].message, "must be an integer in [0, 1000000], got '99999999999'");
   EXPECT_EQ(problems[1].message, "must be a number > 0, got '0'");
   EXPECT_EQ(problems[2].key, "sclae");
-  EXPECT_EQ(problems[2].message, "is not an option of org.ccgs.test.optimizer (its options: iterations, scale, weights)");
+  EXPECT_EQ(problems[2].message, "is not an option of org.ccgs.test.optimizer (its options: iterations, scale, weights); did you "
+                                    "mean 'scale'?");
   EXPECT_EQ(problems[3].message, "element 2 must be a number, got 'x'");
   EXPECT_TRUE(host.CheckOptions("org.ccgs.test.optimizer", {{"weights", "2"}}).empty());
 }

@@ -117,7 +117,7 @@ TEST(PipelineRunner, BadOptionFailsBeforeAnyStageRuns) {
               "test.yaml:8: 'associator.plugin' 'org.ccgs.test.segmenter' is a segmenter plugin (associator plugins: "
               "org.ccgs.test.associator)\n"
               "test.yaml:12: 'optimizer.options.iteratoins' is not an option of org.ccgs.test.optimizer (its options: "
-              "iterations, scale, weights) (plugin org.ccgs.test.optimizer)");
+              "iterations, scale, weights); did you mean 'iterations'? (plugin org.ccgs.test.optimizer)");
   }
   EXPECT_EQ(events, 0);
 }

@@ -73,10 +73,10 @@ TEST(SceneConfig, AbsolutePathsAndShortDatasetForm) {
 
 TEST(SceneConfig, UnknownKeysAreErrorsNamingKeyAndLine) {
   EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nsegmenter:\n  plugin: x\n  optoins: {a: 1}\n"),
-            "scene.yaml:5: 'segmenter.optoins' is not a known key (expected one of: options, plugin)");
+            "scene.yaml:5: 'segmenter.optoins' is not a known key (expected one of: options, plugin); did you mean 'options'?");
   EXPECT_EQ(ErrorOf("dataset: {path: d, strid: 2}\noutput: o\n"),
             "scene.yaml:1: 'dataset.strid' is not a known key (expected one of: height, instance_ground_truth, "
-            "max_frames, path, stride, test_every, width)");
+            "max_frames, path, stride, test_every, width); did you mean 'stride'?");
   EXPECT_NE(ErrorOf("datset: d\noutput: o\n").find("'datset' is not a known key"), std::string::npos);
 }
 
@@ -110,7 +110,7 @@ TEST(SceneConfig, MissingFileNamesIt) {
     pipeline::LoadSceneConfig("/nonexistent/scene.yaml");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "/nonexistent/scene.yaml: cannot open the config file");
+    EXPECT_EQ(std::string(e.what()), "/nonexistent/scene.yaml: file not found");
   }
 }
 

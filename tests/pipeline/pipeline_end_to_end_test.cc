@@ -170,7 +170,9 @@ TEST_F(PipelineEndToEnd, BadOptionFailsFastNamingItAndWritesNothing) {
   EXPECT_EQ(o.err.rfind("error: " + config.string() + ":10: 'optimizer.options.iteratoins' is not an option of "
                         "org.ccgs.optimizer.ccgs (its options: iterations, device, seed,", 0), 0u)
       << o.err;
-  EXPECT_NE(o.err.find("progress_interval) (plugin org.ccgs.optimizer.ccgs)\n"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("progress_interval); did you mean 'iterations'? (plugin org.ccgs.optimizer.ccgs)\n"),
+            std::string::npos)
+      << o.err;
   EXPECT_FALSE(fs::exists(dir_ / "result_bad" / "field.ply"));
   EXPECT_FALSE(fs::exists(dir_ / "result_bad" / "summary.json"));
 }

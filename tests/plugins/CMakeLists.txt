@@ -2,9 +2,11 @@
 #   good/  the four stage kinds, a duplicate id and a failing factory
 #   bad/   another ABI, another standard library, a newer API, no entry point, a non-library .so
 #   throwing/ a factory that throws (accepted at scan time, fails at creation)
+#   crashing/ a segmenter that dereferences null on frame 2
 set(good_dir "${CMAKE_CURRENT_BINARY_DIR}/good")
 set(bad_dir "${CMAKE_CURRENT_BINARY_DIR}/bad")
 set(throwing_dir "${CMAKE_CURRENT_BINARY_DIR}/throwing")
+set(crashing_dir "${CMAKE_CURRENT_BINARY_DIR}/crashing")
 set(kinds test_segmenter test_pointmap test_associator test_optimizer test_needs_model)
 set(kind_index 1)
 foreach(name ${kinds})
@@ -24,6 +26,9 @@ endforeach()
 ccgs_add_plugin(NAME test_throwing_factory SOURCES mismatched_plugins.cc OUTPUT_DIRECTORY ${throwing_dir}
                 NO_INSTALL DEFINITIONS MISMATCH=4)
 ccgs_add_plugin(NAME test_no_entry_point SOURCES no_entry_point.cc OUTPUT_DIRECTORY ${bad_dir} NO_INSTALL)
+ccgs_add_plugin(NAME test_crashing SOURCES crashing_plugin.cc OUTPUT_DIRECTORY ${crashing_dir} NO_INSTALL)
+set(CCGS_TEST_CRASHING_PLUGINS "${crashing_dir}" PARENT_SCOPE)
+set(CCGS_TEST_BAD_PLUGINS_DIR "${bad_dir}" PARENT_SCOPE)
 file(MAKE_DIRECTORY ${bad_dir})
 file(WRITE "${bad_dir}/libnot_a_library.so" "this is a text file, not a shared library\n")
 set(CCGS_TEST_PLUGIN_DIRS "${good_dir};${bad_dir};${throwing_dir}" PARENT_SCOPE)
@@ -31,4 +36,4 @@ add_custom_target(ccgs_test_plugins DEPENDS
   ccgs_plugin_test_segmenter ccgs_plugin_test_pointmap ccgs_plugin_test_associator ccgs_plugin_test_optimizer
   ccgs_plugin_test_needs_model ccgs_plugin_test_zz_duplicate ccgs_plugin_test_other_abi
   ccgs_plugin_test_other_stdlib ccgs_plugin_test_newer_api ccgs_plugin_test_throwing_factory
-  ccgs_plugin_test_no_entry_point)
+  ccgs_plugin_test_no_entry_point ccgs_plugin_test_crashing)

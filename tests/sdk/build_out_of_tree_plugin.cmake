@@ -72,9 +72,11 @@ file(GLOB debug_plugin "${WORK_DIR}/build_debug/*.so")
 execute_process(COMMAND "${CCGS_TOOL}" plugins --plugin-dir "${WORK_DIR}/build_debug"
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 set(expected "error: ${debug_plugin} (org.example.segmenter.threshold): refused: built with container mode "
-             "_GLIBCXX_DEBUG, this host with none (std::vector is ${DEBUG_VECTOR_SIZE} bytes there, 24 here)\n")
+             "_GLIBCXX_DEBUG, this host with none (std::vector is ${DEBUG_VECTOR_SIZE} bytes there, 24 here)\n"
+             "error: 1 plugin was refused (see above)\n")
 string(CONCAT expected ${expected})
-if(NOT rc EQUAL 0 OR NOT err STREQUAL expected)
+# A refusal makes `ccgs plugins` exit 1.
+if(NOT rc EQUAL 1 OR NOT err STREQUAL expected)
   message(FATAL_ERROR "the _GLIBCXX_DEBUG plugin was not refused with the expected line:\n"
                       "expected: ${expected}got:      ${err}\n${out}")
 endif()

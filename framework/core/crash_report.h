@@ -1,0 +1,33 @@
+// A crash names what crashed. While a StageCrashScope lives, a fatal signal (SIGSEGV, SIGBUS,
+// SIGFPE, SIGILL, SIGABRT) in any thread prints one line on stderr, written with write(2) alone
+// (async-signal-safe):
+//   error: segment stage (org.example.segmenter) crashed (SIGSEGV) on frame 3 (rgb_3)
+// and ends the process with exit status 128 + the signal's number (what a shell shows for a
+// process the signal killed), after removing the paths registered with RegisterCrashCleanup.
+// Outside a scope the signals keep their previous handlers.
+#pragma once
+
+#include <string>
+
+namespace ccgs::core {
+
+class StageCrashScope {
+ public:
+  // "segment", "org.example.segmenter": the stage and the plugin whose code is about to run.
+  StageCrashScope(const char* stage, const std::string& plugin);
+  ~StageCrashScope();
+  StageCrashScope(const StageCrashScope&) = delete;
+  StageCrashScope& operator=(const StageCrashScope&) = delete;
+
+  // Where in its work the stage is, appended to the line: "on frame 3 (rgb_3)", or "after 12 of
+  // 100 frames" from a stage's progress; "" for nothing.
+  static void SetWhere(const std::string& where);
+};
+
+// What a crash inside a stage leaves behind is removed before the process ends (a staging folder,
+// a lock file; StagedOutput registers both), so a crashed run, like a failed one, leaves nothing
+// half-written. The removal uses system calls only (async-signal-safe). At most 8 at a time.
+void RegisterCrashCleanup(const std::string& path);
+void UnregisterCrashCleanup(const std::string& path);
+
+}  // namespace ccgs::core

@@ -1,0 +1,5 @@
+dataset: scene
+output: &o o
+*o : x
+---
+output: other

@@ -235,6 +235,7 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
                              std::optional<Preset> preset_override) {
   ConfigReader reader(source);
   YAML::Node root;
+  bool another_document = false;
   try {
     std::istringstream stream(text);
     YAML::Parser parser(stream);
@@ -244,14 +245,15 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
     parser.HandleNextDocument(finder);
     // One document: a second one ('---') would be ignored without a word.
     DuplicateKeyFinder second(source);
-    if (parser.HandleNextDocument(second)) {
-      throw InputError(source.string() + ": holds more than one YAML document ('---'); a config is one document");
-    }
+    another_document = parser.HandleNextDocument(second);
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(source.string() + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
   if (!root.IsDefined() || root.IsNull()) throw InputError(source.string() + ": the config is empty");
+  if (another_document) {
+    throw InputError(source.string() + ": holds more than one YAML document ('---'); a config is one document");
+  }
   reader.ExpectMap(root, "",
                    {"preset", "dataset", "output", "segmenter", "pointmap", "associator", "optimizer", "export"});
   SceneConfig config;

@@ -262,7 +262,7 @@ TEST_F(ViewerServerTest, SurvivesHostileRequests) {
   const auto fifo = client_->Get("/api/progress");
   ASSERT_TRUE(fifo);
   EXPECT_EQ(fifo->status, 403);
-  EXPECT_EQ(client_->Get("/files/progress.jsonl")->status, 403);
+  EXPECT_EQ(client_->Get("/files/progress.jsonl")->status, 404);  // not a regular file: not there to serve
 }
 
 TEST_F(ViewerServerTest, TheAllowListAppliesToEveryName) {

@@ -115,7 +115,7 @@ TEST(CcgsTool, ARunNamesARefusedPluginAsRefusedAndAMisspeltOneWithASuggestion) {
   ASSERT_EQ(RunTool("generate --quiet --frames 2 --size 32x24 --out " + (dir / "scene").string()).exit_code, 0);
   std::ofstream(dir / "s.yaml") << "dataset: " << (dir / "scene").string() << "\noutput: " << (dir / "out").string()
                                 << "\nsegmenter: {plugin: org.ccgs.test.other_stdlib}\n";
-  const Outcome refused = RunTool("run --quiet --plugin-dir " + std::string(CCGS_TEST_BAD_PLUGINS) + " " +
+  const Outcome refused = RunTool("--plugin-dir " + std::string(CCGS_TEST_BAD_PLUGINS) + " run --quiet " +
                                   (dir / "s.yaml").string());
   EXPECT_EQ(refused.exit_code, 1);
   EXPECT_NE(refused.err.find("'segmenter.plugin' 'org.ccgs.test.other_stdlib' was refused (see above)"), std::string::npos)

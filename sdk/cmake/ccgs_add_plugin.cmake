@@ -20,7 +20,7 @@ function(ccgs_add_plugin target)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF CXX_VISIBILITY_PRESET hidden
                                              VISIBILITY_INLINES_HIDDEN ON)
   if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
-    target_link_options(${target} PRIVATE "LINKER:--exclude-libs,ALL" "LINKER:--no-undefined")
+    target_link_options(${target} PRIVATE "LINKER:--exclude-libs,ALL")
   endif()
   if(ARG_INSTALL)
     if(CCGS_SDK_PLUGIN_DIR)

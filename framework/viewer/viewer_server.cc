@@ -136,6 +136,7 @@ json ParseBoundedJson(const std::string& body) {
 // The largest body each endpoint reads (checked from Content-Length before the body is read;
 // payload_max_length bounds a body sent without one).
 constexpr std::size_t kMaxEditBody = 1 << 20;
+constexpr std::size_t kMaxSaveBody = 4096;
 constexpr std::uint64_t kMaxProgressLog = std::uint64_t{256} << 20;
 
 bool HasDotDotComponent(const std::string& relative) {
@@ -201,10 +202,11 @@ struct ViewerServer::Impl {
         SendError(res, 403, "refused: changes from the page of another origin (" + origin + ")");
         return httplib::Server::HandlerResponse::Handled;
       }
-      // Bodies: only /api/edit has one, and it is small. Refused before it is read.
+      // Bodies: /api/edit's is small, /api/save's is an empty JSON object (ignored), other paths
+      // have none. Refused before it is read.
       const std::size_t declared =
           req.has_header("Content-Length") ? std::strtoull(req.get_header_value("Content-Length").c_str(), nullptr, 10) : 0;
-      const std::size_t allowed = req.path == "/api/edit" ? kMaxEditBody : 0;
+      const std::size_t allowed = req.path == "/api/edit" ? kMaxEditBody : req.path == "/api/save" ? kMaxSaveBody : 0;
       if (declared > allowed) {
         SendError(res, 413, "refused: a body of " + std::to_string(declared) + " bytes for " + req.path +
                                 " (at most " + std::to_string(allowed) + ")");

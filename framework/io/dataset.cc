@@ -53,7 +53,16 @@ std::vector<NumberedFile> ListNumbered(const fs::path& dir, const std::string& p
     }
   }
   CCGS_CHECK_INPUT(!ec, dir.string() << ": cannot list folder: " << ec.message());
-  std::sort(out.begin(), out.end(), [](const NumberedFile& a, const NumberedFile& b) { return a.number < b.number; });
+  std::sort(out.begin(), out.end(), [](const NumberedFile& a, const NumberedFile& b) {
+    return a.number != b.number ? a.number < b.number : a.path < b.path;
+  });
+  // rgb_1.png and rgb_01.png are one frame number twice: which image the frame is would be a
+  // guess, and the sequence would have one frame more than its poses.
+  for (std::size_t i = 1; i < out.size(); ++i) {
+    CCGS_CHECK_INPUT(out[i].number != out[i - 1].number,
+                     out[i - 1].path.string() << " and " << out[i].path.filename().string() << " are both frame "
+                                              << out[i].number << "; keep one");
+  }
   return out;
 }
 

@@ -453,6 +453,9 @@ std::vector<Case> Cases() {
                "info scene", 1, "error: scene/rgb/rgb_3.png: is a dangling symbolic link, not a regular file\n"});
   c.push_back({dataset, "a frame number beyond 64 bits", [](const fs::path& d) { CopyScene(d); fs::copy(d / "scene/rgb/rgb_3.png", d / "scene/rgb/rgb_123456789012345678901.png"); },
                "info scene", 1, "error: scene/rgb/rgb_123456789012345678901.png: frame number 123456789012345678901 is too large\n"});
+  c.push_back({dataset, "two files for one frame (rgb_1.png and rgb_01.png)",
+               [](const fs::path& d) { CopyScene(d); fs::copy(d / "scene/rgb/rgb_1.png", d / "scene/rgb/rgb_01.png"); },
+               "info scene", 1, "error: scene/rgb/rgb_01.png and rgb_1.png are both frame 1; keep one\n"});
   const auto pose_line = [](const std::string& line) {
     return [line](const fs::path& d) {
       CopyScene(d);

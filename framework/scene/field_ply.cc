@@ -34,6 +34,21 @@ int CountColumns(const io::PlyElement& vertex, const char* prefix) {
   return n;
 }
 
+// Refuses a numbered column family with a gap (obj_dc_0, obj_dc_2): the columns after the gap
+// would be dropped without a word.
+void CheckNoGap(const io::PlyElement& vertex, const char* prefix, const fs::path& path) {
+  const int count = CountColumns(vertex, prefix);
+  const std::string p = prefix;
+  for (const auto& property : vertex.properties()) {
+    if (property.name.rfind(p, 0) != 0) continue;
+    const std::string digits = property.name.substr(p.size());
+    if (digits.empty() || digits.size() > 6 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    CCGS_CHECK_INPUT(std::stoi(digits) < count,
+                     path.string() << ": column '" << property.name << "' follows a gap ('" << p << count
+                                   << "' is missing); the " << p << "* columns are numbered 0, 1, 2, … without a gap");
+  }
+}
+
 }  // namespace
 
 fs::path FieldSidecarPath(const fs::path& ply_path) {
@@ -223,6 +238,8 @@ sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata, c
     CCGS_CHECK_INPUT(vertex.Has(required), path.string() << ": column '" << required
                                                          << "' is missing, not a 3DGS splat PLY");
   }
+  CheckNoGap(vertex, "f_rest_", path);
+  CheckNoGap(vertex, "obj_dc_", path);
   const int rest = CountColumns(vertex, "f_rest_");
   int degree = -1;
   for (int d = 0; d <= 3; ++d) {

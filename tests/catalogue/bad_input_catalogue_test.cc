@@ -616,6 +616,17 @@ std::vector<Case> Cases() {
                "error: f.field.json: parse error at line 1, column 3: syntax error while parsing object key - invalid "
                "literal; last read: '{no'; expected string literal\n"});
 
+  c.push_back({field, "identity columns with a gap (obj_dc_0, obj_dc_2)",
+               [](const fs::path& d) {
+                 std::string ply = FieldPly();
+                 ply.replace(ply.find("end_header"), 10, "property float obj_dc_0\nproperty float obj_dc_2\nend_header");
+                 ply.replace(ply.find(" 1\n"), 3, " 1 0 0\n");
+                 ply.replace(ply.rfind(" 2\n"), 3, " 2 0 0\n");
+                 Text(d / "f.ply", ply);
+               },
+               "export f.ply --out e", 1,
+               "error: f.ply: column 'obj_dc_2' follows a gap ('obj_dc_1' is missing); the obj_dc_* columns are "
+               "numbered 0, 1, 2, … without a gap\n"});
   c.push_back({field, "a sidecar written for another version of the PLY",
                [](const fs::path& d) {
                  Text(d / "f.ply", FieldPly());

@@ -20,6 +20,16 @@ ccgs_add_test(NAME optimizer_ccgs_test
   SOURCES losses_test.cc densify_test.cc trainer_test.cc training_ops_test.cc memory_estimate_test.cc
   DEPS ccgs::optimizer_ccgs_core ccgs::eval)
 
+# The train-only tool: trains a result folder's field from its stage folder (compute core only).
+ccgs_add_program(NAME ccgs-train SOURCES train_tool.cc INSTALL
+  DEPS ccgs::optimizer_ccgs_core ccgs::field_file ccgs::stages nlohmann_json::nlohmann_json)
+ccgs_add_test(NAME train_tool_test SOURCES train_tool_test.cc
+  DEPS ccgs::optimizer_ccgs_core ccgs::field_file ccgs::stages nlohmann_json::nlohmann_json)
+if(TARGET train_tool_test)
+  target_compile_definitions(train_tool_test PRIVATE CCGS_TRAIN_TOOL="$<TARGET_FILE:ccgs-train>")
+  add_dependencies(train_tool_test ccgs-train)
+endif()
+
 if(CCGS_BUILD_BENCHMARKS)
   # The generated-room fit (--room) needs the dataset and generator libraries of the full build.
   set(bench_deps ccgs::optimizer_ccgs_core ccgs::eval ccgs::field_file nlohmann_json::nlohmann_json)

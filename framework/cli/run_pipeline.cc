@@ -35,6 +35,15 @@ void AddRunOptions(CLI::App& command, RunOptions& options) {
   command.add_flag("--keep-partial", options.keep_partial,
                    "On Ctrl-C (SIGINT) or SIGTERM, keep what was done in OUTPUT.partial; the previous output in "
                    "OUTPUT stays untouched either way");
+  command.add_option("--from", options.from,
+                     "optimise: take the optimiser's input (masks, P^s, frames) from OUTPUT/stages of the previous "
+                     "run when the dataset and the segmenter, pointmap and associator settings are unchanged, so only "
+                     "the optimiser runs again (docs/STAGES.md); segment (the default) runs every stage")
+      ->check(CLI::IsMember({"segment", "optimise"}));
+  command.add_option("--until", options.until,
+                     "Stop after this stage: segment, pointmap, associate (masks, P^s and OUTPUT/stages, no field: "
+                     "train it elsewhere with ccgs-train) or optimise")
+      ->check(CLI::IsMember({"segment", "pointmap", "associate", "optimise"}));
 }
 
 }  // namespace ccgs::cli

@@ -75,20 +75,30 @@ void CheckStagePlugins(const SceneConfig& config, const plugin::PluginHost& host
   if (!problems.empty()) throw InputError(problems);
 }
 
-PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sdk::Frame> frames) const {
+PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sdk::Frame> frames,
+                                   const RunControl& control) const {
   CheckStagePlugins(config, host_);
+  const bool reuse = control.reused_association != nullptr;
+  const bool optimise = control.until.empty() || control.until == "optimise";
   CCGS_CHECK_INPUT(!frames.empty(), config.dataset.path << ": the dataset has no frames to run on");
   // Create every plugin first: a bad id or option fails before any long work starts.
   std::shared_ptr<sdk::Segmenter> segmenter;
   std::shared_ptr<sdk::PointmapProvider> pointmap;
   std::shared_ptr<sdk::Associator> associator;
   std::shared_ptr<sdk::GaussianOptimizer> optimizer;
-  if (config.segmenter) segmenter = host_.CreateSegmenter(config.segmenter->plugin, config.segmenter->options);
-  if (config.pointmap) pointmap = host_.CreatePointmapProvider(config.pointmap->plugin, config.pointmap->options);
-  if (config.associator) {
+  const bool until_segment = control.until == "segment", until_pointmap = control.until == "pointmap";
+  if (config.segmenter && !reuse) {
+    segmenter = host_.CreateSegmenter(config.segmenter->plugin, config.segmenter->options);
+  }
+  if (config.pointmap && !reuse && !until_segment) {
+    pointmap = host_.CreatePointmapProvider(config.pointmap->plugin, config.pointmap->options);
+  }
+  if (config.associator && !reuse && !until_segment && !until_pointmap) {
     associator = host_.CreateAssociator(config.associator->plugin, config.associator->options);
   }
-  if (config.optimizer) optimizer = host_.CreateOptimizer(config.optimizer->plugin, config.optimizer->options);
+  if (config.optimizer && optimise) {
+    optimizer = host_.CreateOptimizer(config.optimizer->plugin, config.optimizer->options);
+  }
 
   PipelineResult result;
   auto keep_going = [&](const sdk::ProgressEvent& event) {
@@ -156,6 +166,13 @@ PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sd
     CallStage("associate", id, [&] { return associator->Associate(input, keep_going, &result.association); });
     if (!result.stopped_early) CheckAssociation(result.association, input.frames, {"associate", id});
     result.stages.push_back({"associate", id, timer.Seconds(), result.association.summary});
+  }
+  if (reuse) {
+    result.association = *control.reused_association;
+    CCGS_CHECK_INPUT(result.association.masks.size() == frames.size(),
+                     "the stage folder holds " << result.association.masks.size() << " mask sets for "
+                                               << frames.size() << " training frames");
+    result.stages.push_back({"associate", "", 0.0, result.association.summary});
   }
   if (result.stopped_early) return result;
 

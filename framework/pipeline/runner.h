@@ -30,6 +30,16 @@ struct PipelineResult {
   bool has_field = false;
 };
 
+// Which part of the configured stages a run does (`ccgs run --from / --until`).
+struct RunControl {
+  // Stop after this stage ("" = after the last configured one): `associate` gives the masks, P^s
+  // and the stage folder without a field.
+  std::string until;
+  // The association's result taken from a stage folder instead of segmenting, computing pointmaps
+  // and associating (those plugins are then not created).
+  const sdk::AssociationResult* reused_association = nullptr;
+};
+
 class PipelineRunner {
  public:
   PipelineRunner(const plugin::PluginHost& host, sdk::ProgressCallback progress)
@@ -39,7 +49,8 @@ class PipelineRunner {
   // plugin's table (CheckStagePlugins), then every plugin is created, before any stage runs, so a
   // typo in the last stage's options fails in the first second.
   // Throws ccgs::Error naming the stage and plugin when a stage fails.
-  PipelineResult Run(const SceneConfig& config, std::span<const sdk::Frame> frames) const;
+  PipelineResult Run(const SceneConfig& config, std::span<const sdk::Frame> frames,
+                     const RunControl& control = {}) const;
 
  private:
   const plugin::PluginHost& host_;

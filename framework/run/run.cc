@@ -1,5 +1,7 @@
 #include "framework/run/run.h"
 
+#include <optional>
+
 #include "exporters/registry/registry.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
@@ -7,6 +9,7 @@
 #include "framework/core/log.h"
 #include "framework/core/progress.h"
 #include "framework/core/timer.h"
+#include "framework/pipeline/stage_cache.h"
 #include "framework/report/progress_log.h"
 #include "framework/report/run_report.h"
 #include "framework/run/run_outputs.h"
@@ -64,6 +67,22 @@ void StopIfInterrupted(const pipeline::SceneConfig& config, const RunOptions& op
   }
 }
 
+// --from / --until, checked before anything runs (the command line has checked their spelling).
+void CheckRunControl(const pipeline::SceneConfig& config, const RunOptions& options) {
+  using pipeline::Stage;
+  const Stage from = options.from.empty() ? Stage::kSegment : pipeline::ParseStage(options.from, "--from");
+  CCGS_CHECK_INPUT(from == Stage::kSegment || from == Stage::kOptimise,
+                   "--from " << options.from << ": a run starts from segment (every stage) or optimise (the stage "
+                             << "folder holds the optimiser's input, not the stages between)");
+  if (from == Stage::kOptimise) {
+    CCGS_CHECK_INPUT(config.optimizer, config.source.string() << ": --from optimise needs an 'optimizer' stage");
+  }
+  if (!options.until.empty()) {
+    CCGS_CHECK_INPUT(pipeline::ParseStage(options.until, "--until") >= from,
+                     "--until " << options.until << " comes before --from " << options.from);
+  }
+}
+
 }  // namespace
 
 std::vector<core::InputPath> RunInputs(const pipeline::SceneConfig& config) {
@@ -94,6 +113,7 @@ const std::filesystem::path& RunState::staging() const {
 RunState StartRun(const pipeline::SceneConfig& config, const plugin::PluginHost& host,
                   const sdk::ProgressCallback& progress, const RunOptions& options) {
   RunState state;
+  CheckRunControl(config, options);
   if (options.write_outputs) {
     CheckExportFormats(config);
     core::CheckOutputApart(config.output, "output folder", RunInputs(config));
@@ -119,8 +139,14 @@ RunState StartRun(const pipeline::SceneConfig& config, const plugin::PluginHost&
                           {{"frames", double(state.frames.size())}}}});
   core::ThrowIfInterrupted(config.output + ": the previous output is unchanged");
 
+  // What the optimiser's input depends on: a stage folder written with the same fingerprint stands
+  // in for the stages before the optimiser (--from optimise).
+  const stages::Fingerprint fingerprint = pipeline::OptimiserInputFingerprint(config, state.frames);
+  std::optional<sdk::AssociationResult> reused;
+  if (options.from == "optimise") reused = pipeline::ReuseAssociation(config.output, fingerprint);
+
   pipeline::PipelineRunner runner(host, stage_progress);
-  state.result = runner.Run(config, state.frames);
+  state.result = runner.Run(config, state.frames, {options.until, reused ? &*reused : nullptr});
   StopIfInterrupted(config, options);
   state.stopped_early = state.result.stopped_early;
   state.steps.insert(state.steps.end(), state.result.stages.begin(), state.result.stages.end());
@@ -129,6 +155,13 @@ RunState StartRun(const pipeline::SceneConfig& config, const plugin::PluginHost&
   const std::filesystem::path staging = state.output->path();
   timer.Restart();
   state.files = WriteRunOutputs(state.result, state.frames, staging);
+  // The optimiser's input, so that a later run (--from optimise) or ccgs-train can start from it.
+  if (!state.result.association.masks.empty() && !state.result.stopped_early) {
+    const std::vector<sdk::Frame> held_out = state.dataset->LoadFrames(io::Split::kTest);
+    pipeline::StoreOptimiserInput(staging / stages::kStagesFolder, config, state.frames, held_out,
+                                  state.result.association, fingerprint);
+    state.files.push_back((std::filesystem::path(stages::kStagesFolder) / stages::kOptimiserInputManifest).string());
+  }
   state.steps.push_back(
       {"write", "", timer.Seconds(), {std::to_string(state.files.size()) + " outputs in " + config.output, {}}});
   StopIfInterrupted(config, options);

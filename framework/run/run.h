@@ -36,6 +36,14 @@ struct RunOptions {
   bool write_outputs = true;
   // report.html's title; empty: "ccgs report — <output folder name>".
   std::string report_title;
+  // "optimise": take the optimiser's input from the previous output's stage folder (OUTPUT/stages,
+  // docs/STAGES.md) when its fingerprint matches the config, instead of segmenting, computing
+  // pointmaps and associating again (a mismatch is refused, naming what changed); "" or
+  // "segment": every stage runs.
+  std::string from;
+  // Stop after this stage: "segment", "pointmap", "associate" (masks, P^s and OUTPUT/stages, no
+  // field) or "optimise"; "" = after the last configured stage.
+  std::string until;
 };
 
 // A run between StartRun and FinishRun: the dataset, what the stages produced and the staged folder.

@@ -183,6 +183,50 @@ TEST_F(RunTransaction, ARerunReplacesTheWholeFolder) {
   EXPECT_FALSE(fs::exists(dir_ / ".rerun.lock"));
 }
 
+// --until associate writes the optimiser's input into OUTPUT/stages and no field; --from optimise
+// with other optimiser options trains from it without segmenting or associating again; other
+// inputs to the earlier stages are refused, naming what changed.
+TEST_F(RunTransaction, UntilAssociateThenFromOptimiseRerunsOnlyTheOptimiser) {
+  Result r = RunTool({"run", "--quiet", "--json", "--until", "associate", Config("resume10", "resume", 3, 10).string()},
+                     dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path out = dir_ / "resume";
+  EXPECT_TRUE(fs::is_regular_file(out / "stages" / "optimise_input.json"));
+  EXPECT_TRUE(fs::is_regular_file(out / "segmented_cloud.ply"));
+  EXPECT_FALSE(fs::exists(out / "field.ply"));
+  std::vector<std::string> ran;
+  const auto until_summary = nlohmann::json::parse(r.out);
+  for (const auto& s : until_summary["stages"]) ran.push_back(s["stage"]);
+  EXPECT_EQ(ran, (std::vector<std::string>{"load", "segment", "pointmap", "associate", "write"}));
+
+  r = RunTool({"run", "--quiet", "--json", "--from", "optimise", Config("resume12", "resume", 3, 12).string()}, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto summary = nlohmann::json::parse(r.out);
+  ran.clear();
+  for (const auto& s : summary["stages"]) ran.push_back(s["stage"]);
+  EXPECT_EQ(ran, (std::vector<std::string>{"load", "associate", "optimise", "write"}));
+  EXPECT_NE(summary["stages"][1]["brief"].get<std::string>().find("reused from"), std::string::npos);
+  EXPECT_EQ(summary["stages"][2]["figures"]["iterations"], 12);
+  EXPECT_TRUE(fs::is_regular_file(out / "field.ply"));
+  EXPECT_TRUE(fs::is_regular_file(out / "stages" / "optimise_input.json"));  // carried on for the next run
+
+  // Four frames instead of three: the earlier stages' input changed.
+  r = RunTool({"run", "--quiet", "--from", "optimise", Config("resume4", "resume", 4, 12).string()}, dir_);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("stages/optimise_input.json: the stages before the optimiser were run with other inputs"),
+            std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("training frames: was '3 frames"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("dataset selection: was 'stride 1, max_frames 3"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::is_regular_file(out / "field.ply"));  // the previous output stays
+
+  r = RunTool({"run", "--quiet", "--from", "pointmap", Config("resume4", "resume", 4, 12).string()}, dir_);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  r = RunTool({"run", "--quiet", "--from", "optimise", Config("fresh", "never_run", 3, 12).string()}, dir_);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("never_run/stages/optimise_input.json: no complete stage folder to start from"),
+            std::string::npos) << r.err;
+}
+
 TEST_F(RunTransaction, ABadExportFormatFailsBeforeAnyStageAndKeepsThePreviousOutput) {
   const fs::path output = dir_ / "badformat";
   Result r = RunTool({"run", "--quiet", Config("good", "badformat", 3, 10).string()}, dir_);

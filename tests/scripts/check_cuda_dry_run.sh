@@ -6,7 +6,21 @@
 set -euo pipefail
 src="$1"; build="$2"; work="$3"
 rm -rf "$work"
-CCGS_BUILD_DIR="$build" "$src/scripts/check-cuda" --device cpu --skip-build --replica --ncu --out "$work"
+mkdir -p "$work"
+# A run prepared as on a CPU machine, for the train-only step (ccgs run --until associate).
+"$build/bin/ccgs" generate --quiet --out "$work/room" --frames 10 --size 64x48
+cat >"$work/room.yaml" <<YAML
+dataset: {path: room, test_every: 5}
+output: prepared
+segmenter: {plugin: org.ccgs.segmenter.rgbd}
+pointmap: {plugin: org.ccgs.pointmap.depth}
+associator: {plugin: org.ccgs.associator.pointmap}
+optimizer: {plugin: org.ccgs.optimizer.ccgs, options: {iterations: 3000}}
+YAML
+"$build/bin/ccgs" run --quiet --until associate "$work/room.yaml" >/dev/null
+CCGS_BUILD_DIR="$build" "$src/scripts/check-cuda" --device cpu --skip-build --replica --ncu \
+  --stages "$work/prepared" --out "$work/out"
+work="$work/out"
 python3 - "$work" <<'PY'
 import json, sys, pathlib
 out = pathlib.Path(sys.argv[1])
@@ -24,6 +38,10 @@ replica = json.loads((out / "replica.json").read_text())["replica"]
 assert replica["views"] >= 1 and replica["seconds_end_to_end"] > 0, replica
 assert 5 < replica["heldout_psnr"] < 60, replica
 assert not (out / "ncu.txt").exists()  # no Nsight Compute on the CPU back end
+room = json.loads((out / "room_train.json").read_text())
+assert room["iterations"] == 20 and room["device"] == "cpu" and room["gaussians"] > 100, room
+assert room["held_out"]["views"] == 2 and room["held_out"]["psnr"] > 5, room
+assert (out.parent / "prepared" / "field.ply").is_file()
 print("check-cuda dry run: parity", len(passed), "suites;", run["seconds_per_iteration"] * 1e3, "ms/iteration;",
       "replica PSNR", replica["heldout_psnr"])
 PY

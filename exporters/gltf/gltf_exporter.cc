@@ -109,7 +109,7 @@ void WriteSplatGltf(const std::filesystem::path& path, const scene::SceneGraph& 
                     const std::vector<const scene::ObjectNode*>& nodes, const ExportOptions& options, bool binary) {
   const sdk::GaussianField& field = scene.field();
   CCGS_CHECK_INPUT(!nodes.empty(), path.string() << ": nothing to export (the scene has no Gaussians)");
-  const ExportFrame frame(options.gltf_y_up, field.sh_degree);
+  const ExportFrame frame = ExportFrame::YUp(scene, options.gltf_y_up);
   const std::vector<Attribute> attributes = Attributes(field.sh_degree);
 
   gltf::BinaryLayout layout;

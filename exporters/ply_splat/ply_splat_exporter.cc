@@ -15,17 +15,19 @@ class PlySplatExporter : public Exporter {
     scene::FieldPlyOptions ply;
     ply.identity = false;
     ply.sidecar = false;
+    scene::FieldMetadata metadata;  // only the up axis, as a header comment
+    metadata.up = scene.up();
     std::vector<ExportedFile> files;
     {
       const auto indices = SceneIndices(scene, options);
       const auto path = options.out_dir / (options.scene_name + ".ply");
-      scene::WriteFieldPly(path, scene.field(), ply, nullptr, &indices);
+      scene::WriteFieldPly(path, scene.field(), ply, &metadata, &indices);
       files.push_back({name(), path, sdk::kNoObject, true});
     }
     if (options.per_object) {
       const auto objects = ForEachObject(scene, [&](const scene::ObjectNode& node) {
         const auto path = options.out_dir / (ObjectStem(node.id) + ".ply");
-        scene::WriteFieldPly(path, scene.field(), ply, nullptr, &node.gaussians);
+        scene::WriteFieldPly(path, scene.field(), ply, &metadata, &node.gaussians);
         return ExportedFile{name(), path, node.id, false};
       });
       files.insert(files.end(), objects.begin(), objects.end());

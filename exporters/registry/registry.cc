@@ -10,6 +10,7 @@
 #include "exporters/pointcloud/pointcloud_exporter.h"
 #include "exporters/sog/sog_exporter.h"
 #include "exporters/spz/spz_exporter.h"
+#include "exporters/common/frame.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/timer.h"
@@ -138,9 +139,12 @@ void WriteObjectsJson(const fs::path& path, const scene::SceneGraph& scene, cons
                                {"sh_degree", scene.field().sh_degree},
                                {"unlabelled_gaussians", scene.unlabelled().count()},
                                {"unlabelled_ranges", ranges_of(sdk::kNoObject)},
-                               {"frame", "field axes (OpenCV: x right, y down, z forward); glTF and SPZ files are "
-                                         "RUB (x right, y up, z back: (x, y, z) -> (x, -y, -z)) unless exported with --no-y-up "
-                                         "(which keeps glTF in field axes; SPZ is always RUB)"},
+                               {"up", {{"axis", scene.up().Name()}, {"vector", scene.up().up}, {"source", scene.up().source}}},
+                               {"frame", "boxes are in field axes, whose world up is " + scene.up().Name() +
+                                             "; PLY splats, point clouds and SOG keep the field axes; glTF (splats and "
+                                             "meshes), SPZ and OBJ/PLY/STL meshes are +Y up: " +
+                                             ExportFrame(scene.up(), scene.field().sh_degree).Description() +
+                                             " (glTF with --no-y-up keeps the field axes, meshes too)"},
                                {"files", files_of(sdk::kNoObject, true)}}},
                     {"objects", objects}};
   core::WriteStreamAtomically(path, [&](std::ostream& out) { out << doc.dump(2) << "\n"; }, false);

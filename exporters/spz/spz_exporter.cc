@@ -84,17 +84,21 @@ class SpzExporter : public Exporter {
   std::vector<std::string> extensions() const override { return {"spz"}; }
 
   std::vector<ExportedFile> Export(const scene::SceneGraph& scene, const ExportOptions& options) const override {
-    return ExportGroupedByObject(scene, options, name(), "spz", WriteSpz);
+    const scene::UpAxis up = scene.up();
+    return ExportGroupedByObject(scene, options, name(), "spz",
+                                 [&up](const std::filesystem::path& path, const sdk::GaussianField& field,
+                                       std::span<const std::uint32_t> indices) { WriteSpz(path, field, indices, up); });
   }
 };
 
 }  // namespace
 
-void WriteSpz(const std::filesystem::path& path, const sdk::GaussianField& f, std::span<const std::uint32_t> idx) {
+void WriteSpz(const std::filesystem::path& path, const sdk::GaussianField& f, std::span<const std::uint32_t> idx,
+              const scene::UpAxis& up) {
   CCGS_CHECK_INPUT(!idx.empty(), path.string() << ": no Gaussians to write");
   CCGS_CHECK_INPUT(f.sh_degree >= 0 && f.sh_degree <= 3, path.string() << ": SH degree " << f.sh_degree
                                                                        << " cannot be written to SPZ (0..3)");
-  const ExportFrame frame(true, f.sh_degree);
+  const ExportFrame frame(up, f.sh_degree);
   const std::size_t n = idx.size(), sh_per = static_cast<std::size_t>(f.sh_coefficients()) * 3;
   const int rest = f.sh_coefficients() - 1;  // coefficients after the DC term
 

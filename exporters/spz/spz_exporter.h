@@ -31,7 +31,9 @@ namespace ccgs::exporters {
 
 std::unique_ptr<Exporter> MakeSpzExporter();
 
-// Writes the Gaussians `indices` of `field` (in that order) as one SPZ file.
-void WriteSpz(const std::filesystem::path& path, const sdk::GaussianField& field, std::span<const std::uint32_t> indices);
+// Writes the Gaussians `indices` of `field` (in that order) as one SPZ file, turned so that `up`
+// becomes SPZ's +Y (exporters/common/frame.h).
+void WriteSpz(const std::filesystem::path& path, const sdk::GaussianField& field, std::span<const std::uint32_t> indices,
+              const scene::UpAxis& up = {});
 
 }  // namespace ccgs::exporters

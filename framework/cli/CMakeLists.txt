@@ -6,6 +6,6 @@ foreach(concern plugin io synth scene eval pipeline render viewer report run)
     list(APPEND cli_deps ccgs::${concern})
   endif()
 endforeach()
-ccgs_add_program(NAME ccgs_tool OUTPUT_NAME ccgs SOURCES main.cc arguments.cc command_registry.cc plugin_loading.cc run_pipeline.cc ${command_sources}
+ccgs_add_program(NAME ccgs_tool OUTPUT_NAME ccgs SOURCES main.cc arguments.cc object_edits.cc command_registry.cc plugin_loading.cc run_pipeline.cc ${command_sources}
                  DEPS ${cli_deps} INSTALL)
 target_compile_definitions(ccgs_tool PRIVATE CCGS_VERSION="${PROJECT_VERSION}")

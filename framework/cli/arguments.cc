@@ -19,6 +19,16 @@ ImageSize ParseImageSize(const std::string& text, const std::string& option, int
   return size;
 }
 
+scene::Vec3d ParseUpOption(const std::string& text) {
+  try {
+    return scene::ParseUpAxis(text, "--up");
+  } catch (const UsageError&) {
+    throw;
+  } catch (const InputError& e) {
+    throw UsageError(e.what());
+  }
+}
+
 CLI::Validator PositiveFinite() {
   return CLI::Validator(
       [](std::string& text) -> std::string {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "framework/core/check.h"
+#include "framework/scene/up_axis.h"
 
 namespace ccgs::cli {
 
@@ -23,6 +24,9 @@ struct ImageSize {
 // "320x240" -> {320, 240}. Throws UsageError naming the option when the text is not WxH with both
 // sides between `minimum` and `maximum`.
 ImageSize ParseImageSize(const std::string& text, const std::string& option, int minimum = 1, int maximum = 16384);
+
+// `--up +z` (or -y, x,y,z …): scene::ParseUpAxis, its problem as a UsageError naming --up.
+scene::Vec3d ParseUpOption(const std::string& text);
 
 // A CLI11 check for a number that must be finite and above zero (CLI11's PositiveNumber lets NaN
 // and inf through).

@@ -1,5 +1,6 @@
-// `ccgs edit FIELD --remove ID --move ID:dx,dy,dz --rotate ID:ax,ay,az,deg --extract ID --out FIELD2`:
-// the scene-graph edits on a field file. Edits apply in the order remove, move, rotate, extract.
+// `ccgs edit FIELD [--clean --merge A,B --split ID --rename ID:NAME] --remove ID --move ID:dx,dy,dz
+// --rotate ID:ax,ay,az,deg --extract ID --out FIELD2`: the scene-graph edits on a field file. Edits
+// apply in the order clean, merge, split, rename (object_edits.h), remove, move, rotate, extract.
 // With --render DIR, before.png and after.png show the field from one automatic viewpoint.
 #include <algorithm>
 #include <cmath>
@@ -10,6 +11,7 @@
 
 #include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
+#include "framework/cli/object_edits.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/output_paths.h"
@@ -108,6 +110,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     int render_width = 640, render_height = 480;
     bool json = false;
     scene::FieldReadOptions read;
+    ObjectEditArgs objects;
   };
   auto args = std::make_shared<Args>();
   command.add_option("FIELD", args->field, "Field file (3DGS PLY with int label), or a labelled point cloud PLY")->required();
@@ -116,6 +119,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   command.add_option("--move", args->move, "Move an object: ID:dx,dy,dz (repeatable)");
   command.add_option("--rotate", args->rotate, "Rotate an object about its box centre: ID:ax,ay,az,degrees (repeatable)");
   command.add_option("--extract", args->extract, "Keep only this object (applied last)");
+  AddObjectEditOptions(command, args->objects);
   command.add_option("--point-scale", args->point_scale, "Gaussian size when FIELD is a point cloud")
       ->capture_default_str()
       ->check(PositiveFinite());
@@ -135,8 +139,10 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     std::vector<std::pair<sdk::label_t, std::vector<double>>> moves, rotations;
     for (const auto& spec : args->move) moves.push_back(ParseSpec(spec, 3, "--move"));
     for (const auto& spec : args->rotate) rotations.push_back(ParseSpec(spec, 4, "--rotate"));
-    if (args->remove.empty() && moves.empty() && rotations.empty() && args->extract == sdk::kNoObject) {
-      throw UsageError("edit: nothing to do (give --remove, --move, --rotate or --extract)");
+    args->objects.Check();
+    if (args->remove.empty() && moves.empty() && rotations.empty() && args->extract == sdk::kNoObject &&
+        !args->objects.any()) {
+      throw UsageError("edit: nothing to do (give --clean, --merge, --split, --rename, --remove, --move, --rotate or --extract)");
     }
     // The output never replaces the input (the field, its sidecar) nor a render replaces either.
     scene::CheckFieldOutputApart(args->out, args->field, "output");
@@ -159,7 +165,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     }
     const std::size_t before = field.size();
     scene::SceneGraph graph(std::move(field), metadata.class_names);
+    scene::ApplyMetadata(graph, metadata);
     nlohmann::json done = nlohmann::json::array();
+    ApplyObjectEdits(graph, args->objects, done);
     for (const sdk::label_t id : args->remove) {
       const std::size_t count = graph.Object(id).count();
       graph.RemoveObject(id);
@@ -177,8 +185,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       done.push_back({{"edit", "rotate"}, {"id", id}, {"axis", {v[0], v[1], v[2]}}, {"degrees", v[3]}});
     }
     sdk::GaussianField result;
-    scene::FieldMetadata out_metadata;
-    out_metadata.class_names = graph.class_names();
+    scene::FieldMetadata out_metadata = scene::MetadataOf(graph);
     if (args->extract != sdk::kNoObject) {
       result = graph.ExtractObject(args->extract);
       done.push_back({{"edit", "extract"}, {"id", args->extract}, {"gaussians", result.size()}});
@@ -186,6 +193,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       std::map<sdk::label_t, std::string> kept;
       if (it != out_metadata.class_names.end()) kept.insert(*it);
       out_metadata.class_names = kept;
+      std::map<sdk::label_t, std::string> kept_name;
+      if (const auto n = out_metadata.object_names.find(args->extract); n != out_metadata.object_names.end()) kept_name.insert(*n);
+      out_metadata.object_names = kept_name;
     } else {
       result = graph.ReleaseField();
     }
@@ -212,6 +222,6 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
 
 }  // namespace
 
-CCGS_REGISTER_COMMAND(edit, "edit", "Remove, move, rotate or extract objects of a field", Setup);
+CCGS_REGISTER_COMMAND(edit, "edit", "Clean, merge, split, rename, remove, move, rotate or extract objects of a field", Setup);
 
 }  // namespace ccgs::cli

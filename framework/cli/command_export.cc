@@ -38,6 +38,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     bool per_object = false;
     bool no_unlabelled = false;
     bool no_y_up = false;
+    std::string up;
     float point_scale = 0.01f;
     exporters::MeshOptions mesh;
     bool json = false;
@@ -56,6 +57,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   command.add_flag("--per-object", args->per_object, "Also write one file per object for each format");
   command.add_flag("--no-unlabelled", args->no_unlabelled, "Leave the unlabelled Gaussians out of the whole-scene files");
   command.add_flag("--no-y-up", args->no_y_up, "glTF: keep the field's axes (default converts to glTF's +Y up; SPZ always is)");
+  command.add_option("--up", args->up,
+                     "World up axis in the field's coordinates: +x, -x, +y, -y, +z, -z or x,y,z; glTF, SPZ and "
+                     "meshes turn it to +Y (default: the field sidecar's, recorded by the run; else -y)");
   command.add_option("--point-scale", args->point_scale, "Gaussian size when FIELD is a point cloud")
       ->capture_default_str()
       ->check(PositiveFinite());
@@ -77,6 +81,8 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
         throw UsageError(std::string("--format: ") + e.what());
       }
     }
+    std::optional<scene::Vec3d> up;
+    if (!args->up.empty()) up = ParseUpOption(args->up);
     core::CheckOutputApart(args->out, "output folder",
                            {{args->field, "the field", false},
                             {scene::FieldSidecarPath(args->field), "the field's sidecar", false}});
@@ -85,6 +91,8 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     sdk::GaussianField field = scene::ReadFieldOrPointCloudPly(args->field, args->point_scale, &metadata, args->read);
     const double read_seconds = timer.Seconds();
     scene::SceneGraph graph(std::move(field), metadata.class_names);
+    scene::ApplyMetadata(graph, metadata);
+    if (up) graph.set_up({*up, "option"});
     exporters::ExportOptions options;
     options.out_dir = staged.path();
     options.per_object = args->per_object;
@@ -108,13 +116,15 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       const nlohmann::json doc = {{"field", args->field},
                                   {"gaussians", graph.field().size()},
                                   {"objects", graph.objects().size()},
+                                  {"up", {{"axis", graph.up().Name()}, {"source", graph.up().source}}},
                                   {"files", files},
                                   {"objects_json", summary.objects_json.string()},
                                   {"seconds", {{"read", read_seconds}, {"formats", seconds}, {"total", timer.Seconds()}}}};
       std::printf("%s\n", doc.dump(2).c_str());
     } else {
-      std::printf("%zu Gaussians, %zu objects (+%zu unlabelled Gaussians)\n", graph.field().size(),
-                  graph.objects().size(), graph.unlabelled().count());
+      std::printf("%zu Gaussians, %zu objects (+%zu unlabelled Gaussians), up %s (%s)\n", graph.field().size(),
+                  graph.objects().size(), graph.unlabelled().count(), graph.up().Name().c_str(),
+                  graph.up().source.c_str());
       for (const auto& f : summary.files) std::printf("  %-6s %s\n", f.format.c_str(), f.path.string().c_str());
       std::printf("  index  %s\n", summary.objects_json.string().c_str());
       std::printf("%.2f s\n", timer.Seconds());

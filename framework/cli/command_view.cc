@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <thread>
 
+#include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
 #include "framework/core/interrupt.h"
 #include "framework/viewer/viewer_server.h"
@@ -15,7 +16,7 @@ namespace {
 
 CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   struct Args {
-    std::string input, dataset, save, host = "127.0.0.1", assets;
+    std::string input, dataset, save, host = "127.0.0.1", assets, up;
     int port = 8765;
     bool open = false;
     float point_scale = 0.01f;
@@ -33,6 +34,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   command.add_option("--save", args->save, "Where Save writes the edited field (default: <field>_edited.ply)");
   command.add_option("--point-scale", args->point_scale, "Gaussian size when INPUT is a point cloud")->capture_default_str();
   command.add_option("--assets", args->assets, "Folder of the viewer page and renderer (default: the installed one)");
+  command.add_option("--up", args->up,
+                     "World up axis in the field's coordinates: +x, -x, +y, -y, +z, -z or x,y,z (default: the "
+                     "field sidecar's, recorded by the run; else -y)");
   command.add_flag("--open", args->open, "Open the page in the default browser (xdg-open)");
   return [&global, args]() {
     viewer::ViewerSceneOptions scene_options;
@@ -40,6 +44,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     scene_options.dataset = args->dataset;
     scene_options.save_path = args->save;
     scene_options.point_scale = args->point_scale;
+    if (!args->up.empty()) scene_options.up = ParseUpOption(args->up);
     viewer::ViewerScene scene(scene_options);
     viewer::ViewerServerOptions server_options;
     server_options.host = args->host;

@@ -1,6 +1,9 @@
 #include "framework/pipeline/runner.h"
 
+#include <cmath>
 #include <cstdio>
+#include <iomanip>
+#include <sstream>
 #include <memory>
 #include <optional>
 #include <utility>
@@ -190,7 +193,48 @@ PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sd
     result.stopped_early = result.stopped_early || summary.stopped_early;
     result.stages.push_back({"optimise", id, timer.Seconds(), summary});
   }
+  result.up = ResolveUpAxis(config, frames, result.association.cloud, &result.stages);
+  if (result.has_field && config.clean) {
+    core::Timer timer;
+    result.clean = scene::CleanObjectLabels(result.field);
+    sdk::StageSummary summary;
+    summary.brief = result.clean->Brief();
+    summary.figures = {{"moved", double(result.clean->moved)}, {"radius", result.clean->radius},
+                       {"spacing", result.clean->spacing}};
+    result.stages.push_back({"clean", "", timer.Seconds(), summary});
+  }
   return result;
+}
+
+scene::UpAxis ResolveUpAxis(const SceneConfig& config, std::span<const sdk::Frame> frames,
+                            const sdk::SegmentedPointCloud& cloud, std::vector<StageRecord>* stages) {
+  core::Timer timer;
+  scene::UpAxis up;
+  sdk::StageSummary summary;
+  if (config.up) {
+    up.up = *config.up;
+    up.source = "config";
+    summary.brief = "up " + up.Name() + " (from " + config.source.filename().string() + ")";
+  } else {
+    std::vector<sdk::Camera> cameras;
+    cameras.reserve(frames.size());
+    for (const sdk::Frame& f : frames) cameras.push_back(f.camera);
+    const scene::UpEstimate estimate = scene::EstimateUpAxis(cameras, cloud.xyz);
+    up = estimate.axis;
+    std::ostringstream brief;
+    brief << "up " << up.Name() << " (" << up.source;
+    if (estimate.plane_used) {
+      brief << ": a plane of " << std::lround(estimate.plane_fraction * 100) << "% of P^s, "
+            << std::setprecision(2) << std::fixed << estimate.plane_angle_degrees << " deg from the cameras' mean up";
+    }
+    brief << ")";
+    summary.brief = brief.str();
+    summary.figures = {{"camera_spread_degrees", estimate.camera_spread_degrees},
+                       {"plane_angle_degrees", estimate.plane_angle_degrees},
+                       {"plane_fraction", estimate.plane_fraction}};
+  }
+  if (stages) stages->push_back({"up", "", timer.Seconds(), summary});
+  return up;
 }
 
 std::string FormatSummary(const std::vector<StageRecord>& stages, double total_seconds) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -10,6 +11,8 @@
 #include "ccgs/sdk/sdk.h"
 #include "framework/pipeline/scene_config.h"
 #include "framework/plugin/plugin_host.h"
+#include "framework/scene/object_cleaning.h"
+#include "framework/scene/up_axis.h"
 
 namespace ccgs::pipeline {
 
@@ -28,6 +31,11 @@ struct PipelineResult {
   std::vector<StageRecord> stages;         // in the order they ran
   bool stopped_early = false;              // the progress callback asked to stop
   bool has_field = false;
+  // The world's up axis: the config's `up`, else estimated from the cameras and P^s (source
+  // "default" when neither says anything).
+  scene::UpAxis up;
+  // The final pass over the field's labels (config `clean`, on by default): strays relabelled.
+  std::optional<scene::CleanSummary> clean;
 };
 
 // Which part of the configured stages a run does (`ccgs run --from / --until`).
@@ -62,6 +70,11 @@ class PipelineRunner {
 // each naming the config file, line and key, e.g.
 //   scene.yaml:7: 'segmenter.options.k' must be a number > 0, got 'six' (plugin org.ccgs.segmenter.rgbd)
 void CheckStagePlugins(const SceneConfig& config, const plugin::PluginHost& host);
+
+// The run's world up axis: the config's `up`, else scene::EstimateUpAxis over the frames' cameras
+// and P^s. Appends an "up" step saying which (when `stages` is given).
+scene::UpAxis ResolveUpAxis(const SceneConfig& config, std::span<const sdk::Frame> frames,
+                            const sdk::SegmentedPointCloud& cloud, std::vector<StageRecord>* stages = nullptr);
 
 // A fixed-width table of the stages (time, plugin, brief) and the run's totals.
 std::string FormatSummary(const std::vector<StageRecord>& stages, double total_seconds);

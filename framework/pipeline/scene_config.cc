@@ -255,7 +255,7 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
     throw InputError(source.string() + ": holds more than one YAML document ('---'); a config is one document");
   }
   reader.ExpectMap(root, "",
-                   {"preset", "dataset", "output", "segmenter", "pointmap", "associator", "optimizer", "export"});
+                   {"preset", "dataset", "output", "segmenter", "pointmap", "associator", "optimizer", "export", "up", "clean"});
   SceneConfig config;
   config.source = source;
   if (const YAML::Node preset = root["preset"]) {
@@ -310,6 +310,17 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
     if (exports["per_object"]) e.per_object = reader.Bool(exports["per_object"], "export.per_object");
     config.exports = e;
   }
+  if (const YAML::Node up = root["up"]) {
+    const std::string text = reader.String(up, "up");
+    if (text != "auto") {
+      try {
+        config.up = scene::ParseUpAxis(text, "up");
+      } catch (const InputError& e) {
+        reader.Fail(up, "up", std::string(e.what()).substr(4));  // without the leading "up: "
+      }
+    }
+  }
+  if (root["clean"]) config.clean = reader.Bool(root["clean"], "clean");
   if (preset_override) config.preset = *preset_override;
   ApplyPreset(config.preset, &config);
   config.Check();

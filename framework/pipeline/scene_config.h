@@ -11,6 +11,7 @@
 #include "framework/io/dataset.h"
 #include "framework/pipeline/presets.h"
 #include "framework/plugin/option_value.h"
+#include "framework/scene/up_axis.h"
 
 namespace ccgs::pipeline {
 
@@ -41,6 +42,13 @@ struct SceneConfig {
   std::optional<StageConfig> associator;
   std::optional<StageConfig> optimizer;
   std::optional<ExportConfig> exports;
+  // `up: +z` (or -y, x,y,z …): the world's up axis in the dataset's coordinates, recorded in the
+  // field's sidecar and used by every export; unset or `auto`: estimated from the camera poses
+  // and the segmented point cloud (scene/up_axis.h).
+  std::optional<scene::Vec3d> up;
+  // `clean: true` (default): the run's final pass relabels each object's stray clusters
+  // (scene/object_cleaning.h) before the field is written and exported; `false` keeps them.
+  bool clean = true;
 
   // Checks that the configured stages can run in order (each has what it consumes) and the values
   // are in range; throws ccgs::InputError naming the file and the key.

@@ -171,7 +171,8 @@ RunState StartRun(const pipeline::SceneConfig& config, const plugin::PluginHost&
     exporters::ExportOptions export_options;
     export_options.out_dir = staging / "export";
     export_options.per_object = config.exports->per_object;
-    const scene::SceneGraph graph(state.result.field);
+    scene::SceneGraph graph(state.result.field);
+    graph.set_up(state.result.up);
     const exporters::ExportSummary exported = exporters::ExportScene(graph, config.exports->formats, export_options);
     for (const auto& f : exported.files) state.files.push_back(std::filesystem::relative(f.path, staging).string());
     state.files.push_back(std::filesystem::relative(exported.objects_json, staging).string());

@@ -29,7 +29,9 @@ std::vector<std::string> WriteRunOutputs(const pipeline::PipelineResult& result,
     written.push_back("segmented_cloud.ply");
   }
   if (result.has_field) {
-    scene::WriteFieldPly(output_dir / "field.ply", result.field);
+    scene::FieldMetadata metadata;
+    metadata.up = result.up;
+    scene::WriteFieldPly(output_dir / "field.ply", result.field, {}, &metadata);
     written.push_back("field.ply");
   }
   return written;

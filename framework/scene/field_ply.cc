@@ -65,7 +65,7 @@ fs::path FieldJournalPath(const fs::path& ply_path) {
 }  // namespace
 
 void WriteFieldPly(std::ostream& out, const sdk::GaussianField& field, const FieldPlyOptions& options,
-                   const std::vector<std::uint32_t>* indices) {
+                   const std::vector<std::uint32_t>* indices, const UpAxis* up) {
   CheckField(field, "the field");
   const std::size_t n = indices ? indices->size() : field.size();
   auto row = [&](std::size_t r) -> std::size_t { return indices ? (*indices)[r] : r; };
@@ -86,7 +86,10 @@ void WriteFieldPly(std::ostream& out, const sdk::GaussianField& field, const Fie
   }
   const std::size_t sh_per = static_cast<std::size_t>(k) * 3;
   const std::size_t floats_per_row = PlyRowBytes(columns) / 4;
-  WritePlyRows(out, {"ccgs Gaussian segmentation field: 3DGS layout, int label (0 = unlabelled)"}, "vertex",
+  std::vector<std::string> comments = {"ccgs Gaussian segmentation field: 3DGS layout, int label (0 = unlabelled)"};
+  // The coordinates stay the field's (3DGS tools expect their own frame); the up axis is said.
+  if (up) comments.push_back("ccgs up " + up->Name() + " (world up axis in these coordinates)");
+  WritePlyRows(out, comments, "vertex",
                columns, n, [&](std::size_t begin, std::size_t end, char* out) {
                  float* o = reinterpret_cast<float*>(out);
                  for (std::size_t r = begin; r < end; ++r, o += floats_per_row) {
@@ -124,7 +127,7 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
   {
     std::ofstream out(staged, std::ios::binary | std::ios::trunc);
     CCGS_CHECK(out, path.string() << ": cannot open " << staged.string() << " for writing");
-    WriteFieldPly(out, field, options, indices);
+    WriteFieldPly(out, field, options, indices, metadata && metadata->up ? &*metadata->up : nullptr);
     out.flush();
     CCGS_CHECK(out.good(), path.string() << ": write failed (disk full?)");
   }
@@ -138,7 +141,9 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
   const bool has_classifier = !field.class_labels.empty();
   const bool has_names = metadata && !metadata->class_names.empty();
   const bool odd_dim = !identity && field.identity_dim != kDefaultIdentityDim;
-  if (!has_classifier && !has_names && !odd_dim) {
+  const bool has_up = metadata && metadata->up;
+  const bool has_object_names = metadata && !metadata->object_names.empty();
+  if (!has_classifier && !has_names && !odd_dim && !has_up && !has_object_names) {
     files.Remove(sidecar_path);  // a stale sidecar would attach the wrong classifier on reading
     files.Commit();
     return;
@@ -160,6 +165,15 @@ void WriteFieldPly(const fs::path& path, const sdk::GaussianField& field, const 
     json names = json::object();
     for (const auto& [id, name] : metadata->class_names) names[std::to_string(id)] = name;
     doc["class_names"] = names;
+  }
+  if (has_object_names) {
+    json names = json::object();
+    for (const auto& [id, name] : metadata->object_names) names[std::to_string(id)] = name;
+    doc["object_names"] = names;
+  }
+  if (has_up) {
+    doc["up"] = metadata->up->up;
+    doc["up_source"] = metadata->up->source;
   }
   // max_digits10 output keeps every float exact through the text.
   {
@@ -325,14 +339,27 @@ sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata, c
           field.classifier_weights.insert(field.classifier_weights.end(), row.begin(), row.end());
         }
       }
-      if (metadata && doc.contains("class_names")) {
-        for (const auto& [key, value] : doc["class_names"].items()) {
+      for (const char* table : {"class_names", "object_names"}) {
+        if (!metadata || !doc.contains(table)) continue;
+        auto& names = std::string(table) == "class_names" ? metadata->class_names : metadata->object_names;
+        for (const auto& [key, value] : doc[table].items()) {
           sdk::label_t id = -1;
           const auto [end, ec] = std::from_chars(key.data(), key.data() + key.size(), id);
           CCGS_CHECK_INPUT(ec == std::errc() && end == key.data() + key.size() && id >= 0,
-                           sidecar_path.string() << ": 'class_names' key '" << key << "' is not an object id");
-          metadata->class_names[id] = value.get<std::string>();
+                           sidecar_path.string() << ": '" << table << "' key '" << key << "' is not an object id");
+          names[id] = value.get<std::string>();
         }
+      }
+      if (metadata && doc.contains("up")) {
+        const auto up = doc["up"].get<std::vector<double>>();
+        CCGS_CHECK_INPUT(up.size() == 3 && std::isfinite(up[0]) && std::isfinite(up[1]) && std::isfinite(up[2]) &&
+                             up[0] * up[0] + up[1] * up[1] + up[2] * up[2] > 1e-12,
+                         sidecar_path.string() << ": 'up' must be three finite numbers, not all zero");
+        const double n = std::sqrt(up[0] * up[0] + up[1] * up[1] + up[2] * up[2]);
+        UpAxis axis;
+        axis.up = {up[0] / n, up[1] / n, up[2] / n};
+        axis.source = doc.value("up_source", std::string("sidecar"));
+        metadata->up = axis;
       }
     } catch (const json::exception& e) {
       // nlohmann's text without its "[json.exception.parse_error.101] " code.

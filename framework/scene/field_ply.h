@@ -10,7 +10,9 @@
 // Sidecar `<stem>.field.json` beside the PLY (written only when there is something to say; a stale
 // one is removed): {"format": "ccgs-field", "version": 1, "identity_dim": D,
 //   "classifier": {"class_labels": [...], "bias": [...], "weights": [[...] per class]},
-//   "class_names": {"<id>": "chair", ...}}.
+//   "class_names": {"<id>": "chair", ...},
+//   "object_names": {"<id>": "oak table", ...}         (names the user gave, `ccgs edit --rename`),
+//   "up": [x, y, z], "up_source": "cameras+plane"}   (the world's up axis, framework/scene/up_axis.h).
 // Reading then writing a field reproduces every value bit for bit. The PLY and its sidecar change
 // together (core::AtomicFileSet, journal `.<name>.ply.commit`): a writer killed at any moment
 // leaves the old pair or the new one, and the next reader or writer finishes a pending commit.
@@ -21,11 +23,13 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
 
 #include "ccgs/sdk/types.h"
+#include "framework/scene/up_axis.h"
 
 namespace ccgs::scene {
 
@@ -37,6 +41,8 @@ struct FieldPlyOptions {
 // What a field file carries besides sdk::GaussianField.
 struct FieldMetadata {
   std::map<sdk::label_t, std::string> class_names;
+  std::map<sdk::label_t, std::string> object_names;  // the user's names for objects
+  std::optional<UpAxis> up;  // the world's up axis, when known
 };
 
 // How a reader treats Gaussians with a NaN or infinite parameter (or a scale whose exp overflows):
@@ -56,8 +62,9 @@ void WriteFieldPly(const std::filesystem::path& path, const sdk::GaussianField& 
 
 // The PLY bytes WriteFieldPly writes (never a sidecar), to a stream: for a field served or kept in
 // memory (the viewer's chunks) rather than stored.
+// `up`, when given, is said in a header comment ("ccgs up +z"; the coordinates stay the field's).
 void WriteFieldPly(std::ostream& out, const sdk::GaussianField& field, const FieldPlyOptions& options = {},
-                   const std::vector<std::uint32_t>* indices = nullptr);
+                   const std::vector<std::uint32_t>* indices = nullptr, const UpAxis* up = nullptr);
 
 // Refuses (ccgs::InputError naming `out`) a field to be written at `out` whose PLY or sidecar
 // would be, hold or replace the input field `input` or its sidecar (core::CheckOutputApart).

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "framework/core/check.h"
@@ -57,6 +58,14 @@ sdk::GaussianField SubsetField(const sdk::GaussianField& f, std::span<const std:
   return out;
 }
 
+void CheckObjectName(sdk::label_t id, const std::string& name) {
+  CCGS_CHECK_INPUT(!name.empty(), "object " << id << ": the name is empty");
+  CCGS_CHECK_INPUT(name.size() <= 200, "object " << id << ": the name has " << name.size() << " bytes (at most 200)");
+  for (const unsigned char c : name) {
+    CCGS_CHECK_INPUT(c >= 0x20 && c != 0x7f, "object " << id << ": the name has a control character");
+  }
+}
+
 SceneGraph::SceneGraph(sdk::GaussianField field, std::map<sdk::label_t, std::string> class_names)
     : field_(std::move(field)), class_names_(std::move(class_names)) {
   CheckField(field_, "scene graph field");
@@ -101,8 +110,69 @@ void SceneGraph::Rebuild() {
     node.color = io::LabelColour(node.id);
     const auto it = class_names_.find(node.id);
     node.class_name = it == class_names_.end() ? "" : it->second;
-    node.name = (node.class_name.empty() ? std::string("object") : node.class_name) + "_" + std::to_string(node.id);
+    node.name = NameOf(node);
   }
+}
+
+std::string SceneGraph::NameOf(const ObjectNode& node) const {
+  if (const auto it = object_names_.find(node.id); it != object_names_.end()) return it->second;
+  return (node.class_name.empty() ? std::string("object") : node.class_name) + "_" + std::to_string(node.id);
+}
+
+void SceneGraph::SetObjectNames(std::map<sdk::label_t, std::string> names) {
+  for (const auto& [id, name] : names) CheckObjectName(id, name);
+  object_names_ = std::move(names);
+  for (ObjectNode& node : objects_) node.name = NameOf(node);
+}
+
+CleanSummary SceneGraph::CleanObjects(const CleanOptions& options) {
+  CleanSummary summary = CleanObjectLabels(field_, options);
+  if (summary.moved > 0) Rebuild();
+  return summary;
+}
+
+void SceneGraph::RenameObject(sdk::label_t id, const std::string& name) {
+  ObjectNode& node = MutableObject(id);
+  CheckObjectName(id, name);
+  object_names_[id] = name;
+  node.name = name;
+}
+
+std::size_t SceneGraph::MergeObjects(sdk::label_t kept, sdk::label_t absorbed) {
+  Object(kept);
+  const std::size_t moved = Object(absorbed).count();
+  CCGS_CHECK_INPUT(kept != absorbed, "merge: object " << kept << " cannot be merged with itself");
+  for (sdk::label_t& label : field_.labels) {
+    if (label == absorbed) label = kept;
+  }
+  // Renders segment by the classifier: its class of the absorbed object now means the kept one.
+  for (sdk::label_t& label : field_.class_labels) {
+    if (label == absorbed) label = kept;
+  }
+  class_names_.erase(absorbed);
+  object_names_.erase(absorbed);
+  Rebuild();
+  return moved;
+}
+
+std::vector<sdk::label_t> SceneGraph::SplitObject(sdk::label_t id, double radius, std::size_t min_gaussians) {
+  const ObjectNode& node = Object(id);
+  CCGS_CHECK_INPUT(radius >= 0 && std::isfinite(radius), "split of object " << id << ": the radius must be >= 0, got " << radius);
+  if (radius == 0) radius = CleanOptions{}.radius_factor * FieldSpacing(field_.means);
+  std::vector<sdk::label_t> created;
+  if (!(radius > 0)) return created;
+  const auto clusters = SpatialClusters(field_.means, node.gaussians, radius);
+  sdk::label_t next = objects_.back().id;
+  for (const sdk::label_t label : field_.class_labels) next = std::max(next, label);
+  for (std::size_t c = 1; c < clusters.size(); ++c) {
+    if (clusters[c].size() < std::max<std::size_t>(min_gaussians, 1)) continue;
+    CCGS_CHECK_INPUT(next < std::numeric_limits<sdk::label_t>::max(), "split of object " << id << ": no object id left");
+    ++next;
+    for (const std::uint32_t i : clusters[c]) field_.labels[i] = next;
+    created.push_back(next);
+  }
+  if (!created.empty()) Rebuild();
+  return created;
 }
 
 const ObjectNode* SceneGraph::Find(sdk::label_t id) const {
@@ -137,7 +207,7 @@ void SceneGraph::SetClassName(sdk::label_t id, std::string class_name) {
   ObjectNode& node = MutableObject(id);
   class_names_[id] = class_name;
   node.class_name = std::move(class_name);
-  node.name = (node.class_name.empty() ? std::string("object") : node.class_name) + "_" + std::to_string(id);
+  node.name = NameOf(node);
 }
 
 void SceneGraph::RemoveObject(sdk::label_t id) {
@@ -149,6 +219,7 @@ void SceneGraph::RemoveObject(sdk::label_t id) {
   }
   field_ = SubsetField(field_, keep);
   class_names_.erase(id);
+  object_names_.erase(id);
   Rebuild();
 }
 
@@ -191,5 +262,21 @@ void SceneGraph::RotateObject(sdk::label_t id, const std::array<double, 4>& q, c
 }
 
 sdk::GaussianField SceneGraph::ExtractObject(sdk::label_t id) const { return SubsetField(field_, Object(id).gaussians); }
+
+void ApplyMetadata(SceneGraph& graph, const FieldMetadata& metadata) {
+  for (const auto& [id, name] : metadata.class_names) {
+    if (!graph.class_names().contains(id) && graph.Find(id)) graph.SetClassName(id, name);
+  }
+  graph.SetObjectNames(metadata.object_names);
+  if (metadata.up) graph.set_up(*metadata.up);
+}
+
+FieldMetadata MetadataOf(const SceneGraph& graph) {
+  FieldMetadata metadata;
+  metadata.class_names = graph.class_names();
+  metadata.object_names = graph.object_names();
+  metadata.up = graph.up();
+  return metadata;
+}
 
 }  // namespace ccgs::scene

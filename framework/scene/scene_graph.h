@@ -13,6 +13,9 @@
 
 #include "ccgs/sdk/types.h"
 #include "framework/scene/field_check.h"
+#include "framework/scene/field_ply.h"
+#include "framework/scene/object_cleaning.h"
+#include "framework/scene/up_axis.h"
 
 namespace ccgs::scene {
 
@@ -28,7 +31,8 @@ struct Bounds {
 
 struct ObjectNode {
   sdk::label_t id = sdk::kNoObject;  // kNoObject for the node of unlabelled Gaussians
-  std::string name;                  // "object_<id>", "<class>_<id>" when the class is known, "unlabelled"
+  std::string name;                  // the user's name (RenameObject), else "<class>_<id>" when the class is
+                                     // known, else "object_<id>"; "unlabelled" for the unlabelled node
   std::string class_name;            // empty when unknown
   std::array<std::uint8_t, 3> color = {0, 0, 0};  // display colour (io::LabelColour of the id)
   Bounds bounds;                                   // of the Gaussian centres
@@ -36,6 +40,9 @@ struct ObjectNode {
 
   std::size_t count() const { return gaussians.size(); }
 };
+
+// Throws ccgs::InputError when `name` cannot name object `id` (empty, over 200 bytes, control characters).
+void CheckObjectName(sdk::label_t id, const std::string& name);
 
 // The Gaussians at `indices` (in that order) as a field of their own; the classifier is kept.
 sdk::GaussianField SubsetField(const sdk::GaussianField& field, std::span<const std::uint32_t> indices);
@@ -61,8 +68,16 @@ class SceneGraph {
   const ObjectNode& Object(sdk::label_t id) const;
   std::vector<sdk::label_t> ObjectIds() const;
 
+  // The world's up direction in field coordinates (the sidecar's; OpenCV's -y when unknown).
+  // Exporters turn it into the target format's up (exporters/common/frame.h).
+  const UpAxis& up() const { return up_; }
+  void set_up(UpAxis up) { up_ = std::move(up); }
+
   const std::map<sdk::label_t, std::string>& class_names() const { return class_names_; }
   void SetClassName(sdk::label_t id, std::string class_name);
+  // Names the user gave objects (RenameObject), by id; kept in the field's sidecar.
+  const std::map<sdk::label_t, std::string>& object_names() const { return object_names_; }
+  void SetObjectNames(std::map<sdk::label_t, std::string> names);
 
   // Edits. Each throws ccgs::InputError for an id that is not an object of the scene.
   // Removes the object's Gaussians from the field.
@@ -77,16 +92,35 @@ class SceneGraph {
   void RotateObject(sdk::label_t id, const std::array<double, 4>& rotation_wxyz);
   // The object's Gaussians as a field of their own (the scene is unchanged).
   sdk::GaussianField ExtractObject(sdk::label_t id) const;
+  // Relabels the strays of every object (scene/object_cleaning.h); boxes then bound the objects.
+  CleanSummary CleanObjects(const CleanOptions& options = {});
+  // Gives the object a name (non-empty, at most 200 bytes, no control characters), which every
+  // export carries (objects.json, the glTF node and name table).
+  void RenameObject(sdk::label_t id, const std::string& name);
+  // Moves every Gaussian of `absorbed` into `kept` (its name and class stay kept's; the
+  // classifier's class of `absorbed` becomes `kept`'s too). Returns the Gaussians moved.
+  std::size_t MergeObjects(sdk::label_t kept, sdk::label_t absorbed);
+  // Splits the object into its spatial clusters (linking radius `radius`; 0: 3x the field's
+  // spacing): the largest keeps the id, every other cluster of at least `min_gaussians` gets a new
+  // id (above every id in use), smaller ones stay with the largest. Returns the new ids.
+  std::vector<sdk::label_t> SplitObject(sdk::label_t id, double radius = 0, std::size_t min_gaussians = 20);
 
  private:
   void Rebuild();
   ObjectNode& MutableObject(sdk::label_t id);
+  std::string NameOf(const ObjectNode& node) const;
 
   std::string name_ = "scene";
   sdk::GaussianField field_;
   std::map<sdk::label_t, std::string> class_names_;
+  std::map<sdk::label_t, std::string> object_names_;
+  UpAxis up_;
   std::vector<ObjectNode> objects_;
   ObjectNode unlabelled_;
 };
+
+// A field file's metadata onto a graph (class names, the user's object names, the up axis) and back.
+void ApplyMetadata(SceneGraph& graph, const FieldMetadata& metadata);
+FieldMetadata MetadataOf(const SceneGraph& graph);
 
 }  // namespace ccgs::scene

@@ -70,6 +70,8 @@ ViewerScene::ViewerScene(const ViewerSceneOptions& options)
   }
   sdk::GaussianField field = scene::ReadFieldOrPointCloudPly(field_path_, options.point_scale, &metadata_);
   graph_.emplace(std::move(field), metadata_.class_names);
+  scene::ApplyMetadata(*graph_, metadata_);
+  if (options.up) graph_->set_up({*options.up, "option"});
   Reorder();
 
   save_path_ = options.save_path.empty() ? field_path_.parent_path() / (field_path_.stem().string() + "_edited.ply")
@@ -271,15 +273,70 @@ json ViewerScene::Describe() const {
           {"scene_files", scene_files_},
           {"cameras", cameras_},
           {"dataset", dataset_path_.string()},
-          {"save_path", save_path_.string()}};
+          {"save_path", save_path_.string()},
+          {"up", {{"axis", graph_->up().Name()}, {"vector", graph_->up().up}, {"source", graph_->up().source}}}};
+}
+
+// The object-list edits (clean, merge, split, rename), in that order, before remove and move; every
+// request is checked before anything changes.
+void ViewerScene::ObjectEdits(const json& request, json& done) {
+  const auto id_of = [&](const json& v, const char* what) {
+    CCGS_CHECK_INPUT(v.is_number_integer(), "edit: " << what << " " << v.dump() << " is not an integer");
+    graph_->Object(v.get<sdk::label_t>());
+    return v.get<sdk::label_t>();
+  };
+  const json merges = request.value("merge", json::array()), splits = request.value("split", json::array()),
+             renames = request.value("rename", json::array());
+  for (const auto& m : merges) {
+    CCGS_CHECK_INPUT(m.is_object() && m.contains("id") && m.contains("merged"),
+                     "edit: a merge is {\"id\": KEPT, \"merged\": ID}, got " << m.dump());
+    CCGS_CHECK_INPUT(id_of(m["id"], "object id") != id_of(m["merged"], "object id"), "edit: an object cannot be merged with itself");
+  }
+  for (const auto& id : splits) id_of(id, "object id");
+  for (const auto& r : renames) {
+    CCGS_CHECK_INPUT(r.is_object() && r.contains("id") && r.contains("name") && r["name"].is_string(),
+                     "edit: a rename is {\"id\": ID, \"name\": NAME}, got " << r.dump());
+    scene::CheckObjectName(id_of(r["id"], "object id"), r["name"].get<std::string>());
+  }
+  if (request.value("clean", false)) {
+    const scene::CleanSummary summary = graph_->CleanObjects();
+    json objects = json::array();
+    for (const auto& o : summary.objects) {
+      if (o.moved > 0) objects.push_back({{"id", o.id}, {"moved", o.moved}, {"gaussians", o.gaussians}});
+    }
+    done.push_back({{"edit", "clean"}, {"moved", summary.moved}, {"objects", objects}});
+  }
+  for (const auto& m : merges) {
+    const auto kept = m["id"].get<sdk::label_t>(), merged = m["merged"].get<sdk::label_t>();
+    if (!graph_->Find(kept) || !graph_->Find(merged)) continue;  // an earlier merge took one
+    done.push_back({{"edit", "merge"}, {"id", kept}, {"merged", merged}, {"gaussians", graph_->MergeObjects(kept, merged)}});
+  }
+  for (const auto& v : splits) {
+    const auto id = v.get<sdk::label_t>();
+    if (!graph_->Find(id)) continue;
+    json parts = json::array();
+    for (const sdk::label_t part : graph_->SplitObject(id)) parts.push_back({{"id", part}, {"gaussians", graph_->Object(part).count()}});
+    done.push_back({{"edit", "split"}, {"id", id}, {"new", parts}});
+  }
+  for (const auto& r : renames) {
+    const auto id = r["id"].get<sdk::label_t>();
+    if (!graph_->Find(id)) continue;
+    graph_->RenameObject(id, r["name"].get<std::string>());
+    done.push_back({{"edit", "rename"}, {"id", id}, {"name", r["name"]}});
+  }
 }
 
 json ViewerScene::Edit(const json& request) {
   std::lock_guard lock(mutex_);
   CCGS_CHECK_INPUT(request.is_object(), "edit: the request must be a JSON object");
   for (const auto& [key, value] : request.items()) {
-    CCGS_CHECK_INPUT(key == "remove" || key == "move", "edit: unknown key '" << key << "' (expected remove, move)");
-    CCGS_CHECK_INPUT(value.is_array(), "edit: '" << key << "' must be a list");
+    CCGS_CHECK_INPUT(key == "remove" || key == "move" || key == "rename" || key == "merge" || key == "split" || key == "clean",
+                     "edit: unknown key '" << key << "' (expected remove, move, rename, merge, split, clean)");
+    if (key == "clean") {
+      CCGS_CHECK_INPUT(value.is_boolean(), "edit: 'clean' must be true or false");
+    } else {
+      CCGS_CHECK_INPUT(value.is_array(), "edit: '" << key << "' must be a list");
+    }
   }
   json done = json::array();
   // Check every id before changing anything, so a bad request leaves the scene as it was.
@@ -307,8 +364,10 @@ json ViewerScene::Edit(const json& request) {
                        "edit: offset " << move["offset"].dump() << " is not three finite numbers (below 1e30)");
     }
   }
+  ObjectEdits(request, done);
   for (const auto& move : moves) {
     const auto id = move["id"].get<sdk::label_t>();
+    if (!graph_->Find(id)) continue;  // merged away
     if (std::find(removes.begin(), removes.end(), json(id)) != removes.end()) continue;
     const std::array<float, 3> offset = {move["offset"][0].get<float>(), move["offset"][1].get<float>(),
                                          move["offset"][2].get<float>()};
@@ -332,8 +391,7 @@ json ViewerScene::Edit(const json& request) {
 fs::path ViewerScene::Save() const {
   std::lock_guard lock(mutex_);
   if (save_path_.has_parent_path()) fs::create_directories(save_path_.parent_path());
-  scene::FieldMetadata metadata;
-  metadata.class_names = graph_->class_names();
+  const scene::FieldMetadata metadata = scene::MetadataOf(*graph_);
   scene::WriteFieldPly(save_path_, graph_->field(), {}, &metadata);
   return save_path_;
 }

@@ -32,6 +32,8 @@ struct ViewerSceneOptions {
   std::size_t chunk_size = 65536;
   std::size_t first_chunk_size = 8192;
   float point_scale = 0.01f;       // Gaussian size when the input is a point cloud
+  // The world's up axis (`ccgs view --up`); unset: the field sidecar's, else OpenCV's -y.
+  std::optional<scene::Vec3d> up;
 };
 
 class ViewerScene {
@@ -50,7 +52,7 @@ class ViewerScene {
 
   // {field, version, gaussians, sh_degree, chunk_size, chunks, objects: [{id, name, class, color,
   //  gaussians, bbox: {min, max}, files: [{format, path}]}], scene_files, cameras: [{name, width,
-  //  height, fx, fy, cx, cy, cam_to_world}], dataset, save_path}. File paths are relative to root().
+  //  height, fx, fy, cx, cy, cam_to_world}], dataset, save_path, up: {axis, vector, source}}. File paths are relative to root().
   nlohmann::json Describe() const;
 
   // Chunk k (0 <= k < chunk count) of the current field as a 3DGS PLY, in the served order.
@@ -66,13 +68,16 @@ class ViewerScene {
   // Bumped by every edit, so the page can tell a stale chunk from a fresh one.
   int version() const;
 
-  // Applies {"remove": [id...], "move": [{"id": id, "offset": [dx, dy, dz]}...]} through the scene
-  // graph. Throws ccgs::InputError for an unknown id or a malformed request.
+  // Applies {"clean": true, "merge": [{"id": kept, "merged": id}...], "split": [id...],
+  // "rename": [{"id": id, "name": "…"}...], "remove": [id...], "move": [{"id": id, "offset":
+  // [dx, dy, dz]}...]} through the scene graph, in that order. Throws ccgs::InputError for an
+  // unknown id or a malformed request, before anything changes.
   nlohmann::json Edit(const nlohmann::json& request);
   // Writes the (edited) field atomically to save_path(); returns the path written.
   std::filesystem::path Save() const;
 
  private:
+  void ObjectEdits(const nlohmann::json& request, nlohmann::json& done);
   std::vector<std::uint32_t> ChunkIndices(std::size_t k) const;
   std::string EncodeChunkPly(std::size_t k) const;
   std::string EncodeChunkPoints(std::size_t k) const;

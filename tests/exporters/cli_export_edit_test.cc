@@ -129,5 +129,50 @@ TEST_F(CliTest, EditExtractAndUnknownId) {
   EXPECT_NE(r.output.find("--move '1:1,2'"), std::string::npos) << r.output;
 }
 
+// Names and the up axis go from `ccgs edit` through the sidecar into every export; merge moves
+// one object's Gaussians into another; a bad --rename or --up is a usage error naming it.
+TEST_F(CliTest, EditNamesAndMergesAndExportCarriesNamesAndUp) {
+  auto r = RunCommand(kTool + " edit " + (dir_ / "field.ply").string() + " --merge 1,3 --rename 2:green\\ sofa" +
+                      " --out " + (dir_ / "named.ply").string() + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto doc = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+  ASSERT_EQ(doc["edits"].size(), 2u) << doc.dump();
+  EXPECT_EQ(doc["edits"][0]["edit"], "merge");
+  EXPECT_EQ(doc["edits"][0]["gaussians"], Count(3));
+  EXPECT_EQ(doc["edits"][1]["name"], "green sofa");
+  scene::FieldMetadata meta;
+  const sdk::GaussianField named = scene::ReadFieldPly(dir_ / "named.ply", &meta);
+  EXPECT_EQ(std::count(named.labels.begin(), named.labels.end(), 3), 0);
+  EXPECT_EQ(meta.object_names.at(2), "green sofa");
+  EXPECT_EQ(meta.class_names.at(2), "sofa");
+
+  r = RunCommand(kTool + " export " + (dir_ / "named.ply").string() + " --out " + (dir_ / "out").string() +
+                 " --format glb --up +z --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(dir_ / "out" / "objects.json");
+  const auto objects = nlohmann::json::parse(in);
+  EXPECT_EQ(objects["scene"]["up"]["axis"], "+z");
+  EXPECT_EQ(objects["scene"]["up"]["source"], "option");
+  bool found = false;
+  for (const auto& o : objects["objects"]) found = found || (o["id"] == 2 && o["name"] == "green sofa");
+  EXPECT_TRUE(found) << objects.dump();
+  std::ifstream glb(dir_ / "out" / "scene.glb", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(glb)), std::istreambuf_iterator<char>());
+  EXPECT_NE(bytes.find("green sofa"), std::string::npos);  // the node and the name table
+  EXPECT_NE(bytes.find("the field's up axis +z turned to +Y"), std::string::npos);
+
+  r = RunCommand(kTool + " export " + (dir_ / "named.ply").string() + " --out " + (dir_ / "out2").string() + " --up +w");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--up: '+w' is not an axis"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "out2"));
+  r = RunCommand(kTool + " edit " + (dir_ / "field.ply").string() + " --rename 2: --out " + (dir_ / "x.ply").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--rename '2:'"), std::string::npos) << r.output;
+  r = RunCommand(kTool + " edit " + (dir_ / "field.ply").string() + " --merge 1,1 --out " + (dir_ / "x.ply").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("cannot be merged with itself"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "x.ply"));
+}
+
 }  // namespace
 }  // namespace ccgs::exporters

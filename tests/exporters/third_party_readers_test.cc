@@ -12,7 +12,8 @@
 //   three.js: PCDLoader reads the PCD's colour and labels; GLTFLoader the mesh and splat GLBs
 //     with linear colours and the _FEATURE_ID_0 ids. loaders.gl reads the PCD's points.
 //   CloudCompare (Debian, headless): keeps the labelled point cloud's and mesh's ids as a scalar
-//     field. Blender (Debian, headless): imports the scene mesh GLB, an object per id.
+//     field. Blender (Debian, headless): imports the scene mesh GLB, an object per id, and places
+//     one object's splat PLY, splat GLB, mesh GLB and mesh OBJ of a z-up field in one world box.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -451,6 +452,49 @@ TEST_F(ThirdPartyMeshReaders, BlenderImportsTheSceneMeshWithAnObjectPerId) {
     const auto& attributes = read[o]["attributes"];
     EXPECT_NE(std::find(attributes.begin(), attributes.end(), "Col"), attributes.end()) << "no vertex colours";
   }
+}
+
+// One object of a z-up field, exported as a splat PLY, a splat GLB, a mesh GLB and a mesh OBJ and
+// imported into Blender (z up) through each format's importer with its default axis settings: all
+// four land in one world box (within 2 cm), the field's own box. Before the up axis the GLBs lay
+// 90 degrees from the PLY and the OBJ upside down from the GLBs.
+TEST(ThirdPartyUpAxis, BlenderPlacesEveryExportOfAnObjectInOneWorldBox) {
+  REQUIRE_PROGRAM(blender, "blender");
+  const fs::path dir = FreshDir("third_party_up");
+  scene::SceneGraph scene = testing::SphereScene(1500);
+  scene.set_up({{0, 0, 1}, "option"});
+  ExportOptions options;
+  options.per_object = true;
+  options.mesh.poisson_depth = 7;
+  options.out_dir = dir / "splats";
+  ExportScene(scene, {"ply", "glb"}, options);
+  for (const char* extension : {"glb", "obj"}) {
+    options.out_dir = dir / extension;
+    options.mesh.extension = extension;
+    ExportScene(scene, {"mesh"}, options);
+  }
+  const std::vector<fs::path> files = {dir / "splats" / "object_1.ply", dir / "splats" / "object_1.glb",
+                                       dir / "glb" / "object_1_mesh.glb", dir / "obj" / "object_1_mesh.obj"};
+  std::string command = "timeout 300 " + blender + " -b --factory-startup --python-exit-code 1 --python " +
+                        (kReaders / "blender_world_box.py").string() + " --";
+  for (const fs::path& f : files) command += " " + f.string();
+  const auto r = RunCommand(command);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  nlohmann::json boxes;
+  for (const std::string& line : Lines(r.output)) {
+    if (line.rfind("CCGS_BOXES ", 0) == 0) boxes = nlohmann::json::parse(line.substr(11));
+  }
+  ASSERT_EQ(boxes.size(), files.size()) << r.output;
+  const scene::Bounds& truth = scene.Object(1).bounds;  // the field's box; Blender is z-up like the field
+  for (const fs::path& f : files) {
+    const auto& box = boxes[f.string()];
+    ASSERT_GT(box["vertices"].get<int>(), 100) << f;
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(box["min"][a].get<double>(), truth.min[a], 0.02) << f << " axis " << a;
+      EXPECT_NEAR(box["max"][a].get<double>(), truth.max[a], 0.02) << f << " axis " << a;
+    }
+  }
+  if (!HasFailure()) fs::remove_all(dir);
 }
 
 TEST_F(ThirdPartyMeshReaders, CloudCompareKeepsTheMeshIdAsAScalarField) {

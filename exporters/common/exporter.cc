@@ -22,6 +22,8 @@ void MeshOptions::Check() const {
                    "mesh density_quantile must be in [0, 1), is " << density_quantile);
   CCGS_CHECK_INPUT(min_opacity >= 0 && min_opacity < 1, "mesh min_opacity must be in [0, 1), is " << min_opacity);
   CCGS_CHECK_INPUT(min_points >= 4, "mesh min_points must be >= 4, is " << min_points);
+  CCGS_CHECK_INPUT(flat_ratio >= 0 && flat_ratio < 1, "mesh flat_ratio must be in [0, 1), is " << flat_ratio);
+  CCGS_CHECK_INPUT(std::isfinite(max_overhang), "mesh max_overhang must be finite, is " << max_overhang);
 }
 
 void ExportOptions::Check() const {

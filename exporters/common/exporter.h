@@ -21,10 +21,15 @@ namespace ccgs::exporters {
 struct MeshOptions {
   std::string method = "poisson";  // "poisson" (Open3D screened Poisson) or "ball_pivoting"
   std::string extension = "obj";   // glb, gltf, obj, ply, stl (exporters/mesh)
-  int poisson_depth = 8;           // octree depth, 4..12
+  int poisson_depth = 8;           // largest octree depth, 4..12 (each object's depth follows its size and spacing)
   double density_quantile = 0.05;  // Poisson: drop vertices whose density is below this quantile, [0, 1)
   float min_opacity = 0.1f;        // Gaussians fainter than this (after sigmoid) are not surface samples
   int min_points = 30;             // objects with fewer samples get no mesh (a warning says so)
+  // An object whose samples' thickness (smallest principal standard deviation) is at most this
+  // share of their width (the middle one) gets a plane patch instead of a closed surface; 0: never.
+  double flat_ratio = 0.12;
+  // Poisson surface farther than this (field units) outside the samples' box is cut off; < 0: kept.
+  double max_overhang = 0.02;
   void Check() const;
 };
 

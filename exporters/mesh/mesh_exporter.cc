@@ -12,11 +12,14 @@
 #include <open3d/geometry/TriangleMesh.h>
 #include <open3d/utility/Logging.h>
 
+#include <Eigen/Eigenvalues>
+
 #include "exporters/mesh/mesh_gltf.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/log.h"
 #include "framework/io/ply.h"
+#include "framework/scene/object_cleaning.h"
 #include "framework/scene/sh_rotation.h"
 
 namespace ccgs::exporters {
@@ -32,6 +35,85 @@ const char* AssimpFormat(const std::string& extension) {
   if (extension == "obj") return "obj";
   if (extension == "stl") return "stlb";
   return nullptr;
+}
+
+// Principal axes of points: eigenvalues ascending and their unit eigenvectors (columns of `axes`).
+void PrincipalAxes(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& centre, Eigen::Vector3d* values,
+                   Eigen::Matrix3d* axes) {
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) cov += (p - centre) * (p - centre).transpose();
+  cov /= static_cast<double>(std::max<std::size_t>(points.size(), 1));
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
+  *values = solver.eigenvalues().cwiseMax(0.0);
+  *axes = solver.eigenvectors();
+}
+
+// A thin object's surface: its samples projected on their best-fit plane, rasterised into square
+// cells of `cell` (the occupied ones, two triangles each, sharing corners), so a rug or a poster
+// is a sheet of the object's outline rather than a closed blob. Vertex colours average the
+// samples of the cells around each corner; normals are the plane's, facing `facing`.
+TriangleMesh PlanePatch(const open3d::geometry::PointCloud& cloud, const Eigen::Vector3d& centre, const Eigen::Matrix3d& axes,
+                        double cell, const Eigen::Vector3d& facing) {
+  const Eigen::Vector3d u = axes.col(2), v = axes.col(1);
+  Eigen::Vector3d n = axes.col(0);
+  if (n.dot(facing) < 0) n = -n;
+  double u0 = 1e300, v0 = 1e300, u1 = -1e300, v1 = -1e300;
+  std::vector<std::pair<double, double>> uv(cloud.points_.size());
+  for (std::size_t k = 0; k < uv.size(); ++k) {
+    const Eigen::Vector3d d = cloud.points_[k] - centre;
+    uv[k] = {d.dot(u), d.dot(v)};
+    u0 = std::min(u0, uv[k].first), u1 = std::max(u1, uv[k].first);
+    v0 = std::min(v0, uv[k].second), v1 = std::max(v1, uv[k].second);
+  }
+  const int nu = std::clamp(static_cast<int>(std::ceil((u1 - u0) / cell)), 1, 512);
+  const int nv = std::clamp(static_cast<int>(std::ceil((v1 - v0) / cell)), 1, 512);
+  const double cu = std::max((u1 - u0) / nu, 1e-9), cv = std::max((v1 - v0) / nv, 1e-9);
+  std::vector<int> count(static_cast<std::size_t>(nu) * nv, 0);
+  std::vector<Eigen::Vector3d> colour(count.size(), Eigen::Vector3d::Zero());
+  for (std::size_t k = 0; k < uv.size(); ++k) {
+    const int i = std::clamp(static_cast<int>((uv[k].first - u0) / cu), 0, nu - 1);
+    const int j = std::clamp(static_cast<int>((uv[k].second - v0) / cv), 0, nv - 1);
+    ++count[static_cast<std::size_t>(j) * nu + i];
+    colour[static_cast<std::size_t>(j) * nu + i] += cloud.colors_[k];
+  }
+  TriangleMesh out;
+  std::vector<std::int64_t> corner(static_cast<std::size_t>(nu + 1) * (nv + 1), -1);
+  std::vector<Eigen::Vector3d> corner_colour;
+  std::vector<int> corner_cells;
+  const auto corner_of = [&](int i, int j, const Eigen::Vector3d& c) {
+    std::int64_t& id = corner[static_cast<std::size_t>(j) * (nu + 1) + i];
+    if (id < 0) {
+      id = static_cast<std::int64_t>(out.vertices.size() / 3);
+      const Eigen::Vector3d p = centre + (u0 + i * cu) * u + (v0 + j * cv) * v;
+      for (int a = 0; a < 3; ++a) out.vertices.push_back(static_cast<float>(p[a])), out.normals.push_back(static_cast<float>(n[a]));
+      corner_colour.push_back(Eigen::Vector3d::Zero());
+      corner_cells.push_back(0);
+    }
+    corner_colour[id] += c;
+    ++corner_cells[id];
+    return static_cast<std::uint32_t>(id);
+  };
+  // Triangles wound counter-clockwise seen from n.
+  const bool flip = u.cross(v).dot(n) < 0;
+  for (int j = 0; j < nv; ++j) {
+    for (int i = 0; i < nu; ++i) {
+      const std::size_t c = static_cast<std::size_t>(j) * nu + i;
+      if (count[c] == 0) continue;
+      const Eigen::Vector3d mean = colour[c] / count[c];
+      const std::uint32_t a = corner_of(i, j, mean), b = corner_of(i + 1, j, mean), d = corner_of(i + 1, j + 1, mean),
+                          e = corner_of(i, j + 1, mean);
+      if (flip) {
+        out.triangles.insert(out.triangles.end(), {a, d, b, a, e, d});
+      } else {
+        out.triangles.insert(out.triangles.end(), {a, b, d, a, d, e});
+      }
+    }
+  }
+  for (std::size_t k = 0; k < corner_colour.size(); ++k) {
+    const Eigen::Vector3d c = corner_colour[k] / std::max(corner_cells[k], 1);
+    for (int a = 0; a < 3; ++a) out.colors.push_back(static_cast<std::uint8_t>(std::lround(std::clamp(c[a], 0.0, 1.0) * 255)));
+  }
+  return out;
 }
 
 std::string Lowercase(std::string s) {
@@ -52,7 +134,7 @@ class MeshExporter : public Exporter {
     std::vector<TriangleMesh> meshes(objects.size());
     // One object at a time: Open3D's Poisson reconstruction is not known to be reentrant.
     for (std::size_t o = 0; o < objects.size(); ++o) meshes[o] = ReconstructObjectMesh(scene.field(), objects[o], options.mesh);
-    const ExportFrame frame(options.gltf_y_up, scene.field().sh_degree);
+    const ExportFrame frame = ExportFrame::YUp(scene, options.gltf_y_up);
     std::vector<ExportedFile> files;
     std::vector<ObjectMesh> written;
     for (std::size_t o = 0; o < objects.size(); ++o) {
@@ -103,14 +185,34 @@ TriangleMesh ReconstructObjectMesh(const sdk::GaussianField& field, const scene:
   TriangleMesh out;
   if (cloud.points_.size() < static_cast<std::size_t>(options.min_points)) return out;
   centre /= static_cast<double>(cloud.points_.size());
+  // The samples' spacing sizes the surface's detail (cells of a plane patch, Poisson's depth).
+  std::vector<float> xyz;
+  xyz.reserve(cloud.points_.size() * 3);
+  for (const auto& p : cloud.points_) xyz.insert(xyz.end(), {float(p[0]), float(p[1]), float(p[2])});
+  const double spacing = std::max(scene::FieldSpacing(xyz), 1e-6);
+  Eigen::Vector3d values;
+  Eigen::Matrix3d axes;
+  PrincipalAxes(cloud.points_, centre, &values, &axes);
+  const double thickness = std::sqrt(values[0]), width = std::sqrt(values[1]);
+  if (options.flat_ratio > 0 && thickness <= options.flat_ratio * width) {
+    // Thin and flat: a plane patch, facing the side most Gaussian normals point to.
+    Eigen::Vector3d facing = Eigen::Vector3d::Zero();
+    for (const auto& normal : cloud.normals_) facing += normal.dot(axes.col(0)) >= 0 ? axes.col(0) : Eigen::Vector3d(-axes.col(0));
+    return PlanePatch(cloud, centre, axes, std::max(2.5 * spacing, std::sqrt(values[2]) / 200), facing);
+  }
   for (std::size_t k = 0; k < cloud.points_.size(); ++k) {
     if (cloud.normals_[k].dot(cloud.points_[k] - centre) < 0) cloud.normals_[k] = -cloud.normals_[k];
   }
   std::shared_ptr<open3d::geometry::TriangleMesh> mesh;
   if (options.method == "poisson") {
     std::vector<double> density;
+    // Depth for about two octree cells per sample spacing across the object, at most the option's:
+    // a small object needs no 256^3 grid (the depth-8 grid of every object was most of an export's time).
+    const Eigen::Vector3d extent = cloud.GetMaxBound() - cloud.GetMinBound();
+    const int depth = std::clamp(static_cast<int>(std::ceil(std::log2(1.1 * extent.maxCoeff() / (0.5 * spacing)))), 4,
+                                 options.poisson_depth);
     std::tie(mesh, density) = open3d::geometry::TriangleMesh::CreateFromPointCloudPoisson(
-        cloud, static_cast<std::size_t>(options.poisson_depth), 0.0f, 1.1f, false, 1);
+        cloud, static_cast<std::size_t>(depth), 0.0f, 1.1f, false, 1);
     if (options.density_quantile > 0 && !density.empty()) {
       std::vector<double> sorted = density;
       const std::size_t q = static_cast<std::size_t>(options.density_quantile * (sorted.size() - 1));
@@ -124,6 +226,37 @@ TriangleMesh ReconstructObjectMesh(const sdk::GaussianField& field, const scene:
     const std::vector<double> spacing = cloud.ComputeNearestNeighborDistance();
     const double mean = std::accumulate(spacing.begin(), spacing.end(), 0.0) / std::max<std::size_t>(1, spacing.size());
     mesh = open3d::geometry::TriangleMesh::CreateFromPointCloudBallPivoting(cloud, {1.5 * mean, 3 * mean, 6 * mean});
+  }
+  if (mesh && !mesh->triangles_.empty() && options.max_overhang >= 0) {
+    // Poisson closes surfaces beyond the samples; what lies farther than max_overhang outside the
+    // object's box of samples is not the object.
+    const Eigen::Vector3d lo = (cloud.GetMinBound().array() - options.max_overhang).matrix();
+    const Eigen::Vector3d hi = (cloud.GetMaxBound().array() + options.max_overhang).matrix();
+    std::vector<bool> drop(mesh->vertices_.size());
+    for (std::size_t k = 0; k < drop.size(); ++k) {
+      const auto& p = mesh->vertices_[k];
+      drop[k] = (p.array() < lo.array()).any() || (p.array() > hi.array()).any();
+    }
+    mesh->RemoveVerticesByMask(drop);
+  }
+  if (!mesh || mesh->triangles_.empty()) {
+    // Too few or too scattered samples for a surface: their convex hull still says where the object is.
+    try {
+      mesh = std::get<0>(cloud.ComputeConvexHull(true));
+      if (mesh && !mesh->triangles_.empty()) {
+        // Colour of the nearest sample per hull vertex (every hull vertex is a sample).
+        open3d::geometry::KDTreeFlann tree(cloud);
+        mesh->vertex_colors_.resize(mesh->vertices_.size());
+        for (std::size_t k = 0; k < mesh->vertices_.size(); ++k) {
+          std::vector<int> index(1);
+          std::vector<double> d2(1);
+          tree.SearchKNN(mesh->vertices_[k], 1, index, d2);
+          mesh->vertex_colors_[k] = cloud.colors_[index[0]];
+        }
+      }
+    } catch (const std::exception&) {
+      mesh.reset();  // degenerate samples (all on a line): no surface
+    }
   }
   if (!mesh || mesh->triangles_.empty()) return out;
   mesh->ComputeVertexNormals();
@@ -164,13 +297,24 @@ void WriteMesh(const fs::path& path, const TriangleMesh& mesh, const scene::Obje
     WriteMeshGltf(path, scene, {{&node, &mesh}}, frame, extension == "glb");
     return;
   }
+  // PLY, OBJ and STL meshes are in the glTF files' frame too (one object lands in one place in
+  // every tool), so the vertices and normals turn here.
+  TriangleMesh turned_mesh;
+  if (!frame.identity()) {
+    turned_mesh = mesh;
+    for (std::size_t k = 0; k < v; ++k) frame.Position(&mesh.vertices[k * 3], &turned_mesh.vertices[k * 3]);
+    if (mesh.normals.size() == v * 3) {
+      for (std::size_t k = 0; k < v; ++k) frame.Position(&mesh.normals[k * 3], &turned_mesh.normals[k * 3]);
+    }
+  }
+  const TriangleMesh& out_mesh = frame.identity() ? mesh : turned_mesh;
   if (extension == "ply") {
     // The object id on every vertex, as `label` (Open3D, Blender) and `scalar_label` (the name
     // under which CloudCompare keeps a PLY property as a scalar field).
     io::PlyElement vertex("vertex", v);
     static const char* kNames[2][3] = {{"x", "y", "z"}, {"nx", "ny", "nz"}};
     for (int group = 0; group < 2; ++group) {
-      const std::vector<float>& values = group == 0 ? mesh.vertices : mesh.normals;
+      const std::vector<float>& values = group == 0 ? out_mesh.vertices : out_mesh.normals;
       if (values.size() != v * 3) continue;
       for (int a = 0; a < 3; ++a) {
         std::vector<float> column(v);
@@ -178,18 +322,18 @@ void WriteMesh(const fs::path& path, const TriangleMesh& mesh, const scene::Obje
         vertex.Add(kNames[group][a], std::move(column));
       }
     }
-    if (mesh.colors.size() == v * 3) {
+    if (out_mesh.colors.size() == v * 3) {
       static const char* kColours[3] = {"red", "green", "blue"};
       for (int a = 0; a < 3; ++a) {
         std::vector<std::uint8_t> column(v);
-        for (std::size_t k = 0; k < v; ++k) column[k] = mesh.colors[k * 3 + a];
+        for (std::size_t k = 0; k < v; ++k) column[k] = out_mesh.colors[k * 3 + a];
         vertex.Add(kColours[a], std::move(column));
       }
     }
     vertex.Add("label", std::vector<std::int32_t>(v, static_cast<std::int32_t>(node.id)));
     vertex.Add("scalar_label", std::vector<std::int32_t>(v, static_cast<std::int32_t>(node.id)));
     io::PlyElement face("face", t);
-    std::vector<std::int32_t> indices(mesh.triangles.begin(), mesh.triangles.end());
+    std::vector<std::int32_t> indices(out_mesh.triangles.begin(), out_mesh.triangles.end());
     face.AddList("vertex_indices", std::move(indices), 3);
     io::PlyData ply;
     ply.comments.push_back("ccgs object mesh: " + name);
@@ -217,22 +361,22 @@ void WriteMesh(const fs::path& path, const TriangleMesh& mesh, const scene::Obje
   m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
   m->mNumVertices = static_cast<unsigned int>(v);
   m->mVertices = new aiVector3D[v];
-  for (std::size_t k = 0; k < v; ++k) m->mVertices[k] = {mesh.vertices[k * 3], mesh.vertices[k * 3 + 1], mesh.vertices[k * 3 + 2]};
-  if (mesh.normals.size() == v * 3) {
+  for (std::size_t k = 0; k < v; ++k) m->mVertices[k] = {out_mesh.vertices[k * 3], out_mesh.vertices[k * 3 + 1], out_mesh.vertices[k * 3 + 2]};
+  if (out_mesh.normals.size() == v * 3) {
     m->mNormals = new aiVector3D[v];
-    for (std::size_t k = 0; k < v; ++k) m->mNormals[k] = {mesh.normals[k * 3], mesh.normals[k * 3 + 1], mesh.normals[k * 3 + 2]};
+    for (std::size_t k = 0; k < v; ++k) m->mNormals[k] = {out_mesh.normals[k * 3], out_mesh.normals[k * 3 + 1], out_mesh.normals[k * 3 + 2]};
   }
-  if (mesh.colors.size() == v * 3) {
+  if (out_mesh.colors.size() == v * 3) {
     m->mColors[0] = new aiColor4D[v];
     for (std::size_t k = 0; k < v; ++k) {
-      m->mColors[0][k] = {mesh.colors[k * 3] / 255.0f, mesh.colors[k * 3 + 1] / 255.0f, mesh.colors[k * 3 + 2] / 255.0f, 1.0f};
+      m->mColors[0][k] = {out_mesh.colors[k * 3] / 255.0f, out_mesh.colors[k * 3 + 1] / 255.0f, out_mesh.colors[k * 3 + 2] / 255.0f, 1.0f};
     }
   }
   m->mNumFaces = static_cast<unsigned int>(t);
   m->mFaces = new aiFace[t];
   for (std::size_t k = 0; k < t; ++k) {
     m->mFaces[k].mNumIndices = 3;
-    m->mFaces[k].mIndices = new unsigned int[3]{mesh.triangles[k * 3], mesh.triangles[k * 3 + 1], mesh.triangles[k * 3 + 2]};
+    m->mFaces[k].mIndices = new unsigned int[3]{out_mesh.triangles[k * 3], out_mesh.triangles[k * 3 + 1], out_mesh.triangles[k * 3 + 2]};
   }
 
   // Formats with companion files (.mtl, .bin) name them after the main file, so the export goes to

@@ -3,10 +3,11 @@
 // centre), meshed by Open3D (screened Poisson, trimmed by density, or ball pivoting), with vertex
 // colours from the Gaussians' diffuse colour. Files: object_<id>_mesh.<ext> (+ .mtl / .bin where
 // the format has companions), and for glb / gltf also scene_mesh.<ext> with a node per object.
-//   glb, gltf  ccgs's writer (mesh_gltf.h): RUB axes like every glTF export, linear COLOR_0,
+//   glb, gltf  ccgs's writer (mesh_gltf.h): +Y up like every glTF export, linear COLOR_0,
 //              object id as _FEATURE_ID_0 (EXT_mesh_features), names in EXT_structural_metadata
 //   ply        ccgs's writer: float xyz + normals, uchar sRGB colours, int label and scalar_label
-//   obj, stl   assimp (field axes; OBJ colours as sRGB vertex colours, STL has no colours or ids)
+//   obj, stl   assimp (OBJ colours as sRGB vertex colours, STL has no colours or ids)
+// Every mesh format is in the glTF files' frame (exporters/common/frame.h): the world's up is +Y.
 // FBX is not written (see AssimpFormat in mesh_exporter.cc). Open3D and assimp stay inside
 // mesh_exporter.cc.
 #pragma once

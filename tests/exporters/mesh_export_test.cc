@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include <tiny_gltf.h>
 
@@ -12,6 +13,7 @@
 #include "exporters/registry/registry.h"
 #include "framework/core/check.h"
 #include "framework/io/ply.h"
+#include "framework/scene/field_from_point_cloud.h"
 #include "framework/scene/field_ply.h"
 #include "tests/exporters/export_test_util.h"
 
@@ -52,9 +54,10 @@ TEST(MeshExport, PoissonMeshesLieOnTheObjectsInEveryFormat) {
       ASSERT_TRUE(fs::exists(path)) << path;
       const TriangleMesh mesh = ReadMesh(path);
       EXPECT_GT(mesh.triangles.size() / 3, 200u) << path;
-      // glTF files are in glTF's +Y-up frame (exporters/common/frame.h): the sphere at (x, -y, -z).
+      // Every mesh format is in glTF's +Y-up frame (exporters/common/frame.h); the field has no
+      // recorded up, so OpenCV's -y is up: the sphere at (x, -y, -z).
       Sphere sphere = kSpheres[s];
-      if (gltf) sphere.centre[1] = -sphere.centre[1], sphere.centre[2] = -sphere.centre[2];
+      sphere.centre[1] = -sphere.centre[1], sphere.centre[2] = -sphere.centre[2];
       EXPECT_GT(OnSphere(mesh, sphere, 0.1), 0.9) << path;
     }
     if (gltf) {
@@ -99,6 +102,45 @@ TEST(MeshExport, BallPivotingAndTooFewSamples) {
   }
 }
 
+// A rug (a 1.2 x 0.8 m sheet of Gaussians 2 mm thick) gets a thin sheet, not a blob; a small
+// object of 40 Gaussians still gets a mesh; every mesh stays within 5 cm of its Gaussians' box.
+TEST(MeshExport, ThinObjectsGetASheetAndSmallOnesStillAMesh) {
+  sdk::SegmentedPointCloud cloud;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1, 1);
+  for (int i = 0; i < 60; ++i) {
+    for (int j = 0; j < 40; ++j) {
+      cloud.xyz.insert(cloud.xyz.end(), {0.02f * i, 0.02f * j, 0.001f * u(rng)});
+      cloud.rgb.insert(cloud.rgb.end(), {200, 30, 30});
+      cloud.labels.push_back(1);
+    }
+  }
+  for (int k = 0; k < 40; ++k) {
+    cloud.xyz.insert(cloud.xyz.end(), {3 + 0.05f * u(rng), 0.05f * u(rng), 0.5f + 0.05f * u(rng)});
+    cloud.rgb.insert(cloud.rgb.end(), {30, 200, 30});
+    cloud.labels.push_back(2);
+  }
+  const scene::SceneGraph scene(scene::FieldFromPointCloud(cloud, 0.01f));
+  for (const auto& node : scene.objects()) {
+    const TriangleMesh mesh = ReconstructObjectMesh(scene.field(), node, MeshOptions{});
+    ASSERT_FALSE(mesh.triangles.empty()) << "object " << node.id;
+    scene::Bounds box;
+    for (std::size_t k = 0; k < mesh.vertices.size() / 3; ++k) box.Add(&mesh.vertices[k * 3]);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_GE(box.min[a], node.bounds.min[a] - 0.05) << "object " << node.id << " axis " << a;
+      EXPECT_LE(box.max[a], node.bounds.max[a] + 0.05) << "object " << node.id << " axis " << a;
+    }
+    if (node.id == 1) {
+      EXPECT_LT(box.max[2] - box.min[2], 0.01);  // as thin as the rug
+      EXPECT_NEAR(box.max[0] - box.min[0], 1.18, 0.03);
+      EXPECT_NEAR(box.max[1] - box.min[1], 0.78, 0.03);
+      // Red, as the rug's Gaussians.
+      EXPECT_GT(mesh.colors[0], 180);
+      EXPECT_LT(mesh.colors[1], 60);
+    }
+  }
+}
+
 // Axis-aligned box of glTF POSITION accessor data.
 scene::Bounds GltfBox(const tinygltf::Model& model, int accessor_index) {
   const auto& accessor = model.accessors.at(accessor_index);
@@ -133,13 +175,18 @@ tinygltf::Model LoadGlb(const fs::path& path) {
   return model;
 }
 
-// The splat GLB and the mesh GLB of one object share one frame; the PLY exports stay in the
-// field's axes and agree after the documented conversion (x, y, z) -> (x, -y, -z). The object's
-// colour decodes to the same display value from the splat PLY, the splat GLB (linear COLOR_0),
-// the mesh PLY (sRGB bytes) and the mesh GLB (linear COLOR_0).
-TEST(MeshExport, SplatAndMeshExportsShareOneFrameAndOneColour) {
-  const fs::path dir = testing::FreshDir("frame");
-  const scene::SceneGraph scene = SphereScene(1500);
+// The splat GLB, the mesh GLB and the mesh PLY of one object share one frame, the field's up turned
+// to +Y; the splat PLY stays in the field's axes and agrees after the documented conversion:
+// (x, y, z) -> (x, -y, -z) for a field whose up is -y (OpenCV, the default), (x, z, -y) for one
+// whose up is +z. The object's colour decodes to the same display value from the splat PLY, the
+// splat GLB (linear COLOR_0), the mesh PLY (sRGB bytes) and the mesh GLB (linear COLOR_0).
+class MeshExportUp : public ::testing::TestWithParam<bool> {};
+
+TEST_P(MeshExportUp, SplatAndMeshExportsShareOneFrameAndOneColour) {
+  const bool z_up = GetParam();
+  const fs::path dir = testing::FreshDir(z_up ? "frame_z" : "frame");
+  scene::SceneGraph scene = SphereScene(1500);
+  if (z_up) scene.set_up({{0, 0, 1}, "option"});
   ExportOptions options;
   options.out_dir = dir;
   options.per_object = true;
@@ -160,14 +207,26 @@ TEST(MeshExport, SplatAndMeshExportsShareOneFrameAndOneColour) {
     EXPECT_GE(Iou(splat_box, mesh_box), 0.5) << stem;
     // Against the field's (the PLY's) box after the conversion.
     scene::Bounds converted;
-    converted.min = {node.bounds.min[0], -node.bounds.max[1], -node.bounds.max[2]};
-    converted.max = {node.bounds.max[0], -node.bounds.min[1], -node.bounds.min[2]};
+    const auto& b = node.bounds;
+    if (z_up) {
+      converted.min = {b.min[0], b.min[2], -b.max[1]};
+      converted.max = {b.max[0], b.max[2], -b.min[1]};
+    } else {
+      converted.min = {b.min[0], -b.max[1], -b.max[2]};
+      converted.max = {b.max[0], -b.min[1], -b.min[2]};
+    }
     EXPECT_GE(Iou(converted, splat_box), 0.99) << stem;
     EXPECT_GE(Iou(converted, mesh_box), 0.5) << stem;
     const TriangleMesh mesh_ply = ReadMesh(dir / (stem + "_mesh.ply"));
     scene::Bounds ply_box;
     for (std::size_t k = 0; k < mesh_ply.vertices.size() / 3; ++k) ply_box.Add(&mesh_ply.vertices[k * 3]);
-    EXPECT_GE(Iou(node.bounds, ply_box), 0.5) << stem;
+    EXPECT_GE(Iou(mesh_box, ply_box), 0.99) << stem;
+    EXPECT_GE(Iou(converted, ply_box), 0.5) << stem;
+    // The splat PLY keeps the field's coordinates and says which way is up.
+    const io::PlyData splat_ply = io::ReadPlyHeader(dir / (stem + ".ply"));
+    EXPECT_NE(std::find(splat_ply.comments.begin(), splat_ply.comments.end(),
+                        std::string("ccgs up ") + (z_up ? "+z" : "-y") + " (world up axis in these coordinates)"),
+              splat_ply.comments.end());
 
     // Ids on the mesh's vertices and in its node.
     EXPECT_EQ(mesh.nodes.at(0).extras.Get("id").GetNumberAsInt(), static_cast<int>(node.id));
@@ -200,6 +259,9 @@ TEST(MeshExport, SplatAndMeshExportsShareOneFrameAndOneColour) {
   EXPECT_EQ(all.scenes.at(0).nodes.size(), 2u);
   fs::remove_all(dir);
 }
+
+INSTANTIATE_TEST_SUITE_P(UpAxes, MeshExportUp, ::testing::Bool(),
+                         [](const auto& info) { return info.param ? "UpPlusZ" : "UpMinusYDefault"; });
 
 }  // namespace
 }  // namespace ccgs::exporters

@@ -106,7 +106,9 @@ pipeline::StageRecord EvaluateField(const RunReport& report) {
   char brief[200];
   std::snprintf(brief, sizeof brief, "field: PSNR %.2f dB, SSIM %.3f on %d held-out views; mIoU_3D %.1f, Chamfer %.4f",
                 s.psnr, s.ssim, s.views, 100 * s.miou_3d, s.chamfer.chamfer);
-  return {"evaluate", "", timer.Seconds(), {brief, eval::FieldScoreFigures(s)}};
+  sdk::Figures figures = eval::FieldScoreFigures(s);
+  figures.push_back({"held_out", report.dataset->FrameIndices(io::Split::kTest).empty() ? 0.0 : 1.0});
+  return {"evaluate", "", timer.Seconds(), {brief, figures}};
 }
 
 CommandAction Setup(CLI::App& command, const GlobalOptions& global) {

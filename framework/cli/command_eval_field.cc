@@ -103,6 +103,8 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
       eval::WriteEvaluationRenders(result, dir / "renders");
       nlohmann::json scores = nlohmann::json::object();
       for (const auto& [name, value] : figures) scores[name] = value;
+      // The report says what the figures were measured on: views the dataset holds out, or all of them.
+      scores["held_out"] = dataset->FrameIndices(io::Split::kTest).empty() ? 0 : 1;
       const nlohmann::json summary = {
           {"config", args->field},
           {"dataset", dataset->path()},

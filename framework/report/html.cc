@@ -95,6 +95,48 @@ std::string Legend(const Frame& f, const std::vector<Series>& series) {
   return svg.str();
 }
 
+// A bar chart's category label centred at x under its group, kept within the group's width so
+// neighbouring labels never run into each other: words wrap onto up to three lines, and a word
+// too long for the width is set smaller. Widths are estimated at 0.62 em per character (wider
+// than sans-serif's average, so the estimate errs towards wrapping).
+std::string CategoryLabel(const std::string& label, double x, double y, double width) {
+  constexpr double kEm = 0.62;
+  const double room = 0.9 * width;
+  double size = 11;
+  std::vector<std::string> words;
+  {
+    std::istringstream in(label);
+    for (std::string w; in >> w;) words.push_back(w);
+  }
+  if (words.empty()) return "";
+  std::size_t longest = 0;
+  for (const auto& w : words) longest = std::max(longest, w.size());
+  size = std::clamp(room / (kEm * static_cast<double>(longest)), 6.0, 11.0);
+  const std::size_t per_line = std::max<std::size_t>(1, static_cast<std::size_t>(room / (kEm * size)));
+  std::vector<std::string> lines;
+  for (const auto& w : words) {
+    if (!lines.empty() && lines.back().size() + 1 + w.size() <= per_line) {
+      lines.back() += " " + w;
+    } else {
+      lines.push_back(w);
+    }
+  }
+  if (lines.size() > 3) {  // the rest on the last line, smaller
+    for (std::size_t k = 3; k < lines.size(); ++k) lines[2] += " " + lines[k];
+    lines.resize(3);
+    size = std::max(6.0, std::min(size, room / (kEm * static_cast<double>(lines[2].size()))));
+  }
+  std::ostringstream svg;
+  svg << "<text class=\"category\" x=\"" << x << "\" y=\"" << y << "\" text-anchor=\"middle\" font-size=\"" << Number(size)
+      << "\">";
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    svg << "<tspan x=\"" << x << "\"" << (k ? " dy=\"" + Number(size * 1.1) + "\"" : std::string()) << ">" << Escape(lines[k])
+        << "</tspan>";
+  }
+  svg << "<title>" << Escape(label) << "</title></text>";
+  return svg.str();
+}
+
 }  // namespace
 
 std::string Escape(const std::string& text) {
@@ -196,8 +238,7 @@ std::string SvgBarChart(const std::vector<std::string>& categories, const std::v
           << "<text x=\"" << x + bar_w * 0.46 << "\" y=\"" << f.Y(v) - 3 << "\" text-anchor=\"middle\" font-size=\"9\">"
           << Number(v) << "</text>";
     }
-    svg << "<text x=\"" << gx + group_w / 2 << "\" y=\"" << f.height - f.bottom + 14 << "\" text-anchor=\"middle\">"
-        << Escape(categories[g]) << "</text>";
+    svg << CategoryLabel(categories[g], gx + group_w / 2, f.height - f.bottom + 14, group_w);
   }
   svg << Legend(f, series) << "</svg>";
   return svg.str();

@@ -86,8 +86,10 @@ TEST(RunReport, OneSelfContainedPageFromTheResultFolder) {
       {"stages",
        {{{"stage", "associate"}, {"plugin", "org.ccgs.associator.pointmap"}, {"seconds", 1.0}, {"brief", "9 objects"},
          {"figures", {{"objects", 9}, {"joined_fragments", 4}, {"split_masks", 2}, {"merged_ids", 1}}}},
+        {{"stage", "evaluate"}, {"plugin", ""}, {"seconds", 1.0}, {"brief", "masks"},
+         {"figures", {{"miou_s", 64.5}, {"miou_m", 62.75}, {"pred_objects", 9}, {"gt_objects", 7}}}},
         {{"stage", "evaluate"}, {"plugin", ""}, {"seconds", 2.0}, {"brief", "field"},
-         {"figures", {{"psnr", 27.5}, {"miou_m", 71.25}, {"pred_objects", 9}, {"gt_objects", 7}}}}}}};
+         {"figures", {{"psnr", 27.5}, {"miou_m", 71.25}, {"views", 15}, {"held_out", 1}, {"pred_objects", 9}, {"gt_objects", 7}}}}}}};
   std::ofstream(dir / "summary.json") << summary.dump();
   {
     ProgressLog log(dir / "progress.jsonl");
@@ -112,7 +114,12 @@ TEST(RunReport, OneSelfContainedPageFromTheResultFolder) {
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(Count(html, "<svg"), 3u);  // losses, Gaussian count, association
   EXPECT_NE(html.find("9 object ids for 7 ground-truth objects (2 fragments never joined)"), std::string::npos);
-  EXPECT_NE(html.find("71.25"), std::string::npos);
+  // One column per evaluation, saying what it measured: the same metric, two figures.
+  EXPECT_NE(html.find("<th>measured on association masks, training frames</th><th>measured on field renders of 15 "
+                      "held-out views</th>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<td class=\"num\">62.75</td><td class=\"num\">71.25</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"num\">64.5</td><td class=\"num\">–</td>"), std::string::npos);
   fs::remove_all(dir);
 }
 
@@ -133,6 +140,12 @@ TEST(RunReport, AblationRowsBecomeCharts) {
   EXPECT_EQ(Count(html, "<svg"), 2u);  // segmentation scores, PSNR
   EXPECT_NE(html.find("pointmap, miou_3d: 61.25"), std::string::npos);
   EXPECT_NE(html.find("+pointmap association"), std::string::npos);
+  // Category labels wrap within their group's width instead of running into the next one.
+  const std::string long_labels = SvgBarChart({"ids found", "ground-truth ids", "fragments joined", "masks split", "ids merged"},
+                                              {{"count", {}, {10, 9, 4, 2, 1}}}, {"t", "", "count", false, 400, 260});
+  EXPECT_EQ(Count(long_labels, "class=\"category\""), 5u);
+  EXPECT_NE(long_labels.find("<tspan x=\"" ), std::string::npos);
+  EXPECT_NE(long_labels.find(">fragments</tspan>"), std::string::npos) << long_labels;
   EXPECT_EQ(html.find("id=\"objects\""), std::string::npos);
   fs::remove_all(dir);
 }

@@ -129,26 +129,52 @@ std::string TrainingSection(const fs::path& dir) {
   return h.str();
 }
 
+// What an evaluate stage's figures were measured on: a field evaluation renders views (it has
+// PSNR; `held_out` says whether the dataset held them out of training); a mask evaluation scores
+// the association's masks on the training frames.
+std::string MeasuredOn(const json& figures) {
+  if (figures.contains("psnr")) {
+    const double views = figures.value("views", 0.0);
+    const bool held_out = figures.value("held_out", 0.0) > 0;
+    return "field renders of " + Num(views) + (held_out ? " held-out" : "") + " view" + (views == 1 ? "" : "s");
+  }
+  return "association masks, training frames";
+}
+
 std::string MetricsSection(const json& summary) {
-  // Every evaluate stage's scores (a demo's first scores the masks, its second the field).
-  std::map<std::string, double> values;
+  // Every evaluate stage's scores, each in its own column that says what it measured (a demo's
+  // first scores the association's masks on the training frames, its second the field's renders
+  // of held-out views: the same metric name, two different figures).
+  std::vector<std::pair<std::string, std::map<std::string, double>>> columns;
   for (const auto& s : Stages(summary)) {
     if (s.value("stage", "") != "evaluate" || !s.contains("figures")) continue;
+    std::map<std::string, double> values;
     for (const auto& [k, v] : s["figures"].items()) if (v.is_number()) values[k] = v.get<double>();
+    if (!values.empty()) columns.push_back({MeasuredOn(s["figures"]), values});
   }
-  if (values.empty()) return "";
+  if (columns.empty()) return "";
   std::ostringstream h;
-  h << "<h2 id=\"metrics\">Metrics</h2><table><tr><th>metric</th><th>value</th><th>definition</th></tr>";
+  h << "<h2 id=\"metrics\">Metrics</h2><table><tr><th>metric</th>";
+  for (const auto& [on, values] : columns) h << "<th>measured on " << Escape(on) << "</th>";
+  h << "<th>definition</th></tr>";
   for (const auto& [key, name, definition] : MetricDefinitions()) {
-    if (!values.count(key)) continue;
-    h << "<tr><td><a href=\"#def-" << key << "\">" << Escape(name) << "</a></td><td class=\"num\">" << Num(values[key])
-      << "</td><td>" << Escape(definition) << "</td></tr>";
+    bool any = false;
+    for (const auto& [on, values] : columns) any = any || values.count(key);
+    if (!any) continue;
+    h << "<tr><td><a href=\"#def-" << key << "\">" << Escape(name) << "</a></td>";
+    for (const auto& [on, values] : columns) {
+      const auto it = values.find(key);
+      h << "<td class=\"num\">" << (it == values.end() ? std::string("–") : Num(it->second)) << "</td>";
+    }
+    h << "<td>" << Escape(definition) << "</td></tr>";
   }
   h << "</table><dl>";
   for (const auto& [key, name, definition] : MetricDefinitions()) {
     h << "<dt id=\"def-" << key << "\">" << Escape(name) << "</dt><dd>" << Escape(definition) << "</dd>";
   }
-  h << "</dl><p class=\"note\">Definitions follow Hu et al., <i>Pointmap Association and Piecewise-Plane Constraint "
+  h << "</dl><p class=\"note\">Each column says what its figures were measured on: the association's masks over the "
+       "training frames (what the optimiser learnt from), or the trained field's renders of held-out views (frames it "
+       "never saw). Definitions follow Hu et al., <i>Pointmap Association and Piecewise-Plane Constraint "
        "for Consistent and Compact 3D Gaussian Segmentation Field</i>, as implemented in framework/eval.</p>";
   return h.str();
 }
@@ -255,7 +281,8 @@ std::string ObjectsSection(const fs::path& dir, const json& summary, const RunRe
   const fs::path field_path = options.field.empty() ? dir / "field.ply" : options.field;
   if (!fs::is_regular_file(field_path)) return "";
   scene::FieldMetadata metadata;
-  const scene::SceneGraph graph(scene::ReadFieldPly(field_path, &metadata), metadata.class_names);
+  scene::SceneGraph graph(scene::ReadFieldPly(field_path, &metadata), metadata.class_names);
+  scene::ApplyMetadata(graph, metadata);
   // Look the way the dataset's first camera looks, so thumbnails show objects from a familiar side.
   std::array<double, 3> forward = {0, 0, 1};
   const std::string dataset = summary.value("dataset", "");

@@ -357,6 +357,40 @@ await page.keyboard.press('i');
   await settle();
 }
 
+// ---- the floor stays down: the run recorded the generated room's up (+z), and after drags of 40
+// and 300 pixels, across and up and down, the world's +z still points up on screen (before the up
+// axis, 40 px turned the room upside down and 300 px orbited under the floor)
+{
+  const up = await page.evaluate(() => window.ccgsViewer.state.info.up);
+  check(up && up.axis === '+z', "the run recorded the room's up axis", JSON.stringify(up));
+  const screenUp = () => page.evaluate(() => window.ccgsViewer.screenUp([0, 0, 1]));
+  await page.click('#reset-view');
+  const reset = await screenUp();
+  check(reset[1] < -0.95, 'reset view shows the floor down', JSON.stringify(reset));
+  for (const [dx, dy] of [[40, 0], [0, 40], [300, 0], [0, 300], [0, -300], [-300, 300]]) {
+    await page.mouse.move(300 + 320, 240);
+    await page.mouse.down();
+    await page.mouse.move(300 + 320 + dx, 240 + dy, { steps: 6 });
+    await page.mouse.up();
+    const u = await screenUp();
+    check(u[1] < -0.9 && Math.abs(u[0]) < 0.3, `after a drag of (${dx}, ${dy}) px the world's up points up on screen`,
+          `screen direction (${u[0].toFixed(3)}, ${u[1].toFixed(3)})`);
+  }
+  await page.keyboard.press('e');
+  check((await screenUp())[1] < -0.9, 'E flies along the up axis and keeps it up on screen');
+  await page.evaluate((id) => window.ccgsViewer.select(id), expected.id);
+  await page.click('#look-at');
+  const looked = await page.evaluate((id) => {
+    const o = window.ccgsViewer.state.objects.get(id);
+    return { target: window.ccgsViewer.cameraPose().target, box: window.ccgsViewer.projectBox(id), min: o.bbox.min, max: o.bbox.max };
+  }, expected.id);
+  const inView = looked.box.x0 >= 0 && looked.box.x1 <= 640 && looked.box.y0 >= 0 && looked.box.y1 <= 480 &&
+                 looked.box.x1 - looked.box.x0 > 40;
+  check(inView && (await screenUp())[1] < -0.9, `look at selected frames object ${expected.id}, floor down`, JSON.stringify(looked.box));
+  await page.click('#reset-view');
+  await settle();
+}
+
 check(consoleErrors.length === 0, 'the viewer logged no console error', consoleErrors.join(' | '));
 
 // ---- the server refuses paths outside the result folder (the refusals below log their own errors)
@@ -387,6 +421,23 @@ const header = fs.existsSync(saved) ? fs.readFileSync(saved).subarray(0, 2000).t
 const vertices = Number((header.match(/element vertex (\d+)/) || [])[1]);
 check(vertices === afterEdit.n, 'save writes the edited field', `${saved}: ${vertices} Gaussians`);
 
+// ---- a rename in the object list goes through the scene graph into the saved field's sidecar
+{
+  const target = afterEdit.ids[0];
+  await page.evaluate((id) => window.ccgsViewer.select(id), target);
+  await page.$eval('#new-name', (el) => { el.value = 'reading lamp'; });
+  await page.click('#rename');
+  await page.waitForFunction((id) => window.ccgsViewer.state.objects.get(id) &&
+    window.ccgsViewer.state.objects.get(id).name === 'reading lamp', { timeout: 60000 }, target);
+  const row = await page.$eval(`#objects tr[data-id="${target}"]`, (tr) => tr.children[2].textContent);
+  check(row === 'reading lamp', `renaming object ${target} in the object list`, row);
+  await page.click('#save');
+  await page.waitForFunction(() => document.getElementById('edit-note').textContent.startsWith('saved to'), { timeout: 30000 });
+  const sidecar = path.join(result, 'field_edited.field.json');
+  const names = fs.existsSync(sidecar) ? JSON.parse(fs.readFileSync(sidecar, 'utf8')).object_names || {} : {};
+  check(names[String(target)] === 'reading lamp', 'the saved sidecar carries the name', JSON.stringify(names));
+}
+
 // ---- a taken port is a clear error
 const second = spawnSync(tool, ['view', result, '--port', String(port)], { encoding: 'utf8', cwd: work, timeout: 30000 });
 check(second.status === 1 && second.stderr.includes(`port ${port} on 127.0.0.1 is already in use`), 'a taken port is a clear error',
@@ -409,9 +460,30 @@ for (const [name, reportPath, sections] of [
   const seen = await report.evaluate(async () => {
     const all = [...document.images];
     await Promise.all(all.map((im) => (im.complete ? null : new Promise((r) => { im.onload = im.onerror = r; }))));
+    // Chart labels: no two of one chart's category labels overlap (their boxes on the page).
+    let overlaps = [], labels = 0;
+    for (const svg of document.querySelectorAll('svg')) {
+      const boxes = [...svg.querySelectorAll('text.category')].map((t) => ({ text: t.textContent, r: t.getBoundingClientRect() }));
+      labels += boxes.length;
+      for (let i = 0; i < boxes.length; i++) {
+        for (let j = i + 1; j < boxes.length; j++) {
+          const a = boxes[i].r, b = boxes[j].r;
+          if (a.left < b.right && b.left < a.right && a.top < b.bottom && b.top < a.bottom) overlaps.push(`${boxes[i].text} / ${boxes[j].text}`);
+        }
+      }
+    }
+    const metricsHeads = [...document.querySelectorAll('#metrics + table th')].map((th) => th.textContent);
     return { total: all.length, broken: all.filter((im) => !im.complete || im.naturalWidth === 0).length,
-             svgs: document.querySelectorAll('svg').length, sections: [...document.querySelectorAll('h2[id]')].map((h) => h.id) };
+             svgs: document.querySelectorAll('svg').length, sections: [...document.querySelectorAll('h2[id]')].map((h) => h.id),
+             overlaps, labels, metricsHeads };
   });
+  check(seen.overlaps.length === 0, `the ${name} report's chart labels do not overlap`,
+        `${seen.labels} labels${seen.overlaps.length ? ': ' + seen.overlaps.join('; ') : ''}`);
+  if (seen.metricsHeads.length) {
+    check(seen.metricsHeads.filter((t) => t.startsWith('measured on ')).length >= 1 &&
+          seen.metricsHeads.some((t) => /held-out view/.test(t)),
+          `the ${name} report's metrics say what they were measured on`, seen.metricsHeads.join(' | '));
+  }
   check(seen.total > 0 && seen.broken === 0, `the ${name} report shows every image`, `${seen.total} images, ${seen.broken} broken`);
   check(sections.every((id) => seen.sections.includes(id)), `the ${name} report has its sections`, seen.sections.join(', '));
   check(reportErrors.length === 0, `the ${name} report logged no console error and made no network request`, reportErrors.join(' | '));

@@ -4,8 +4,10 @@
 // small one is drawn before the others are asked for, then two are in flight. Each chunk is read
 // on this thread (read_ply.js) into its own splat resource. Beside each chunk come its Gaussians'
 // centres, pick radii and labels (`.points`), which drive show / hide / isolate, the identity
-// colours and picking. Field coordinates use OpenCV axes (y down, z forward); the scene root
-// turns them 180 degrees about x into the engine's axes (y up, looking down -z).
+// colours and picking. Field coordinates are the dataset's; the scene root turns the field's up
+// axis (/api/scene's `up`, recorded by the run; OpenCV's -y when unknown) into the engine's +Y by
+// the same smallest rotation the exporters use (exporters/common/frame.h), so the orbit, the pitch
+// limit and the fly keys keep the floor down.
 import * as pc from 'playcanvas';
 import { readPly } from './read_ply.js';
 
@@ -23,7 +25,7 @@ app.autoRender = false;  // drawn on demand (see requestRender)
 const camera = new pc.Entity('camera');
 camera.addComponent('camera', { clearColor: new pc.Color(0, 0, 0, 1), fov: 60, nearClip: 0.01, farClip: 1000 });
 app.root.addChild(camera);
-const root = new pc.Entity('field');  // OpenCV field axes -> the engine's axes
+const root = new pc.Entity('field');  // field axes -> the engine's axes (setUp)
 root.setLocalEulerAngles(180, 0, 0);
 app.root.addChild(root);
 app.start();
@@ -139,8 +141,32 @@ function resize() {
 }
 window.addEventListener('resize', () => requestRender());
 
-// ---- coordinates: field (OpenCV) to the engine's world
-const toWorld = (x, y, z) => new pc.Vec3(x, -y, -z);
+// ---- coordinates: field to the engine's world, R p with R the smallest rotation taking the
+// field's up to +Y (for up = -y, the half turn about x)
+let R = [1, 0, 0, 0, -1, 0, 0, 0, -1];
+function rotationToYUp(u) {
+  const n = Math.hypot(u[0], u[1], u[2]) || 1;
+  const x = u[0] / n, y = u[1] / n, z = u[2] / n;
+  if (y < -1 + 1e-12) return [1, 0, 0, 0, -1, 0, 0, 0, -1];
+  const v = [z, 0, -x], c = y;  // up x (0, 1, 0)
+  const k = [0, -v[2], v[1], v[2], 0, -v[0], -v[1], v[0], 0];
+  const r = [1, 0, 0, 0, 1, 0, 0, 0, 1];
+  for (let i = 0; i < 3; i++) {
+    for (let j = 0; j < 3; j++) {
+      let kk = 0;
+      for (let m = 0; m < 3; m++) kk += k[i * 3 + m] * k[m * 3 + j];
+      r[i * 3 + j] += k[i * 3 + j] + kk / (1 + c);
+    }
+  }
+  return r;
+}
+function setUp(up) {
+  R = rotationToYUp(up || [0, -1, 0]);
+  const m = new pc.Mat4().set([R[0], R[3], R[6], 0, R[1], R[4], R[7], 0, R[2], R[5], R[8], 0, 0, 0, 0, 1]);
+  root.setLocalRotation(new pc.Quat().setFromMat4(m));
+}
+const toWorld = (x, y, z) => new pc.Vec3(R[0] * x + R[1] * y + R[2] * z, R[3] * x + R[4] * y + R[5] * z,
+                                         R[6] * x + R[7] * y + R[8] * z);
 function objectColor(id) {
   const o = state.objects.get(id);
   return o ? o.color : [0, 0, 0];
@@ -148,6 +174,8 @@ function objectColor(id) {
 
 // ---- navigation: orbit about a target (drag), pan (right-drag), zoom (wheel), fly (W A S D Q E)
 const orbit = { target: new pc.Vec3() };
+const MAX_PITCH = (85 * Math.PI) / 180;
+const WORLD_UP = new pc.Vec3(0, 1, 0);
 function cameraMoved() {
   requestRender();
 }
@@ -155,11 +183,13 @@ function orbitBy(yaw, pitch) {
   const offset = camera.getPosition().clone().sub(orbit.target);
   const r = offset.length();
   let theta = Math.atan2(offset.x, offset.z) - yaw;
+  // The pitch stays within 85 degrees of the horizon: the camera never goes over the pole, where
+  // the up direction on screen would flip.
   let phi = Math.asin(Math.max(-1, Math.min(1, offset.y / r))) + pitch;
-  phi = Math.max(-1.55, Math.min(1.55, phi));
+  phi = Math.max(-MAX_PITCH, Math.min(MAX_PITCH, phi));
   camera.setPosition(orbit.target.x + r * Math.cos(phi) * Math.sin(theta), orbit.target.y + r * Math.sin(phi),
                      orbit.target.z + r * Math.cos(phi) * Math.cos(theta));
-  camera.lookAt(orbit.target);
+  camera.lookAt(orbit.target, WORLD_UP);
   cameraMoved();
 }
 function moveBy(delta) {
@@ -199,15 +229,21 @@ function wireNavigation() {
   canvas.addEventListener('wheel', (e) => { e.preventDefault(); zoomBy(Math.exp(e.deltaY * 0.001)); }, { passive: false });
 }
 
-// Puts the camera at dataset viewpoint i (OpenCV camera-to-world, row major): the pose between
-// the two axis flips diag(1, -1, -1).
+// Puts the camera at dataset viewpoint i (OpenCV camera-to-world, row major): R M F, the field's
+// frame turned into the engine's (R) and the OpenCV camera's axes into the engine camera's
+// (F = diag(1, -1, -1)).
 function setViewpoint(i) {
   const c = state.info.cameras[i];
   if (!c) return false;
   const m = c.cam_to_world, f = [1, -1, -1];
-  const r = (row, col) => f[row] * f[col] * m[row * 4 + col];
+  const r = (row, col) => {
+    let v = 0;
+    for (let k = 0; k < 3; k++) v += R[row * 3 + k] * m[k * 4 + col];
+    return v * f[col];
+  };
+  const t = toWorld(m[3], m[7], m[11]);
   const pose = new pc.Mat4().set([r(0, 0), r(1, 0), r(2, 0), 0, r(0, 1), r(1, 1), r(2, 1), 0, r(0, 2), r(1, 2), r(2, 2), 0,
-    m[3], -m[7], -m[11], 1]);
+    t.x, t.y, t.z, 1]);
   camera.setPosition(pose.getTranslation());
   camera.setRotation(new pc.Quat().setFromMat4(pose));
   camera.camera.fov = (2 * Math.atan(c.height / (2 * c.fy)) * 180) / Math.PI;
@@ -231,15 +267,37 @@ function sceneRadius() {
   const box = sceneBox();
   return box ? box.max.distance(box.min) / 2 : 1;
 }
+// "Reset view": the whole scene from above its side, looking at its centre, floor down.
 function overview() {
   const box = sceneBox();
   const center = box ? box.min.clone().add(box.max).mulScalar(0.5) : new pc.Vec3();
   const r = sceneRadius();
   camera.camera.fov = 60;
   camera.setPosition(center.x, center.y + r * 0.6, center.z + r * 2.2);
-  camera.lookAt(center);
+  camera.lookAt(center, WORLD_UP);
   orbit.target.copy(center);
   cameraMoved();
+}
+// "Look at selected": the target moves to the selected object's box centre and the camera, keeping
+// its direction (levelled), backs off until the box fills about half the view.
+function lookAtSelected() {
+  const o = state.objects.get(state.selected);
+  if (!o) return false;
+  const a = toWorld(...o.bbox.min), b = toWorld(...o.bbox.max);
+  const center = a.clone().add(b).mulScalar(0.5);
+  const radius = Math.max(0.05, a.distance(b) / 2);
+  const distance = radius / Math.tan((camera.camera.fov * Math.PI) / 360) * 1.6;
+  const back = camera.getPosition().clone().sub(orbit.target);
+  if (back.length() < 1e-9) back.set(0, 0, 1);
+  back.normalize();
+  const pitch = Math.max(-MAX_PITCH, Math.min(MAX_PITCH, Math.asin(Math.max(-1, Math.min(1, back.y)))));
+  const yaw = Math.atan2(back.x, back.z);
+  orbit.target.copy(center);
+  camera.setPosition(center.x + distance * Math.cos(pitch) * Math.sin(yaw), center.y + distance * Math.sin(pitch),
+                     center.z + distance * Math.cos(pitch) * Math.cos(yaw));
+  camera.lookAt(center, WORLD_UP);
+  cameraMoved();
+  return true;
 }
 
 // ---- colours and visibility: each chunk keeps its Gaussians' own colour and opacity (RGBA as
@@ -322,7 +380,8 @@ function pick(px, py) {
     for (let i = 0; i < labels.length; i++) {
       const radius = p[i * 4 + 3];
       if (radius <= 0 || state.hidden.has(labels[i])) continue;
-      const wx = p[i * 4], wy = -p[i * 4 + 1], wz = -p[i * 4 + 2];
+      const fx = p[i * 4], fy = p[i * 4 + 1], fz = p[i * 4 + 2];
+      const wx = R[0] * fx + R[1] * fy + R[2] * fz, wy = R[3] * fx + R[4] * fy + R[5] * fz, wz = R[6] * fx + R[7] * fy + R[8] * fz;
       const depth = -(m[2] * wx + m[6] * wy + m[10] * wz + m[14]);
       if (depth <= near || depth >= bestDepth) continue;
       const sx = v.w / 2 + (v.focal * (m[0] * wx + m[4] * wy + m[8] * wz + m[12])) / depth;
@@ -507,6 +566,7 @@ async function loadField() {
   state.info = (early && (await early.info)) || (await (await fetchOk('/api/scene')).json());
   if (state.sceneMs === null) state.sceneMs = performance.now();
   state.objects = new Map(state.info.objects.map((o) => [o.id, o]));
+  setUp(state.info.up && state.info.up.vector);
   for (const id of [...state.hidden]) if (id !== 0 && !state.objects.has(id)) state.hidden.delete(id);
   status();
   renderObjectList();
@@ -538,10 +598,17 @@ async function post(url, body) {
   });
   return response.json();
 }
+function describeEdit(e) {
+  if (e.edit === 'clean') return `clean: ${e.moved} Gaussians moved`;
+  if (e.edit === 'split') return `split ${e.id} into ${[e.id, ...e.new.map((p) => p.id)].join(', ')}`;
+  if (e.edit === 'merge') return `merged ${e.merged} into ${e.id}`;
+  if (e.edit === 'rename') return `renamed ${e.id} to ${e.name}`;
+  return `${e.edit} ${e.id}`;
+}
 async function edit(request) {
   try {
     const result = await post('/api/edit', request);
-    $('edit-note').textContent = result.edits.map((e) => `${e.edit} ${e.id}`).join(', ') + ' (not saved yet)';
+    $('edit-note').textContent = result.edits.map(describeEdit).join(', ') + ' (not saved yet)';
     await loadField();
     select(state.objects.has(state.selected) ? state.selected : 0);
   } catch (e) {
@@ -553,6 +620,12 @@ function wireControls() {
   $('toggle-identity').addEventListener('click', () => setIdentity(!state.identity));
   $('show-all').addEventListener('click', showAll);
   $('remove').addEventListener('click', () => edit({ remove: [state.selected] }));
+  $('reset-view').addEventListener('click', overview);
+  $('look-at').addEventListener('click', lookAtSelected);
+  $('rename').addEventListener('click', () => edit({ rename: [{ id: state.selected, name: $('new-name').value }] }));
+  $('merge').addEventListener('click', () => edit({ merge: [{ id: Number($('merge-into').value), merged: state.selected }] }));
+  $('split').addEventListener('click', () => edit({ split: [state.selected] }));
+  $('clean').addEventListener('click', () => edit({ clean: true }));
   $('move').addEventListener('click', () => edit({ move: [{ id: state.selected, offset: ['dx', 'dy', 'dz'].map((k) => Number($(k).value)) }] }));
   $('save').addEventListener('click', async () => {
     try { $('edit-note').textContent = 'saved to ' + (await post('/api/save')).saved; } catch (e) { $('edit-note').textContent = e.message; }
@@ -566,10 +639,16 @@ function wireControls() {
     if (e.target.tagName === 'INPUT') return;
     if (e.key === 'i' || e.key === 'I') setIdentity(!state.identity);
     const step = sceneRadius() * 0.05;
-    const moves = { w: camera.forward, s: camera.forward.clone().mulScalar(-1), d: camera.right,
-      a: camera.right.clone().mulScalar(-1), e: camera.up, q: camera.up.clone().mulScalar(-1) };
+    // W S along the view, A D level sideways, E Q along the world's up.
+    const right = camera.right.clone();
+    right.y = 0;
+    if (right.length() > 1e-6) right.normalize();
+    const moves = { w: camera.forward, s: camera.forward.clone().mulScalar(-1), d: right,
+      a: right.clone().mulScalar(-1), e: WORLD_UP, q: WORLD_UP.clone().mulScalar(-1) };
     const m = moves[e.key.toLowerCase()];
     if (m) moveBy(m.clone().mulScalar(step));
+    if (e.key === 'r' || e.key === 'R') overview();
+    if (e.key === 'f' || e.key === 'F') lookAtSelected();
   });
   wireNavigation();
 }
@@ -617,6 +696,18 @@ async function measureFps(seconds = 5) {
   return (n * 1000) / (performance.now() - start);
 }
 
+// Which way a direction points on screen at the orbit target: the canvas-pixel direction from
+// the target's projection to that of a point a little above it (y grows downwards), unit length.
+// `fieldUp` (field coordinates) names the direction to follow; default the field's recorded up.
+function screenUp(fieldUp) {
+  const v = viewOf();
+  const d = Math.max(1e-3, camera.getPosition().distance(orbit.target) * 0.05);
+  const dir = fieldUp ? toWorld(...fieldUp).normalize() : WORLD_UP.clone();
+  const a = projectPoint(v, orbit.target), b = projectPoint(v, orbit.target.clone().add(dir.mulScalar(d)));
+  const n = Math.hypot(b.x - a.x, b.y - a.y) || 1;
+  return [(b.x - a.x) / n, (b.y - a.y) / n];
+}
+
 // What the browser tests (and anyone scripting the page) use.
 // The camera (engine world axes) and the orbit target.
 function cameraPose() {
@@ -626,7 +717,7 @@ function cameraPose() {
 
 window.ccgsViewer = {
   state, pick, projectBox, objectColor, setHidden, isolate, showAll, setIdentity, setViewpoint, select, frames,
-  settle, measureFps, cameraPose, ready: null,
+  settle, measureFps, cameraPose, overview, lookAtSelected, screenUp, ready: null,
 };
 
 // The page keeps no copy of most splat textures (see loadChunk): if the browser loses the WebGL

@@ -146,7 +146,7 @@ std::vector<Case> Cases() {
   c.push_back({usage, "render width beyond the limit", none, "edit f.ply --out g.ply --remove 1 --render r --render-width 100000", 2,
                "--render-width: Value 100000 not in range 16 to 8192\nRun with --help for more information.\n"});
   c.push_back({usage, "an edit with nothing to do", none, "edit f.ply --out g.ply", 2,
-               "error: edit: nothing to do (give --remove, --move, --rotate or --extract)\n"});
+               "error: edit: nothing to do (give --clean, --merge, --split, --rename, --remove, --move, --rotate or --extract)\n"});
   c.push_back({usage, "an unknown export format", none, "export f.ply --out e --format glb,nope", 2,
                "error: --format: unknown export format 'nope'; the formats are:"});
   c.push_back({usage, "a point scale of NaN", none, "export f.ply --out e --point-scale nan", 2,

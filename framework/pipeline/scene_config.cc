@@ -315,8 +315,8 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
     if (text != "auto") {
       try {
         config.up = scene::ParseUpAxis(text, "up");
-      } catch (const InputError& e) {
-        reader.Fail(up, "up", std::string(e.what()).substr(4));  // without the leading "up: "
+      } catch (const InputError&) {
+        reader.Fail(up, "up", "must be +x, -x, +y, -y, +z, -z, three components x,y,z or auto, got '" + text + "'");
       }
     }
   }

@@ -2,7 +2,7 @@
 // dataset's 3D ground truth: mIoU_3D before and after, and per object the ratio of its box volume
 // (of the Gaussian centres) to the box of the ground-truth object it is matched to, before and
 // after, with the Gaussians moved and the time taken.
-//   bench_clean --field FIELD.ply --dataset DIR [--gamma 0.05] [--json]
+//   bench_clean --field FIELD.ply --dataset DIR [--gamma 0.05] [--radius-factor R --max-fraction F --far-factor D] [--json]
 // Run it on a field trained without the run's cleaning pass (`clean: false` in the scene config)
 // to see the pass's effect; on a cleaned field it shows what is left. Box volumes take every side
 // as at least 5 cm, so flat objects (walls, rugs, posters) get a finite ratio.
@@ -85,6 +85,10 @@ int main(int argc, char** argv) {
   std::string field_path, dataset_path;
   double gamma = 0.05;
   bool json = false;
+  scene::CleanOptions clean_options;
+  app.add_option("--radius-factor", clean_options.radius_factor, "Cluster radius in spacings")->capture_default_str();
+  app.add_option("--max-fraction", clean_options.max_fraction, "Largest stray, as a share of the main body")->capture_default_str();
+  app.add_option("--far-factor", clean_options.far_factor, "Smallest stray distance, in spacings")->capture_default_str();
   app.add_option("--field", field_path, "Field file")->required();
   app.add_option("--dataset", dataset_path, "Dataset with a labelled ground-truth point cloud (ccgs generate's room)")->required();
   app.add_option("--gamma", gamma, "mIoU_3D distance threshold (scene units)")->capture_default_str();
@@ -114,7 +118,7 @@ int main(int argc, char** argv) {
 
     const Scored before = Score(field, gt, gamma, gt_boxes);
     const core::Timer timer;
-    const scene::CleanSummary clean = scene::CleanObjectLabels(field);
+    const scene::CleanSummary clean = scene::CleanObjectLabels(field, clean_options);
     const double seconds = timer.Seconds();
     const Scored after = Score(field, gt, gamma, gt_boxes);
     std::map<sdk::label_t, std::size_t> moved;

@@ -71,6 +71,19 @@ TEST(SceneConfig, AbsolutePathsAndShortDatasetForm) {
   EXPECT_FALSE(config.segmenter);
 }
 
+TEST(SceneConfig, UpAxisAndCleaning) {
+  auto config = ParseSceneConfig("dataset: d\noutput: o\n", "s.yaml", "/base");
+  EXPECT_FALSE(config.up);  // estimated by the run
+  EXPECT_TRUE(config.clean);
+  config = ParseSceneConfig("dataset: d\noutput: o\nup: +z\nclean: false\n", "s.yaml", "/base");
+  ASSERT_TRUE(config.up);
+  EXPECT_EQ(*config.up, (scene::Vec3d{0, 0, 1}));
+  EXPECT_FALSE(config.clean);
+  EXPECT_FALSE(ParseSceneConfig("dataset: d\noutput: o\nup: auto\n", "s.yaml", "/base").up);
+  EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nup: sideways\n"),
+            "scene.yaml:3: 'up' must be +x, -x, +y, -y, +z, -z, three components x,y,z or auto, got 'sideways'");
+}
+
 TEST(SceneConfig, UnknownKeysAreErrorsNamingKeyAndLine) {
   EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nsegmenter:\n  plugin: x\n  optoins: {a: 1}\n"),
             "scene.yaml:5: 'segmenter.optoins' is not a known key (expected one of: options, plugin); did you mean 'options'?");

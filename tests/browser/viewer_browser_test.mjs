@@ -427,12 +427,14 @@ check(vertices === afterEdit.n, 'save writes the edited field', `${saved}: ${ver
   await page.evaluate((id) => window.ccgsViewer.select(id), target);
   await page.$eval('#new-name', (el) => { el.value = 'reading lamp'; });
   await page.click('#rename');
-  await page.waitForFunction((id) => window.ccgsViewer.state.objects.get(id) &&
-    window.ccgsViewer.state.objects.get(id).name === 'reading lamp', { timeout: 60000 }, target);
+  // The edit reloads the field (version 2); wait until every chunk is back before saving.
+  await page.waitForFunction((id) => window.ccgsViewer.state.info.version === 2 && window.ccgsViewer.state.objects.get(id) &&
+    window.ccgsViewer.state.objects.get(id).name === 'reading lamp' &&
+    window.ccgsViewer.state.loadedGaussians === window.ccgsViewer.state.info.gaussians, { timeout: 60000 }, target);
   const row = await page.$eval(`#objects tr[data-id="${target}"]`, (tr) => tr.children[2].textContent);
   check(row === 'reading lamp', `renaming object ${target} in the object list`, row);
   await page.click('#save');
-  await page.waitForFunction(() => document.getElementById('edit-note').textContent.startsWith('saved to'), { timeout: 30000 });
+  await page.waitForFunction(() => document.getElementById('edit-note').textContent.startsWith('saved to'), { timeout: 60000 });
   const sidecar = path.join(result, 'field_edited.field.json');
   const names = fs.existsSync(sidecar) ? JSON.parse(fs.readFileSync(sidecar, 'utf8')).object_names || {} : {};
   check(names[String(target)] === 'reading lamp', 'the saved sidecar carries the name', JSON.stringify(names));

@@ -58,9 +58,13 @@ TEST(PipelineRunner, RunsEveryStageInOrderThroughPlugins) {
   const auto frames = RampFrames();
   const auto result = runner.Run(FullConfig(), frames);
   EXPECT_EQ(steps, (std::vector<std::string>{"segment", "pointmap", "associate", "optimise"}));
-  ASSERT_EQ(result.stages.size(), 4u);
+  // The four stages, then the built-in steps of the final pass: the up axis and the cleaning.
+  ASSERT_EQ(result.stages.size(), 6u);
   EXPECT_EQ(result.stages[0].stage, "segment");
   EXPECT_EQ(result.stages[3].plugin, "org.ccgs.test.optimizer");
+  EXPECT_EQ(result.stages[4].stage, "up");
+  EXPECT_EQ(result.stages[5].stage, "clean");
+  ASSERT_TRUE(result.clean.has_value());
   ASSERT_EQ(result.masks.size(), 2u);
   // x*8 over 3 channels: bands of 8 columns; band 0 (x < 8) is "no object".
   EXPECT_EQ(result.masks[0].masks.size(), 3u);
@@ -87,7 +91,7 @@ TEST(PipelineRunner, ProgressCallbackCanStopEarly) {
   const auto frames = RampFrames();
   const auto result = runner.Run(FullConfig(), frames);
   EXPECT_TRUE(result.stopped_early);
-  ASSERT_EQ(result.stages.size(), 4u);
+  ASSERT_EQ(result.stages.size(), 6u);  // a field stopped early still gets the final pass
   EXPECT_EQ(result.stages[3].summary.figures[0].second, 5.0);
   EXPECT_TRUE(result.stages[3].summary.stopped_early);
 }

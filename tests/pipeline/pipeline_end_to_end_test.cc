@@ -106,7 +106,13 @@ TEST_F(PipelineEndToEnd, RunWritesConsistentMasksCloudFieldAndSummary) {
   const auto summary = nlohmann::json::parse(o.out);
   std::vector<std::string> stages;
   for (const auto& s : summary["stages"]) stages.push_back(s["stage"]);
-  EXPECT_EQ(stages, (std::vector<std::string>{"load", "segment", "pointmap", "associate", "optimise", "write"}));
+  EXPECT_EQ(stages, (std::vector<std::string>{"load", "segment", "pointmap", "associate", "optimise", "up", "clean", "write"}));
+  // The generated room is z-up; the run finds it and records it beside the field.
+  EXPECT_NE(summary["stages"][5]["brief"].get<std::string>().find("up +z"), std::string::npos) << summary["stages"][5].dump();
+  scene::FieldMetadata metadata;
+  scene::ReadFieldPly(dir_ / "result" / "field.ply", &metadata);
+  ASSERT_TRUE(metadata.up.has_value());
+  EXPECT_EQ(metadata.up->Name(), "+z");
   EXPECT_EQ(summary["stages"][0]["figures"]["frames"], 14);  // 16 frames, 0 and 8 held out
   const fs::path result = dir_ / "result";
   EXPECT_EQ(nlohmann::json::parse(std::ifstream(result / "summary.json"))["stages"].size(), stages.size());

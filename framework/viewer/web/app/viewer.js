@@ -148,7 +148,7 @@ function rotationToYUp(u) {
   const n = Math.hypot(u[0], u[1], u[2]) || 1;
   const x = u[0] / n, y = u[1] / n, z = u[2] / n;
   if (y < -1 + 1e-12) return [1, 0, 0, 0, -1, 0, 0, 0, -1];
-  const v = [z, 0, -x], c = y;  // up x (0, 1, 0)
+  const v = [-z, 0, x], c = y;  // up x (0, 1, 0)
   const k = [0, -v[2], v[1], v[2], 0, -v[0], -v[1], v[0], 0];
   const r = [1, 0, 0, 0, 1, 0, 0, 0, 1];
   for (let i = 0; i < 3; i++) {

@@ -193,7 +193,8 @@ PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sd
     result.stopped_early = result.stopped_early || summary.stopped_early;
     result.stages.push_back({"optimise", id, timer.Seconds(), summary});
   }
-  result.up = ResolveUpAxis(config, frames, result.association.cloud, &result.stages);
+  // The final pass, over a trained field (a run stopped before the optimiser has none).
+  if (result.has_field) result.up = ResolveUpAxis(config, frames, result.association.cloud, &result.stages);
   if (result.has_field && config.clean) {
     core::Timer timer;
     result.clean = scene::CleanObjectLabels(result.field);

@@ -204,7 +204,7 @@ TEST_F(RunTransaction, UntilAssociateThenFromOptimiseRerunsOnlyTheOptimiser) {
   const auto summary = nlohmann::json::parse(r.out);
   ran.clear();
   for (const auto& s : summary["stages"]) ran.push_back(s["stage"]);
-  EXPECT_EQ(ran, (std::vector<std::string>{"load", "associate", "optimise", "write"}));
+  EXPECT_EQ(ran, (std::vector<std::string>{"load", "associate", "optimise", "up", "clean", "write"}));
   EXPECT_NE(summary["stages"][1]["brief"].get<std::string>().find("reused from"), std::string::npos);
   EXPECT_EQ(summary["stages"][2]["figures"]["iterations"], 12);
   EXPECT_TRUE(fs::is_regular_file(out / "field.ply"));

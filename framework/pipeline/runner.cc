@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iomanip>
 #include <sstream>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <utility>
@@ -78,11 +79,33 @@ void CheckStagePlugins(const SceneConfig& config, const plugin::PluginHost& host
   if (!problems.empty()) throw InputError(problems);
 }
 
-PipelineResult PipelineRunner::Run(const SceneConfig& config, std::span<const sdk::Frame> frames,
+SceneConfig WithFieldSource(const SceneConfig& config, const plugin::PluginHost& host) {
+  SceneConfig out = config;
+  if (config.field.empty()) return out;
+  for (auto* stage : {&out.segmenter, &out.pointmap, &out.associator, &out.optimizer}) {
+    if (!*stage || (*stage)->options.count("field")) continue;
+    const plugin::PluginInfo* info = host.Find((*stage)->plugin);
+    if (!info) continue;
+    for (const auto& spec : info->options) {
+      if (spec.key != "field") continue;
+      (*stage)->options["field"] = config.field;
+      (*stage)->option_lines["field"] = config.field_line;
+    }
+  }
+  return out;
+}
+
+PipelineResult PipelineRunner::Run(const SceneConfig& given, std::span<const sdk::Frame> frames,
                                    const RunControl& control) const {
+  const SceneConfig config = WithFieldSource(given, host_);
   CheckStagePlugins(config, host_);
   const bool reuse = control.reused_association != nullptr;
   const bool optimise = control.until.empty() || control.until == "optimise";
+  if (!config.field.empty()) {
+    std::error_code error;
+    CCGS_CHECK_INPUT(std::filesystem::is_regular_file(config.field, error),
+                     Where(config, config.field_line) << "'field' " << config.field << " is not a file");
+  }
   CCGS_CHECK_INPUT(!frames.empty(), config.dataset.path << ": the dataset has no frames to run on");
   // Create every plugin first: a bad id or option fails before any long work starts.
   std::shared_ptr<sdk::Segmenter> segmenter;

@@ -76,6 +76,10 @@ void CheckStagePlugins(const SceneConfig& config, const plugin::PluginHost& host
 scene::UpAxis ResolveUpAxis(const SceneConfig& config, std::span<const sdk::Frame> frames,
                             const sdk::SegmentedPointCloud& cloud, std::vector<StageRecord>* stages = nullptr);
 
+// The config with its `field:` given to every stage whose plugin declares a `field` option that
+// the stage leaves unset (unknown plugins are left for CheckStagePlugins to report).
+SceneConfig WithFieldSource(const SceneConfig& config, const plugin::PluginHost& host);
+
 // A fixed-width table of the stages (time, plugin, brief) and the run's totals.
 std::string FormatSummary(const std::vector<StageRecord>& stages, double total_seconds);
 

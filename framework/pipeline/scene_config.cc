@@ -255,7 +255,7 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
     throw InputError(source.string() + ": holds more than one YAML document ('---'); a config is one document");
   }
   reader.ExpectMap(root, "",
-                   {"preset", "dataset", "output", "segmenter", "pointmap", "associator", "optimizer", "export", "up", "clean"});
+                   {"preset", "dataset", "output", "field", "segmenter", "pointmap", "associator", "optimizer", "export", "up", "clean"});
   SceneConfig config;
   config.source = source;
   if (const YAML::Node preset = root["preset"]) {
@@ -289,6 +289,12 @@ SceneConfig ParseSceneConfig(const std::string& text, const fs::path& source, co
   }
   if (!root["output"]) reader.Fail(root, "output", "is required (the folder outputs are written to)");
   config.output = Resolve(base_dir, reader.String(root["output"], "output"));
+
+  if (const YAML::Node field = root["field"]) {
+    config.field = Resolve(base_dir, reader.String(field, "field"));
+    config.field_line = field.Mark().line + 1;
+    if (config.field.empty()) reader.Fail(field, "field", "is empty (a 3DGS PLY file)");
+  }
 
   if (root["segmenter"]) config.segmenter = reader.Stage(root["segmenter"], "segmenter");
   if (root["pointmap"]) config.pointmap = reader.Stage(root["pointmap"], "pointmap");

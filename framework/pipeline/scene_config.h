@@ -37,6 +37,11 @@ struct SceneConfig {
   Preset preset = Preset::kCcgs;
   DatasetConfig dataset;
   std::string output;            // output folder, resolved against the config file's folder
+  // `field: FILE`: an existing Gaussian field (a 3DGS PLY) the stages start from, resolved against
+  // the config file's folder. It fills the `field` option of every configured stage whose plugin
+  // declares one and whose options leave it unset (the lift optimiser, the field_depth pointmaps).
+  std::string field;
+  int field_line = 0;
   std::optional<StageConfig> segmenter;
   std::optional<StageConfig> pointmap;
   std::optional<StageConfig> associator;

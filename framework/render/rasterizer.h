@@ -23,6 +23,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "ccgs/sdk/types.h"
 #include "framework/core/device.h"
@@ -184,5 +185,21 @@ void Forward(core::Device device, const RenderCamera& camera, const GaussianPara
 // the Forward call that filled `state` (with the same `gaussians`). Runs on state.device.
 void Backward(const GaussianParams& gaussians, const ForwardState& state,
               const OutputGradients& output_gradients, const GaussianGradients& gradients);
+
+// One Gaussian's blend weights summed over the pixels of one class (SumBlendWeights).
+struct ClassWeight {
+  std::int32_t gaussian = 0;  // index into the rendered Gaussians
+  std::int32_t pixel_class = 0;
+  float weight = 0;  // sum over the class's pixels of alpha * T, as Forward blended it
+};
+
+// The blend weights of the Forward that filled `state`, summed per Gaussian and pixel class:
+// pixel_class [H, W] gives each pixel a class >= 0, or -1 for a pixel that counts for nothing.
+// Each pixel walks its list front to back exactly as Forward did (same skip and stop rules), so
+// the weights of a pixel sum to its alpha. (*per_tile)[t] receives tile t's sums, one entry per
+// (Gaussian, class) pair with a positive weight, Gaussians in tile-list order; the vectors are
+// reused between calls. CPU states only (the CUDA back end has no kernel for it yet: throws).
+void SumBlendWeights(const ForwardState& state, const std::int32_t* pixel_class,
+                     std::vector<std::vector<ClassWeight>>* per_tile);
 
 }  // namespace ccgs::render

@@ -586,6 +586,90 @@ void BackwardCpu(const GaussianParamsT<T>& g, const ForwardStateT<T>& s, const O
   clock.Lap("backward");
 }
 
+namespace {
+
+// Blend weights of one tile summed per pixel class: the tile's classes get local slots, each
+// pixel adds its contributors' weights alpha * T into sums[k * slots + slot], then the positive
+// sums become ClassWeight entries.
+void SumTileWeights(const TileList<float>& tile, const std::int32_t* ids, int x0, int y0, int width, int height,
+                    const std::int32_t* pixel_class, std::vector<ClassWeight>* out) {
+  out->clear();
+  const int n = tile.size();
+  if (n == 0) return;
+  thread_local std::vector<std::int32_t> classes;
+  thread_local std::vector<float> sums;
+  classes.clear();
+  const int x1 = std::min(width, x0 + kTileSize), y1 = std::min(height, y0 + kTileSize);
+  int slot_of[kTileSize * kTileSize];
+  for (int py = y0; py < y1; ++py)
+    for (int px = x0; px < x1; ++px) {
+      const std::int32_t c = pixel_class[static_cast<std::size_t>(py) * width + px];
+      int slot = -1;
+      if (c >= 0) {
+        const auto it = std::find(classes.begin(), classes.end(), c);
+        slot = static_cast<int>(it - classes.begin());
+        if (it == classes.end()) classes.push_back(c);
+      }
+      slot_of[(py - y0) * kTileSize + (px - x0)] = slot;
+    }
+  const int m = static_cast<int>(classes.size());
+  if (m == 0) return;
+  sums.assign(static_cast<std::size_t>(n) * m, 0.f);
+  for (int py = y0; py < y1; ++py)
+    for (int px = x0; px < x1; ++px) {
+      const int slot = slot_of[(py - y0) * kTileSize + (px - x0)];
+      if (slot < 0) continue;
+      float trans = 1.f;
+      bool done = false;
+      const float fx = float(px), fy = float(py);
+      const int q = ((py - y0) / kSubSize) * kSubPerRow + (px - x0) / kSubSize;
+      const int list_end = tile.sub_begin[q + 1];
+      for (int base = tile.sub_begin[q]; base < list_end && !done; base += kChunk) {
+        const int stop = std::min(list_end, base + kChunk);
+        for (std::uint64_t mask = tile.SubPreTest(base, stop, fx, fy); mask != 0; mask &= mask - 1) {
+          const int k = tile.sub_ids[base + __builtin_ctzll(mask)];
+          float alpha, vis;
+          if (!AlphaFromSigma(tile.opacity[k], GaussianSigma(tile.Mean(k), tile.Conic(k), fx, fy), &alpha, &vis))
+            continue;
+          const float next = trans * (1.f - alpha);
+          if (next < kMinTransmittance) {
+            done = true;
+            break;
+          }
+          sums[static_cast<std::size_t>(k) * m + slot] += alpha * trans;
+          trans = next;
+        }
+      }
+    }
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < m; ++j) {
+      const float w = sums[static_cast<std::size_t>(k) * m + j];
+      if (w > 0.f) out->push_back({ids[k], classes[j], w});
+    }
+}
+
+}  // namespace
+
+void SumBlendWeights(const ForwardState& s, const std::int32_t* pixel_class,
+                     std::vector<std::vector<ClassWeight>>* per_tile) {
+  CCGS_CHECK(s.device.type == core::DeviceType::kCpu,
+             "render::SumBlendWeights: the state was filled on " << s.device.ToString()
+                                                                 << "; only CPU states are supported");
+  CCGS_CHECK(pixel_class != nullptr && per_tile != nullptr, "render::SumBlendWeights: null argument");
+  const CpuTileLists<float>& lists = ForwardTileLists(s);
+  const int tiles_x = s.camera.tiles_x(), tiles_y = s.camera.tiles_y();
+  const int tile_count = tiles_x * tiles_y;
+  per_tile->resize(tile_count);
+  core::ParallelForRange(tile_count, 1, [&](std::int64_t chunk_begin, std::int64_t chunk_end) {
+    for (std::int64_t t = chunk_begin; t < chunk_end; ++t) {
+      const std::int32_t begin = s.tile_ranges.data()[2 * t];
+      const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
+      SumTileWeights(lists.tiles[t], s.sorted_ids.data() + begin, x0, y0, s.camera.width, s.camera.height,
+                     pixel_class, &(*per_tile)[t]);
+    }
+  });
+}
+
 template void ForwardCpu(const RenderCamera&, const GaussianParamsT<float>&, const RenderOptions&,
                          const RenderOutputsT<float>&, ForwardStateT<float>*);
 template void ForwardCpu(const RenderCamera&, const GaussianParamsT<double>&, const RenderOptions&,

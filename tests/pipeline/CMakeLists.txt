@@ -18,3 +18,12 @@ if(e2e_ready)
   target_compile_definitions(run_transaction_test PRIVATE CCGS_TOOL="$<TARGET_FILE:ccgs_tool>")
   add_dependencies(run_transaction_test ccgs_tool ${e2e_plugins})
 endif()
+
+# `ccgs segment` on a field trained with the identity terms off, stripped to its 3DGS columns.
+set(segment_plugins ${e2e_plugins} ccgs_plugin_optimizer_lift ccgs_plugin_pointmap_field_depth)
+if(e2e_ready AND TARGET ccgs_plugin_optimizer_lift AND TARGET ccgs_plugin_pointmap_field_depth)
+  ccgs_add_test(NAME segment_end_to_end_test SOURCES segment_end_to_end_test.cc
+                DEPS ccgs::synth ccgs::scene nlohmann_json::nlohmann_json)
+  target_compile_definitions(segment_end_to_end_test PRIVATE CCGS_TOOL="$<TARGET_FILE:ccgs_tool>")
+  add_dependencies(segment_end_to_end_test ccgs_tool ${segment_plugins})
+endif()

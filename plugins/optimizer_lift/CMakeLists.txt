@@ -1,0 +1,12 @@
+# The field-lifting stage: segments an existing 3DGS field by a blend-weight vote over the
+# training views. Its logic is a library the tests and the benchmark link directly.
+ccgs_add_library(NAME optimizer_lift_core
+  SOURCES field_vote.cc lift.cc
+  PUBLIC_DEPS ccgs::sdk ccgs::core ccgs::render ccgs::field_file)
+ccgs_add_plugin(NAME optimizer_lift SOURCES plugin.cc DEPS ccgs::optimizer_lift_core)
+
+ccgs_add_test(NAME optimizer_lift_test SOURCES field_vote_test.cc DEPS ccgs::optimizer_lift_core)
+
+if(CCGS_BUILD_BENCHMARKS)
+  ccgs_add_program(NAME bench_lift SOURCES bench_lift.cc DEPS ccgs::optimizer_lift_core nlohmann_json::nlohmann_json)
+endif()

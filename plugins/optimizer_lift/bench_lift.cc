@@ -1,0 +1,185 @@
+// Lifting speed and memory: the closed-form vote of org.ccgs.optimizer.lift over V views of a
+// field of N Gaussians (one forward pass and one blend-weight pass per view).
+//
+//   bench_lift [--json] [--threads 2] [--gaussians 1000000] [--views 200] [--size 640x480] [--sh-degree 3]
+//   bench_lift --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N]
+//
+// The generated field fills the frustum of a reference camera (render/random_scene.h); the views
+// look at its centre from a circle of eyes around the reference one. The id images split every
+// view into 8 x 6 blocks, so a tile sees one to four ids, as with real masks. A user's field
+// (any 3DGS PLY) is voted over the cameras of a camera list (scene/camera_list.h, which reads a
+// 3DGS cameras.json too) with the same block ids.
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "framework/core/parallel_for.h"
+#include "framework/core/timer.h"
+#include "framework/render/random_scene.h"
+#include "framework/scene/camera_list.h"
+#include "framework/scene/field_ply.h"
+#include "plugins/optimizer_lift/field_vote.h"
+
+using namespace ccgs;
+
+namespace {
+
+struct Args {
+  bool json = false;
+  int threads = 2;
+  long gaussians = 1000000;
+  int views = 200;
+  int width = 640, height = 480;
+  int sh_degree = 3;
+  std::string field, cameras;
+};
+
+[[noreturn]] void Usage(const std::string& problem) {
+  std::cerr << "bench_lift: " << problem
+            << "\nusage: bench_lift [--json] [--threads N] [--gaussians N] [--views V] [--size WxH] [--sh-degree 0..3]\n"
+               "       bench_lift --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N]\n";
+  std::exit(2);
+}
+
+long ParseInt(const std::string& s, const std::string& flag) {
+  char* end = nullptr;
+  const long v = std::strtol(s.c_str(), &end, 10);
+  if (s.empty() || *end != '\0' || v < 1) Usage(flag + ": '" + s + "' is not a positive integer");
+  return v;
+}
+
+Args Parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string f = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) Usage(f + " needs a value");
+      return argv[++i];
+    };
+    if (f == "--json") {
+      a.json = true;
+    } else if (f == "--threads") {
+      a.threads = static_cast<int>(ParseInt(value(), f));
+    } else if (f == "--gaussians") {
+      a.gaussians = ParseInt(value(), f);
+    } else if (f == "--views") {
+      a.views = static_cast<int>(ParseInt(value(), f));
+    } else if (f == "--size") {
+      const std::string v = value();
+      const auto x = v.find('x');
+      if (x == std::string::npos) Usage(f + ": '" + v + "' is not WxH");
+      a.width = static_cast<int>(ParseInt(v.substr(0, x), f));
+      a.height = static_cast<int>(ParseInt(v.substr(x + 1), f));
+    } else if (f == "--sh-degree") {
+      a.sh_degree = std::atoi(value().c_str());
+      if (a.sh_degree < 0 || a.sh_degree > 3) Usage("--sh-degree must be 0..3");
+    } else if (f == "--field") {
+      a.field = value();
+    } else if (f == "--cameras") {
+      a.cameras = value();
+    } else {
+      Usage("unknown argument '" + f + "'");
+    }
+  }
+  if (a.field.empty() != a.cameras.empty()) Usage("--field and --cameras go together");
+  return a;
+}
+
+sdk::GaussianField GeneratedField(const Args& a, std::vector<sdk::Camera>* cameras) {
+  const double origin[3] = {0, 0, 0}, centre[3] = {0, 0, 3.5};
+  const sdk::Camera reference = render::LookAtCamera(a.width, a.height, 0.9 * a.width, origin, centre);
+  const auto scene = render::RandomScene<float>(render::RenderCamera::FromSdk(reference), a.gaussians, a.sh_degree,
+                                                0, 7, 1.0, 6.0, 2.0);
+  sdk::GaussianField f;
+  f.sh_degree = a.sh_degree;
+  f.identity_dim = 0;
+  f.means = scene.means;
+  f.log_scales = scene.log_scales;
+  f.rotations = scene.quats;
+  f.opacity_logits = scene.opacity_logits;
+  f.sh = scene.sh;
+  f.labels.assign(a.gaussians, sdk::kNoObject);
+  for (int v = 0; v < a.views; ++v) {
+    const double t = 2 * M_PI * v / a.views;
+    const double eye[3] = {0.4 * std::cos(t), 0.3 * std::sin(t), 0.2 * std::sin(2 * t)};
+    cameras->push_back(render::LookAtCamera(a.width, a.height, 0.9 * a.width, eye, centre));
+  }
+  return f;
+}
+
+sdk::LabelImage BlockIds(int width, int height, int view) {
+  sdk::LabelImage ids(width, height, 1);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) ids.at(x, y)[0] = 1 + (x * 8 / width + view) % 8 + 8 * (y * 6 / height);
+  return ids;
+}
+
+std::size_t FieldBytes(const sdk::GaussianField& f) {
+  return (f.means.size() + f.log_scales.size() + f.rotations.size() + f.opacity_logits.size() + f.sh.size() +
+          f.identity.size()) * sizeof(float) + f.labels.size() * sizeof(sdk::label_t);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args a = Parse(argc, argv);
+  core::SetThreadCount(a.threads);
+  std::vector<sdk::Camera> cameras;
+  sdk::GaussianField field;
+  try {
+    if (a.field.empty()) {
+      field = GeneratedField(a, &cameras);
+    } else {
+      field = scene::ReadFieldPly(a.field);
+      cameras = scene::ReadCameraList(a.cameras);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "bench_lift: " << e.what() << "\n";
+    return 1;
+  }
+  const std::size_t field_bytes = FieldBytes(field);
+  std::vector<sdk::LabelImage> ids;
+  for (std::size_t v = 0; v < cameras.size(); ++v)
+    ids.push_back(BlockIds(cameras[v].width, cameras[v].height, static_cast<int>(v)));
+  const std::int64_t peak_before = core::PeakMemoryBytes();
+  core::Timer timer;
+  lift::FieldVote vote(field, {});
+  for (std::size_t v = 0; v < cameras.size(); ++v) vote.AddView(cameras[v], ids[v]);
+  sdk::GaussianField out = field;
+  const lift::VoteSummary s = vote.Finish(&out);
+  const double seconds = timer.Seconds();
+  const nlohmann::json result = {
+      {"gaussians", static_cast<std::int64_t>(field.size())},
+      {"views", s.views},
+      {"width", cameras.empty() ? 0 : cameras[0].width},
+      {"height", cameras.empty() ? 0 : cameras[0].height},
+      {"sh_degree", field.sh_degree},
+      {"threads", a.threads},
+      {"seconds", seconds},
+      {"seconds_per_view", s.views > 0 ? seconds / s.views : 0},
+      {"seen", s.seen},
+      {"labelled", s.labelled},
+      {"ambiguous", s.ambiguous},
+      {"field_bytes", field_bytes},
+      {"vote_bytes", s.vote_bytes},
+      {"vote_bytes_per_field_byte", double(s.vote_bytes) / double(field_bytes)},
+      {"peak_memory_bytes_before_vote", peak_before},
+      {"peak_memory_bytes", core::PeakMemoryBytes()}};
+  if (a.json) {
+    std::cout << result.dump(2) << "\n";
+  } else {
+    std::printf("lift vote: %lld Gaussians (SH %d), %d views at %dx%d, %d threads: %.2f s (%.3f s/view); %lld seen, "
+                "%lld labelled; vote state %.0f MiB = %.2f x the field's %.0f MiB; peak %.0f MiB (%.0f before)\n",
+                static_cast<long long>(field.size()), field.sh_degree, s.views, result["width"].get<int>(),
+                result["height"].get<int>(), a.threads, seconds, result["seconds_per_view"].get<double>(),
+                static_cast<long long>(s.seen), static_cast<long long>(s.labelled), s.vote_bytes / 1048576.0,
+                double(s.vote_bytes) / double(field_bytes), field_bytes / 1048576.0,
+                core::PeakMemoryBytes() / 1048576.0, peak_before / 1048576.0);
+  }
+  return 0;
+}

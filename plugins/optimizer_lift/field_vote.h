@@ -1,0 +1,90 @@
+// Lifting 2D masks onto a fixed Gaussian field by a closed-form vote: for every training view,
+// each Gaussian's blend weight alpha * T (from the project's rasteriser, the same forward pass
+// training uses) is summed per consistent mask id it lands on; a Gaussian takes the id with the
+// largest share of its total weight when that share and the total pass thresholds. Geometry and
+// colour are never touched. The body of the org.ccgs.optimizer.lift plugin, shared with its tests
+// and benchmark.
+//
+//   FieldVote vote(field, options);
+//   for (view ...) vote.AddView(camera, mask_labels);
+//   VoteSummary summary = vote.Finish(&field);   // labels, identity encodings and classifier
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "ccgs/sdk/options.h"
+#include "ccgs/sdk/types.h"
+#include "framework/render/rasterizer.h"
+
+namespace ccgs::lift {
+
+struct VoteOptions {
+  // A Gaussian takes its best id when at least this share of its total weight lands on it.
+  double min_share = 0.5;
+  // ... and when its total weight over every view, in pixels' worth of alpha * T, is at least this.
+  double min_weight = 0.05;
+  // Pixels no mask covers vote for "no object" (a Gaussian mostly seen there stays unlabelled).
+  // Off by default: automatic masks leave holes on objects, which would unlabel their Gaussians.
+  bool count_unmasked = false;
+  // Length of the identity encoding written for each Gaussian (one code per object id).
+  std::int64_t identity_dim = 16;
+  std::int64_t seed = 1;  // of the identity codes beyond the first identity_dim (orthonormal) ones
+  // Throws std::invalid_argument naming the option.
+  void Check() const;
+};
+
+// What the vote found, Gaussian by Gaussian (every Gaussian is in exactly one of the last five).
+struct VoteSummary {
+  std::int64_t gaussians = 0;
+  int views = 0;
+  std::int64_t seen = 0;        // some weight in some view
+  std::int64_t labelled = 0;    // took an object id
+  std::int64_t ambiguous = 0;   // enough weight, but no id reached min_share
+  std::int64_t weak = 0;        // seen, total weight below min_weight
+  std::int64_t background = 0;  // the largest share was "no object"
+  std::int64_t unseen = 0;      // no weight in any view
+  int classes = 0;              // distinct object ids given to Gaussians
+  double seconds = 0;           // in AddView and Finish
+  std::size_t vote_bytes = 0;   // the vote's own state (per-Gaussian slots, tile sums, render state)
+};
+
+class FieldVote {
+ public:
+  // The field must outlive the vote and keep its size; only its geometry and opacity are read.
+  FieldVote(const sdk::GaussianField& field, const VoteOptions& options);
+
+  // Adds one view: `labels` is the view's consistent id image at the camera's resolution.
+  // Throws ccgs::InputError naming the view when the sizes differ.
+  void AddView(const sdk::Camera& camera, const sdk::LabelImage& labels, const std::string& view_name = "");
+
+  // Writes each Gaussian's label, identity encoding (its object's code; a share-weighted mix of
+  // codes for an ambiguous or weak one; zero when unseen) and the classifier into *field (the
+  // field given to the constructor or a copy of it), and returns the counts.
+  VoteSummary Finish(sdk::GaussianField* field);
+
+  // The best id of Gaussian i so far and its share of the total weight (kNoObject, 0 when unseen).
+  sdk::label_t Best(std::int64_t i, double* share = nullptr, double* total = nullptr) const;
+
+ private:
+  static constexpr int kSlots = 4;  // ids kept per Gaussian; weight of further ids goes to other_
+
+  const sdk::GaussianField& field_;
+  VoteOptions options_;
+  std::int64_t n_ = 0;
+  int views_ = 0;
+  double seconds_ = 0;
+  std::vector<sdk::label_t> slot_label_;  // [N, kSlots], -1 = free
+  std::vector<float> slot_weight_;        // [N, kSlots]
+  std::vector<float> other_;              // [N] weight of ids that found no free slot
+  std::vector<std::int32_t> pixel_class_;
+  render::ForwardState state_;
+  std::vector<std::vector<render::ClassWeight>> tiles_;
+};
+
+// `count` identity codes of length `dim`: orthonormal for the first min(count, dim), unit vectors
+// from a seeded generator beyond (deterministic for a seed).
+std::vector<float> IdentityCodes(int count, int dim, std::uint64_t seed);
+
+}  // namespace ccgs::lift

@@ -1,0 +1,95 @@
+#include "plugins/optimizer_lift/lift.h"
+
+#include <cstdio>
+#include <sstream>
+
+#include "framework/core/check.h"
+#include "framework/core/log.h"
+#include "framework/core/timer.h"
+#include "framework/scene/field_ply.h"
+
+namespace ccgs::lift {
+
+const sdk::OptionSchema<LiftOptions>& LiftSchema() {
+  using O = LiftOptions;
+  using V = VoteOptions;
+  static const sdk::OptionSchema<O> schema{
+      sdk::Text("field", &O::field, "the 3DGS PLY to segment (Inria 3DGS, gsplat, nerfstudio ns-export, ccgs)")
+          .Required(),
+      sdk::Number("min_share", &V::min_share, sdk::Between(0, 1),
+                  "a Gaussian takes its best id when at least this share of its blend weight lands on it"),
+      sdk::Number("min_weight", &V::min_weight, sdk::AtLeast(0),
+                  "... and its blend weight over all views (pixels' worth of alpha * T) is at least this"),
+      sdk::Flag("count_unmasked", &V::count_unmasked,
+                "pixels no mask covers vote for 'no object' (false: they do not vote)"),
+      sdk::Int("identity_dim", &V::identity_dim, 1, 64, "length of the identity encoding written per Gaussian"),
+      sdk::Int("seed", &V::seed, 0, std::int64_t(1) << 62,
+               "seed of the identity codes beyond the first identity_dim (orthonormal) ones")};
+  return schema;
+}
+
+void LiftOptions::Check() const {
+  LiftSchema().Check(*this);
+  if (field.empty()) throw std::invalid_argument("option 'field' is empty");
+  VoteOptions::Check();
+}
+
+void RunLift(const LiftOptions& options, const sdk::OptimizationInput& input, const sdk::ProgressCallback& progress,
+             sdk::GaussianField* field, sdk::StageSummary* summary) {
+  core::Timer timer;
+  CCGS_CHECK_INPUT(input.masks.size() == input.frames.size(),
+                   "lift: " << input.masks.size() << " mask sets for " << input.frames.size() << " frames");
+  *field = scene::ReadFieldPly(options.field);
+  CCGS_CHECK_INPUT(field->size() > 0, options.field << ": the field has no Gaussians");
+  const double read_seconds = timer.Seconds();
+  FieldVote vote(*field, options);
+  bool stopped = false;
+  for (std::size_t i = 0; i < input.frames.size(); ++i) {
+    vote.AddView(input.frames[i].camera, input.masks[i].labels, input.frames[i].name);
+    if (!sdk::ReportProgress(progress, {"lift", static_cast<std::int64_t>(i + 1),
+                                        static_cast<std::int64_t>(input.frames.size()), {}})) {
+      stopped = true;
+      break;
+    }
+  }
+  const VoteSummary v = vote.Finish(field);
+  CCGS_CHECK_INPUT(v.seen > 0, options.field << ": none of its " << v.gaussians << " Gaussians is seen by any of the "
+                                             << v.views
+                                             << " training cameras (all behind or outside every view): the field and "
+                                                "the dataset's poses are not in the same frame");
+  if (v.seen * 10 < v.gaussians) {
+    CCGS_WARN(options.field << ": only " << v.seen << " of " << v.gaussians
+                            << " Gaussians are seen by the training cameras; the rest stay unlabelled");
+  }
+  CCGS_CHECK_INPUT(v.labelled > 0, options.field << ": no Gaussian took an object id (" << v.seen << " seen, "
+                                                 << v.ambiguous << " ambiguous, " << v.weak << " weak, " << v.background
+                                                 << " on unmasked pixels): are the masks empty?");
+  const double seconds = timer.Seconds();
+  summary->stopped_early = stopped;
+  summary->figures = {{"gaussians", double(v.gaussians)},
+                      {"views", double(v.views)},
+                      {"seen", double(v.seen)},
+                      {"labelled", double(v.labelled)},
+                      {"ambiguous", double(v.ambiguous)},
+                      {"weak", double(v.weak)},
+                      {"background", double(v.background)},
+                      {"unseen", double(v.unseen)},
+                      {"classes", double(v.classes)},
+                      {"seconds", seconds},
+                      {"read_seconds", read_seconds},
+                      {"vote_seconds", v.seconds},
+                      {"seconds_per_view", v.views > 0 ? v.seconds / v.views : 0},
+                      {"vote_bytes", double(v.vote_bytes)},
+                      {"peak_memory_bytes", double(core::PeakMemoryBytes())}};
+  char brief[256];
+  std::snprintf(brief, sizeof brief,
+                "%lld Gaussians over %d views in %.1f s: %lld labelled (%d ids), %lld ambiguous, %lld weak, %lld on "
+                "unmasked pixels, %lld unseen%s",
+                static_cast<long long>(v.gaussians), v.views, seconds, static_cast<long long>(v.labelled), v.classes,
+                static_cast<long long>(v.ambiguous), static_cast<long long>(v.weak),
+                static_cast<long long>(v.background), static_cast<long long>(v.unseen),
+                stopped ? " (stopped early)" : "");
+  summary->brief = brief;
+}
+
+}  // namespace ccgs::lift

@@ -1,0 +1,193 @@
+// `ccgs segment` as a user runs it on a field trained elsewhere: a field is trained on a generated
+// room with the identity terms off and its segmentation columns stripped (a plain 3DGS PLY), then
+// segmented from noisy per-frame masks and scored on held-out views and the 3D ground truth.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "framework/scene/field_ply.h"
+#include "framework/synth/generate.h"
+
+namespace fs = std::filesystem;
+using namespace ccgs;
+
+namespace {
+
+struct Outcome {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+Outcome RunTool(const std::string& arguments, const fs::path& dir) {
+  const fs::path err_file = dir / "stderr.txt";
+  const std::string command = std::string(CCGS_TOOL) + " " + arguments + " 2>" + err_file.string();
+  Outcome o;
+  FILE* pipe = popen(command.c_str(), "r");
+  char buffer[4096];
+  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) o.out.append(buffer, n);
+  const int status = pclose(pipe);
+  o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream err(err_file);
+  o.err.assign(std::istreambuf_iterator<char>(err), {});
+  return o;
+}
+
+class SegmentEndToEnd : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("ccgs_segment_e2e_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    synth::GenerateOptions options;
+    options.frames = 16;
+    options.width = 128;
+    options.height = 96;
+    synth::GenerateRoom(options, (dir_ / "scene").string());
+    // A field trained without the identity terms (L_2d and L_3d off).
+    std::ofstream(dir_ / "train.yaml")
+        << "dataset: {path: scene, test_every: 8}\n"
+           "output: trained\n"
+           "segmenter:\n  plugin: org.ccgs.segmenter.noisy_gt\n  options: {gt_dir: "
+        << (dir_ / "scene").string()
+        << "}\n"
+           "pointmap: {plugin: org.ccgs.pointmap.depth}\n"
+           "associator: {plugin: org.ccgs.associator.pointmap}\n"
+           "optimizer:\n  plugin: org.ccgs.optimizer.ccgs\n"
+           "  options: {iterations: 300, max_initial_gaussians: 20000, device: cpu, w_2d: 0, w_3d: 0}\n";
+    const Outcome trained = RunTool("run --quiet --json " + (dir_ / "train.yaml").string(), dir_);
+    ASSERT_EQ(trained.exit_code, 0) << trained.err;
+    // What another trainer hands over: the 3DGS columns only.
+    field_ = scene::ReadFieldPly(dir_ / "trained" / "field.ply");
+    field_.labels.assign(field_.size(), sdk::kNoObject);
+    field_.identity.clear();
+    field_.identity_dim = 0;
+    field_.classifier_weights.clear();
+    field_.classifier_bias.clear();
+    field_.class_labels.clear();
+    scene::WriteFieldPly(dir_ / "splat.ply", field_, {false, false});
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static std::string Segment(const std::string& extra, const std::string& out) {
+    return "segment --quiet --json " + (dir_ / "splat.ply").string() + " --dataset " + (dir_ / "scene").string() +
+           " --segmenter noisy_gt --segmenter-option gt_dir=" + (dir_ / "scene").string() +
+           " --test-every 8 --export ply --out " + (dir_ / out).string() + " " + extra;
+  }
+  static nlohmann::json Scores(const fs::path& field) {
+    const Outcome o =
+        RunTool("eval field --json " + field.string() + " --dataset " + (dir_ / "scene").string() + " --test-every 8",
+                dir_);
+    EXPECT_EQ(o.exit_code, 0) << o.err;
+    return o.exit_code == 0 ? nlohmann::json::parse(o.out) : nlohmann::json::object();
+  }
+
+  static fs::path dir_;
+  static sdk::GaussianField field_;
+};
+fs::path SegmentEndToEnd::dir_;
+sdk::GaussianField SegmentEndToEnd::field_;
+
+const nlohmann::json* Stage(const nlohmann::json& summary, const std::string& name) {
+  for (const auto& s : summary["stages"])
+    if (s["stage"] == name) return &s;
+  return nullptr;
+}
+
+}  // namespace
+
+TEST_F(SegmentEndToEnd, LabelsAFieldTrainedWithoutIdentityLeavingItsGeometry) {
+  const Outcome o = RunTool(Segment("", "seg"), dir_);
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const auto summary = nlohmann::json::parse(o.out);
+  const nlohmann::json* lift = Stage(summary, "optimise");
+  ASSERT_NE(lift, nullptr);
+  EXPECT_EQ((*lift)["plugin"], "org.ccgs.optimizer.lift");
+  EXPECT_EQ((*Stage(summary, "pointmap"))["plugin"], "org.ccgs.pointmap.depth");  // the room has depth
+  const auto& figures = (*lift)["figures"];
+  const double n = figures["gaussians"];
+  EXPECT_EQ(n, static_cast<double>(field_.size()));
+  EXPECT_EQ(figures["views"], 14);
+  // Every Gaussian is in exactly one count; most are labelled.
+  EXPECT_EQ(figures["labelled"].get<double>() + figures["ambiguous"].get<double>() + figures["weak"].get<double>() +
+                figures["background"].get<double>() + figures["unseen"].get<double>(),
+            n);
+  EXPECT_GT(figures["labelled"].get<double>(), 0.8 * n);
+  EXPECT_GE(figures["classes"].get<double>(), 8);
+
+  // Geometry and colour bit for bit; labels and identity from the vote.
+  const sdk::GaussianField seg = scene::ReadFieldPly(dir_ / "seg" / "field.ply");
+  EXPECT_EQ(seg.means, field_.means);
+  EXPECT_EQ(seg.log_scales, field_.log_scales);
+  EXPECT_EQ(seg.rotations, field_.rotations);
+  EXPECT_EQ(seg.opacity_logits, field_.opacity_logits);
+  EXPECT_EQ(seg.sh, field_.sh);
+  EXPECT_EQ(seg.identity_dim, 16);
+  EXPECT_EQ(seg.class_labels.size(), static_cast<std::size_t>(figures["classes"].get<double>()));
+  std::set<sdk::label_t> labels(seg.labels.begin(), seg.labels.end());
+  EXPECT_GE(labels.size(), 8u);
+  EXPECT_TRUE(fs::exists(dir_ / "seg" / "scene.yaml"));
+  EXPECT_TRUE(fs::exists(dir_ / "seg" / "report.html"));
+  EXPECT_TRUE(fs::is_directory(dir_ / "seg" / "masks"));
+  EXPECT_TRUE(fs::is_directory(dir_ / "seg" / "export"));
+
+  // Scored on the two held-out views and the room's labelled point cloud.
+  const nlohmann::json scores = Scores(dir_ / "seg" / "field.ply");
+  EXPECT_GT(scores.value("miou_m", 0.0), 50.0) << scores.dump();
+  EXPECT_GT(scores.value("miou_3d", 0.0), 40.0) << scores.dump();
+  // The written scene config repeats the run.
+  const Outcome again = RunTool("run --quiet --json " + (dir_ / "seg" / "scene.yaml").string(), dir_);
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(scene::ReadFieldPly(dir_ / "seg" / "field.ply").labels, seg.labels);
+}
+
+TEST_F(SegmentEndToEnd, PointmapsRenderedFromTheFieldServeAssociation) {
+  const Outcome o = RunTool(Segment("--pointmap field", "seg_field_depth"), dir_);
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const auto summary = nlohmann::json::parse(o.out);
+  EXPECT_EQ((*Stage(summary, "pointmap"))["plugin"], "org.ccgs.pointmap.field_depth");
+  EXPECT_GT((*Stage(summary, "pointmap"))["figures"]["valid_points"].get<double>(), 0.9 * 14 * 128 * 96);
+  const nlohmann::json scores = Scores(dir_ / "seg_field_depth" / "field.ply");
+  EXPECT_GT(scores.value("miou_m", 0.0), 50.0) << scores.dump();
+  EXPECT_GT(scores.value("miou_3d", 0.0), 40.0) << scores.dump();
+}
+
+TEST_F(SegmentEndToEnd, AFieldNoCameraSeesIsRefusedNamingTheFileAndWritesNothing) {
+  sdk::GaussianField far = field_;
+  for (std::size_t i = 0; i < far.size(); ++i) far.means[3 * i + 2] += 1000.f;
+  const fs::path ply = dir_ / "far.ply";
+  scene::WriteFieldPly(ply, far, {false, false});
+  const std::string command = "segment --quiet " + ply.string() + " --dataset " + (dir_ / "scene").string() +
+                              " --segmenter noisy_gt --segmenter-option gt_dir=" + (dir_ / "scene").string() +
+                              " --pointmap field --out " + (dir_ / "seg_far").string();
+  const Outcome o = RunTool(command, dir_);
+  EXPECT_EQ(o.exit_code, 1);
+  EXPECT_NE(o.err.find(ply.string() + ": no camera of the 14 frames sees the field"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir_ / "seg_far"));
+  // With the dataset's depth the lift stage itself refuses it.
+  const Outcome depth = RunTool(
+      "segment --quiet " + ply.string() + " --dataset " + (dir_ / "scene").string() +
+          " --segmenter noisy_gt --segmenter-option gt_dir=" + (dir_ / "scene").string() + " --out " +
+          (dir_ / "seg_far").string(),
+      dir_);
+  EXPECT_EQ(depth.exit_code, 1);
+  EXPECT_NE(depth.err.find(ply.string() + ": none of its"), std::string::npos) << depth.err;
+  EXPECT_FALSE(fs::exists(dir_ / "seg_far"));
+}
+
+TEST_F(SegmentEndToEnd, UsageErrorsExitTwo) {
+  EXPECT_EQ(RunTool("segment " + (dir_ / "splat.ply").string() + " --dataset scene --out x", dir_).exit_code, 2);
+  const Outcome both = RunTool("segment " + (dir_ / "splat.ply").string() +
+                                   " --dataset scene --masks m --segmenter rgbd --out x",
+                               dir_);
+  EXPECT_EQ(both.exit_code, 2);
+  const Outcome help = RunTool("segment --help", dir_);
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("--masks"), std::string::npos);
+  EXPECT_NE(help.out.find("Inria 3DGS output folder"), std::string::npos);
+}

@@ -9,6 +9,8 @@
 // view into 8 x 6 blocks, so a tile sees one to four ids, as with real masks. A user's field
 // (any 3DGS PLY) is voted over the cameras of a camera list (scene/camera_list.h, which reads a
 // 3DGS cameras.json too) with the same block ids.
+#include <sys/resource.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -115,8 +117,15 @@ sdk::GaussianField GeneratedField(const Args& a, std::vector<sdk::Camera>* camer
 sdk::LabelImage BlockIds(int width, int height, int view) {
   sdk::LabelImage ids(width, height, 1);
   for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x) ids.at(x, y)[0] = 1 + (x * 8 / width + view) % 8 + 8 * (y * 6 / height);
+    for (int x = 0; x < width; ++x) ids.at(x, y)[0] = 1 + x * 8 / width + 8 * (y * 6 / height);
   return ids;
+}
+
+// User + system CPU time of the process so far: on a shared machine, wall time alone overstates the work.
+double CpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_utime.tv_sec + usage.ru_stime.tv_sec + 1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
 }
 
 std::size_t FieldBytes(const sdk::GaussianField& f) {
@@ -147,6 +156,7 @@ int main(int argc, char** argv) {
   for (std::size_t v = 0; v < cameras.size(); ++v)
     ids.push_back(BlockIds(cameras[v].width, cameras[v].height, static_cast<int>(v)));
   const std::int64_t peak_before = core::PeakMemoryBytes();
+  const double cpu_before = CpuSeconds();
   core::Timer timer;
   lift::FieldVote vote(field, {});
   for (std::size_t v = 0; v < cameras.size(); ++v) vote.AddView(cameras[v], ids[v]);
@@ -162,6 +172,11 @@ int main(int argc, char** argv) {
       {"threads", a.threads},
       {"seconds", seconds},
       {"seconds_per_view", s.views > 0 ? seconds / s.views : 0},
+      {"forward_seconds", s.forward_seconds},
+      {"weight_seconds", s.weight_seconds},
+      {"merge_seconds", s.merge_seconds},
+      {"tile_entries_per_view", s.views > 0 ? double(s.tile_entries) / s.views : 0},
+      {"cpu_seconds", CpuSeconds() - cpu_before},
       {"seen", s.seen},
       {"labelled", s.labelled},
       {"ambiguous", s.ambiguous},
@@ -174,10 +189,11 @@ int main(int argc, char** argv) {
     std::cout << result.dump(2) << "\n";
   } else {
     std::printf("lift vote: %lld Gaussians (SH %d), %d views at %dx%d, %d threads: %.2f s (%.3f s/view); %lld seen, "
-                "%lld labelled; vote state %.0f MiB = %.2f x the field's %.0f MiB; peak %.0f MiB (%.0f before)\n",
+                "%lld labelled (forward %.2f s, weights %.2f s, merge %.2f s; %.0f CPU s); vote state %.0f MiB = %.2f x the field's %.0f MiB; peak %.0f MiB (%.0f before)\n",
                 static_cast<long long>(field.size()), field.sh_degree, s.views, result["width"].get<int>(),
                 result["height"].get<int>(), a.threads, seconds, result["seconds_per_view"].get<double>(),
-                static_cast<long long>(s.seen), static_cast<long long>(s.labelled), s.vote_bytes / 1048576.0,
+                static_cast<long long>(s.seen), static_cast<long long>(s.labelled), s.forward_seconds, s.weight_seconds,
+                s.merge_seconds, CpuSeconds() - cpu_before, s.vote_bytes / 1048576.0,
                 double(s.vote_bytes) / double(field_bytes), field_bytes / 1048576.0,
                 core::PeakMemoryBytes() / 1048576.0, peak_before / 1048576.0);
   }

@@ -74,6 +74,8 @@ void FieldVote::AddView(const sdk::Camera& camera, const sdk::LabelImage& labels
   g.sh_degree = 0;
   render::Forward(core::Device{}, render::RenderCamera::FromSdk(camera), g, render::RenderOptions{},
                   render::RenderOutputs{}, &state_);
+  forward_seconds_ += timer.Seconds();
+  tile_entries_ += state_.intersection_count;
   const std::int32_t* classes = labels.pixels.data();
   if (!options_.count_unmasked) {
     pixel_class_.resize(labels.pixels.size());
@@ -81,7 +83,10 @@ void FieldVote::AddView(const sdk::Camera& camera, const sdk::LabelImage& labels
       pixel_class_[p] = labels.pixels[p] == sdk::kNoObject ? -1 : labels.pixels[p];
     classes = pixel_class_.data();
   }
+  const double before_weights = timer.Seconds();
   render::SumBlendWeights(state_, classes, &tiles_);
+  const double before_merge = timer.Seconds();
+  weight_seconds_ += before_merge - before_weights;
 
   // Merge in tile order, each thread owning a range of Gaussians: a Gaussian's sums arrive in the
   // same order whatever the thread count, so the result is deterministic.
@@ -104,7 +109,9 @@ void FieldVote::AddView(const sdk::Camera& camera, const sdk::LabelImage& labels
       }
   });
   ++views_;
-  seconds_ += timer.Seconds();
+  const double seconds = timer.Seconds();
+  merge_seconds_ += seconds - before_merge;
+  seconds_ += seconds;
 }
 
 sdk::label_t FieldVote::Best(std::int64_t i, double* share, double* total) const {
@@ -194,6 +201,10 @@ VoteSummary FieldVote::Finish(sdk::GaussianField* out) {
   out->classifier_bias.assign(classes.size(), 0.f);
   seconds_ += timer.Seconds();
   summary.seconds = seconds_;
+  summary.forward_seconds = forward_seconds_;
+  summary.weight_seconds = weight_seconds_;
+  summary.merge_seconds = merge_seconds_;
+  summary.tile_entries = tile_entries_;
   std::size_t tile_bytes = 0;
   for (const auto& t : tiles_) tile_bytes += t.capacity() * sizeof(render::ClassWeight);
   summary.vote_bytes = slot_label_.size() * sizeof(sdk::label_t) + slot_weight_.size() * sizeof(float) +

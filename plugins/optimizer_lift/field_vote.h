@@ -46,7 +46,11 @@ struct VoteSummary {
   std::int64_t background = 0;  // the largest share was "no object"
   std::int64_t unseen = 0;      // no weight in any view
   int classes = 0;              // distinct object ids given to Gaussians
-  double seconds = 0;           // in AddView and Finish
+  double seconds = 0;           // in AddView and Finish, of which:
+  double forward_seconds = 0;   //   the rasteriser's forward pass
+  double weight_seconds = 0;    //   the blend-weight pass over its tile lists
+  double merge_seconds = 0;     //   adding the sums into the per-Gaussian slots
+  std::int64_t tile_entries = 0;  // Gaussian-tile pairs over all views (the blend work)
   std::size_t vote_bytes = 0;   // the vote's own state (per-Gaussian slots, tile sums, render state)
 };
 
@@ -74,7 +78,8 @@ class FieldVote {
   VoteOptions options_;
   std::int64_t n_ = 0;
   int views_ = 0;
-  double seconds_ = 0;
+  double seconds_ = 0, forward_seconds_ = 0, weight_seconds_ = 0, merge_seconds_ = 0;
+  std::int64_t tile_entries_ = 0;
   std::vector<sdk::label_t> slot_label_;  // [N, kSlots], -1 = free
   std::vector<float> slot_weight_;        // [N, kSlots]
   std::vector<float> other_;              // [N] weight of ids that found no free slot

@@ -167,7 +167,7 @@ TEST_F(SegmentEndToEnd, AFieldNoCameraSeesIsRefusedNamingTheFileAndWritesNothing
                               " --pointmap field --out " + (dir_ / "seg_far").string();
   const Outcome o = RunTool(command, dir_);
   EXPECT_EQ(o.exit_code, 1);
-  EXPECT_NE(o.err.find(ply.string() + ": no camera of the 14 frames sees the field"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find(ply.string() + ": no camera of the 16 frames sees the field"), std::string::npos) << o.err;
   EXPECT_FALSE(fs::exists(dir_ / "seg_far"));
   // With the dataset's depth the lift stage itself refuses it.
   const Outcome depth = RunTool(

@@ -20,6 +20,7 @@
 #include "framework/core/timer.h"
 #include "framework/io/dataset.h"
 #include "framework/pipeline/scene_config.h"
+#include "framework/scene/field_ply.h"
 
 namespace ccgs::cli {
 namespace fs = std::filesystem;
@@ -99,18 +100,22 @@ std::string PluginId(const std::string& name, const std::string& kind) {
   return name.find('.') == std::string::npos ? "org.ccgs." + kind + "." + name : name;
 }
 
+// The scene config of a run. `absolute` writes every path absolute (the scene.yaml kept with the
+// result, which `ccgs run` resolves against its own folder); otherwise paths stay as typed, so that
+// messages name files the way the user wrote them.
 std::string SceneConfigText(const SegmentArgs& a, const std::string& field, const std::string& dataset,
-                            const std::string& pointmap) {
+                            const std::string& pointmap, bool absolute) {
+  auto path = [absolute](const std::string& p) { return Quoted(absolute ? Absolute(p) : p); };
   std::ostringstream yaml;
   yaml << "# Written by `ccgs segment`; `ccgs run` on this file repeats the run.\n"
-       << "dataset:\n  path: " << Quoted(dataset) << "\n";
+       << "dataset:\n  path: " << path(dataset) << "\n";
   if (a.width > 0) yaml << "  width: " << a.width << "\n  height: " << a.height << "\n";
   if (a.test_every > 0) yaml << "  test_every: " << a.test_every << "\n";
-  yaml << "output: " << Quoted(Absolute(a.out)) << "\n"
-       << "field: " << Quoted(field) << "\n"
+  yaml << "output: " << path(a.out) << "\n"
+       << "field: " << path(field) << "\n"
        << "segmenter:\n";
   if (!a.masks.empty()) {
-    yaml << "  plugin: org.ccgs.segmenter.maskfiles\n  options:\n    dir: " << Quoted(Absolute(a.masks)) << "\n";
+    yaml << "  plugin: org.ccgs.segmenter.maskfiles\n  options:\n    dir: " << path(a.masks) << "\n";
   } else {
     yaml << "  plugin: " << PluginId(a.segmenter, "segmenter") << "\n";
     if (!a.segmenter_options.empty()) yaml << "  options:\n";
@@ -188,7 +193,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     }
     CCGS_CHECK_USAGE(!dataset.empty(), "ccgs segment: --dataset DIR is required (the images the field was trained on)");
     CCGS_CHECK_INPUT(fs::is_regular_file(field, error), field.string() << ": no such file (the field to segment)");
-    dataset = Absolute(dataset);
+    scene::CheckFieldPlyHeader(field);
 
     std::string pointmap = a->pointmap;
     if (pointmap == "auto") {
@@ -199,9 +204,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     if (pointmap == "field") pointmap = "field_depth";
     pointmap = PluginId(pointmap, "pointmap");
 
-    const std::string text = SceneConfigText(*a, Absolute(field.string()), dataset, pointmap);
-    const pipeline::SceneConfig config =
-        pipeline::ParseSceneConfig(text, "ccgs segment (scene.yaml)", fs::current_path());
+    const pipeline::SceneConfig config = pipeline::ParseSceneConfig(
+        SceneConfigText(*a, field.string(), dataset, pointmap, false), "ccgs segment", fs::path());
+    const std::string text = SceneConfigText(*a, field.string(), dataset, pointmap, true);
     RunReport report = RunPipeline(config, global, a->run);
     core::WriteStreamAtomically(report.output->path() / "scene.yaml", [&](std::ostream& s) { s << text; }, false);
     report.files.push_back("scene.yaml");

@@ -239,14 +239,12 @@ void CheckFieldOutputApart(const fs::path& out, const fs::path& input, const std
   core::CheckOutputApart(FieldSidecarPath(out), what + "'s sidecar", inputs, what);
 }
 
-sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata, const FieldReadOptions& options) {
-  // A writer killed while replacing the field and its sidecar left a journal: finish its commit,
-  // so the pair read is the new one (without it the old pair is intact).
-  core::CompleteFileSet(FieldJournalPath(path));
-  const io::PlyData ply = io::ReadPly(path);
+namespace {
+
+// The 3DGS columns a field file must have; returns the SH degree its f_rest_* columns give.
+int CheckFieldColumns(const fs::path& path, const io::PlyData& ply) {
   CCGS_CHECK_INPUT(ply.Has("vertex"), path.string() << ": no 'vertex' element, not a Gaussian splat PLY");
   const io::PlyElement& vertex = ply.Element("vertex");
-  const std::size_t n = vertex.rows();
   for (const char* required : {"x", "y", "z", "f_dc_0", "f_dc_1", "f_dc_2", "opacity", "scale_0", "scale_1",
                                "scale_2", "rot_0", "rot_1", "rot_2", "rot_3"}) {
     CCGS_CHECK_INPUT(vertex.Has(required), path.string() << ": column '" << required
@@ -261,6 +259,21 @@ sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata, c
   }
   CCGS_CHECK_INPUT(degree >= 0, path.string() << ": " << rest
                                               << " f_rest_* columns; expected 0, 9, 24 or 45 (SH degree 0..3)");
+  return degree;
+}
+
+}  // namespace
+
+void CheckFieldPlyHeader(const fs::path& path) { CheckFieldColumns(path, io::ReadPlyHeader(path)); }
+
+sdk::GaussianField ReadFieldPly(const fs::path& path, FieldMetadata* metadata, const FieldReadOptions& options) {
+  // A writer killed while replacing the field and its sidecar left a journal: finish its commit,
+  // so the pair read is the new one (without it the old pair is intact).
+  core::CompleteFileSet(FieldJournalPath(path));
+  const io::PlyData ply = io::ReadPly(path);
+  const int degree = CheckFieldColumns(path, ply);
+  const io::PlyElement& vertex = ply.Element("vertex");
+  const std::size_t n = vertex.rows();
   sdk::GaussianField field;
   field.sh_degree = degree;
   const int k = field.sh_coefficients();

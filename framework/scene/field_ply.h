@@ -76,6 +76,11 @@ void CheckFieldOutputApart(const std::filesystem::path& out, const std::filesyst
 sdk::GaussianField ReadFieldPly(const std::filesystem::path& path, FieldMetadata* metadata = nullptr,
                                 const FieldReadOptions& options = {});
 
+// Checks from the header alone that `path` is a 3DGS PLY (the columns ReadFieldPly needs, an SH
+// degree 0..3), so a command can refuse a wrong file before any long step. Throws ccgs::InputError
+// naming the file and the missing column.
+void CheckFieldPlyHeader(const std::filesystem::path& path);
+
 // A field file, or a labelled point cloud PLY (x y z [red green blue] label, no 3DGS columns)
 // turned into a field with FieldFromPointCloud(cloud, point_scale): what `ccgs export` and
 // `ccgs edit` accept, so a segmented point cloud can be exported before any optimisation.

@@ -1,13 +1,17 @@
 // The optimizer plugin "org.ccgs.optimizer.lift": segments an existing 3DGS field by lifting the
 // consistent masks onto it (closed-form blend-weight vote), geometry and colour unchanged.
 #include "ccgs/sdk/plugin.h"
+#include "framework/scene/field_ply.h"
 #include "plugins/optimizer_lift/lift.h"
 
 namespace ccgs::lift {
 
 class LiftOptimizer final : public sdk::GaussianOptimizer {
  public:
-  explicit LiftOptimizer(const LiftOptions& options) : options_(options) { options_.Check(); }
+  explicit LiftOptimizer(const LiftOptions& options) : options_(options) {
+    options_.Check();
+    scene::CheckFieldPlyHeader(options_.field);  // a wrong file fails before any stage runs
+  }
 
   sdk::Status Optimize(const sdk::OptimizationInput& input, const sdk::ProgressCallback& progress,
                        sdk::GaussianField* field, sdk::StageSummary* summary) override {

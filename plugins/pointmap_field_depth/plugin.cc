@@ -10,7 +10,10 @@ namespace {
 
 class FieldDepthProvider : public sdk::PointmapProvider {
  public:
-  explicit FieldDepthProvider(const FieldDepthOptions& options) : options_(options) { options_.Check(); }
+  explicit FieldDepthProvider(const FieldDepthOptions& options) : options_(options) {
+    options_.Check();
+    scene::CheckFieldPlyHeader(options_.field);  // a wrong file fails before any stage runs
+  }
   sdk::Status Compute(std::span<const sdk::Frame> frames, const sdk::ProgressCallback& progress,
                       std::vector<sdk::Pointmap>* out) override {
     return sdk::Guard([&] {

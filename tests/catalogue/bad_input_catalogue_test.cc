@@ -692,6 +692,35 @@ std::vector<Case> Cases() {
                "run --quiet s.yaml", 1,
                "error: segment stage (org.ccgs.segmenter.maskfiles) failed: masks/rgb_0.png: the number of mask ids is "
                "5000, above the limit of 4096 (raise it with CCGS_MAX_MASKS_PER_FRAME)\n"});
+  // ---- existing fields given to ccgs segment
+  const std::string existing = "Existing fields (ccgs segment)";
+  c.push_back({existing, "a PLY without the 3DGS columns",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 Text(d / "f.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                                   "property float z\nend_header\n0 0 0\n");
+               },
+               "segment --quiet f.ply --dataset scene --segmenter rgbd --out o", 1,
+               "error: f.ply: column 'f_dc_0' is missing, not a 3DGS splat PLY\n"});
+  // Two Gaussians a kilometre away from the room the cameras look at.
+  const auto far_field = [](const fs::path& d) {
+    LinkScene(d);
+    std::string text = FieldPly("int", "1000 1000 1001 0 0 0 0 -3 -3 -3 1 0 0 0 2");
+    const std::string near_row = "\n0 0 0 0 0 0 0 -3 -3 -3 1 0 0 0 1\n";
+    text.replace(text.find(near_row), near_row.size(), "\n1000 1000 1000 0 0 0 0 -3 -3 -3 1 0 0 0 1\n");
+    Text(d / "f.ply", text);
+  };
+  c.push_back({existing, "a field no camera sees, pointmaps from the field", far_field,
+               "segment --quiet f.ply --dataset scene --segmenter noisy_gt --segmenter-option gt_dir=scene --pointmap "
+               "field --out o",
+               1,
+               "error: pointmap stage (org.ccgs.pointmap.field_depth) failed: f.ply: no camera of the 6 frames sees the "
+               "field (every rendered depth is empty): the field and the dataset's poses are not in the same frame\n"});
+  c.push_back({existing, "a field no camera sees, pointmaps from depth", far_field,
+               "segment --quiet f.ply --dataset scene --segmenter noisy_gt --segmenter-option gt_dir=scene --out o", 1,
+               "error: optimise stage (org.ccgs.optimizer.lift) failed: f.ply: none of its 2 Gaussians is seen by any of "
+               "the 6 training cameras (all behind or outside every view): the field and the dataset's poses are not in "
+               "the same frame\n"});
   return c;
 }
 

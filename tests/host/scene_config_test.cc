@@ -140,3 +140,12 @@ TEST(SceneConfig, MalformedInputThatOnceHungTheParserIsRefused) {
   // Found by fuzz_scene_config: a loop over the parser's documents never ended on this text.
   EXPECT_EQ(ErrorOf("\n  ,ath:: eoptimit:2"), "scene.yaml: the config is empty");
 }
+
+TEST(SceneConfig, AFieldSourceResolvesAgainstTheConfigFolder) {
+  const auto config = ParseSceneConfig("dataset: scene\noutput: out\nfield: splats/point_cloud.ply\n", "scene.yaml",
+                                       "/base");
+  EXPECT_EQ(config.field, "/base/splats/point_cloud.ply");
+  EXPECT_EQ(config.field_line, 3);
+  EXPECT_EQ(ParseSceneConfig("dataset: scene\noutput: out\n", "scene.yaml", "/base").field, "");
+  EXPECT_EQ(ErrorOf("dataset: scene\noutput: out\nfield: [a, b]\n"), "scene.yaml:3: 'field' must be a single value");
+}

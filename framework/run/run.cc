@@ -88,6 +88,7 @@ void CheckRunControl(const pipeline::SceneConfig& config, const RunOptions& opti
 std::vector<core::InputPath> RunInputs(const pipeline::SceneConfig& config) {
   std::vector<core::InputPath> inputs = {{config.dataset.path, "the dataset", true},
                                          {config.source, "the config", false},
+                                         {config.field, "the field", false},
                                          {config.dataset.instance_ground_truth, "the instance ground truth", true}};
   const std::pair<const char*, const std::optional<pipeline::StageConfig>*> stages[] = {
       {"segmenter", &config.segmenter}, {"pointmap", &config.pointmap}, {"associator", &config.associator},

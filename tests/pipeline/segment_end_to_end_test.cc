@@ -191,3 +191,16 @@ TEST_F(SegmentEndToEnd, UsageErrorsExitTwo) {
   EXPECT_NE(help.out.find("--masks"), std::string::npos);
   EXPECT_NE(help.out.find("Inria 3DGS output folder"), std::string::npos);
 }
+
+TEST_F(SegmentEndToEnd, AnOutputFolderHoldingTheFieldIsRefused) {
+  const fs::path inside = dir_ / "inside";
+  fs::create_directories(inside);
+  fs::copy_file(dir_ / "splat.ply", inside / "splat.ply", fs::copy_options::overwrite_existing);
+  const Outcome o = RunTool("segment --quiet " + (inside / "splat.ply").string() + " --dataset " +
+                                (dir_ / "scene").string() + " --segmenter noisy_gt --segmenter-option gt_dir=" +
+                                (dir_ / "scene").string() + " --out " + inside.string(),
+                            dir_);
+  EXPECT_EQ(o.exit_code, 1);
+  EXPECT_NE(o.err.find("the field"), std::string::npos) << o.err;
+  EXPECT_TRUE(fs::exists(inside / "splat.ply"));
+}

@@ -140,8 +140,10 @@ TEST_F(SegmentEndToEnd, LabelsAFieldTrainedWithoutIdentityLeavingItsGeometry) {
   const nlohmann::json scores = Scores(dir_ / "seg" / "field.ply");
   EXPECT_GT(scores.value("miou_m", 0.0), 50.0) << scores.dump();
   EXPECT_GT(scores.value("miou_3d", 0.0), 40.0) << scores.dump();
-  // The written scene config repeats the run.
-  const Outcome again = RunTool("run --quiet --json " + (dir_ / "seg" / "scene.yaml").string(), dir_);
+  // The written scene config repeats the run (from a copy: a config inside the output it names is
+  // refused, since the run would replace it).
+  fs::copy_file(dir_ / "seg" / "scene.yaml", dir_ / "seg_again.yaml", fs::copy_options::overwrite_existing);
+  const Outcome again = RunTool("run --quiet --json " + (dir_ / "seg_again.yaml").string(), dir_);
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(scene::ReadFieldPly(dir_ / "seg" / "field.ply").labels, seg.labels);
 }

@@ -180,7 +180,8 @@ CleanSummary CleanObjectLabels(sdk::GaussianField& field, const CleanOptions& op
   const CellGrid everything(means, all, summary.radius);
   const double r2 = summary.radius * summary.radius, far2 = summary.min_distance * summary.min_distance;
   std::vector<std::pair<std::uint32_t, sdk::label_t>> relabel;  // applied after every decision
-  for (const auto& [id, members] : by_label) {
+  for (const auto& [object_id, members] : by_label) {
+    const sdk::label_t id = object_id;  // a copy: lambdas below use it (clang 14 cannot capture a binding)
     if (id == sdk::kNoObject) continue;
     ObjectCleaning report;
     report.id = id;

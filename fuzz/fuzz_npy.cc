@@ -7,11 +7,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   using namespace ccgs;
   const auto path = fuzz::WriteInput("pm/rgb_0.npy", data, size);
   fuzz::Refusable([&] { io::ReadNpy(path); });
-  association::PointmapFilesOptions options;
+  pointmap_files::PointmapFilesOptions options;
   options.dir = path.parent_path();
   sdk::Frame frame;
   frame.name = "rgb_0";
   frame.rgb = sdk::ImageRgb8(8, 6, 3);
-  fuzz::Refusable([&] { association::ReadFramePointmap(frame, options); });
+  fuzz::Refusable([&] { pointmap_files::ReadFramePointmap(frame, options); });
   return 0;
 }

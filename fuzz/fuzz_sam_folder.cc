@@ -20,6 +20,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   sdk::Frame frame;
   frame.name = "rgb_0";
   frame.rgb = sdk::ImageRgb8(4, 3, 3);
-  fuzz::Refusable([&] { association::ReadFrameMasks(frame, dir); });
+  fuzz::Refusable([&] { segmenter_maskfiles::ReadFrameMasks(frame, dir); });
   return 0;
 }

@@ -36,6 +36,10 @@ function(ccgs_add_library)
   add_library(ccgs::${ARG_NAME} ALIAS ${target})
   _ccgs_common(${target})
   target_link_libraries(${target} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  # Calls inside a library bind to its own functions: a header-only template (Eigen) instantiated
+  # both here and in a system library built with other settings (Open3D's Eigen allocates
+  # differently) must not mix the two copies in one process.
+  target_link_options(${target} PRIVATE -Wl,-Bsymbolic-functions)
   if(CCGS_HAVE_CUDA AND ARG_CUDA_SOURCES)
     set_target_properties(${target} PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
     target_link_libraries(${target} PRIVATE CUDA::cudart)

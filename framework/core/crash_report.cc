@@ -117,7 +117,7 @@ void EnsureAlternateStack() {
   static thread_local bool done = false;
   if (done) return;
   done = true;
-  static thread_local char stack[64 * 1024];
+  alignas(16) static thread_local char stack[64 * 1024];  // sanitizers need an aligned alternate stack
   stack_t ss {};
   ss.ss_sp = stack;
   ss.ss_size = sizeof stack;

@@ -1,10 +1,12 @@
 #include "framework/io/dataset.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string_view>
 
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
@@ -27,6 +29,9 @@ void DatasetOptions::Check() const {
                                                                         << " must not be negative");
   CCGS_CHECK_INPUT((width == 0) == (height == 0), "dataset working size needs both width and height (got "
                                                       << width << "x" << height << "); 0x0 keeps the native size");
+  CCGS_CHECK_INPUT(width == 0 || (width >= kMinFrameSide && height >= kMinFrameSide),
+                   "dataset working size " << width << "x" << height << " is below the smallest frame of "
+                                           << kMinFrameSide << "x" << kMinFrameSide << " pixels");
   CCGS_CHECK_INPUT(test_every >= 0 && test_every != 1,
                    "dataset test_every must be 0 (no test frames) or at least 2, got " << test_every);
 }
@@ -40,8 +45,11 @@ std::vector<NumberedFile> ListNumbered(const fs::path& dir, const std::string& p
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
     for (const std::string& ext : extensions) {
+      // Extensions in any case: cameras and some operating systems write rgb_3.PNG or IMG_1.JPG.
       if (name.size() <= prefix.size() + ext.size() || name.compare(0, prefix.size(), prefix) != 0 ||
-          name.compare(name.size() - ext.size(), ext.size(), ext) != 0) {
+          !std::equal(ext.begin(), ext.end(), name.end() - static_cast<std::ptrdiff_t>(ext.size()),
+                      [](char a, char b) { return std::tolower(static_cast<unsigned char>(a)) ==
+                                                  std::tolower(static_cast<unsigned char>(b)); })) {
         continue;
       }
       const std::string middle = name.substr(prefix.size(), name.size() - prefix.size() - ext.size());
@@ -147,6 +155,21 @@ Dataset::Dataset(Contents contents, const DatasetOptions& options)
     selected_.push_back(i);
   }
   const sdk::Camera& first = contents_.cameras[static_cast<std::size_t>(selected_.front())];
+  const std::string& first_image = contents_.files[static_cast<std::size_t>(selected_.front())].rgb;
+  CCGS_CHECK_INPUT(first.width >= kMinFrameSide && first.height >= kMinFrameSide,
+                   first_image << ": the frames are " << first.width << "x" << first.height
+                               << " pixels; a frame must be at least " << kMinFrameSide << "x" << kMinFrameSide);
+  const std::string& cameras_file = contents_.cameras_file.empty() ? contents_.path : contents_.cameras_file;
+  for (const int k : selected_) {
+    const sdk::Camera& camera = contents_.cameras[static_cast<std::size_t>(k)];
+    const bool focal_ok = std::isfinite(camera.fx) && std::isfinite(camera.fy) && camera.fx > 0 && camera.fy > 0;
+    const bool centre_ok = std::isfinite(camera.cx) && std::isfinite(camera.cy);
+    CCGS_CHECK_INPUT(focal_ok && centre_ok, cameras_file << ": the camera of frame '"
+                                                         << contents_.files[static_cast<std::size_t>(k)].name
+                                                         << "' has fx " << camera.fx << ", fy " << camera.fy
+                                                         << ", cx " << camera.cx << ", cy " << camera.cy
+                                                         << " (focal lengths must be positive and finite)");
+  }
   native_width_ = first.width;
   native_height_ = first.height;
   if (!contents_.depth_cameras.empty()) {
@@ -259,10 +282,18 @@ void Dataset::CheckFrameFiles(bool decode) const {
     CheckRegularFile(path);
     CCGS_CHECK_INPUT(RegularFileSize(path) > 0, path << ": " << what << " file is empty");
     if (!decode) return;
-    const ImageFileInfo info = ReadImageInfo(path);
-    CCGS_CHECK_INPUT(width <= 0 || (info.width == width && info.height == height),
-                     path << ": " << what << " image is " << info.width << "x" << info.height << " but its camera says "
-                          << width << "x" << height);
+    // Depth is read as a run reads it, so a depth image of the wrong kind is found here too.
+    int w = 0, h = 0;
+    if (std::string_view(what) == "depth") {
+      const sdk::DepthImage depth = ReadDepthPng(path, contents_.depth_scale);
+      w = depth.width, h = depth.height;
+    } else {
+      const ImageFileInfo info = ReadImageInfo(path);
+      w = info.width, h = info.height;
+    }
+    CCGS_CHECK_INPUT(width <= 0 || (w == width && h == height),
+                     path << ": " << what << " image is " << w << "x" << h << " but its camera says " << width << "x"
+                          << height);
   };
   for (int i = 0; i < size(); ++i) {
     const std::size_t k = static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)]);

@@ -22,6 +22,10 @@
 
 namespace ccgs::io {
 
+// The smallest frame (and working size) a run accepts, in pixels per side: a single row or
+// column has no neighbouring pixel (no image gradient, no structure, no neighbourhood to match).
+inline constexpr int kMinFrameSide = 2;
+
 struct DatasetOptions {
   std::string path;    // the sequence folder (or a folder holding exactly one such sequence)
   int stride = 1;      // take every stride-th frame of the folder
@@ -85,6 +89,7 @@ class Dataset {
   struct Contents {
     std::string layout;
     std::string path;
+    std::string cameras_file;  // where the intrinsics come from, for messages (empty: the dataset folder)
     std::vector<FrameFiles> files;
     std::vector<sdk::Camera> cameras;        // per frame, native colour intrinsics + pose
     std::vector<sdk::Camera> depth_cameras;  // per frame, native depth intrinsics (empty: no depth)

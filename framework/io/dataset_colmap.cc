@@ -242,6 +242,7 @@ Dataset::Contents ScanColmap(const std::string& root) {
   Dataset::Contents c;
   c.layout = "colmap";
   c.path = dir.string();
+  c.cameras_file = cameras_file.string();
   for (const ColmapImage& im : images) {
     const auto it = cameras.find(im.camera_id);
     CCGS_CHECK_INPUT(it != cameras.end(), images_file.string() << ": image '" << im.name << "' uses camera "

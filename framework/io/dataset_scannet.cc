@@ -41,6 +41,7 @@ Dataset::Contents ScanScanNet(const std::string& root) {
   const auto colour = internal::ListNumbered(dir / "color", "", {".jpg", ".png"});
   CCGS_CHECK_INPUT(!colour.empty(), (dir / "color").string() << ": no <n>.jpg images (the dataset is empty)");
   const fs::path intrinsic_colour = dir / "intrinsic" / "intrinsic_color.txt";
+  c.cameras_file = intrinsic_colour.string();
   sdk::Camera colour_k = IntrinsicsFrom(intrinsic_colour);
   const ImageFileInfo first = ReadImageInfo(colour.front().path);
   colour_k.width = first.width;

@@ -144,6 +144,39 @@ TEST(Dataset, ReplicaFramesIntrinsicsAndGroundTruth) {
   fs::remove_all(dir);
 }
 
+TEST(Dataset, ReplicaFramesWithUpperCaseExtensionsAreFramesLikeTheOthers) {
+  const fs::path dir = TempDir("replica_upper");
+  WriteReplica(dir, 6, 8, 6);
+  fs::rename(dir / "rgb" / "rgb_3.png", dir / "rgb" / "rgb_3.PNG");  // as some cameras and systems write it
+  DatasetOptions options;
+  options.path = dir.string();
+  auto ds = OpenDataset(options);
+  ASSERT_EQ(ds->size(), 6);
+  const sdk::Frame f3 = ds->LoadFrame(3);
+  EXPECT_EQ(f3.name, "rgb_3");
+  EXPECT_DOUBLE_EQ(f3.camera.cam_to_world[3], 1.5);  // its own pose, not the next frame's
+  EXPECT_EQ(f3.rgb.pixels, Pattern(8, 6, 3).pixels);
+  EXPECT_NEAR(f3.depth.pixels[0], 1.75f, 1e-6);
+  fs::remove_all(dir);
+}
+
+TEST(Dataset, EightBitDepthIsRefusedNamingTheFile) {
+  const fs::path dir = TempDir("replica_depth8");
+  WriteReplica(dir, 3, 8, 6);
+  WriteImagePng(dir / "depth" / "depth_1.png", sdk::ImageRgb8(8, 6, 1));
+  DatasetOptions options;
+  options.path = dir.string();
+  auto ds = OpenDataset(options);
+  EXPECT_NO_THROW(ds->LoadFrame(0));
+  try {
+    ds->LoadFrame(1);
+    ADD_FAILURE() << "an 8-bit depth image was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("depth_1.png: depth image is 8-bit"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Dataset, ReplicaSceneFolderWithSequences) {
   const fs::path dir = TempDir("replica_scene");
   WriteReplica(dir / "Sequence_2", 2, 8, 6);

@@ -186,13 +186,17 @@ sdk::ImageRgb8 ReadImageRgb8(const fs::path& path) {
 
 sdk::DepthImage ReadDepthPng(const fs::path& path, float scale, bool treat_max_as_invalid) {
   const cv::Mat mat = SingleChannel(path, Decode(path), "depth");
+  // An 8-bit depth image is almost always a visualisation saved by mistake: at the usual 1 mm per
+  // unit it could not hold anything beyond 0.255 m.
+  CCGS_CHECK_INPUT(mat.depth() == CV_16U, path.string() << ": depth image is 8-bit; depth must be a 16-bit PNG of "
+                                                        << scale * 1000.0f << " mm per unit (8 bits end at "
+                                                        << 255.0f * scale << " m)");
   sdk::DepthImage out(mat.cols, mat.rows, 1);
-  const int max_value = mat.depth() == CV_16U ? 65535 : 255;
   for (int y = 0; y < mat.rows; ++y) {
     float* dst = out.at(0, y);
     for (int x = 0; x < mat.cols; ++x) {
-      const int v = mat.depth() == CV_16U ? mat.at<std::uint16_t>(y, x) : mat.at<std::uint8_t>(y, x);
-      dst[x] = (v == 0 || (treat_max_as_invalid && v == max_value)) ? 0.0f : static_cast<float>(v) * scale;
+      const int v = mat.at<std::uint16_t>(y, x);
+      dst[x] = (v == 0 || (treat_max_as_invalid && v == 65535)) ? 0.0f : static_cast<float>(v) * scale;
     }
   }
   return out;

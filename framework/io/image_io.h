@@ -15,8 +15,9 @@ namespace ccgs::io {
 // Throws ccgs::InputError naming the file when it is missing, unreadable, truncated or not 8-bit.
 sdk::ImageRgb8 ReadImageRgb8(const std::filesystem::path& path);
 
-// A single-channel 16-bit (or 8-bit) depth PNG as metres: value * scale. 0 stays 0 ("no reading");
-// 65535 becomes 0 when treat_max_as_invalid (some sensors write it for invalid pixels).
+// A single-channel 16-bit depth PNG as metres: value * scale. 0 stays 0 ("no reading"); 65535
+// becomes 0 when treat_max_as_invalid (some sensors write it for invalid pixels). An 8-bit image
+// is refused naming the file (it cannot hold metric depth).
 sdk::DepthImage ReadDepthPng(const std::filesystem::path& path, float scale = 1.0f / 1000.0f,
                              bool treat_max_as_invalid = true);
 

@@ -193,6 +193,10 @@ NpyArray ReadNpy(const fs::path& path) {
   in.read(reinterpret_cast<char*>(array.data.data()), static_cast<std::streamsize>(bytes));
   CCGS_CHECK_INPUT(static_cast<std::size_t>(in.gcount()) == bytes,
                    path.string() << ": read failed after " << in.gcount() << " of " << bytes << " data bytes");
+  // numpy writes exactly the array: more bytes mean a damaged file or one of another layout.
+  CCGS_CHECK_INPUT(available == bytes, path.string() << ": " << available - bytes
+                                                     << " bytes of unexpected data after the array (shape " << shape
+                                                     << " needs " << bytes << ")");
   return array;
 }
 

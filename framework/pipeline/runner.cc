@@ -178,6 +178,10 @@ PipelineResult PipelineRunner::Run(const SceneConfig& given, std::span<const sdk
     for (const auto& map : result.pointmaps) {
       for (float c : map.confidence) valid += c > 0;
     }
+    CCGS_CHECK_INPUT(result.stopped_early || frames.empty() || valid > 0,
+                     "pointmap stage (" << id << ") found no valid 3D point in any of the " << frames.size()
+                                        << " frames: every depth reading is missing or out of range (check the "
+                                           "dataset's depth images and depth scale)");
     result.stages.push_back({"pointmap", id, timer.Seconds(),
                              {std::to_string(result.pointmaps.size()) + " pointmaps, " + std::to_string(valid) +
                                   " valid points",

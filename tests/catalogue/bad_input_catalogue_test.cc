@@ -491,6 +491,48 @@ std::vector<Case> Cases() {
   c.push_back({dataset, "a frame of another size (found by --check)",
                [](const fs::path& d) { CopyScene(d); fs::copy(BigImage(), d / "scene/rgb/rgb_5.png", fs::copy_options::overwrite_existing); },
                "info scene --check", 1, "error: scene/rgb/rgb_5.png: colour image is 40x30 but its camera says 32x24\n"});
+  c.push_back({dataset, "an 8-bit depth image (a visualisation, not metric depth)",
+               [](const fs::path& d) {
+                 CopyScene(d);
+                 sdk::ImageRgb8 grey(32, 24, 1);
+                 std::fill(grey.pixels.begin(), grey.pixels.end(), std::uint8_t{120});
+                 io::WriteImagePng(d / "scene/depth/depth_2.png", grey);
+               },
+               "info scene --check", 1,
+               "error: scene/depth/depth_2.png: depth image is 8-bit; depth must be a 16-bit PNG of 1 mm per unit "
+               "(8 bits end at 0.255 m)\n"});
+  c.push_back({dataset, "frames of 1x1 pixels",
+               [](const fs::path& d) {
+                 CopyScene(d);
+                 io::WriteImagePng(d / "scene/rgb/rgb_0.png", sdk::ImageRgb8(1, 1, 3));
+               },
+               "info scene", 1, "error: scene/rgb/rgb_0.png: the frames are 1x1 pixels; a frame must be at least 2x2\n"});
+  c.push_back({dataset, "a working size of 1x1 pixels",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 Text(d / "s.yaml", "dataset: {path: scene, width: 1, height: 1}\noutput: out\n");
+               },
+               "run --quiet s.yaml", 1, "error: dataset working size 1x1 is below the smallest frame of 2x2 pixels\n"});
+  c.push_back({dataset, "depth that is 0 (no reading) everywhere",
+               [](const fs::path& d) {
+                 CopyScene(d);
+                 for (int i = 0; i < 6; ++i) {
+                   io::WriteDepthPng(d / ("scene/depth/depth_" + std::to_string(i) + ".png"), sdk::DepthImage(32, 24, 1));
+                 }
+                 Text(d / "s.yaml", StageConfig("pointmap: {plugin: org.ccgs.pointmap.depth}\n"));
+               },
+               "run --quiet s.yaml", 1,
+               "error: pointmap stage (org.ccgs.pointmap.depth) found no valid 3D point in any of the 6 frames: every "
+               "depth reading is missing or out of range (check the dataset's depth images and depth scale)\n"});
+  c.push_back({dataset, "a COLMAP camera with focal length 0",
+               [](const fs::path& d) {
+                 ColmapModel(d, "1 1 0 0 0 0 0 0 1 a.png\n\n");
+                 Text(d / "colmap/sparse/0/cameras.txt", "1 PINHOLE 32 24 0 30 16 12\n");
+                 io::WriteImagePng(d / "colmap/images/a.png", sdk::ImageRgb8(32, 24, 3));
+               },
+               "info colmap", 1,
+               "error: colmap/sparse/0/cameras.txt: the camera of frame 'a' has fx 0, fy 30, cx 15.5, cy 11.5 (focal "
+               "lengths must be positive and finite)\n"});
   c.push_back({dataset, "an image header declaring 100000x100000 pixels",
                [](const fs::path& d) {
                  CopyScene(d);
@@ -654,6 +696,9 @@ std::vector<Case> Cases() {
                "needs 30000000000 × 4 bytes, but only 12 bytes follow\n"});
   c.push_back({npy, "a negative dimension", pointmap(Npy("(-2, 3, 3)", 12)), "run --quiet s.yaml", 1,
                "error: pointmap stage (org.ccgs.pointmap.files) failed: pm/rgb_0.npy: bad dimension '-2' in shape (-2, 3, 3)\n"});
+  c.push_back({npy, "7 bytes after the array", pointmap(Npy("(24, 32, 3)", 24 * 32 * 3 * 4 + 7)), "run --quiet s.yaml", 1,
+               "error: pointmap stage (org.ccgs.pointmap.files) failed: pm/rgb_0.npy: 7 bytes of unexpected data after the "
+               "array (shape (24, 32, 3) needs 9216)\n"});
   c.push_back({npy, "not an npy file", pointmap("hello"), "run --quiet s.yaml", 1,
                "error: pointmap stage (org.ccgs.pointmap.files) failed: pm/rgb_0.npy: not an npy file (bad magic)\n"});
   c.push_back({npy, "the wrong shape", pointmap(Npy("(4, 3)", 48)), "run --quiet s.yaml", 1,

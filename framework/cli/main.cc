@@ -13,6 +13,7 @@
 #include "framework/core/device.h"
 #include "framework/core/interrupt.h"
 #include "framework/core/log.h"
+#include "framework/core/staged_output.h"
 #include "framework/plugin/plugin_host.h"
 
 namespace {
@@ -104,13 +105,14 @@ int main(int argc, char** argv) {
     try {
       return action();
     } catch (const core::Interrupted& e) {
-      std::fprintf(stderr, "interrupted by %s: %s\n", core::SignalName(e.signal()), e.what());
+      std::fprintf(stderr, "interrupted by %s: %s\n", core::SignalName(e.signal()),
+                   core::StagedOutput::InUserTerms(e.what()).c_str());
       return 128 + e.signal();
     } catch (const cli::UsageError& e) {
       std::fprintf(stderr, "error: %s\n", e.what());
       return 2;
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "error: %s\n", e.what());
+      std::fprintf(stderr, "error: %s\n", core::StagedOutput::InUserTerms(e.what()).c_str());
       return 1;
     }
   }

@@ -9,6 +9,9 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <mutex>
+#include <utility>
+#include <vector>
 #include <system_error>
 
 #include "framework/core/check.h"
@@ -18,6 +21,16 @@
 namespace ccgs::core {
 namespace fs = std::filesystem;
 namespace {
+
+// Staging folder -> output folder as given, for every staged output of this process (kept after
+// the output is gone: the message of its failure is printed later).
+std::mutex g_names_mutex;
+std::vector<std::pair<std::string, std::string>> g_staging_names;
+
+void RememberStagingName(const fs::path& staging, const fs::path& target) {
+  std::lock_guard lock(g_names_mutex);
+  g_staging_names.emplace_back(staging.string(), target.string());
+}
 
 std::string ErrnoText() { return std::strerror(errno); }
 
@@ -126,6 +139,7 @@ StagedOutput::StagedOutput(const fs::path& target, const std::string& command, C
                                      << "); choose another output folder or remove it");
     staging_ = parent / ("." + name + ".staging-" + std::to_string(::getpid()));
     fs::create_directory(staging_, ec);
+    RememberStagingName(staging_, target);
     CCGS_CHECK_INPUT(!ec, target.string() << ": cannot create the staging folder " << staging_.string() << ": "
                                           << ec.message());
     // A crash inside a plugin removes the staging folder and the lock like a failure would.
@@ -143,6 +157,16 @@ StagedOutput::StagedOutput(const fs::path& target, const std::string& command, C
     ::close(lock_fd_);
     throw;
   }
+}
+
+std::string StagedOutput::InUserTerms(std::string message) {
+  std::lock_guard lock(g_names_mutex);
+  for (const auto& [staging, target] : g_staging_names) {
+    for (std::size_t at = message.find(staging); at != std::string::npos; at = message.find(staging, at + target.size())) {
+      message.replace(at, staging.size(), target);
+    }
+  }
+  return message;
 }
 
 StagedOutput::~StagedOutput() {

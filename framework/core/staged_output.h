@@ -52,6 +52,12 @@ class StagedOutput {
   // target; the target stays as it was. Returns the folder's name.
   std::filesystem::path KeepAs(const std::filesystem::path& partial);
 
+  // `message` with every staging folder this process created replaced by the output folder it
+  // stands for, as the user named it: a write that fails inside the staging folder is reported as
+  // "OUTPUT/field.ply: write failed", not ".OUTPUT.staging-PID/field.ply" (a folder that is
+  // removed by the time the message is read).
+  static std::string InUserTerms(std::string message);
+
   // The file every staged output holds, so a later writer knows the folder is ccgs's to replace.
   static constexpr const char* kMarkerName = ".ccgs-output";
   // The file a dataset written by `ccgs generate` holds instead (so no result replaces it).

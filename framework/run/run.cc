@@ -8,6 +8,7 @@
 #include "framework/core/interrupt.h"
 #include "framework/core/log.h"
 #include "framework/core/progress.h"
+#include "framework/core/staged_output.h"
 #include "framework/core/timer.h"
 #include "framework/pipeline/stage_cache.h"
 #include "framework/report/progress_log.h"
@@ -224,8 +225,17 @@ RunSummary RunScene(const pipeline::SceneConfig& config, const plugin::PluginHos
                     const sdk::ProgressCallback& progress, const RunOptions& options) {
   CCGS_CHECK(options.write_outputs, "RunScene writes the result folder; use StartRun for an in-memory run");
   core::Timer total;
-  RunState state = StartRun(config, host, progress, options);
-  return FinishRun(config, state, total.Seconds(), options);
+  // Failures name the output folder, never the staging folder they happened in.
+  try {
+    RunState state = StartRun(config, host, progress, options);
+    return FinishRun(config, state, total.Seconds(), options);
+  } catch (const core::Interrupted& e) {
+    throw core::Interrupted(e.signal(), core::StagedOutput::InUserTerms(e.what()));
+  } catch (const InputError& e) {
+    throw InputError(core::StagedOutput::InUserTerms(e.what()));
+  } catch (const Error& e) {
+    throw Error(core::StagedOutput::InUserTerms(e.what()));
+  }
 }
 
 }  // namespace ccgs::run

@@ -87,7 +87,8 @@ RunState StartRun(const pipeline::SceneConfig& config, const plugin::PluginHost&
 RunSummary FinishRun(const pipeline::SceneConfig& config, RunState& state, double total_seconds,
                      const RunOptions& options = {});
 
-// StartRun + FinishRun: the same result folder as `ccgs run` on the config.
+// StartRun + FinishRun: the same result folder as `ccgs run` on the config. Its errors name files
+// by the output folder as configured (core::StagedOutput::InUserTerms), never the staging folder.
 RunSummary RunScene(const pipeline::SceneConfig& config, const plugin::PluginHost& host,
                     const sdk::ProgressCallback& progress, const RunOptions& options = {});
 

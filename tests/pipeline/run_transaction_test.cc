@@ -3,10 +3,12 @@
 // tool as a user would and interrupt it: a rerun replaces the whole folder, a failed or
 // interrupted run (SIGINT, SIGTERM) leaves the previous output untouched and exits 128 + signal,
 // a second concurrent run fails at once naming the holder's pid, and a SIGKILL at any moment
-// leaves either the old or the new complete output, after which the next run succeeds.
+// leaves either the old or the new complete output, after which the next run succeeds. A write
+// that fails part-way (a full disk, shown here by a file size limit) leaves the previous output too.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/file.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -57,7 +59,10 @@ std::vector<std::string> EnvironmentFor(Ending ending) {
 // The tool, started with fork/exec so the test can signal it; stdout and stderr go to files.
 class Tool {
  public:
-  Tool(const std::vector<std::string>& arguments, const fs::path& dir, Ending ending = Ending::kOwn)
+  // `max_file_bytes` > 0: no file the tool writes may grow beyond it (RLIMIT_FSIZE, with SIGXFSZ
+  // ignored so the write fails with EFBIG as a write to a full disk fails with ENOSPC).
+  Tool(const std::vector<std::string>& arguments, const fs::path& dir, Ending ending = Ending::kOwn,
+       std::uint64_t max_file_bytes = 0)
       : out_(dir / "out.txt"), err_(dir / "err.txt") {
     // Everything the child needs is made before the fork: it only opens, duplicates and executes.
     std::vector<std::string> env_strings = EnvironmentFor(ending);
@@ -74,6 +79,11 @@ class Tool {
       const int err = ::open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       ::dup2(out, 1);
       ::dup2(err, 2);
+      if (max_file_bytes > 0) {
+        ::signal(SIGXFSZ, SIG_IGN);
+        const rlimit limit{max_file_bytes, max_file_bytes};
+        ::setrlimit(RLIMIT_FSIZE, &limit);
+      }
       ::execve(CCGS_TOOL, argv.data(), envp.data());
       ::_exit(127);
     }
@@ -413,6 +423,47 @@ TEST_F(RunTransaction, SigkillDuringExportLeavesTheOldOrTheNewExport) {
 }  // namespace
 
 namespace {
+
+// The disk fills up at some write of a run: every file of the run may be the one that cannot be
+// written. Each limit below lets the files smaller than it be written and stops the first one
+// that grows past it (field, masks, point cloud, report, exports, summary, progress log). Each
+// such run must exit non-zero, say which file could not be written, and leave the previous
+// complete output exactly as it was, with no staging folder or temporary beside it.
+TEST_F(RunTransaction, AWriteThatFailsPartWayLeavesThePreviousOutputAndExitsNonZero) {
+  const fs::path output = dir_ / "fullness";
+  const fs::path config = Config("fullness", "fullness", 3, 10, "export: {formats: [ply, cloud], per_object: true}\n");
+  Result r = RunTool({"run", "--quiet", config.string()}, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Snapshot finished = Take(output);
+  std::vector<std::uintmax_t> sizes;
+  for (const auto& e : fs::recursive_directory_iterator(output)) {
+    if (e.is_regular_file() && e.file_size() > 0) sizes.push_back(e.file_size());
+  }
+  std::sort(sizes.begin(), sizes.end());
+  sizes.erase(std::unique(sizes.begin(), sizes.end()), sizes.end());
+  ASSERT_GE(sizes.size(), 4u);
+  // A limit just below each of up to 12 file sizes spread over the range, smallest to largest.
+  std::vector<std::uint64_t> limits;
+  for (std::size_t k = 0; k < 12; ++k) {
+    const std::uintmax_t size = sizes[k * (sizes.size() - 1) / 11];
+    if (limits.empty() || limits.back() != size - 1) limits.push_back(size - 1);
+  }
+  for (const std::uint64_t limit : limits) {
+    Tool tool({"run", "--quiet", config.string()}, dir_, Ending::kOwn, limit);
+    const int code = tool.Wait();
+    const std::string err = tool.err();
+    EXPECT_NE(code, 0) << "a run whose files could not grow past " << limit << " bytes exited 0";
+    EXPECT_NE(code, 128 + SIGSEGV) << err;
+    EXPECT_NE(code, 128 + SIGABRT) << err;
+    EXPECT_NE(err.find("error: "), std::string::npos) << "limit " << limit << ": " << err;
+    EXPECT_EQ(err.find(".staging-"), std::string::npos) << "the message names the staging folder: " << err;
+    EXPECT_TRUE(Take(output) == finished) << "limit " << limit << " bytes: the previous output changed";
+    EXPECT_TRUE(Leftovers(dir_).empty()) << "limit " << limit;
+  }
+  r = RunTool({"run", "--quiet", config.string()}, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(Take(output).names, finished.names);
+}
 
 TEST_F(RunTransaction, SigkillDuringEditLeavesTheOldOrTheNewFieldAndSidecar) {
   const Result r = RunTool({"run", "--quiet", Config("toedit", "toedit", 3, 10).string()}, dir_);

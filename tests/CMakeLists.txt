@@ -16,7 +16,7 @@ set(test_plugin_definitions
 
 ccgs_add_test(NAME host_test
   SOURCES host/plugin_host_test.cc host/scene_config_test.cc host/runner_test.cc host/cli_test.cc
-  DEPS ccgs::plugin ccgs::pipeline nlohmann_json::nlohmann_json)
+  DEPS ccgs::plugin ccgs::pipeline ccgs::test_support nlohmann_json::nlohmann_json)
 target_compile_definitions(host_test PRIVATE ${test_plugin_definitions})
 add_dependencies(host_test ccgs_test_plugins ccgs_tool)
 

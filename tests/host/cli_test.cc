@@ -3,7 +3,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -11,34 +10,15 @@
 #include <string>
 
 #include "ccgs/sdk/version.h"
+#include "tests/support/run_command.h"
 
 namespace {
 namespace fs = std::filesystem;
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out;  // stdout
-  std::string err;  // stderr
-};
+using Outcome = ccgs::test_support::CommandOutcome;
 
 Outcome RunTool(const std::string& arguments) {
-  // One file per process: ctest runs this file's cases as parallel processes, and a shared name
-  // let one case read another's stderr.
-  const std::string err_file = ::testing::TempDir() + "/ccgs_cli_test_stderr_" + std::to_string(::getpid()) + ".txt";
-  const std::string command = std::string(CCGS_TOOL) + " " + arguments + " 2>" + err_file;
-  Outcome outcome;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return outcome;
-  char buffer[4096];
-  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) outcome.out.append(buffer, n);
-  const int status = pclose(pipe);
-  outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  if (FILE* f = fopen(err_file.c_str(), "r")) {
-    while (std::size_t n = fread(buffer, 1, sizeof buffer, f)) outcome.err.append(buffer, n);
-    fclose(f);
-  }
-  std::remove(err_file.c_str());
-  return outcome;
+  return ccgs::test_support::RunCommand(std::string(CCGS_TOOL) + " " + arguments);
 }
 
 }  // namespace

@@ -2,7 +2,6 @@
 // contents (consistent masks against ground truth, P^s, the field file, summary.json) and that a
 // failing run leaves nothing half-written.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -23,30 +22,16 @@
 #include "framework/scene/field_from_point_cloud.h"
 #include "framework/scene/field_ply.h"
 #include "framework/synth/generate.h"
+#include "tests/support/run_command.h"
 
 namespace fs = std::filesystem;
 using namespace ccgs;
 
 namespace {
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out, err;
-};
+using Outcome = test_support::CommandOutcome;
 
-Outcome RunTool(const std::string& arguments, const fs::path& dir) {
-  const fs::path err_file = dir / "stderr.txt";
-  const std::string command = std::string(CCGS_TOOL) + " " + arguments + " 2>" + err_file.string();
-  Outcome o;
-  FILE* pipe = popen(command.c_str(), "r");
-  char buffer[4096];
-  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) o.out.append(buffer, n);
-  const int status = pclose(pipe);
-  o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream err(err_file);
-  o.err.assign(std::istreambuf_iterator<char>(err), {});
-  return o;
-}
+Outcome RunTool(const std::string& arguments) { return test_support::RunCommand(std::string(CCGS_TOOL) + " " + arguments); }
 
 // x -> s R x + t with R about the axis (1, 2, 2) / 3 by 0.9 rad.
 constexpr double kScale = 0.37;
@@ -100,7 +85,7 @@ fs::path PipelineEndToEnd::dir_;
 TEST_F(PipelineEndToEnd, RunWritesConsistentMasksCloudFieldAndSummary) {
   const fs::path config = dir_ / "scene.yaml";
   std::ofstream(config) << Config("iterations: 150, max_initial_gaussians: 20000, device: cpu");
-  const Outcome o = RunTool("run --quiet --json " + config.string(), dir_);
+  const Outcome o = RunTool("run --quiet --json " + config.string());
   ASSERT_EQ(o.exit_code, 0) << o.err;
 
   const auto summary = nlohmann::json::parse(o.out);
@@ -159,7 +144,7 @@ TEST_F(PipelineEndToEnd, OutOfRangeIntegerIsRefusedNamingLineKeyAndRange) {
   const fs::path config = dir_ / "huge.yaml";
   fs::remove_all(dir_ / "result_huge");
   std::ofstream(config) << Config("iterations: 99999999999", "result_huge");
-  const Outcome o = RunTool("run --quiet " + config.string(), dir_);
+  const Outcome o = RunTool("run --quiet " + config.string());
   EXPECT_EQ(o.exit_code, 1);
   EXPECT_EQ(o.err, "error: " + config.string() + ":10: 'optimizer.options.iterations' must be an integer in "
                    "[1, 10000000], got '99999999999' (plugin org.ccgs.optimizer.ccgs)\n");
@@ -170,7 +155,7 @@ TEST_F(PipelineEndToEnd, BadOptionFailsFastNamingItAndWritesNothing) {
   const fs::path config = dir_ / "bad.yaml";
   fs::remove_all(dir_ / "result_bad");
   std::ofstream(config) << Config("iteratoins: 10", "result_bad");
-  const Outcome o = RunTool("run --quiet " + config.string(), dir_);
+  const Outcome o = RunTool("run --quiet " + config.string());
   EXPECT_EQ(o.exit_code, 1);
   // Named with the config's file, line and key, before any plugin is created.
   EXPECT_EQ(o.err.rfind("error: " + config.string() + ":10: 'optimizer.options.iteratoins' is not an option of "
@@ -186,7 +171,7 @@ TEST_F(PipelineEndToEnd, BadOptionFailsFastNamingItAndWritesNothing) {
 TEST_F(PipelineEndToEnd, MissingDatasetNamesTheFolder) {
   const fs::path config = dir_ / "missing.yaml";
   std::ofstream(config) << "dataset: no_such_folder\noutput: out\n";
-  const Outcome o = RunTool("run " + config.string(), dir_);
+  const Outcome o = RunTool("run " + config.string());
   EXPECT_EQ(o.exit_code, 1);
   EXPECT_NE(o.err.find("no_such_folder"), std::string::npos) << o.err;
 }
@@ -199,7 +184,7 @@ TEST_F(PipelineEndToEnd, DeviceFlagOverridesTheConfigAndAnUnusableDeviceFailsFir
   // any stage runs, naming the value, and nothing is written.
   const std::string missing = "cuda:" + std::to_string(core::CudaDeviceCount());
   for (const std::string& device : {missing, std::string("gpu")}) {
-    const Outcome o = RunTool("run --quiet --device " + device + " " + config.string(), dir_);
+    const Outcome o = RunTool("run --quiet --device " + device + " " + config.string());
     EXPECT_EQ(o.exit_code, 1) << device;
     EXPECT_NE(o.err.find("device"), std::string::npos) << o.err;
     EXPECT_NE(o.err.find("'" + device + "'"), std::string::npos) << o.err;
@@ -212,7 +197,7 @@ TEST_F(PipelineEndToEnd, BothPresetsRunAndSayWhichRan) {
     const fs::path config = dir_ / ("preset_" + preset + ".yaml");
     std::ofstream(config) << "preset: " << preset << "\n"
                           << Config("iterations: 30, device: cpu", "result_" + preset);
-    const Outcome o = RunTool("run --quiet --json " + config.string(), dir_);
+    const Outcome o = RunTool("run --quiet --json " + config.string());
     ASSERT_EQ(o.exit_code, 0) << preset << ": " << o.err;
     const auto summary = nlohmann::json::parse(o.out);
     EXPECT_EQ(summary["preset"], preset);
@@ -230,7 +215,7 @@ TEST_F(PipelineEndToEnd, BothPresetsRunAndSayWhichRan) {
 TEST_F(PipelineEndToEnd, AblateRunsTable3InBothPresetsWithTheKSweepAndAveragesScenes) {
   const fs::path config = dir_ / "ablate.yaml";
   std::ofstream(config) << Config("iterations: 2, device: cpu", "result_ablate");
-  const Outcome o = RunTool("ablate --quiet --json --iterations 2 --plane-knn 6 " + config.string(), dir_);
+  const Outcome o = RunTool("ablate --quiet --json --iterations 2 --plane-knn 6 " + config.string());
   ASSERT_EQ(o.exit_code, 0) << o.err;
   const auto table = nlohmann::json::parse(o.out);
   std::vector<std::string> labels, presets;
@@ -250,8 +235,7 @@ TEST_F(PipelineEndToEnd, AblateRunsTable3InBothPresetsWithTheKSweepAndAveragesSc
   // Two scenes (the same room twice): one averaged row per run, each the mean of its scene rows.
   const std::string scene = (dir_ / "scene").string();
   const Outcome two = RunTool("ablate --quiet --json --iterations 2 --presets ccgs --scenes " + scene + "," + scene +
-                                  " " + config.string(),
-                              dir_);
+                                  " " + config.string());
   ASSERT_EQ(two.exit_code, 0) << two.err;
   const auto averaged = nlohmann::json::parse(two.out);
   ASSERT_EQ(averaged["rows"].size(), 4u);
@@ -262,7 +246,7 @@ TEST_F(PipelineEndToEnd, AblateRunsTable3InBothPresetsWithTheKSweepAndAveragesSc
     const double a = averaged["scene_rows"][2 * i]["psnr"], b = averaged["scene_rows"][2 * i + 1]["psnr"];
     EXPECT_NEAR(mean["psnr"].get<double>(), (a + b) / 2, 1e-9 * (a + b));
   }
-  const Outcome bad = RunTool("ablate --presets fast " + config.string(), dir_);
+  const Outcome bad = RunTool("ablate --presets fast " + config.string());
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("--presets: expected 'paper'"), std::string::npos) << bad.err;
 }
@@ -310,9 +294,9 @@ TEST(EvalAlign, RecoversAKnownSimilarityAndScoresTheFieldInTheGroundTruthFrame) 
   scene::WriteFieldPly(dir / "field.ply", scene::FieldFromPointCloud(cloud, 0.01f));
 
   const std::string eval = "eval field --json " + (dir / "field.ply").string() + " --dataset " + (dir / "room").string();
-  const Outcome plain = RunTool(eval, dir);
+  const Outcome plain = RunTool(eval);
   ASSERT_EQ(plain.exit_code, 0) << plain.err;
-  const Outcome aligned = RunTool(eval + " --align " + (dir / "reconstruction").string(), dir);
+  const Outcome aligned = RunTool(eval + " --align " + (dir / "reconstruction").string());
   ASSERT_EQ(aligned.exit_code, 0) << aligned.err;
   const auto a = nlohmann::json::parse(aligned.out);
   const auto& t = a["alignment"];
@@ -331,7 +315,7 @@ TEST(EvalAlign, RecoversAKnownSimilarityAndScoresTheFieldInTheGroundTruthFrame) 
   // Too few frames in common (a two-frame sequence): the error names both folders.
   options.frames = 2;
   synth::GenerateRoom(options, (dir / "short").string());
-  const Outcome few = RunTool(eval + " --align " + (dir / "short").string(), dir);
+  const Outcome few = RunTool(eval + " --align " + (dir / "short").string());
   EXPECT_EQ(few.exit_code, 1);
   EXPECT_NE(few.err.find("--align " + (dir / "short").string() + ": only 2 of its 2 frames have a frame of the "
                          "same name in " + (dir / "room").string() + " (at least 3 are needed)"),

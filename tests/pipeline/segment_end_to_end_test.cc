@@ -2,7 +2,6 @@
 // room with the identity terms off and its segmentation columns stripped (a plain 3DGS PLY), then
 // segmented from noisy per-frame masks and scored on held-out views and the 3D ground truth.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -13,30 +12,16 @@
 
 #include "framework/scene/field_ply.h"
 #include "framework/synth/generate.h"
+#include "tests/support/run_command.h"
 
 namespace fs = std::filesystem;
 using namespace ccgs;
 
 namespace {
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out, err;
-};
+using Outcome = test_support::CommandOutcome;
 
-Outcome RunTool(const std::string& arguments, const fs::path& dir) {
-  const fs::path err_file = dir / "stderr.txt";
-  const std::string command = std::string(CCGS_TOOL) + " " + arguments + " 2>" + err_file.string();
-  Outcome o;
-  FILE* pipe = popen(command.c_str(), "r");
-  char buffer[4096];
-  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) o.out.append(buffer, n);
-  const int status = pclose(pipe);
-  o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream err(err_file);
-  o.err.assign(std::istreambuf_iterator<char>(err), {});
-  return o;
-}
+Outcome RunTool(const std::string& arguments) { return test_support::RunCommand(std::string(CCGS_TOOL) + " " + arguments); }
 
 class SegmentEndToEnd : public ::testing::Test {
  protected:
@@ -60,7 +45,7 @@ class SegmentEndToEnd : public ::testing::Test {
            "associator: {plugin: org.ccgs.associator.pointmap}\n"
            "optimizer:\n  plugin: org.ccgs.optimizer.ccgs\n"
            "  options: {iterations: 300, max_initial_gaussians: 20000, device: cpu, w_2d: 0, w_3d: 0}\n";
-    const Outcome trained = RunTool("run --quiet --json " + (dir_ / "train.yaml").string(), dir_);
+    const Outcome trained = RunTool("run --quiet --json " + (dir_ / "train.yaml").string());
     ASSERT_EQ(trained.exit_code, 0) << trained.err;
     // What another trainer hands over: the 3DGS columns only.
     field_ = scene::ReadFieldPly(dir_ / "trained" / "field.ply");
@@ -81,8 +66,7 @@ class SegmentEndToEnd : public ::testing::Test {
   }
   static nlohmann::json Scores(const fs::path& field) {
     const Outcome o =
-        RunTool("eval field --json " + field.string() + " --dataset " + (dir_ / "scene").string() + " --test-every 8",
-                dir_);
+        RunTool("eval field --json " + field.string() + " --dataset " + (dir_ / "scene").string() + " --test-every 8");
     EXPECT_EQ(o.exit_code, 0) << o.err;
     return o.exit_code == 0 ? nlohmann::json::parse(o.out) : nlohmann::json::object();
   }
@@ -102,7 +86,7 @@ const nlohmann::json* Stage(const nlohmann::json& summary, const std::string& na
 }  // namespace
 
 TEST_F(SegmentEndToEnd, LabelsAFieldTrainedWithoutIdentityLeavingItsGeometry) {
-  const Outcome o = RunTool(Segment("", "seg"), dir_);
+  const Outcome o = RunTool(Segment("", "seg"));
   ASSERT_EQ(o.exit_code, 0) << o.err;
   const auto summary = nlohmann::json::parse(o.out);
   const nlohmann::json* lift = Stage(summary, "optimise");
@@ -143,13 +127,13 @@ TEST_F(SegmentEndToEnd, LabelsAFieldTrainedWithoutIdentityLeavingItsGeometry) {
   // The written scene config repeats the run (from a copy: a config inside the output it names is
   // refused, since the run would replace it).
   fs::copy_file(dir_ / "seg" / "scene.yaml", dir_ / "seg_again.yaml", fs::copy_options::overwrite_existing);
-  const Outcome again = RunTool("run --quiet --json " + (dir_ / "seg_again.yaml").string(), dir_);
+  const Outcome again = RunTool("run --quiet --json " + (dir_ / "seg_again.yaml").string());
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(scene::ReadFieldPly(dir_ / "seg" / "field.ply").labels, seg.labels);
 }
 
 TEST_F(SegmentEndToEnd, PointmapsRenderedFromTheFieldServeAssociation) {
-  const Outcome o = RunTool(Segment("--pointmap field", "seg_field_depth"), dir_);
+  const Outcome o = RunTool(Segment("--pointmap field", "seg_field_depth"));
   ASSERT_EQ(o.exit_code, 0) << o.err;
   const auto summary = nlohmann::json::parse(o.out);
   EXPECT_EQ((*Stage(summary, "pointmap"))["plugin"], "org.ccgs.pointmap.field_depth");
@@ -167,7 +151,7 @@ TEST_F(SegmentEndToEnd, AFieldNoCameraSeesIsRefusedNamingTheFileAndWritesNothing
   const std::string command = "segment --quiet " + ply.string() + " --dataset " + (dir_ / "scene").string() +
                               " --segmenter noisy_gt --segmenter-option gt_dir=" + (dir_ / "scene").string() +
                               " --pointmap field --out " + (dir_ / "seg_far").string();
-  const Outcome o = RunTool(command, dir_);
+  const Outcome o = RunTool(command);
   EXPECT_EQ(o.exit_code, 1);
   EXPECT_NE(o.err.find(ply.string() + ": no camera of the 16 frames sees the field"), std::string::npos) << o.err;
   EXPECT_FALSE(fs::exists(dir_ / "seg_far"));
@@ -175,20 +159,18 @@ TEST_F(SegmentEndToEnd, AFieldNoCameraSeesIsRefusedNamingTheFileAndWritesNothing
   const Outcome depth = RunTool(
       "segment --quiet " + ply.string() + " --dataset " + (dir_ / "scene").string() +
           " --segmenter noisy_gt --segmenter-option gt_dir=" + (dir_ / "scene").string() + " --out " +
-          (dir_ / "seg_far").string(),
-      dir_);
+          (dir_ / "seg_far").string());
   EXPECT_EQ(depth.exit_code, 1);
   EXPECT_NE(depth.err.find(ply.string() + ": none of its"), std::string::npos) << depth.err;
   EXPECT_FALSE(fs::exists(dir_ / "seg_far"));
 }
 
 TEST_F(SegmentEndToEnd, UsageErrorsExitTwo) {
-  EXPECT_EQ(RunTool("segment " + (dir_ / "splat.ply").string() + " --dataset scene --out x", dir_).exit_code, 2);
+  EXPECT_EQ(RunTool("segment " + (dir_ / "splat.ply").string() + " --dataset scene --out x").exit_code, 2);
   const Outcome both = RunTool("segment " + (dir_ / "splat.ply").string() +
-                                   " --dataset scene --masks m --segmenter rgbd --out x",
-                               dir_);
+                                   " --dataset scene --masks m --segmenter rgbd --out x");
   EXPECT_EQ(both.exit_code, 2);
-  const Outcome help = RunTool("segment --help", dir_);
+  const Outcome help = RunTool("segment --help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("--masks"), std::string::npos);
   EXPECT_NE(help.out.find("Inria 3DGS output folder"), std::string::npos);
@@ -200,8 +182,7 @@ TEST_F(SegmentEndToEnd, AnOutputFolderHoldingTheFieldIsRefused) {
   fs::copy_file(dir_ / "splat.ply", inside / "splat.ply", fs::copy_options::overwrite_existing);
   const Outcome o = RunTool("segment --quiet " + (inside / "splat.ply").string() + " --dataset " +
                                 (dir_ / "scene").string() + " --segmenter noisy_gt --segmenter-option gt_dir=" +
-                                (dir_ / "scene").string() + " --out " + inside.string(),
-                            dir_);
+                                (dir_ / "scene").string() + " --out " + inside.string());
   EXPECT_EQ(o.exit_code, 1);
   EXPECT_NE(o.err.find("the field"), std::string::npos) << o.err;
   EXPECT_TRUE(fs::exists(inside / "splat.ply"));

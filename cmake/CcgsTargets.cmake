@@ -72,6 +72,8 @@ function(ccgs_add_plugin)
   add_library(${target} MODULE ${ARG_SOURCES})
   _ccgs_common(${target})
   target_link_libraries(${target} PRIVATE ccgs::sdk ${ARG_DEPS})
+  # A static library linked in stays the plugin's own (as the installed SDK's ccgs_add_plugin does).
+  target_link_options(${target} PRIVATE "LINKER:--exclude-libs,ALL")
   target_compile_definitions(${target} PRIVATE ${ARG_DEFINITIONS})
   set_target_properties(${target} PROPERTIES
     OUTPUT_NAME "ccgs_${ARG_NAME}"

@@ -20,6 +20,13 @@ ccgs_add_test(NAME host_test
 target_compile_definitions(host_test PRIVATE ${test_plugin_definitions})
 add_dependencies(host_test ccgs_test_plugins ccgs_tool)
 
+ccgs_add_test(NAME plugin_static_library_test SOURCES host/plugin_static_library_test.cc
+              DEPS ccgs::plugin ccgs_test_codec_shared)
+target_compile_definitions(plugin_static_library_test PRIVATE
+  CCGS_TEST_CODEC_SEALED_PLUGINS="${CCGS_TEST_CODEC_SEALED_PLUGINS}"
+  CCGS_TEST_CODEC_LEAKY_PLUGINS="${CCGS_TEST_CODEC_LEAKY_PLUGINS}")
+add_dependencies(plugin_static_library_test ccgs_plugin_test_codec_sealed ccgs_plugin_test_codec_leaky)
+
 # The out-of-tree sample: install the SDK component alone into a clean prefix, build the sample
 # against it with find_package(ccgs_sdk), and check that `ccgs plugins --plugin-dir` lists it.
 if(CCGS_BUILD_SAMPLES)

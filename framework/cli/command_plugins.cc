@@ -56,7 +56,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       nlohmann::json problems = nlohmann::json::array();
       for (const auto& d : host->diagnostics()) {
         problems.push_back({{"file", d.file.string()},
-                            {"level", d.level == plugin::Diagnostic::Level::kRefused ? "refused" : "skipped"},
+                            {"level", d.level == plugin::Diagnostic::Level::kRefused   ? "refused"
+                                      : d.level == plugin::Diagnostic::Level::kWarning ? "warning"
+                                                                                       : "skipped"},
                             {"message", d.message}});
       }
       std::printf("%s\n", nlohmann::json{{"plugins", list}, {"problems", problems}}.dump(2).c_str());
@@ -68,9 +70,13 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       std::printf("%-40s %-10s %-8s %-7s %s\n", p.id.c_str(), p.kind.c_str(), p.version.c_str(), abi_api.c_str(),
                   p.file.string().c_str());
     }
-    std::printf("%zu plugin%s loaded, %zu file%s skipped or refused\n", host->plugins().size(),
-                host->plugins().size() == 1 ? "" : "s", host->diagnostics().size(),
-                host->diagnostics().size() == 1 ? "" : "s");
+    std::size_t warned = 0;
+    for (const auto& d : host->diagnostics()) warned += d.level == plugin::Diagnostic::Level::kWarning;
+    const std::size_t set_aside = host->diagnostics().size() - warned;
+    std::printf("%zu plugin%s loaded, %zu file%s skipped or refused", host->plugins().size(),
+                host->plugins().size() == 1 ? "" : "s", set_aside, set_aside == 1 ? "" : "s");
+    if (warned > 0) std::printf(", %zu warning%s", warned, warned == 1 ? "" : "s");
+    std::printf("\n");
     if (refused > 0) {
       std::fprintf(stderr, "error: %zu plugin%s refused (see above)\n", refused, refused == 1 ? " was" : "s were");
       return 1;

@@ -2,9 +2,15 @@
 
 #include <elf.h>
 
+#include <cxxabi.h>
+
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
+#include <algorithm>
 #include <fstream>
+#include <iterator>
+#include <string_view>
 #include <vector>
 
 namespace ccgs::plugin {
@@ -23,7 +29,69 @@ std::string Ends(const char* what, std::uint64_t index, std::uint64_t end, std::
          std::to_string(end) + ", the file has " + std::to_string(size) + " bytes";
 }
 
+// Whether a demangled name is the standard library's, ccgs's, or a table of one of their classes.
+bool OursOrTheStandardLibrarys(std::string_view name) {
+  for (const std::string_view table : {"typeinfo name for ", "typeinfo for ", "vtable for ", "VTT for ",
+                                       "construction vtable for ", "guard variable for "}) {
+    if (name.starts_with(table)) name.remove_prefix(table.size());
+  }
+  for (const std::string_view prefix : {"std::", "__gnu_cxx::", "__cxxabiv1::", "ccgs::"}) {
+    if (name.starts_with(prefix)) return true;
+  }
+  return false;
+}
+
+std::string Demangled(const char* name) {
+  int status = 0;
+  char* text = abi::__cxa_demangle(name, nullptr, nullptr, &status);
+  std::string out = status == 0 && text ? text : name;
+  std::free(text);
+  return out;
+}
+
 }  // namespace
+
+std::vector<std::string> ForeignExports(const std::filesystem::path& file) {
+  std::vector<std::string> foreign;
+  if (!ElfProblem(file).empty()) return foreign;
+  std::ifstream in(file, std::ios::binary);
+  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
+  const auto at = [&](std::uint64_t offset, std::uint64_t length) {
+    return offset <= bytes.size() && length <= bytes.size() - offset;
+  };
+  Elf64_Ehdr header{};
+  std::memcpy(&header, bytes.data(), sizeof header);
+  if (header.e_shentsize != sizeof(Elf64_Shdr) || !at(header.e_shoff, std::uint64_t(header.e_shnum) * sizeof(Elf64_Shdr))) {
+    return foreign;
+  }
+  std::vector<Elf64_Shdr> sections(header.e_shnum);
+  std::memcpy(sections.data(), bytes.data() + header.e_shoff, sections.size() * sizeof(Elf64_Shdr));
+  for (const Elf64_Shdr& table : sections) {
+    if (table.sh_type != SHT_DYNSYM || table.sh_entsize != sizeof(Elf64_Sym) || table.sh_link >= sections.size()) continue;
+    const Elf64_Shdr& strings = sections[table.sh_link];
+    if (!at(table.sh_offset, table.sh_size) || !at(strings.sh_offset, strings.sh_size)) continue;
+    for (std::uint64_t k = 1; k < table.sh_size / sizeof(Elf64_Sym); ++k) {
+      Elf64_Sym symbol{};
+      std::memcpy(&symbol, bytes.data() + table.sh_offset + k * sizeof(Elf64_Sym), sizeof symbol);
+      const int binding = ELF64_ST_BIND(symbol.st_info), type = ELF64_ST_TYPE(symbol.st_info);
+      if (symbol.st_shndx == SHN_UNDEF || (binding != STB_GLOBAL && binding != STB_WEAK) ||
+          ELF64_ST_VISIBILITY(symbol.st_other) != STV_DEFAULT || (type != STT_FUNC && type != STT_OBJECT) ||
+          symbol.st_name >= strings.sh_size) {
+        continue;
+      }
+      const char* name = bytes.data() + strings.sh_offset + symbol.st_name;
+      if (std::memchr(name, '\0', strings.sh_size - symbol.st_name) == nullptr) continue;
+      const std::string plain(name);
+      if (plain == "ccgs_plugin_descriptor" || plain == "_init" || plain == "_fini" || plain == "_edata" ||
+          plain == "_end" || plain == "__bss_start" || OursOrTheStandardLibrarys(Demangled(name))) {
+        continue;
+      }
+      foreign.push_back(plain);
+    }
+  }
+  std::sort(foreign.begin(), foreign.end());
+  return foreign;
+}
 
 std::string ElfProblem(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);

@@ -5,11 +5,20 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace ccgs::plugin {
 
 // Empty when the file can be handed to dlopen; otherwise why not, e.g. "not an ELF file" or
 // "truncated: segment 2 ends at byte 81920, the file has 40960 bytes".
 std::string ElfProblem(const std::filesystem::path& file);
+
+// The symbols a plugin library exports (defined, global or weak, default visibility, in its
+// dynamic symbol table) that belong neither to the SDK's entry point, the ELF boundary markers,
+// the C++ standard library nor the ccgs namespaces: typically a static library linked in without
+// -Wl,--exclude-libs,ALL (zlib's crc32, say), whose calls the host's own copy of that library can
+// then replace. Names as in the table (mangled); empty for a file ElfProblem accepts that has none,
+// and for one it would not.
+std::vector<std::string> ForeignExports(const std::filesystem::path& file);
 
 }  // namespace ccgs::plugin

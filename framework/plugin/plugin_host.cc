@@ -246,6 +246,18 @@ bool PluginHost::LoadLibrary(const fs::path& file) {
   entry.library = std::make_shared<LoadedLibrary>(std::move(library));
   plugins_.push_back(entry.info);
   entries_.push_back(std::move(entry));
+  // Loaded with RTLD_LOCAL, but a plugin's exported symbols still lose to a copy the host loaded
+  // first: its calls into a static library it exports go to the host's version of that library.
+  if (const std::vector<std::string> foreign = ForeignExports(file); !foreign.empty()) {
+    std::string examples;
+    for (std::size_t i = 0; i < foreign.size() && i < 3; ++i) examples += (i ? ", " : "") + foreign[i];
+    Note(Diagnostic::Level::kWarning, file,
+         name + " (" + id + "): exports " + std::to_string(foreign.size()) + " symbol" +
+             (foreign.size() == 1 ? "" : "s") + " outside the SDK (" + examples + (foreign.size() > 3 ? ", ..." : "") +
+             "): a library linked in statically without -Wl,--exclude-libs,ALL, whose calls the host's own copy "
+             "may take over; build the plugin with ccgs_add_plugin()",
+         id);
+  }
   return true;
 }
 

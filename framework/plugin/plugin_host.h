@@ -52,7 +52,8 @@ struct PluginInfo {
 // Something the host noticed while scanning. kSkipped: not a plugin or a duplicate id (a warning);
 // kRefused: a plugin built for something this host cannot load (an error for that file).
 struct Diagnostic {
-  enum class Level { kSkipped, kRefused };
+  // kWarning: loaded, with something its author should fix (exports outside the SDK).
+  enum class Level { kSkipped, kRefused, kWarning };
   Level level = Level::kSkipped;
   std::filesystem::path file;
   std::string message;  // one line, starts with the file name

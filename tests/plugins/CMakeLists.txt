@@ -3,6 +3,8 @@
 #   bad/   another ABI, another standard library, a newer API, no entry point, a non-library .so
 #   throwing/ a factory that throws (accepted at scan time, fails at creation)
 #   crashing/ a segmenter that dereferences null on frame 2
+#   codec_sealed/, codec_leaky/ a segmenter linking a static library, built with ccgs_add_plugin()
+#             and built without it (exporting the library); the host test loads a shared copy first
 set(good_dir "${CMAKE_CURRENT_BINARY_DIR}/good")
 set(bad_dir "${CMAKE_CURRENT_BINARY_DIR}/bad")
 set(throwing_dir "${CMAKE_CURRENT_BINARY_DIR}/throwing")
@@ -28,6 +30,29 @@ ccgs_add_plugin(NAME test_throwing_factory SOURCES mismatched_plugins.cc OUTPUT_
 ccgs_add_plugin(NAME test_no_entry_point SOURCES no_entry_point.cc OUTPUT_DIRECTORY ${bad_dir} NO_INSTALL)
 ccgs_add_plugin(NAME test_crashing SOURCES crashing_plugin.cc OUTPUT_DIRECTORY ${crashing_dir} NO_INSTALL)
 set(CCGS_TEST_CRASHING_PLUGINS "${crashing_dir}" PARENT_SCOPE)
+
+# The same library twice: shared (version 1, loaded by the host test) and static (version 2,
+# linked into both codec plugins).
+add_library(ccgs_test_codec_shared SHARED static_codec/codec.cc)
+target_compile_definitions(ccgs_test_codec_shared PRIVATE CODEC_VERSION=1)
+set_target_properties(ccgs_test_codec_shared PROPERTIES OUTPUT_NAME ccgs_test_codec)
+add_library(ccgs_test_codec_static STATIC static_codec/codec.cc)
+target_compile_definitions(ccgs_test_codec_static PRIVATE CODEC_VERSION=2)
+set_target_properties(ccgs_test_codec_static PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set(codec_sealed_dir "${CMAKE_CURRENT_BINARY_DIR}/codec_sealed")
+set(codec_leaky_dir "${CMAKE_CURRENT_BINARY_DIR}/codec_leaky")
+ccgs_add_plugin(NAME test_codec_sealed SOURCES static_codec/codec_plugin.cc OUTPUT_DIRECTORY ${codec_sealed_dir}
+                NO_INSTALL DEPS ccgs_test_codec_static DEFINITIONS PLUGIN_ID="org.ccgs.test.codec_sealed")
+# As a plugin built by hand would be: a module with hidden visibility, but the static library's
+# symbols left exported.
+add_library(ccgs_plugin_test_codec_leaky MODULE static_codec/codec_plugin.cc)
+target_link_libraries(ccgs_plugin_test_codec_leaky PRIVATE ccgs::sdk ccgs_test_codec_static)
+target_compile_definitions(ccgs_plugin_test_codec_leaky PRIVATE PLUGIN_ID="org.ccgs.test.codec_leaky")
+set_target_properties(ccgs_plugin_test_codec_leaky PROPERTIES
+  OUTPUT_NAME ccgs_test_codec_leaky PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "${codec_leaky_dir}"
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+set(CCGS_TEST_CODEC_SEALED_PLUGINS "${codec_sealed_dir}" PARENT_SCOPE)
+set(CCGS_TEST_CODEC_LEAKY_PLUGINS "${codec_leaky_dir}" PARENT_SCOPE)
 set(CCGS_TEST_BAD_PLUGINS_DIR "${bad_dir}" PARENT_SCOPE)
 file(MAKE_DIRECTORY ${bad_dir})
 file(WRITE "${bad_dir}/libnot_a_library.so" "this is a text file, not a shared library\n")

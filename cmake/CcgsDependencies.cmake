@@ -72,7 +72,7 @@ ccgs_header_dependency(nlohmann_json nlohmann_json::nlohmann_json CCGS_JSON_INCL
 
 if(NOT CCGS_COMPUTE_CORE_ONLY)
   find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
-  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
   find_package(Open3D REQUIRED)
   find_package(assimp REQUIRED)
   find_package(TinyGLTF REQUIRED)

@@ -15,6 +15,7 @@
 #include "framework/io/input_file.h"
 #include "framework/io/ply.h"
 #include "framework/io/scannet_instances.h"
+#include "framework/io/undistort.h"
 
 namespace ccgs::io {
 namespace fs = std::filesystem;
@@ -135,6 +136,8 @@ Dataset::Dataset(Contents contents, const DatasetOptions& options)
   options_.Check();
   const int total = static_cast<int>(contents_.files.size());
   CCGS_CHECK(contents_.cameras.size() == contents_.files.size(), "dataset reader gave mismatched arrays");
+  CCGS_CHECK(contents_.undistorters.empty() || contents_.undistorters.size() == contents_.files.size(),
+             "dataset reader gave mismatched undistorters");
   CCGS_CHECK_INPUT(total > 0, contents_.path << ": the dataset holds no frames");
   if (!options_.instance_ground_truth.empty()) {
     CheckRegularFile(options_.instance_ground_truth);
@@ -191,6 +194,10 @@ sdk::Camera Dataset::CameraAt(int i) const {
   return Scaled(native, w, h);
 }
 
+const Undistorter* Dataset::UndistorterOf(std::size_t k) const {
+  return contents_.undistorters.empty() ? nullptr : contents_.undistorters[k].get();
+}
+
 const FrameFiles& Dataset::FilesAt(int i) const {
   CCGS_CHECK(i >= 0 && i < size(), "frame " << i << " out of range 0.." << size() - 1);
   return contents_.files[static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)])];
@@ -212,10 +219,12 @@ sdk::Frame Dataset::LoadFrame(int i) const {
   sdk::Frame frame;
   frame.index = i;
   frame.name = files.name;
+  const Undistorter* undistort = UndistorterOf(static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)]));
   sdk::ImageRgb8 rgb = ReadImageRgb8(files.rgb);
   CCGS_CHECK_INPUT(rgb.width == native.width && rgb.height == native.height,
                    files.rgb << ": image is " << rgb.width << "x" << rgb.height << " but its camera says "
                              << native.width << "x" << native.height);
+  if (undistort) rgb = undistort->Rgb(rgb);
   frame.camera = CameraAt(i);
   frame.rgb = ResizeRgb(rgb, frame.camera.width, frame.camera.height);
   if (!files.depth.empty() && !contents_.depth_cameras.empty()) {
@@ -233,6 +242,7 @@ sdk::Frame Dataset::LoadFrame(int i) const {
                                    << " but the colour image " << files.rgb << " is " << rgb.width << "x"
                                    << rgb.height << " (this layout stores both at one resolution)");
     }
+    if (undistort) depth = undistort->Depth(depth);
     int w = 0, h = 0;
     WorkingSize(depth.width, depth.height, &w, &h);
     sdk::Camera depth_camera = depth_native;
@@ -284,11 +294,12 @@ bool Dataset::HasSemanticClasses() const { return !contents_.files.front().seman
 
 namespace {
 sdk::LabelImage LoadLabels(const std::string& path, const sdk::Camera& native, const sdk::Camera& working,
-                           const char* what) {
+                           const Undistorter* undistort, const char* what) {
   sdk::LabelImage labels = ReadLabelPng(path);
   CCGS_CHECK_INPUT(labels.width == native.width && labels.height == native.height,
                    path << ": " << what << " image is " << labels.width << "x" << labels.height
                         << " but its colour image is " << native.width << "x" << native.height);
+  if (undistort) labels = undistort->Labels(labels);
   return ResizeLabels(labels, working.width, working.height);
 }
 }  // namespace
@@ -300,7 +311,8 @@ sdk::MaskSet Dataset::LoadInstanceMasks(int i) const {
   const sdk::Camera& native = contents_.cameras[static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)])];
   sdk::MaskSet set;
   set.frame = i;
-  set.labels = LoadLabels(files.instance, native, CameraAt(i), "instance mask");
+  set.labels = LoadLabels(files.instance, native, CameraAt(i),
+                          UndistorterOf(static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)])), "instance mask");
   std::vector<std::pair<sdk::label_t, std::int64_t>> counts;
   std::vector<sdk::label_t> sorted = set.labels.pixels;
   std::sort(sorted.begin(), sorted.end());
@@ -318,7 +330,8 @@ sdk::LabelImage Dataset::LoadSemanticClasses(int i) const {
   CCGS_CHECK_INPUT(!files.semantic.empty(), contents_.path << ": the dataset has no semantic classes for frame "
                                                            << files.name);
   const sdk::Camera& native = contents_.cameras[static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)])];
-  return LoadLabels(files.semantic, native, CameraAt(i), "semantic class");
+  return LoadLabels(files.semantic, native, CameraAt(i),
+                    UndistorterOf(static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)])), "semantic class");
 }
 
 sdk::SegmentedPointCloud Dataset::LoadPointCloud() const {
@@ -343,6 +356,15 @@ DatasetInfo Dataset::Info() const {
   info.source_frame_count = static_cast<int>(contents_.files.size());
   info.skipped_frames = contents_.skipped_frames;
   info.test_frames = static_cast<int>(FrameIndices(Split::kTest).size());
+  if (const Undistorter* u = UndistorterOf(static_cast<std::size_t>(selected_.front()))) {
+    info.camera_model = u->lens().model;
+    info.undistorted = true;
+    info.distortion = u->lens().parameters;
+    info.distorted_fx = u->distorted().fx;
+    info.distorted_fy = u->distorted().fy;
+    info.distorted_cx = u->distorted().cx;
+    info.distorted_cy = u->distorted().cy;
+  }
   info.train_frames = info.frame_count - info.test_frames;
   const sdk::Frame first = LoadFrame(0);
   info.native_width = native_width_;
@@ -391,6 +413,7 @@ std::string DetectLayout(const std::string& path) {
   for (const fs::path& sparse : {p / "sparse" / "0", p / "sparse", p}) {
     if (file(sparse / "cameras.txt") || file(sparse / "cameras.bin")) return "colmap";
   }
+  if (file(p / "transforms.json")) return "nerfstudio";
   // A Replica scene folder holding its Sequence_* folders.
   if (dir(p)) {
     for (const auto& entry : fs::directory_iterator(p, ec)) {
@@ -416,10 +439,12 @@ std::unique_ptr<Dataset> OpenDataset(const DatasetOptions& options) {
     contents = ScanScanNet(options.path);
   } else if (layout == "colmap") {
     contents = ScanColmap(options.path);
+  } else if (layout == "nerfstudio") {
+    contents = ScanNerfstudio(options.path);
   } else {
     CCGS_CHECK_INPUT(false, options.path << ": no known dataset layout found (expected Replica rgb/ + traj_w_c.txt, "
-                                            "ScanNet color/ + pose/ + intrinsic/, or a COLMAP sparse/0/ model "
-                                            "with images/)");
+                                            "ScanNet color/ + pose/ + intrinsic/, a COLMAP sparse/0/ model "
+                                            "with images/, or a nerfstudio transforms.json)");
   }
   return std::make_unique<Dataset>(std::move(contents), options);
 }
@@ -436,6 +461,15 @@ std::string DatasetInfoJson(const DatasetInfo& info) {
   j["native_resolution"] = {info.native_width, info.native_height};
   j["resolution"] = {info.width, info.height};
   j["intrinsics"] = {{"fx", info.fx}, {"fy", info.fy}, {"cx", info.cx}, {"cy", info.cy}};
+  j["camera_model"] = info.camera_model;
+  j["undistorted"] = info.undistorted;
+  if (info.undistorted) {
+    nlohmann::json distortion = nlohmann::json::object();
+    for (const auto& [name, value] : info.distortion) distortion[name] = value;
+    j["distortion"] = distortion;
+    j["distorted_intrinsics"] = {
+        {"fx", info.distorted_fx}, {"fy", info.distorted_fy}, {"cx", info.distorted_cx}, {"cy", info.distorted_cy}};
+  }
   j["depth"] = info.has_depth;
   if (info.has_depth) j["depth_resolution"] = {info.depth_width, info.depth_height};
   j["ground_truth"] = {{"instance_masks", info.has_instance_masks},

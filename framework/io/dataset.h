@@ -1,5 +1,7 @@
 // Posed image sequences on disk behind one interface: the layout (Replica as rendered by
-// Semantic-NeRF, a ScanNet SensReader export, a COLMAP model) is detected from the folder, frames
+// Semantic-NeRF, a ScanNet SensReader export, a COLMAP model, a nerfstudio transforms.json) is
+// detected from the folder; distorted perspective cameras are undistorted on load
+// (undistort.h), so frames
 // come out as sdk::Frame (RGB, optional depth in metres, intrinsics at the working resolution,
 // camera-to-world pose in OpenCV axes) and ground truth is offered where the dataset has it.
 //
@@ -16,6 +18,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ccgs/sdk/types.h"
@@ -51,8 +54,14 @@ struct ObjectInfo {
 
 // What a dataset holds, for `ccgs info` and for checks before a run.
 struct DatasetInfo {
-  std::string layout;  // "replica", "scannet", "colmap"
+  std::string layout;  // "replica", "scannet", "colmap", "nerfstudio"
   std::string path;    // the sequence folder actually read
+  // The first frame's camera as stored: its model ("PINHOLE" where the layout has no other) and,
+  // for a distorted one, its parameters and intrinsics before undistortion (native resolution).
+  std::string camera_model = "PINHOLE";
+  bool undistorted = false;
+  std::vector<std::pair<std::string, double>> distortion;
+  double distorted_fx = 0, distorted_fy = 0, distorted_cx = 0, distorted_cy = 0;
   int frame_count = 0;          // frames offered (after stride and max_frames)
   int source_frame_count = 0;   // frames in the folder (with a usable pose)
   int skipped_frames = 0;       // frames dropped for an invalid pose
@@ -79,6 +88,8 @@ struct FrameFiles {
   std::string rgb, depth, instance, semantic;
 };
 
+class Undistorter;
+
 class Dataset {
  public:
   // Everything a layout reader found, at native resolution and before stride/max_frames.
@@ -86,7 +97,10 @@ class Dataset {
     std::string layout;
     std::string path;
     std::vector<FrameFiles> files;
-    std::vector<sdk::Camera> cameras;        // per frame, native colour intrinsics + pose
+    std::vector<sdk::Camera> cameras;        // per frame, native colour intrinsics + pose (pinhole)
+    // Per frame, the undistortion of its images into `cameras` (null: stored as pinhole); empty
+    // when no frame needs one. Depth and masks are stored at the colour image's size.
+    std::vector<std::shared_ptr<const Undistorter>> undistorters;
     std::vector<sdk::Camera> depth_cameras;  // per frame, native depth intrinsics (empty: no depth)
     int skipped_frames = 0;
     float depth_scale = 1.0f / 1000.0f;       // metres per depth unit
@@ -137,6 +151,7 @@ class Dataset {
 
  private:
   sdk::Camera Scaled(const sdk::Camera& native, int width, int height) const;
+  const Undistorter* UndistorterOf(std::size_t k) const;
   void WorkingSize(int native_width, int native_height, int* width, int* height) const;
 
   Contents contents_;
@@ -154,7 +169,8 @@ std::unique_ptr<Dataset> OpenDataset(const DatasetOptions& options);
 Dataset::Contents ScanReplica(const std::string& path);
 Dataset::Contents ScanScanNet(const std::string& path);
 Dataset::Contents ScanColmap(const std::string& path);
-// "replica", "scannet", "colmap", or "" when the folder matches none.
+Dataset::Contents ScanNerfstudio(const std::string& path);
+// "replica", "scannet", "colmap", "nerfstudio", or "" when the folder matches none.
 std::string DetectLayout(const std::string& path);
 
 // The info as JSON text (what `ccgs info --json` prints): layout, path, frames, resolutions,

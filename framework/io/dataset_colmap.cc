@@ -1,12 +1,15 @@
 // A COLMAP model as 3DGS and Gaussian Grouping use it: sparse/0/{cameras,images}.{txt,bin} with
 // images/ beside sparse/, and an optional object_mask/<image stem>.png (pixel value = object id).
-// Only undistorted PINHOLE and SIMPLE_PINHOLE cameras are accepted. COLMAP puts the centre of the
+// PINHOLE and SIMPLE_PINHOLE cameras are read as they are; SIMPLE_RADIAL, RADIAL, OPENCV and
+// FULL_OPENCV ones are undistorted on load into pinhole frames (undistort.h), one undistortion per
+// camera id shared by its images. The fisheye models are refused. COLMAP puts the centre of the
 // top-left pixel at (0.5, 0.5); sdk::Camera puts it at (0, 0), so cx and cy are shifted by 0.5.
 #include <algorithm>
 #include <climits>
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "framework/core/check.h"
@@ -15,6 +18,7 @@
 #include "framework/io/image_io.h"
 #include "framework/io/input_file.h"
 #include "framework/io/limits.h"
+#include "framework/io/undistort.h"
 
 namespace ccgs::io {
 namespace fs = std::filesystem;
@@ -211,6 +215,71 @@ std::array<double, 16> CamToWorld(const ColmapImage& im, const std::string& wher
   return m;
 }
 
+// The pinhole camera (intrinsics only, COLMAP's pixel convention) and, for a distorted model, the
+// lens, from a camera's parameters; throws naming the file, the camera and the model when the
+// model is not a perspective one or its parameter count is wrong.
+struct ColmapIntrinsics {
+  sdk::Camera camera;
+  std::optional<LensDistortion> lens;
+};
+ColmapIntrinsics Intrinsics(const ColmapCamera& cam, int id, const fs::path& cameras_file) {
+  struct Model {
+    const char* name;
+    bool one_focal;                    // f instead of fx fy
+    std::vector<const char*> extra;    // distortion parameter names after the principal point
+  };
+  static const Model kModels[] = {{"SIMPLE_PINHOLE", true, {}},
+                                  {"PINHOLE", false, {}},
+                                  {"SIMPLE_RADIAL", true, {"k"}},
+                                  {"RADIAL", true, {"k1", "k2"}},
+                                  {"OPENCV", false, {"k1", "k2", "p1", "p2"}},
+                                  {"FULL_OPENCV", false, {"k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"}}};
+  const Model* model = nullptr;
+  for (const Model& m : kModels) {
+    if (cam.model == m.name) model = &m;
+  }
+  if (model == nullptr) {
+    const bool fisheye = cam.model == "SIMPLE_RADIAL_FISHEYE" || cam.model == "RADIAL_FISHEYE" ||
+                         cam.model == "OPENCV_FISHEYE" || cam.model == "THIN_PRISM_FISHEYE" || cam.model == "FOV";
+    CCGS_CHECK_INPUT(false, cameras_file.string()
+                                << ": camera " << id << " uses the " << cam.model << " model"
+                                << (fisheye ? ", a fisheye model, which ccgs does not undistort" : ", which ccgs does not know")
+                                << "; supported: SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV "
+                                   "(undistort the images first, e.g. colmap image_undistorter)");
+  }
+  const std::size_t expected = (model->one_focal ? 3 : 4) + model->extra.size();
+  CCGS_CHECK_INPUT(cam.params.size() == expected, cameras_file.string()
+                                                      << ": camera " << id << " (" << cam.model << ") needs " << expected
+                                                      << " parameters, has " << cam.params.size());
+  ColmapIntrinsics out;
+  sdk::Camera& c = out.camera;
+  c.width = cam.width;
+  c.height = cam.height;
+  std::size_t p = 0;
+  c.fx = cam.params[p++];
+  c.fy = model->one_focal ? c.fx : cam.params[p++];
+  c.cx = cam.params[p++];
+  c.cy = cam.params[p++];
+  for (double v : cam.params) {
+    CCGS_CHECK_INPUT(std::isfinite(v), cameras_file.string() << ": camera " << id << " has a non-finite parameter");
+  }
+  CCGS_CHECK_INPUT(c.fx > 0 && c.fy > 0, cameras_file.string() << ": camera " << id << " has focal length "
+                                                               << c.fx << " x " << c.fy << " (must be positive)");
+  if (model->extra.empty()) return out;
+  LensDistortion lens;
+  lens.model = cam.model;
+  for (const char* name : model->extra) lens.parameters.emplace_back(name, cam.params[p++]);
+  const std::size_t k = lens.parameters.size();
+  // OpenCV's order k1 k2 p1 p2 [k3 k4 k5 k6]; the radial models have no tangential terms.
+  if (k == 1) lens.opencv = {lens.parameters[0].second, 0, 0, 0};
+  if (k == 2) lens.opencv = {lens.parameters[0].second, lens.parameters[1].second, 0, 0};
+  if (k >= 4) {
+    for (const auto& [name, value] : lens.parameters) lens.opencv.push_back(value);
+  }
+  out.lens = std::move(lens);
+  return out;
+}
+
 }  // namespace
 
 Dataset::Contents ScanColmap(const std::string& root) {
@@ -242,30 +311,28 @@ Dataset::Contents ScanColmap(const std::string& root) {
   Dataset::Contents c;
   c.layout = "colmap";
   c.path = dir.string();
+  // One pinhole camera (and undistortion) per camera id, checked even when no image uses it.
+  std::map<int, std::pair<sdk::Camera, std::shared_ptr<const Undistorter>>> pinholes;
+  bool any_distorted = false;
+  for (const auto& [id, cam] : cameras) {
+    ColmapIntrinsics in = Intrinsics(cam, id, cameras_file);
+    in.camera.cx -= 0.5;
+    in.camera.cy -= 0.5;
+    std::shared_ptr<const Undistorter> undistort;
+    if (in.lens) {
+      undistort = std::make_shared<Undistorter>(in.camera, std::move(*in.lens),
+                                                cameras_file.string() + ": camera " + std::to_string(id));
+    }
+    any_distorted = any_distorted || undistort != nullptr;
+    pinholes[id] = {undistort ? undistort->pinhole() : in.camera, undistort};
+  }
   for (const ColmapImage& im : images) {
     const auto it = cameras.find(im.camera_id);
     CCGS_CHECK_INPUT(it != cameras.end(), images_file.string() << ": image '" << im.name << "' uses camera "
                                                                << im.camera_id << ", which " << cameras_file.string()
                                                                << " does not define");
-    const ColmapCamera& cam = it->second;
-    sdk::Camera camera;
-    camera.width = cam.width;
-    camera.height = cam.height;
-    if (cam.model == "PINHOLE") {
-      CCGS_CHECK_INPUT(cam.params.size() == 4, cameras_file.string() << ": PINHOLE camera " << im.camera_id
-                                                                     << " needs 4 parameters, has " << cam.params.size());
-      camera.fx = cam.params[0], camera.fy = cam.params[1], camera.cx = cam.params[2], camera.cy = cam.params[3];
-    } else if (cam.model == "SIMPLE_PINHOLE") {
-      CCGS_CHECK_INPUT(cam.params.size() == 3, cameras_file.string() << ": SIMPLE_PINHOLE camera " << im.camera_id
-                                                                     << " needs 3 parameters, has " << cam.params.size());
-      camera.fx = camera.fy = cam.params[0], camera.cx = cam.params[1], camera.cy = cam.params[2];
-    } else {
-      CCGS_CHECK_INPUT(false, cameras_file.string() << ": camera " << im.camera_id << " uses the " << cam.model
-                                                    << " model; only PINHOLE and SIMPLE_PINHOLE are supported "
-                                                       "(undistort the images first, e.g. colmap image_undistorter)");
-    }
-    camera.cx -= 0.5;
-    camera.cy -= 0.5;
+    const auto& [pinhole, undistort] = pinholes.at(im.camera_id);
+    sdk::Camera camera = pinhole;
     camera.cam_to_world = CamToWorld(im, images_file.string());
     // Names come from the model file: subfolders are allowed (COLMAP keeps them), leaving
     // images/ is not.
@@ -286,7 +353,9 @@ Dataset::Contents ScanColmap(const std::string& root) {
     }
     c.files.push_back(std::move(f));
     c.cameras.push_back(camera);
+    c.undistorters.push_back(undistort);
   }
+  if (!any_distorted) c.undistorters.clear();
   return c;
 }
 

@@ -491,7 +491,7 @@ void WriteColmap(const fs::path& dir, const std::string& model, bool binary, boo
   auto put = [](std::ofstream& o, auto v) { o.write(reinterpret_cast<const char*>(&v), sizeof(v)); };
   put(cams, std::uint64_t{1});
   put(cams, std::uint32_t{1});
-  put(cams, std::int32_t{model == "SIMPLE_PINHOLE" ? 0 : model == "PINHOLE" ? 1 : 4});
+  put(cams, std::int32_t{model == "SIMPLE_PINHOLE" ? 0 : model == "PINHOLE" ? 1 : 5});  // 5: OPENCV_FISHEYE
   put(cams, std::uint64_t{10});
   put(cams, std::uint64_t{8});
   const std::vector<double> params = model == "SIMPLE_PINHOLE" ? std::vector<double>{12, 5, 4}
@@ -581,13 +581,13 @@ TEST(Dataset, ColmapTextAndBinaryModels) {
 TEST(Dataset, ColmapBadInputNamesTheFile) {
   for (bool binary : {false, true}) {
     const fs::path dir = TempDir(binary ? "colmap_bad_bin" : "colmap_bad_txt");
-    WriteColmap(dir, "OPENCV", binary, false);
+    WriteColmap(dir, "OPENCV_FISHEYE", binary, false);
     DatasetOptions options;
     options.path = dir.string();
     std::string m = ErrorOf([&] { OpenDataset(options); });
-    EXPECT_MENTIONS(m, binary ? "cameras.bin" : "cameras.txt");
-    EXPECT_MENTIONS(m, "OPENCV");
-    EXPECT_MENTIONS(m, "PINHOLE");
+    EXPECT_MENTIONS(m, binary ? "cameras.bin: camera 1 uses the OPENCV_FISHEYE model, a fisheye model"
+                              : "cameras.txt: camera 1 uses the OPENCV_FISHEYE model, a fisheye model");
+    EXPECT_MENTIONS(m, "supported: SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV");
     fs::remove_all(dir);
   }
   const fs::path dir = TempDir("colmap_bad");

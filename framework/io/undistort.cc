@@ -1,0 +1,98 @@
+#include "framework/io/undistort.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "framework/core/check.h"
+
+namespace ccgs::io {
+
+struct Undistorter::Maps {
+  cv::Mat x, y;  // CV_32FC1: for each undistorted pixel, where it lies in the distorted image
+};
+
+namespace {
+
+cv::Mat Matrix(const sdk::Camera& c) {
+  return (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+}
+
+template <typename T>
+sdk::Image<T> Remap(const sdk::Image<T>& in, const sdk::Camera& camera, const cv::Mat& x, const cv::Mat& y,
+                    int depth, int interpolation, int border) {
+  CCGS_CHECK(in.width == camera.width && in.height == camera.height,
+             "undistortion of a " << in.width << "x" << in.height << " image for a " << camera.width << "x"
+                                  << camera.height << " camera");
+  const int type = CV_MAKETYPE(depth, in.channels);
+  const cv::Mat src(in.height, in.width, type, const_cast<T*>(in.pixels.data()));
+  sdk::Image<T> out(in.width, in.height, in.channels);
+  cv::Mat dst(out.height, out.width, type, out.pixels.data());
+  cv::remap(src, dst, x, y, interpolation, border);
+  CCGS_CHECK(dst.data == reinterpret_cast<uchar*>(out.pixels.data()), "remap reallocated its output");
+  return out;
+}
+
+}  // namespace
+
+Undistorter::Undistorter(const sdk::Camera& distorted, LensDistortion lens, const std::string& where)
+    : distorted_(distorted), pinhole_(distorted), lens_(std::move(lens)) {
+  const std::size_t n = lens_.opencv.size();
+  CCGS_CHECK(n == 4 || n == 5 || n == 8, "OpenCV distortion needs 4, 5 or 8 coefficients, got " << n);
+  // Every pixel centre on the image's border, undistorted to normalised coordinates.
+  const int w = distorted.width, h = distorted.height;
+  std::vector<cv::Point2d> border;
+  for (int x = 0; x < w; ++x) border.emplace_back(x, 0), border.emplace_back(x, h - 1);
+  for (int y = 0; y < h; ++y) border.emplace_back(0, y), border.emplace_back(w - 1, y);
+  std::vector<cv::Point2d> normalised;
+  cv::undistortPoints(border, normalised, Matrix(distorted), cv::Mat(lens_.opencv, true), cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
+  // The inscribed rectangle: inside the left, right, top and bottom edges' images.
+  double left = -1e300, right = 1e300, top = -1e300, bottom = 1e300;
+  for (std::size_t i = 0; i < border.size(); ++i) {
+    const cv::Point2d& p = normalised[i];
+    if (border[i].x == 0) left = std::max(left, p.x);
+    if (border[i].x == w - 1) right = std::min(right, p.x);
+    if (border[i].y == 0) top = std::max(top, p.y);
+    if (border[i].y == h - 1) bottom = std::min(bottom, p.y);
+  }
+  CCGS_CHECK_INPUT(std::isfinite(left) && std::isfinite(right) && std::isfinite(top) && std::isfinite(bottom) &&
+                       right > left && bottom > top && w > 1 && h > 1,
+                   where << ": the " << lens_.model << " distortion folds the image; it cannot be undistorted");
+  pinhole_.fx = (w - 1) / (right - left);
+  pinhole_.fy = (h - 1) / (bottom - top);
+  pinhole_.cx = -pinhole_.fx * left;
+  pinhole_.cy = -pinhole_.fy * top;
+}
+
+Undistorter::~Undistorter() = default;
+
+const Undistorter::Maps& Undistorter::maps() const {
+  std::call_once(once_, [this] {
+    auto maps = std::make_unique<Maps>();
+    cv::initUndistortRectifyMap(Matrix(distorted_), cv::Mat(lens_.opencv, true), cv::Mat(), Matrix(pinhole_),
+                                cv::Size(distorted_.width, distorted_.height), CV_32FC1, maps->x, maps->y);
+    maps_ = std::move(maps);
+  });
+  return *maps_;
+}
+
+sdk::ImageRgb8 Undistorter::Rgb(const sdk::ImageRgb8& image) const {
+  const Maps& m = maps();
+  return Remap(image, distorted_, m.x, m.y, CV_8U, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+}
+
+sdk::DepthImage Undistorter::Depth(const sdk::DepthImage& depth) const {
+  const Maps& m = maps();
+  return Remap(depth, distorted_, m.x, m.y, CV_32F, cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+}
+
+sdk::LabelImage Undistorter::Labels(const sdk::LabelImage& labels) const {
+  const Maps& m = maps();
+  return Remap(labels, distorted_, m.x, m.y, CV_32S, cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+}
+
+}  // namespace ccgs::io

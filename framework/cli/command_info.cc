@@ -2,6 +2,7 @@
 // intrinsics, depth, ground truth, the camera path's bounds — as io::OpenDataset reads it.
 #include <cstdio>
 #include <sstream>
+#include <string>
 
 #include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
@@ -26,7 +27,7 @@ const char* YesNo(bool v) { return v ? "yes" : "no"; }
 
 CommandAction Setup(CLI::App& command, const GlobalOptions&) {
   auto args = std::make_shared<InfoArgs>();
-  command.add_option("path", args->path, "Dataset folder (Replica, ScanNet export or COLMAP model)")->required();
+  command.add_option("path", args->path, "Dataset folder (Replica, ScanNet export, COLMAP model or nerfstudio transforms.json)")->required();
   command.add_option("--stride", args->stride, "Take every k-th frame")->capture_default_str()->check(CLI::Range(1, 1 << 20));
   command.add_option("--max-frames", args->max_frames, "At most this many frames (0 = all)")
       ->capture_default_str()
@@ -68,7 +69,22 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
     if (info.skipped_frames > 0) std::printf(", %d skipped for an invalid pose", info.skipped_frames);
     std::printf("); %d train, %d test\n", info.train_frames, info.test_frames);
     std::printf("resolution   %dx%d (native %dx%d)\n", info.width, info.height, info.native_width, info.native_height);
-    std::printf("intrinsics   fx %.3f  fy %.3f  cx %.3f  cy %.3f\n", info.fx, info.fy, info.cx, info.cy);
+    std::printf("intrinsics   fx %.3f  fy %.3f  cx %.3f  cy %.3f%s\n", info.fx, info.fy, info.cx, info.cy,
+                info.undistorted ? " (pinhole, after undistortion)" : "");
+    if (info.undistorted) {
+      std::string parameters;
+      for (const auto& [name, value] : info.distortion) {
+        char number[32];
+        std::snprintf(number, sizeof number, "%g", value);
+        parameters += "  " + name + " " + number;
+      }
+      std::printf("camera       %s, undistorted on load at %dx%d;%s\n", info.camera_model.c_str(), info.native_width,
+                  info.native_height, parameters.c_str());
+      std::printf("distorted    fx %.3f  fy %.3f  cx %.3f  cy %.3f (as stored)\n", info.distorted_fx, info.distorted_fy,
+                  info.distorted_cx, info.distorted_cy);
+    } else {
+      std::printf("camera       %s\n", info.camera_model.c_str());
+    }
     if (info.has_depth) {
       std::printf("depth        yes, %dx%d\n", info.depth_width, info.depth_height);
     } else {

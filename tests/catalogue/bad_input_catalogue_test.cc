@@ -114,6 +114,16 @@ void ColmapModel(const fs::path& dir, const std::string& images_txt) {
   fs::create_directories(dir / "colmap" / "images");
 }
 
+// A nerfstudio folder: transforms.json with `frames` (JSON text) and images/a.png (a stand-in file:
+// the cases fail before any image is decoded).
+void NerfstudioModel(const fs::path& dir, const std::string& frames, const std::string& camera_model = "OPENCV") {
+  Text(dir / "ns" / "transforms.json", "{\"camera_model\": \"" + camera_model +
+                                           "\", \"fl_x\": 30, \"fl_y\": 30, \"cx\": 16, \"cy\": 12, \"w\": 32, "
+                                           "\"h\": 24, \"frames\": " + frames + "}\n");
+  Text(dir / "ns" / "images" / "a.png", "x");
+}
+const std::string kIdentityPose = "[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]";
+
 std::vector<Case> Cases() {
   const auto none = [](const fs::path&) {};
   std::vector<Case> c;
@@ -504,7 +514,7 @@ std::vector<Case> Cases() {
                "268435456 (raise it with CCGS_MAX_IMAGE_PIXELS)\n"});
   c.push_back({dataset, "a folder of no known layout", [](const fs::path& d) { fs::create_directories(d / "empty"); }, "info empty", 1,
                "error: empty: no known dataset layout found (expected Replica rgb/ + traj_w_c.txt, ScanNet color/ + "
-               "pose/ + intrinsic/, or a COLMAP sparse/0/ model with images/)\n"});
+               "pose/ + intrinsic/, a COLMAP sparse/0/ model with images/, or a nerfstudio transforms.json)\n"});
   c.push_back({dataset, "COLMAP cameras.bin with width 2^63",
                [](const fs::path& d) {
                  ColmapModel(d, "");
@@ -541,15 +551,61 @@ std::vector<Case> Cases() {
   c.push_back({dataset, "a COLMAP image name leaving images/",
                [](const fs::path& d) { ColmapModel(d, "1 1 0 0 0 0 0 0 1 ../../etc/passwd\n\n"); }, "info colmap", 1,
                "error: colmap/sparse/0/images.txt: image name '../../etc/passwd' leaves the images folder\n"});
-  c.push_back({dataset, "a COLMAP camera with distortion",
+  c.push_back({dataset, "a COLMAP camera with a fisheye model",
                [](const fs::path& d) {
                  ColmapModel(d, "1 1 0 0 0 0 0 0 1 a.png\n\n");
-                 Text(d / "colmap/sparse/0/cameras.txt", "1 OPENCV 32 24 30 30 16 12 0 0 0 0\n");
+                 Text(d / "colmap/sparse/0/cameras.txt", "1 PINHOLE 32 24 30 30 16 12\n3 OPENCV_FISHEYE 32 24 30 30 16 12 0 0 0 0\n");
                  Text(d / "colmap/images/a.png", "x");
                },
                "info colmap", 1,
-               "error: colmap/sparse/0/cameras.txt: camera 1 uses the OPENCV model; only PINHOLE and SIMPLE_PINHOLE are "
-               "supported (undistort the images first, e.g. colmap image_undistorter)\n"});
+               "error: colmap/sparse/0/cameras.txt: camera 3 uses the OPENCV_FISHEYE model, a fisheye model, which ccgs "
+               "does not undistort; supported: SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV "
+               "(undistort the images first, e.g. colmap image_undistorter)\n"});
+  c.push_back({dataset, "a COLMAP camera with fewer distortion parameters than its model has",
+               [](const fs::path& d) {
+                 ColmapModel(d, "1 1 0 0 0 0 0 0 1 a.png\n\n");
+                 Text(d / "colmap/sparse/0/cameras.txt", "1 OPENCV 32 24 30 30 16 12 -0.1 0.01 0\n");
+                 Text(d / "colmap/images/a.png", "x");
+               },
+               "info colmap", 1, "error: colmap/sparse/0/cameras.txt: camera 1 (OPENCV) needs 8 parameters, has 7\n"});
+  c.push_back({dataset, "a nerfstudio frame whose image does not exist",
+               [](const fs::path& d) {
+                 NerfstudioModel(d, "[{\"file_path\": \"images/a.png\", \"transform_matrix\": " + kIdentityPose +
+                                        "}, {\"file_path\": \"images/b\", \"transform_matrix\": " + kIdentityPose + "}]");
+               },
+               "info ns", 1,
+               "error: ns/transforms.json: frames[1] ('images/b'): file_path 'images/b': ns/images/b not found (also "
+               "tried .png, .jpg, .jpeg)\n"});
+  c.push_back({dataset, "a nerfstudio transforms.json that is not JSON",
+               [](const fs::path& d) { NerfstudioModel(d, "[{\"file_path\": \"images/a.png\",]"); }, "info ns", 1,
+               "error: ns/transforms.json: not valid JSON: [json.exception.parse_error.101] parse error at line 1, column "
+               "130: syntax error while parsing object key - unexpected ']'; expected string literal\n"});
+  c.push_back({dataset, "a nerfstudio frame without transform_matrix",
+               [](const fs::path& d) { NerfstudioModel(d, "[{\"file_path\": \"images/a.png\"}]"); }, "info ns", 1,
+               "error: ns/transforms.json: frames[0] ('images/a.png') has no transform_matrix\n"});
+  c.push_back({dataset, "a nerfstudio frame whose transform_matrix is not rigid",
+               [](const fs::path& d) {
+                 NerfstudioModel(d, "[{\"file_path\": \"images/a.png\", \"transform_matrix\": "
+                                    "[[2,0,0,0],[0,2,0,0],[0,0,2,0],[0,0,0,1]]}]");
+               },
+               "info ns", 1,
+               "error: ns/transforms.json: frames[0] ('images/a.png'): transform_matrix: the pose's rotation part is not "
+               "orthonormal\n"});
+  c.push_back({dataset, "a nerfstudio transform_matrix holding null (what JavaScript's JSON.stringify writes for NaN)",
+               [](const fs::path& d) {
+                 NerfstudioModel(d, "[{\"file_path\": \"images/a.png\", \"transform_matrix\": "
+                                    "[[1,0,0,null],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]");
+               },
+               "info ns", 1,
+               "error: ns/transforms.json: frames[0] ('images/a.png'): transform_matrix: row 0 column 3 is not a number\n"});
+  c.push_back({dataset, "a nerfstudio fisheye camera",
+               [](const fs::path& d) {
+                 NerfstudioModel(d, "[{\"file_path\": \"images/a.png\", \"transform_matrix\": " + kIdentityPose + "}]",
+                                 "OPENCV_FISHEYE");
+               },
+               "info ns", 1,
+               "error: ns/transforms.json: camera_model OPENCV_FISHEYE is a fisheye model, which ccgs does not undistort; "
+               "supported: OPENCV, PINHOLE, SIMPLE_PINHOLE\n"});
 
   // ---- field and point cloud files
   const std::string field = "Field and point cloud PLY files (exit 1, naming the file)";

@@ -76,10 +76,10 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
       for (const auto& [name, value] : info.distortion) {
         char number[32];
         std::snprintf(number, sizeof number, "%g", value);
-        parameters += "  " + name + " " + number;
+        parameters += (parameters.empty() ? "" : ", ") + name + " " + number;
       }
-      std::printf("camera       %s, undistorted on load at %dx%d;%s\n", info.camera_model.c_str(), info.native_width,
-                  info.native_height, parameters.c_str());
+      std::printf("camera       %s (%s), undistorted on load to a %dx%d pinhole camera\n", info.camera_model.c_str(),
+                  parameters.c_str(), info.native_width, info.native_height);
       std::printf("distorted    fx %.3f  fy %.3f  cx %.3f  cy %.3f (as stored)\n", info.distorted_fx, info.distorted_fy,
                   info.distorted_cx, info.distorted_cy);
     } else {

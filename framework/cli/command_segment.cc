@@ -140,7 +140,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
                      "(point_cloud/iteration_N/point_cloud.ply of the largest N is taken)")
       ->required();
   command.add_option("--dataset", a->dataset,
-                     "The posed images the field was trained on (a COLMAP, Replica or ScanNet folder, as `ccgs info` "
+                     "The posed images the field was trained on (a COLMAP, nerfstudio, Replica or ScanNet folder, as `ccgs info` "
                      "reads); for an Inria output folder, default: the source_path of its cfg_args");
   auto* masks = command.add_option("--masks", a->masks,
                                    "Folder of masks per image: SAM automatic-mask-generator folders "

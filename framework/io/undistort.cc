@@ -5,7 +5,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdint>
 
 #include "framework/core/check.h"
 
@@ -68,31 +70,53 @@ Undistorter::Undistorter(const sdk::Camera& distorted, LensDistortion lens, cons
   pinhole_.cy = -pinhole_.fy * top;
 }
 
-Undistorter::~Undistorter() = default;
+namespace {
+// Remap tables kept across all undistorters: 512 MiB (16 cameras of 2000x2000). Beyond it, a
+// camera's tables are computed for each image and dropped (COLMAP often has one camera per image).
+constexpr std::int64_t kTableBudgetBytes = std::int64_t{512} << 20;
+std::atomic<std::int64_t> table_bytes_kept{0};
+}  // namespace
 
-const Undistorter::Maps& Undistorter::maps() const {
-  std::call_once(once_, [this] {
-    auto maps = std::make_unique<Maps>();
-    cv::initUndistortRectifyMap(Matrix(distorted_), cv::Mat(lens_.opencv, true), cv::Mat(), Matrix(pinhole_),
-                                cv::Size(distorted_.width, distorted_.height), CV_32FC1, maps->x, maps->y);
-    maps_ = std::move(maps);
-  });
-  return *maps_;
+Undistorter::~Undistorter() {
+  if (maps_) table_bytes_kept -= TableBytes();
+}
+
+std::int64_t Undistorter::TableBytes() const {
+  return std::int64_t{2} * static_cast<std::int64_t>(sizeof(float)) * distorted_.width * distorted_.height;
+}
+
+std::shared_ptr<const Undistorter::Maps> Undistorter::maps() const {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (maps_) return maps_;
+  }
+  auto maps = std::make_shared<Maps>();
+  cv::initUndistortRectifyMap(Matrix(distorted_), cv::Mat(lens_.opencv, true), cv::Mat(), Matrix(pinhole_),
+                              cv::Size(distorted_.width, distorted_.height), CV_32FC1, maps->x, maps->y);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (maps_) return maps_;  // another thread was first
+  const std::int64_t bytes = TableBytes();
+  if (table_bytes_kept.fetch_add(bytes) + bytes <= kTableBudgetBytes) {
+    maps_ = maps;
+  } else {
+    table_bytes_kept -= bytes;
+  }
+  return maps;
 }
 
 sdk::ImageRgb8 Undistorter::Rgb(const sdk::ImageRgb8& image) const {
-  const Maps& m = maps();
-  return Remap(image, distorted_, m.x, m.y, CV_8U, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  const auto m = maps();
+  return Remap(image, distorted_, m->x, m->y, CV_8U, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
 }
 
 sdk::DepthImage Undistorter::Depth(const sdk::DepthImage& depth) const {
-  const Maps& m = maps();
-  return Remap(depth, distorted_, m.x, m.y, CV_32F, cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+  const auto m = maps();
+  return Remap(depth, distorted_, m->x, m->y, CV_32F, cv::INTER_NEAREST, cv::BORDER_CONSTANT);
 }
 
 sdk::LabelImage Undistorter::Labels(const sdk::LabelImage& labels) const {
-  const Maps& m = maps();
-  return Remap(labels, distorted_, m.x, m.y, CV_32S, cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+  const auto m = maps();
+  return Remap(labels, distorted_, m->x, m->y, CV_32S, cv::INTER_NEAREST, cv::BORDER_CONSTANT);
 }
 
 }  // namespace ccgs::io

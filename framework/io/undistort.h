@@ -8,8 +8,9 @@
 // image of the border, what OpenCV's getOptimalNewCameraMatrix with alpha 0 finds, here from
 // every border pixel rather than a 9x9 grid and with pixel centres spanning 0..w-1 on both sides
 // (getOptimalNewCameraMatrix maps 0..w onto 0..w-1, which puts a border pixel outside). Colour is resampled bilinearly, depth and label images by nearest
-// neighbour (no depth mixed across an edge, no invented ids). The remap tables are computed once
-// per camera on first use and kept in memory (8 bytes a pixel); nothing is written to disk.
+// neighbour (no depth mixed across an edge, no invented ids). The remap tables (8 bytes a pixel)
+// are computed on a camera's first image and kept in memory while all kept tables stay within
+// 512 MiB; beyond that they are recomputed per image. Nothing is written to disk.
 //
 //   io::LensDistortion lens{"OPENCV", {{"k1", -0.1}, {"k2", 0.01}, {"p1", 0}, {"p2", 0}}, {-0.1, 0.01, 0, 0}};
 //   auto undistort = std::make_shared<io::Undistorter>(distorted_camera, lens, "cameras.txt: camera 1");
@@ -17,6 +18,7 @@
 //   sdk::ImageRgb8 rgb = undistort->Rgb(io::ReadImageRgb8(path));
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -53,12 +55,13 @@ class Undistorter {
 
  private:
   struct Maps;
-  const Maps& maps() const;
+  std::shared_ptr<const Maps> maps() const;
+  std::int64_t TableBytes() const;
 
   sdk::Camera distorted_, pinhole_;
   LensDistortion lens_;
-  mutable std::once_flag once_;
-  mutable std::unique_ptr<Maps> maps_;
+  mutable std::mutex mutex_;
+  mutable std::shared_ptr<const Maps> maps_;  // kept while the process-wide budget allows
 };
 
 }  // namespace ccgs::io

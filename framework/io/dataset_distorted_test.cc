@@ -188,6 +188,24 @@ Lens TestLens(const std::string& model) {
   return l;
 }
 
+// The same camera as cameras.bin (model ids as COLMAP numbers them).
+void WriteColmapCamerasBin(const fs::path& dir, const std::string& model, const Lens& l) {
+  std::ofstream out(dir / "sparse" / "0" / "cameras.bin", std::ios::binary);
+  const auto put = [&](auto v) { out.write(reinterpret_cast<const char*>(&v), sizeof(v)); };
+  const std::map<std::string, std::pair<std::int32_t, std::vector<double>>> models = {
+      {"SIMPLE_RADIAL", {2, {l.fx, l.cx, l.cy, l.k1}}},
+      {"RADIAL", {3, {l.fx, l.cx, l.cy, l.k1, l.k2}}},
+      {"OPENCV", {4, {l.fx, l.fy, l.cx, l.cy, l.k1, l.k2, l.p1, l.p2}}},
+      {"FULL_OPENCV", {6, {l.fx, l.fy, l.cx, l.cy, l.k1, l.k2, l.p1, l.p2, l.k3, l.k4, l.k5, l.k6}}}};
+  const auto& [id, params] = models.at(model);
+  put(std::uint64_t{1});
+  put(std::uint32_t{1});
+  put(id);
+  put(std::uint64_t{kW});
+  put(std::uint64_t{kH});
+  for (double p : params) put(p);
+}
+
 void WriteImages(const fs::path& dir, const Lens& lens, const std::vector<Pose>& poses, bool masks) {
   fs::create_directories(dir / "images");
   for (const Pose& p : poses) WriteImagePng(dir / "images" / p.name, DistortedImage(lens, kW, kH));
@@ -235,23 +253,31 @@ TEST(DistortedDataset, ColmapModelsAreUndistortedIntoPinholeFrames) {
     // The undistorted image is what the pinhole camera sees; the stored one is not.
     double max_error = 0;
     const double error = PinholeError(f.rgb, c, &max_error);
-    EXPECT_LT(error, 1.5);
-    EXPECT_LT(max_error, 12);
+    EXPECT_LT(error, 0.6);  // grey levels; bilinear resampling of a smooth scene and 8-bit rounding
+    EXPECT_LT(max_error, 3);
     sdk::ImageRgb8 raw = ReadImageRgb8(dir / "images" / "a.png");
     double raw_max = 0;
     EXPECT_GT(PinholeError(raw, c, &raw_max), 4 * error);
 
-    // Masks are undistorted by nearest neighbour: no ids but the four, wrong ones only along the edges.
+    // Masks are undistorted by nearest neighbour: no ids but the four, wrong ones only along the
+    // quadrants' boundaries. The same model from cameras.bin loads to the same frame.
     const sdk::MaskSet masks = ds->LoadInstanceMasks(0);
     ASSERT_EQ(masks.masks.size(), 4u);
     int wrong = 0;
     for (int v = 0; v < kH; ++v) {
       for (int u = 0; u < kW; ++u) wrong += masks.labels.at(u, v)[0] != Quadrant((u - c.cx) / c.fx, (v - c.cy) / c.fy);
     }
-    EXPECT_LT(wrong, (kW + kH) * 2);
+    EXPECT_LE(wrong, kW + kH);  // at most the pixels within half a pixel of the two boundary lines
 
     // `ccgs info --json`: the stored model, its parameters, and both sets of intrinsics.
     const json j = json::parse(DatasetInfoJson(ds->Info()));
+    fs::remove(dir / "sparse" / "0" / "cameras.txt");
+    WriteColmapCamerasBin(dir, model, lens);
+    const auto binary = OpenDataset(options);
+    const sdk::Frame fb = binary->LoadFrame(0);
+    EXPECT_DOUBLE_EQ(fb.camera.fx, c.fx);
+    EXPECT_DOUBLE_EQ(fb.camera.cy, c.cy);
+    EXPECT_EQ(fb.rgb.pixels, f.rgb.pixels);
     EXPECT_EQ(j["camera_model"], model);
     EXPECT_EQ(j["undistorted"], true);
     EXPECT_DOUBLE_EQ(j["distortion"][model == "SIMPLE_RADIAL" ? "k" : "k1"].get<double>(), lens.k1);

@@ -466,6 +466,9 @@ TEST(DistortedDataset, NerfstudioBadInputNamesTheFileAndFrame) {
   EXPECT_MENTIONS(error(), "transforms.json: frames[0] ('images/a.png') has no depth_file_path (other frames have one)");
   std::ofstream(dir / "transforms.json") << "{\"frames\": [NaN]}";
   EXPECT_MENTIONS(error(), "transforms.json: not valid JSON");
+  EXPECT_MENTIONS(error(), "(NaN and Infinity, as Python writes them, are not JSON numbers");
+  std::ofstream(dir / "transforms.json") << "{\"frames\": [}";
+  EXPECT_EQ(error().find("NaN"), std::string::npos);
   std::ofstream(dir / "transforms.json") << "{\"frames\": []}";
   EXPECT_MENTIONS(error(), "transforms.json: the \"frames\" list is empty");
   fs::remove_all(dir);

@@ -111,10 +111,16 @@ Dataset::Contents ScanNerfstudio(const std::string& root) {
   const fs::path file = dir / "transforms.json";
   const std::string name = file.string();
   json meta;
+  const std::string text = internal::ReadTextFile(file);
   try {
-    meta = json::parse(internal::ReadTextFile(file));
+    meta = json::parse(text);
   } catch (const json::exception& e) {
-    CCGS_CHECK_INPUT(false, name << ": not valid JSON: " << e.what());
+    // Python's json module writes NaN and Infinity, which JSON has no words for.
+    const bool python_non_finite = text.find("NaN") != std::string::npos || text.find("Infinity") != std::string::npos;
+    CCGS_CHECK_INPUT(false, name << ": not valid JSON: " << e.what()
+                                 << (python_non_finite ? " (NaN and Infinity, as Python writes them, are not JSON numbers: "
+                                                         "a frame with a non-finite pose must be left out)"
+                                                       : ""));
   }
   CCGS_CHECK_INPUT(meta.is_object(), name << ": expected a JSON object with a \"frames\" list");
   CCGS_CHECK_INPUT(meta.contains("frames") && meta["frames"].is_array(), name << ": no \"frames\" list");

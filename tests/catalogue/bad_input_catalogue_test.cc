@@ -598,6 +598,15 @@ std::vector<Case> Cases() {
                },
                "info ns", 1,
                "error: ns/transforms.json: frames[0] ('images/a.png'): transform_matrix: row 0 column 3 is not a number\n"});
+  c.push_back({dataset, "a nerfstudio transform_matrix holding NaN (as Python's json writes it)",
+               [](const fs::path& d) {
+                 NerfstudioModel(d, "[{\"file_path\": \"images/a.png\", \"transform_matrix\": "
+                                    "[[1,0,0,NaN],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]");
+               },
+               "info ns", 1,
+               "error: ns/transforms.json: not valid JSON: [json.exception.parse_error.101] parse error at line 1, column "
+               "159: syntax error while parsing value - invalid literal; last read: '0,N' (NaN and Infinity, as Python "
+               "writes them, are not JSON numbers: a frame with a non-finite pose must be left out)\n"});
   c.push_back({dataset, "a nerfstudio fisheye camera",
                [](const fs::path& d) {
                  NerfstudioModel(d, "[{\"file_path\": \"images/a.png\", \"transform_matrix\": " + kIdentityPose + "}]",

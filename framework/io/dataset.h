@@ -1,9 +1,9 @@
 // Posed image sequences on disk behind one interface: the layout (Replica as rendered by
 // Semantic-NeRF, a ScanNet SensReader export, a COLMAP model, a nerfstudio transforms.json) is
-// detected from the folder; distorted perspective cameras are undistorted on load
-// (undistort.h), so frames
-// come out as sdk::Frame (RGB, optional depth in metres, intrinsics at the working resolution,
-// camera-to-world pose in OpenCV axes) and ground truth is offered where the dataset has it.
+// detected from the folder; distorted perspective cameras are undistorted on load (undistort.h).
+// Frames come out as sdk::Frame (RGB, optional depth in metres, pinhole intrinsics at the working
+// resolution, camera-to-world pose in OpenCV axes) and ground truth is offered where the dataset
+// has it.
 //
 //   io::DatasetOptions options;
 //   options.path = "scene/";

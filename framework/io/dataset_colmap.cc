@@ -260,12 +260,14 @@ ColmapIntrinsics Intrinsics(const ColmapCamera& cam, int id, const fs::path& cam
   c.fy = model->one_focal ? c.fx : cam.params[p++];
   c.cx = cam.params[p++];
   c.cy = cam.params[p++];
+  // A pinhole camera's focal length and centre are checked with every layout's (Dataset); a
+  // distorted one's are needed before, to undistort.
+  if (model->extra.empty()) return out;
   for (double v : cam.params) {
     CCGS_CHECK_INPUT(std::isfinite(v), cameras_file.string() << ": camera " << id << " has a non-finite parameter");
   }
   CCGS_CHECK_INPUT(c.fx > 0 && c.fy > 0, cameras_file.string() << ": camera " << id << " has focal length "
                                                                << c.fx << " x " << c.fy << " (must be positive)");
-  if (model->extra.empty()) return out;
   LensDistortion lens;
   lens.model = cam.model;
   for (const char* name : model->extra) lens.parameters.emplace_back(name, cam.params[p++]);
@@ -311,6 +313,7 @@ Dataset::Contents ScanColmap(const std::string& root) {
   Dataset::Contents c;
   c.layout = "colmap";
   c.path = dir.string();
+  c.cameras_file = cameras_file.string();
   // One pinhole camera (and undistortion) per camera id, checked even when no image uses it.
   std::map<int, std::pair<sdk::Camera, std::shared_ptr<const Undistorter>>> pinholes;
   bool any_distorted = false;

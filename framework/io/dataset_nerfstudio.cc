@@ -257,6 +257,7 @@ Dataset::Contents ScanNerfstudio(const std::string& root) {
   Dataset::Contents c;
   c.layout = "nerfstudio";
   c.path = dir.string();
+  c.cameras_file = name;
   for (Entry& e : entries) {
     c.files.push_back(std::move(e.files));
     c.cameras.push_back(e.camera);

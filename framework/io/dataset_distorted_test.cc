@@ -260,7 +260,7 @@ TEST(DistortedDataset, ColmapModelsAreUndistortedIntoPinholeFrames) {
     EXPECT_GT(PinholeError(raw, c, &raw_max), 4 * error);
 
     // Masks are undistorted by nearest neighbour: no ids but the four, wrong ones only along the
-    // quadrants' boundaries. The same model from cameras.bin loads to the same frame.
+    // quadrants' boundaries.
     const sdk::MaskSet masks = ds->LoadInstanceMasks(0);
     ASSERT_EQ(masks.masks.size(), 4u);
     int wrong = 0;
@@ -271,6 +271,7 @@ TEST(DistortedDataset, ColmapModelsAreUndistortedIntoPinholeFrames) {
 
     // `ccgs info --json`: the stored model, its parameters, and both sets of intrinsics.
     const json j = json::parse(DatasetInfoJson(ds->Info()));
+    // The same model from cameras.bin loads to the same frame.
     fs::remove(dir / "sparse" / "0" / "cameras.txt");
     WriteColmapCamerasBin(dir, model, lens);
     const auto binary = OpenDataset(options);

@@ -503,7 +503,9 @@ TEST(DistortedDataset, LoadingWritesNothingIntoTheDatasetFolder) {
     ds->CheckFrameFiles(true);
     EXPECT_EQ(ds->LoadFrames().size(), 3u);
     EXPECT_EQ(ds->LoadFrame(1).rgb.width, 48);
-    if (ds->HasInstanceMasks()) EXPECT_EQ(ds->LoadInstanceMasks(2).labels.width, 48);
+    if (ds->HasInstanceMasks()) {
+      EXPECT_EQ(ds->LoadInstanceMasks(2).labels.width, 48);
+    }
     EXPECT_TRUE(ds->Info().undistorted);
     EXPECT_EQ(Snapshot(dir), before);
   }

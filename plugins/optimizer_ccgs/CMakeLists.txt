@@ -6,7 +6,7 @@ if(CCGS_HAVE_CUDA)
   set(optimizer_cuda_sources training_ops_cuda.cu)
 endif()
 ccgs_add_library(NAME optimizer_ccgs_core
-  SOURCES optimizer_options.cc losses.cc planes.cc initialize.cc gaussian_state.cc densify.cc training_ops.cc
+  SOURCES optimizer_options.cc losses.cc loss_terms.cc planes.cc initialize.cc gaussian_state.cc densify.cc training_ops.cc
           trainer.cc memory_estimate.cc
   CUDA_SOURCES ${optimizer_cuda_sources}
   PUBLIC_DEPS ccgs::sdk ccgs::core ccgs::render ccgs::algorithms)
@@ -17,7 +17,7 @@ endif()
 ccgs_add_plugin(NAME optimizer_ccgs SOURCES optimizer_plugin.cc DEPS ccgs::optimizer_ccgs_core)
 
 ccgs_add_test(NAME optimizer_ccgs_test
-  SOURCES losses_test.cc densify_test.cc trainer_test.cc training_ops_test.cc memory_estimate_test.cc
+  SOURCES losses_test.cc loss_terms_test.cc densify_test.cc trainer_test.cc training_ops_test.cc memory_estimate_test.cc
   DEPS ccgs::optimizer_ccgs_core ccgs::eval)
 
 # The train-only tool: trains a result folder's field from its stage folder (compute core only).

@@ -15,6 +15,7 @@
 #include "framework/render/stage_clock.h"
 #include "plugins/optimizer_ccgs/initialize.h"
 #include "plugins/optimizer_ccgs/losses_impl.h"
+#include "plugins/optimizer_ccgs/loss_terms.h"
 #include "plugins/optimizer_ccgs/training_ops.h"
 
 namespace ccgs::optim {
@@ -109,13 +110,25 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
   m_classifier_b_.v.assign(classifier_.bias.size(), 0.f);
   extent_ = SceneExtent(input.frames, host_.field.means);
   initial_count_ = host_.size();
-  for (auto* a : {&color_, &features_, &v_color_, &v_features_image_, &v_means_, &v_log_scales_, &v_rotations_,
-                  &v_opacity_, &v_sh_, &v_identity_, &v_means2d_, &v_classifier_w_, &v_classifier_b_,
-                  &sample_features_, &sample_grads_})
+  for (auto* a : {&color_, &features_, &depth_, &alpha_, &v_color_, &v_features_image_, &v_depth_, &v_alpha_,
+                  &v_means_, &v_log_scales_, &v_rotations_, &v_opacity_, &v_sh_, &v_identity_, &v_means2d_,
+                  &v_classifier_w_, &v_classifier_b_})
     a->SetDevice(device_);
-  for (auto* a : {&candidates_, &sample_rows_, &sample_targets_}) a->SetDevice(device_);
+  candidates_.SetDevice(device_);
+  identity_workspace_ = IdentityLossWorkspace(device_);
+  terms_ = BuildLossTerms(options_, input, device_);
+  int sums = 0;
+  for (const auto& term : terms_) {
+    sum_offsets_.push_back(sums);
+    sums += term->sum_count();
+    const RenderChannels c = term->channels();
+    channels_.color |= c.color;
+    channels_.features |= c.features;
+    channels_.depth |= c.depth;
+  }
+  normalisers_.assign(terms_.size(), 0.0);
   sums_.SetDevice(device_);
-  sums_.Resize(1);
+  sums_.Resize(sums);
   sums_.SetZero();
   if (options_.plane_regularization || options_.split_projection) RefitPlanes();
   StateChangedOnHost();
@@ -241,11 +254,10 @@ std::size_t Trainer::bytes() const {
   std::size_t total = forward_.bytes() + mirror_.bytes();
   auto add = [&](const auto& v) { total += v.size() * sizeof(v[0]); };
   VisitArrays(host_, [&](const char*, const auto& array, int, bool) { add(array); });
-  for (const auto* a : {&color_, &features_, &v_color_, &v_features_image_, &v_means_, &v_log_scales_,
-                        &v_rotations_, &v_opacity_, &v_sh_, &v_identity_, &v_means2d_, &sample_features_,
-                        &sample_grads_})
+  for (const auto* a : {&color_, &features_, &depth_, &alpha_, &v_color_, &v_features_image_, &v_depth_, &v_alpha_,
+                        &v_means_, &v_log_scales_, &v_rotations_, &v_opacity_, &v_sh_, &v_identity_, &v_means2d_})
     total += a->bytes();
-  total += image_workspace_.moments.bytes() + image_workspace_.temp.bytes() + image_workspace_.blurred.bytes();
+  for (const auto& term : terms_) total += term->bytes();
   total += identity_workspace_.logit_grads.bytes();
   for (const View& v : views_) total += v.rgb.bytes() + v.classes.bytes();
   return total;
@@ -272,21 +284,35 @@ ClassifierBuffers Trainer::ClassifierOnDevice() {
           v_classifier_w_.data(), v_classifier_b_.data()};
 }
 
+double IterationLosses::Of(std::string_view name) const {
+  for (const TermLoss& t : terms) {
+    if (t.name == name) return t.value;
+  }
+  return 0;
+}
+
 const IterationLosses& Trainer::losses() const {
   if (losses_current_) return losses_;
-  LossSums s;
-  render::CopyDeviceBytes(&s, core::Device{}, sums_.data(), device_, sizeof(LossSums));
-  const double lambda = options_.lambda_dssim;
-  auto mean = [](double sum, double count) { return count > 0 ? sum / count : 0.0; };
+  const std::vector<double> sums = sums_.ToHost();
   losses_ = {};
-  losses_.l1 = mean(s.image.abs_difference, normalisers_.image);
-  losses_.ssim = lambda > 0 ? mean(s.image.ssim, normalisers_.image) : 1.0;
-  losses_.image = (1 - lambda) * losses_.l1 + lambda * (1 - losses_.ssim);
-  losses_.l2d = mean(s.l2d, normalisers_.l2d);
-  losses_.l3d = mean(s.l3d, normalisers_.l3d);
-  losses_.plane = mean(s.plane, normalisers_.plane);
-  losses_.total = losses_.image + (options_.plane_regularization ? options_.w_plane * losses_.plane : 0) +
-                  options_.w_2d * losses_.l2d + options_.w_3d * losses_.l3d;
+  std::vector<TermLoss> parts;
+  for (std::size_t t = 0; t < terms_.size(); ++t) {
+    const LossTerm& term = *terms_[t];
+    const double* own = sums.data() + sum_offsets_[t];
+    const double normaliser = normalisers_[t];
+    const double value = normaliser > 0 ? term.Value(own, normaliser) : 0.0;
+    losses_.terms.push_back({term.name(), term.weight(), value});
+    losses_.total += term.weight() * value;
+    if (normaliser > 0)
+      for (const auto& [name, part] : term.Parts(own, normaliser)) parts.push_back({name, 0.0, part});
+  }
+  losses_.terms.insert(losses_.terms.end(), parts.begin(), parts.end());
+  losses_.image = losses_.Of("image");
+  losses_.l1 = losses_.Of("l1");
+  losses_.ssim = options_.lambda_dssim > 0 ? losses_.Of("ssim") : 1.0;
+  losses_.l2d = losses_.Of("l2d");
+  losses_.l3d = losses_.Of("l3d");
+  losses_.plane = losses_.Of("plane");
   losses_current_ = true;
   return losses_;
 }
@@ -306,7 +332,7 @@ void Trainer::Step() {
   sdk::GaussianField& f = host_.field;
   const render::GaussianParams params = Params();
 
-  // Render colour and identity features.
+  // Render colour, identity features and, when a term reads it, depth.
   color_.Resize(pixels * 3);
   features_.Resize(pixels * d);
   render::RenderOptions ropts;
@@ -315,40 +341,83 @@ void Trainer::Step() {
   render::RenderOutputs outputs;
   outputs.color = color_.data();
   outputs.features = features_.data();
+  if (channels_.depth) {
+    depth_.Resize(pixels);
+    alpha_.Resize(pixels);
+    outputs.depth = depth_.data();
+    outputs.alpha = alpha_.data();
+  }
   forward_.profile = profile_;
   render::Forward(device_, view.camera, params, ropts, outputs, &forward_);  // times its stages
   render::StageClock clock(profile_, device_);
 
-  // L_img and L_2d on the rendered images.
-  LossSums* sums = sums_.data();
+  // What the terms see of this step.
   sums_.SetZero();
-  render::ImageLossInputs image;
-  image.width = w;
-  image.height = h;
-  image.channels = 3;
-  image.rendered = color_.data();
-  image.target_bytes = view.rgb.data();
-  v_color_.Resize(pixels * 3);
-  render::ImageLoss(device_, image, static_cast<float>(options_.lambda_dssim), v_color_.data(), &sums->image,
-                    &image_workspace_);
-  clock.Lap("image_loss");
-  normalisers_ = {};
-  normalisers_.image = static_cast<double>(image.count());
   v_classifier_w_.Resize(classifier_.weights.size());
   v_classifier_b_.Resize(classifier_.bias.size());
   v_classifier_w_.SetZero();
   v_classifier_b_.SetZero();
-  const ClassifierBuffers classifier = ClassifierOnDevice();
-  v_features_image_.Resize(pixels * d);
-  if (!view.classes.empty() && options_.w_2d > 0 && view.labelled_pixels > 0) {
-    IdentityLoss(device_, features_.data(), static_cast<std::int64_t>(pixels), view.classes.data(), classifier,
-                 static_cast<float>(options_.w_2d / static_cast<double>(view.labelled_pixels)),
-                 v_features_image_.data(), &sums->l2d, &identity_workspace_);
-    normalisers_.l2d = static_cast<double>(view.labelled_pixels);
-  } else {
-    v_features_image_.SetZero();
+  if (channels_.color) v_color_.Resize(pixels * 3);
+  if (channels_.features) v_features_image_.Resize(pixels * d);
+  if (channels_.depth) {
+    v_depth_.Resize(pixels);
+    v_alpha_.Resize(pixels);
   }
-  clock.Lap("identity_loss");
+  LossStep step;
+  step.device = device_;
+  step.view = order_[iteration_ % views_.size()];
+  step.iteration = iteration_;
+  step.seed = options_.seed;
+  step.width = w;
+  step.height = h;
+  step.feature_dim = d;
+  step.color = color_.data();
+  step.features = features_.data();
+  step.depth = channels_.depth ? depth_.data() : nullptr;
+  step.alpha = channels_.depth ? alpha_.data() : nullptr;
+  step.target_rgb = view.rgb.data();
+  step.classes = view.classes.empty() ? nullptr : view.classes.data();
+  step.labelled_pixels = view.labelled_pixels;
+  step.v_color = channels_.color ? v_color_.data() : nullptr;
+  step.v_features = channels_.features ? v_features_image_.data() : nullptr;
+  step.v_depth = channels_.depth ? v_depth_.data() : nullptr;
+  step.v_alpha = channels_.depth ? v_alpha_.data() : nullptr;
+  step.count = n;
+  step.means = On(f.means);
+  step.identity = On(f.identity);
+  step.targets = On(host_.targets);
+  step.candidates = candidates_.data();
+  step.candidate_count = static_cast<std::int64_t>(candidates_.size());
+  step.plane_points = On(host_.planes.points);
+  step.plane_normals = On(host_.planes.normals);
+  step.plane_valid = On(host_.planes.valid);
+  step.plane_count = plane_count_;
+  step.v_means = v_means_.data();
+  step.v_identity = v_identity_.data();
+  step.classifier = ClassifierOnDevice();
+  step.identity_workspace = &identity_workspace_;
+  // Each term with something to add this step, weighted here; a skipped image-space term's
+  // channels get zero gradients.
+  auto run_terms = [&](GradientSpace space) {
+    for (std::size_t t = 0; t < terms_.size(); ++t) {
+      LossTerm& term = *terms_[t];
+      if (term.space() != space) continue;
+      normalisers_[t] = term.Normaliser(step);
+      if (normalisers_[t] > 0) {
+        term.Accumulate(step, static_cast<float>(term.weight() / normalisers_[t]), sums_.data() + sum_offsets_[t]);
+      } else if (space == GradientSpace::kImage) {
+        const RenderChannels c = term.channels();
+        if (c.color) v_color_.SetZero();
+        if (c.features) v_features_image_.SetZero();
+        if (c.depth) {
+          v_depth_.SetZero();
+          v_alpha_.SetZero();
+        }
+      }
+      clock.Lap(term.stage());
+    }
+  };
+  run_terms(GradientSpace::kImage);
 
   // Backward through the rasteriser.
   v_means_.Resize(n * 3);
@@ -359,8 +428,10 @@ void Trainer::Step() {
   v_identity_.Resize(n * d);
   v_means2d_.Resize(n * 2);
   render::OutputGradients og;
-  og.v_color = v_color_.data();
-  og.v_features = v_features_image_.data();
+  og.v_color = step.v_color;
+  og.v_features = step.v_features;
+  og.v_depth = step.v_depth;
+  og.v_alpha = step.v_alpha;
   render::GaussianGradients gg;
   gg.v_means = v_means_.data();
   gg.v_log_scales = v_log_scales_.data();
@@ -372,34 +443,10 @@ void Trainer::Step() {
   render::Backward(params, forward_, og, gg);  // times itself ("backward")
   clock.Restart();
 
-  // L_3d on a random sample of the labelled Gaussians (all of them when l3d_samples is 0 or
-  // exceeds their number), added to the identity gradients.
-  const std::int64_t labelled = static_cast<std::int64_t>(candidates_.size());
-  const std::int64_t samples =
-      options_.l3d_samples == 0 ? labelled : std::min<std::int64_t>(labelled, options_.l3d_samples);
-  if (options_.w_3d > 0 && samples > 0) {
-    sample_rows_.Resize(samples);
-    sample_targets_.Resize(samples);
-    sample_features_.Resize(samples * d);
-    sample_grads_.Resize(samples * d);
-    const std::uint64_t seed = options_.seed * 0x2545f4914f6cdd1dull + static_cast<std::uint64_t>(iteration_);
-    GatherSample(device_, seed, candidates_.data(), labelled, samples, On(f.identity), On(host_.targets), d,
-                 sample_rows_.data(), sample_features_.data(), sample_targets_.data());
-    IdentityLoss(device_, sample_features_.data(), samples, sample_targets_.data(), classifier,
-                 static_cast<float>(options_.w_3d / static_cast<double>(samples)), sample_grads_.data(), &sums->l3d,
-                 &identity_workspace_);
-    ScatterAddRows(device_, sample_rows_.data(), samples, sample_grads_.data(), d, v_identity_.data());
-    normalisers_.l3d = static_cast<double>(samples);
-  }
-  clock.Lap("identity_loss");
-  // L_plane on the centres.
-  if (options_.plane_regularization && options_.w_plane > 0 && plane_count_ > 0) {
-    PlaneLoss(device_, On(f.means), n, On(host_.planes.points), On(host_.planes.normals), On(host_.planes.valid),
-              static_cast<float>(options_.w_plane / static_cast<double>(plane_count_)), v_means_.data(),
-              &sums->plane);
-    normalisers_.plane = static_cast<double>(plane_count_);
-  }
-  clock.Lap("plane_loss");
+  // The Gaussian-space terms add to the gradients the backward wrote.
+  step.v_means = v_means_.data();
+  step.v_identity = v_identity_.data();
+  run_terms(GradientSpace::kGaussian);
 
   // Densification statistics (before the parameters move), then Adam.
   AccumulateScreenGradients(device_, forward_.radii.data(), v_means2d_.data(), n, w, h, On(host_.grad_accum),
@@ -567,8 +614,9 @@ void RunOptimization(const OptimizerOptions& options, const sdk::OptimizationInp
       event.done = trainer.iteration();
       event.total = options.iterations;
       const IterationLosses& l = trainer.losses();
-      event.figures = {{"loss", l.total}, {"l1", l.l1}, {"l2d", l.l2d}, {"l3d", l.l3d}, {"plane", l.plane},
-                       {"gaussians", static_cast<double>(trainer.gaussian_count())}};
+      event.figures = {{"loss", l.total}};
+      for (const TermLoss& term : l.terms) event.figures.emplace_back(term.name, term.value);
+      event.figures.emplace_back("gaussians", static_cast<double>(trainer.gaussian_count()));
       if (!sdk::ReportProgress(progress, event)) {
         stopped = true;
         break;
@@ -584,12 +632,7 @@ void RunOptimization(const OptimizerOptions& options, const sdk::OptimizationInp
                       {"setup_seconds", setup_seconds},
                       {"seconds_per_iteration", trainer.iteration() > 0 ? (seconds - setup_seconds) / trainer.iteration() : 0},
                       {"loss_total", l.total},
-                      {"loss_image", l.image},
-                      {"loss_l1", l.l1},
                       {"ssim_train", l.ssim},
-                      {"loss_2d", l.l2d},
-                      {"loss_3d", l.l3d},
-                      {"loss_plane", l.plane},
                       {"gaussians", static_cast<double>(trainer.gaussian_count())},
                       {"classes", static_cast<double>(trainer.classes().size())},
                       {"cloned", static_cast<double>(trainer.densify_totals().cloned)},
@@ -597,6 +640,10 @@ void RunOptimization(const OptimizerOptions& options, const sdk::OptimizationInp
                       {"pruned", static_cast<double>(trainer.densify_totals().pruned)},
                       {"state_bytes", static_cast<double>(trainer.bytes())},
                       {"peak_memory_bytes", static_cast<double>(core::PeakMemoryBytes())}};
+  // Every term's value (and the image loss's l1), by name.
+  for (const TermLoss& term : l.terms) {
+    if (term.name != "ssim") summary->figures.emplace_back("loss_" + term.name, term.value);
+  }
   std::ostringstream brief;
   brief << trainer.iteration() << " iterations on " << trainer.device().ToString() << " in " << seconds << " s, " << trainer.gaussian_count()
         << " Gaussians, loss " << l.total << (stopped ? " (stopped early)" : "");

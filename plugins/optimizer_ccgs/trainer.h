@@ -1,7 +1,7 @@
-// The CCGS optimisation loop, one iteration at a time: render a training view, L_img + L_2d on the
-// rendered colour and identity features, L_3d on the Gaussians' own identities, L_plane on their
-// centres, backward through the rasteriser, Adam on every parameter group, and the schedules (SH
-// degree, plane refits, densification, opacity resets). One loop for both back ends: every
+// The CCGS optimisation loop, one iteration at a time: render a training view, the image-space loss
+// terms (loss_terms.h: L_img, L_2d, ...) on the rendered outputs, backward through the rasteriser,
+// the Gaussian-space terms (L_3d, L_plane) on the Gaussians themselves, Adam on every parameter
+// group, and the schedules (SH degree, plane refits, densification, opacity resets). One loop for both back ends: every
 // per-iteration operation is a device-dispatched op (render::Forward/Backward, render::ImageLoss,
 // training_ops.h) over buffers in the memory of the trainer's device. On the CPU the state lives
 // in host arrays; on CUDA it lives on the device (DeviceMirror) and comes back to the host only
@@ -12,6 +12,8 @@
 #include <cstdint>
 #include <memory>
 #include <random>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include "ccgs/sdk/gaussian_optimizer.h"
@@ -21,14 +23,28 @@
 #include "plugins/optimizer_ccgs/densify.h"
 #include "plugins/optimizer_ccgs/device_mirror.h"
 #include "plugins/optimizer_ccgs/gaussian_state.h"
+#include "plugins/optimizer_ccgs/loss_terms.h"
 #include "plugins/optimizer_ccgs/losses.h"
 #include "plugins/optimizer_ccgs/optimizer_options.h"
 #include "plugins/optimizer_ccgs/training_ops.h"
 
 namespace ccgs::optim {
 
+// One term's figures of an iteration.
+struct TermLoss {
+  std::string name;
+  double weight = 0;
+  double value = 0;  // the unweighted term (its sum over its normaliser; 0 when it was skipped)
+};
+
 struct IterationLosses {
-  double total = 0;  // L_img + w_plane L_plane + w_2d L_2d + w_3d L_3d
+  double total = 0;  // sum over the terms of weight * value
+  // Every active term, in BuildLossTerms's order, then the named parts of a term's value (the
+  // image loss's l1 and ssim, weight 0).
+  std::vector<TermLoss> terms;
+  // The value of the term or part `name` (0 when there is none).
+  double Of(std::string_view name) const;
+  // The paper's terms by name (0 when inactive).
   double image = 0;  // L_img
   double l1 = 0;
   double ssim = 0;
@@ -124,24 +140,23 @@ class Trainer {
   DensifyResult densify_totals_;
   core::StageTimes* profile_ = nullptr;
 
-  // The last step's loss sums on the device and what divides them.
-  render::DeviceArray<LossSums> sums_;
-  struct Normalisers {
-    double image = 1, l2d = 0, l3d = 0, plane = 0;
-  } normalisers_;
+  // The loss terms, their sums on the device (term t at sum_offsets_[t]) and what divided them in
+  // the last step (0: skipped).
+  std::vector<std::unique_ptr<LossTerm>> terms_;
+  std::vector<int> sum_offsets_;
+  RenderChannels channels_;  // what the terms read, together
+  render::DeviceArray<double> sums_;
+  std::vector<double> normalisers_;
   mutable IterationLosses losses_;
   mutable bool losses_current_ = true;
 
   // Buffers on the device, reused across iterations.
   render::ForwardState forward_;
-  render::ImageLossWorkspace image_workspace_;
   IdentityLossWorkspace identity_workspace_;
-  render::DeviceArray<float> color_, features_, v_color_, v_features_image_;
+  render::DeviceArray<float> color_, features_, depth_, alpha_, v_color_, v_features_image_, v_depth_, v_alpha_;
   render::DeviceArray<float> v_means_, v_log_scales_, v_rotations_, v_opacity_, v_sh_, v_identity_, v_means2d_;
   render::DeviceArray<float> v_classifier_w_, v_classifier_b_;
   render::DeviceArray<std::int32_t> candidates_;  // Gaussians with a class (L_3d draws among them)
-  render::DeviceArray<std::int32_t> sample_rows_, sample_targets_;
-  render::DeviceArray<float> sample_features_, sample_grads_;
 };
 
 // The optimiser stage: resolves the device, runs options.iterations steps with progress (a false

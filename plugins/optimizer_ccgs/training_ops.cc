@@ -7,6 +7,7 @@
 
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
+#include "plugins/optimizer_ccgs/dispatch.h"
 
 namespace ccgs::optim {
 
@@ -24,14 +25,6 @@ void AdamGroupsCuda(core::Device, const AdamGroup*, int);
 void GatherRowsCuda(core::Device, const void*, void*, std::size_t, const std::int64_t*, const std::uint8_t*, bool,
                     std::int64_t);
 void SetRowsCuda(core::Device, const std::int64_t*, std::int64_t, const float*, int, float*);
-#define CCGS_RUN_ON_CUDA(device, call) \
-  if ((device).is_cuda()) {            \
-    call;                              \
-    return;                            \
-  }
-#else
-#define CCGS_RUN_ON_CUDA(device, call) \
-  CCGS_CHECK(!(device).is_cuda(), "optimiser: device " << (device).ToString() << " requested but this build has no CUDA back end");
 #endif
 
 namespace {

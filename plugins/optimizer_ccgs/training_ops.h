@@ -15,14 +15,6 @@
 
 namespace ccgs::optim {
 
-// The sums of one iteration's losses (one struct in the device's memory).
-struct LossSums {
-  render::ImageLossSums image;  // sum |rendered - target|, sum of the SSIM map
-  double l2d = 0;               // sum of the labelled pixels' cross-entropies
-  double l3d = 0;               // sum of the sampled Gaussians' cross-entropies
-  double plane = 0;             // sum of |distance| over the Gaussians with a plane
-};
-
 // Scratch of IdentityLoss reused across calls: [count, K] logit gradients (CUDA).
 struct IdentityLossWorkspace {
   explicit IdentityLossWorkspace(core::Device device = {}) : logit_grads(device) {}

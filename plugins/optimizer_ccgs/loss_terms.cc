@@ -1,13 +1,22 @@
 #include "plugins/optimizer_ccgs/loss_terms.h"
 
 #include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <span>
 
 #include "framework/core/check.h"
+#include "framework/core/parallel_for.h"
 #include "framework/render/device_array.h"
 #include "framework/render/image_loss.h"
 #include "plugins/optimizer_ccgs/dispatch.h"
 
 namespace ccgs::optim {
+
+#if defined(CCGS_OPTIM_CUDA)
+void DepthLossCuda(core::Device, const float*, const float*, const float*, std::int64_t, float, float*, float*,
+                   double*);
+#endif
 
 namespace {
 
@@ -116,6 +125,75 @@ class Identity3dTerm final : public LossTerm {
   render::DeviceArray<float> features_, grads_;
 };
 
+// DepthLossAt over the [count] pixels of one view, its loss sum added to *loss_sum.
+void DepthLoss(core::Device device, const float* depth, const float* alpha, const float* target, std::int64_t count,
+               float scale, float* v_depth, float* v_alpha, double* loss_sum) {
+  if (count <= 0) return;
+  CCGS_RUN_ON_CUDA(device, DepthLossCuda(device, depth, alpha, target, count, scale, v_depth, v_alpha, loss_sum));
+  std::mutex merge;
+  core::ParallelForRange(count, 8192, [&](std::int64_t begin, std::int64_t end) {
+    double local = 0;
+    for (std::int64_t i = begin; i < end; ++i) local += DepthLossAt(i, depth, alpha, target, scale, v_depth, v_alpha);
+    std::lock_guard<std::mutex> lock(merge);
+    *loss_sum += local;
+  });
+}
+
+// The frame's depth seen from its RGB camera (nearest sample through the depth camera's
+// intrinsics, same pose), 0 where it has none; *valid receives the pixels with depth.
+std::vector<float> DepthAtRgbPixels(const sdk::Frame& frame, std::int64_t* valid) {
+  const sdk::Camera& c = frame.camera;
+  std::vector<float> out(static_cast<std::size_t>(c.width) * c.height, 0.f);
+  *valid = 0;
+  if (frame.depth.empty()) return out;
+  const sdk::Camera& dc = frame.depth_camera.width > 0 ? frame.depth_camera : frame.camera;
+  const double sx = static_cast<double>(frame.depth.width) / dc.width, sy = static_cast<double>(frame.depth.height) / dc.height;
+  for (int y = 0; y < c.height; ++y) {
+    for (int x = 0; x < c.width; ++x) {
+      const long u = std::lround((dc.fx * (x - c.cx) / c.fx + dc.cx) * sx);
+      const long v = std::lround((dc.fy * (y - c.cy) / c.fy + dc.cy) * sy);
+      if (u < 0 || v < 0 || u >= frame.depth.width || v >= frame.depth.height) continue;
+      const float z = frame.depth.at(static_cast<int>(u), static_cast<int>(v))[0];
+      if (!(z > 0.f) || !std::isfinite(z)) continue;
+      out[static_cast<std::size_t>(y) * c.width + x] = z;
+      ++*valid;
+    }
+  }
+  return out;
+}
+
+// The depth loss: mean |D - z| over the pixels of the view where the frame has depth z, D the
+// rendered expected depth (DepthLossAt). Views without depth are skipped.
+class DepthTerm final : public LossTerm {
+ public:
+  DepthTerm(double weight, std::span<const sdk::Frame> frames, core::Device device)
+      : LossTerm("depth", weight, GradientSpace::kImage) {
+    for (const sdk::Frame& frame : frames) {
+      std::int64_t valid = 0;
+      const std::vector<float> depth = DepthAtRgbPixels(frame, &valid);
+      targets_.emplace_back(device);
+      if (valid > 0) targets_.back().CopyFromHost(depth);
+      valid_.push_back(valid);
+    }
+  }
+  const char* stage() const override { return "depth_loss"; }
+  RenderChannels channels() const override { return {.depth = true}; }
+  double Normaliser(const LossStep& step) const override { return static_cast<double>(valid_.at(step.view)); }
+  void Accumulate(const LossStep& step, float scale, double* sums) override {
+    DepthLoss(step.device, step.depth, step.alpha, targets_[step.view].data(),
+              static_cast<std::int64_t>(step.width) * step.height, scale, step.v_depth, step.v_alpha, sums);
+  }
+  std::size_t bytes() const override {
+    std::size_t total = 0;
+    for (const auto& t : targets_) total += t.bytes();
+    return total;
+  }
+
+ private:
+  std::vector<render::DeviceArray<float>> targets_;  // per view [H, W] at the RGB camera, 0 = no depth
+  std::vector<std::int64_t> valid_;                   // per view: pixels with depth
+};
+
 }  // namespace
 
 std::vector<std::unique_ptr<LossTerm>> BuildLossTerms(const OptimizerOptions& options,
@@ -126,6 +204,10 @@ std::vector<std::unique_ptr<LossTerm>> BuildLossTerms(const OptimizerOptions& op
   if (options.plane_regularization && options.w_plane > 0) terms.push_back(std::make_unique<PlaneTerm>(options.w_plane));
   if (!input.masks.empty() && options.w_2d > 0) terms.push_back(std::make_unique<Identity2dTerm>(options.w_2d));
   if (options.w_3d > 0) terms.push_back(std::make_unique<Identity3dTerm>(options.w_3d, options.l3d_samples, device));
+  const bool any_depth = std::any_of(input.frames.begin(), input.frames.end(),
+                                     [](const sdk::Frame& f) { return !f.depth.empty(); });
+  if (options.depth_weight > 0 && any_depth)
+    terms.push_back(std::make_unique<DepthTerm>(options.depth_weight, input.frames, device));
   RenderChannels taken;
   for (const auto& term : terms) {
     const RenderChannels c = term->channels();

@@ -25,6 +25,9 @@ const sdk::OptionSchema<OptimizerOptions>& OptimizerSchema() {
       Number("w_plane", &O::w_plane, AtLeast(0), "weight of L_plane"),
       Number("w_2d", &O::w_2d, AtLeast(0), "weight of L_2d (rendered identity vs consistent masks)"),
       Number("w_3d", &O::w_3d, AtLeast(0), "weight of L_3d (per-Gaussian identity vs P^s label)"),
+      Number("depth_weight", &O::depth_weight, AtLeast(0),
+             "weight of the depth loss: L1 of the rendered expected depth against the frame's depth, over the "
+             "pixels with depth (0 = off)"),
       sdk::Flag("plane_regularization", &O::plane_regularization, "use L_plane"),
       sdk::Flag("split_projection", &O::split_projection, "project split Gaussians onto the parent's local plane"),
       sdk::Flag("l2d_ignore_unlabelled", &O::l2d_ignore_unlabelled,

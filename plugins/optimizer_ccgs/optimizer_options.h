@@ -28,6 +28,9 @@ struct OptimizerOptions {
   double w_plane = 10.0;
   double w_2d = 1.0;
   double w_3d = 1.0;
+  // Depth loss: mean |rendered expected depth - frame depth| over the pixels with depth (0 = off,
+  // as in the paper).
+  double depth_weight = 0.0;
   bool plane_regularization = true;  // L_plane on/off (ablation)
   bool split_projection = true;      // project split children onto the parent's plane (ablation)
   // Pixels no mask covers (kNoObject in the consistent masks) say nothing about identity: leave

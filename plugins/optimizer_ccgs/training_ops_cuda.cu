@@ -55,6 +55,13 @@ __global__ void PlaneLossKernel(const float* means, std::int64_t count, const fl
   WarpAtomicAdd(loss_sum, static_cast<double>(d));
 }
 
+__global__ void DepthLossKernel(const float* depth, const float* alpha, const float* target, std::int64_t count,
+                                float scale, float* v_depth, float* v_alpha, double* loss_sum) {
+  const std::int64_t i = ThreadIndex();
+  const float l = i < count ? DepthLossAt(i, depth, alpha, target, scale, v_depth, v_alpha) : 0.f;
+  WarpAtomicAdd(loss_sum, static_cast<double>(l));
+}
+
 __global__ void ScreenGradientKernel(const std::int32_t* radii, const float* v_means2d, std::int64_t count, int width,
                                      int height, float* grad_accum, float* grad_count, float* max_radii) {
   const std::int64_t i = ThreadIndex();
@@ -139,6 +146,13 @@ void PlaneLossCuda(core::Device device, const float* means, std::int64_t count, 
                    const float* normals, const std::uint8_t* valid, float scale, float* v_means, double* loss_sum) {
   SetDevice(device);
   PlaneLossKernel<<<Blocks(count), kThreads>>>(means, count, points, normals, valid, scale, v_means, loss_sum);
+  CheckLaunch();
+}
+
+void DepthLossCuda(core::Device device, const float* depth, const float* alpha, const float* target,
+                   std::int64_t count, float scale, float* v_depth, float* v_alpha, double* loss_sum) {
+  SetDevice(device);
+  DepthLossKernel<<<Blocks(count), kThreads>>>(depth, alpha, target, count, scale, v_depth, v_alpha, loss_sum);
   CheckLaunch();
 }
 

@@ -1,6 +1,6 @@
 // Per-element maths of the optimiser's training step, one body for the CPU and CUDA back ends
-// (training_ops.h): the identity cross-entropy of one sample, the plane distance loss of one
-// Gaussian, the densification statistics of one Gaussian, the L_3d sample index and the fused
+// (training_ops.h, loss_terms.cc): the identity cross-entropy of one sample, the plane distance
+// loss of one Gaussian, the depth loss of one pixel, the densification statistics of one Gaussian, the L_3d sample index and the fused
 // Adam update of one element of a parameter group.
 #pragma once
 
@@ -63,6 +63,33 @@ CCGS_INLINE float PlaneLossAt(std::int64_t i, const float* means, const float* p
     for (int c = 0; c < 3; ++c) v_means[i * 3 + c] += g * plane_normals[i * 3 + c];
   }
   return render::Abs(d);
+}
+
+// The depth loss at pixel i: |D - z| between the rendered expected depth D = depth / alpha (the
+// alpha-weighted camera z the rasteriser blends, over the pixel's accumulated alpha, floored at
+// kMinDepthAlpha) and the frame's depth z, for a pixel with depth (z > 0; otherwise the loss and
+// both gradients are 0). Writes scale * d|D - z|/d(depth) and /d(alpha) into v_depth[i] and
+// v_alpha[i]; returns the unscaled loss.
+inline constexpr float kMinDepthAlpha = 0.01f;
+
+template <typename T>
+CCGS_INLINE T DepthLossAt(std::int64_t i, const T* depth, const T* alpha, const float* target, T scale, T* v_depth,
+                          T* v_alpha) {
+  const T z = static_cast<T>(target[i]);
+  if (!(z > T(0))) {
+    v_depth[i] = T(0);
+    v_alpha[i] = T(0);
+    return T(0);
+  }
+  const T a = alpha[i];
+  const bool floored = a < T(kMinDepthAlpha);
+  const T inv = T(1) / (floored ? T(kMinDepthAlpha) : a);
+  const T expected = depth[i] * inv;
+  const T r = expected - z;
+  const T g = r > T(0) ? scale : (r < T(0) ? -scale : T(0));
+  v_depth[i] = g * inv;
+  v_alpha[i] = floored ? T(0) : -g * expected * inv;
+  return render::Abs(r);
 }
 
 // Densification statistics of Gaussian i after a view: the NDC-scaled screen gradient norm and a

@@ -6,10 +6,13 @@
 
 #include <cmath>
 #include <map>
+#include <random>
 #include <string>
 
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
+#include "framework/render/random_scene.h"
+#include "framework/render/rasterizer_cpu.h"
 #include "plugins/optimizer_ccgs/test_scene.h"
 #include "plugins/optimizer_ccgs/trainer.h"
 
@@ -111,6 +114,279 @@ TEST(Terms, TheSummaryNamesEveryTerm) {
   EXPECT_GT(figures["loss_image"], 0);
   EXPECT_NEAR(figures["loss_total"],
               figures["loss_image"] + 10 * figures["loss_plane"] + figures["loss_l2d"] + figures["loss_l3d"], 1e-12);
+}
+
+TEST(DepthLoss, ANegativeWeightIsAnErrorNamingTheOption) {
+  OptimizerOptions o;
+  o.depth_weight = -0.5;
+  try {
+    o.Check();
+    FAIL() << "a negative depth_weight was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("depth_weight"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(OptimizerSchema().Parse({{"depth_weight", "-1"}}), std::exception);
+  EXPECT_EQ(OptimizerSchema().Parse({{"depth_weight", "0.25"}}).depth_weight, 0.25);
+  EXPECT_EQ(OptimizerOptions{}.depth_weight, 0.0);  // off unless asked for, as in the paper
+}
+
+// The depth term of a double-precision render: its sum over the pixels with depth, and through
+// DepthLossAt's gradients and the rasteriser's backward, its gradient w.r.t. every parameter.
+struct DepthFixture {
+  render::RenderCamera camera;
+  std::vector<float> target;
+  std::int64_t valid = 0;
+
+  DepthFixture() {
+    const double eye[3] = {0, 0, 0}, at[3] = {0, 0, 1};
+    camera = render::RenderCamera::FromSdk(render::LookAtCamera(24, 18, 20.0, eye, at));
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    target.resize(static_cast<std::size_t>(camera.width) * camera.height);
+    for (float& z : target) {
+      z = u(rng) < 0.25f ? 0.f : 2.f + 3.f * u(rng);  // a quarter of the pixels have no depth
+      valid += z > 0 ? 1 : 0;
+    }
+  }
+  // The mean loss; with `grads`, its gradient w.r.t. the parameters.
+  double Loss(const render::SceneBuffers<double>& scene, render::GaussianGradientsT<double>* grads) const {
+    const std::size_t pixels = target.size();
+    std::vector<double> depth(pixels), alpha(pixels), v_depth(pixels), v_alpha(pixels);
+    render::RenderOutputsT<double> out;
+    out.depth = depth.data();
+    out.alpha = alpha.data();
+    render::ForwardStateT<double> state;
+    render::CheckForwardInputs(camera, scene.View(), render::RenderOptions{});
+    render::ForwardCpu(camera, scene.View(), render::RenderOptions{}, out, &state);
+    const double scale = 1.0 / static_cast<double>(valid);
+    double sum = 0;
+    for (std::size_t i = 0; i < pixels; ++i)
+      sum += DepthLossAt<double>(static_cast<std::int64_t>(i), depth.data(), alpha.data(), target.data(), scale,
+                                 v_depth.data(), v_alpha.data());
+    if (grads) {
+      render::OutputGradientsT<double> og;
+      og.v_depth = v_depth.data();
+      og.v_alpha = v_alpha.data();
+      render::BackwardCpu(scene.View(), state, og, *grads);
+    }
+    return sum * scale;
+  }
+};
+
+TEST(DepthLoss, GradientMatchesFiniteDifferences) {
+  const DepthFixture fx;
+  render::SceneBuffers<double> scene =
+      render::RandomScene<double>(fx.camera, 14, 0, 0, 5, 2.0, 5.0, 4.0);
+  std::vector<double> g_means(scene.means.size()), g_scales(scene.log_scales.size()), g_quats(scene.quats.size()),
+      g_opacity(scene.opacity_logits.size()), g_sh(scene.sh.size()), g_means2d(scene.count * 2);
+  render::GaussianGradientsT<double> grads{g_means.data(), g_scales.data(), g_quats.data(), g_opacity.data(),
+                                           g_sh.data(),    nullptr,         g_means2d.data()};
+  const double loss = fx.Loss(scene, &grads);
+  ASSERT_GT(loss, 0.1);  // targets 2..5 m against a sparse render: far from zero
+  auto check = [&](const char* name, std::vector<double>* param, const std::vector<double>& analytic) {
+    const double eps = 1e-6;
+    double largest = 0, worst = 0;
+    for (std::size_t k = 0; k < param->size(); ++k) {
+      const double keep = (*param)[k];
+      (*param)[k] = keep + eps;
+      const double up = fx.Loss(scene, nullptr);
+      (*param)[k] = keep - eps;
+      const double down = fx.Loss(scene, nullptr);
+      (*param)[k] = keep;
+      const double numeric = (up - down) / (2 * eps);
+      largest = std::max(largest, std::abs(analytic[k]));
+      worst = std::max(worst, std::abs(numeric - analytic[k]));
+    }
+    EXPECT_GT(largest, 1e-3) << name << ": the depth loss does not reach it";
+    EXPECT_LT(worst, 1e-5 + 1e-4 * largest) << name << " (largest gradient " << largest << ")";
+  };
+  check("means", &scene.means, g_means);
+  check("log_scales", &scene.log_scales, g_scales);
+  check("opacity_logits", &scene.opacity_logits, g_opacity);
+  check("quats", &scene.quats, g_quats);
+  for (double g : g_sh) EXPECT_EQ(g, 0.0);  // depth does not see colour
+}
+
+TEST(DepthLoss, PixelsWithoutDepthCountForNothing) {
+  const std::vector<float> target = {0.f, 2.f, -1.f, 3.f};
+  const std::vector<float> depth = {1.f, 1.f, 1.f, 0.5f}, alpha = {0.5f, 0.5f, 0.5f, 0.001f};
+  std::vector<float> v_depth(4, 9.f), v_alpha(4, 9.f);
+  float sum = 0;
+  for (int i = 0; i < 4; ++i) sum += DepthLossAt(i, depth.data(), alpha.data(), target.data(), 0.5f, v_depth.data(), v_alpha.data());
+  // Pixel 1: D = 2, on target. Pixel 3: alpha below the floor, D = 0.5 / 0.01 = 50 > 3.
+  EXPECT_FLOAT_EQ(sum, 47.f);
+  EXPECT_EQ(v_depth[0], 0.f);
+  EXPECT_EQ(v_alpha[2], 0.f);
+  EXPECT_EQ(v_depth[1], 0.f);
+  EXPECT_FLOAT_EQ(v_depth[3], 0.5f / kMinDepthAlpha);
+  EXPECT_EQ(v_alpha[3], 0.f);  // floored: alpha no longer moves D
+}
+
+TEST(DepthLoss, TrainingWithItBringsTheRenderedDepthToTheFrames) {
+  const auto scene = testing::MakeTestScene(40, 30, 3, 0.12f, 0.05f);
+  OptimizerOptions o;
+  o.iterations = 60;
+  o.depth_weight = 0.5;
+  const auto terms = BuildLossTerms(o, InputOf(scene), core::Device{});
+  EXPECT_EQ(Names(terms).back(), "depth");
+  EXPECT_TRUE(terms.back()->channels().depth);
+  EXPECT_EQ(terms.back()->weight(), 0.5);
+  Trainer t(o, InputOf(scene));
+  t.Step();
+  const double first = t.losses().Of("depth");
+  EXPECT_GT(first, 0);
+  double late = 0;
+  for (int i = 1; i < o.iterations; ++i) {
+    t.Step();
+    if (i >= o.iterations - 3) late += t.losses().Of("depth") / 3;  // the last pass over the views
+  }
+  EXPECT_LT(late, 0.7 * first) << "first " << first;
+  const IterationLosses& l = t.losses();
+  EXPECT_NEAR(l.total, l.image + o.w_plane * l.plane + l.l2d + l.l3d + 0.5 * l.Of("depth"), 1e-12);
+  // Frames without depth: no depth term, and the same figures as without the option.
+  sdk::OptimizationInput no_depth = InputOf(scene);
+  std::vector<sdk::Frame> frames = scene.frames;
+  for (sdk::Frame& f : frames) f.depth = {};
+  no_depth.frames = frames;
+  EXPECT_EQ(Names(BuildLossTerms(o, no_depth, core::Device{})).back(), "l3d");
+}
+
+#define CCGS_REQUIRE_GPU()                                                                      \
+  do {                                                                                          \
+    if (!core::CudaCompiledIn()) GTEST_SKIP() << "this build has no CUDA back end";             \
+    if (core::CudaDeviceCount() == 0) GTEST_SKIP() << "no CUDA device on this machine";          \
+  } while (0)
+
+std::vector<float> RandomFloats(std::size_t n, float lo, float hi, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(lo, hi);
+  std::vector<float> v(n);
+  for (float& x : v) x = u(rng);
+  return v;
+}
+
+template <typename T>
+render::DeviceArray<T> On(core::Device device, const std::vector<T>& host) {
+  render::DeviceArray<T> a(device);
+  a.CopyFromHost(host);
+  return a;
+}
+
+double RelativeMaxError(const std::vector<float>& a, const std::vector<float>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double err = 0, scale = 1e-30;
+  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    err = std::max(err, static_cast<double>(std::abs(a[i] - b[i])));
+    scale = std::max(scale, static_cast<double>(std::abs(a[i])));
+  }
+  return err / scale;
+}
+
+// Every term of the list (L_img, L_plane, L_2d, L_3d, depth) through LossTerm::Accumulate on the
+// same step on both back ends.
+TEST(TermsParity, EveryTermMatchesOnCpuAndCuda) {
+  CCGS_REQUIRE_GPU();
+  const auto scene = testing::MakeTestScene(48, 36, 2, 0.12f, 0.02f);
+  OptimizerOptions o;
+  o.depth_weight = 0.3;
+  o.l3d_samples = 300;
+  const int w = 48, h = 36, d = 16, k = 4, n = 2000;
+  const std::size_t pixels = static_cast<std::size_t>(w) * h;
+  const std::vector<float> color = RandomFloats(pixels * 3, 0, 1, 1), features = RandomFloats(pixels * d, -1, 1, 2);
+  std::vector<float> alpha = RandomFloats(pixels, 0, 1, 3), depth = RandomFloats(pixels, 0, 4, 4);
+  for (std::size_t p = 0; p < pixels; ++p) depth[p] *= alpha[p];
+  std::vector<std::int32_t> classes(pixels);
+  for (std::size_t p = 0; p < pixels; ++p) classes[p] = p % 7 == 0 ? -1 : static_cast<std::int32_t>(p % k);
+  const std::vector<float> means = RandomFloats(n * 3, -2, 2, 5), points = RandomFloats(n * 3, -2, 2, 6),
+                           identity = RandomFloats(n * d, -1, 1, 7), weights = RandomFloats(k * d, -0.5, 0.5, 8),
+                           bias = RandomFloats(k, -0.1, 0.1, 9);
+  std::vector<float> normals(n * 3, 0.f);
+  for (int i = 0; i < n; ++i) normals[i * 3 + (i % 3)] = 1.f;
+  std::vector<std::uint8_t> valid(n);
+  std::vector<std::int32_t> targets(n), candidates;
+  for (int i = 0; i < n; ++i) {
+    valid[i] = i % 4 != 0;
+    targets[i] = i % 5 == 0 ? -1 : i % k;
+    if (targets[i] >= 0) candidates.push_back(i);
+  }
+  struct Result {
+    std::vector<double> sums;
+    std::vector<float> v_color, v_features, v_depth, v_alpha, v_means, v_identity, v_w, v_b;
+  };
+  auto run = [&](core::Device device) {
+    auto terms = BuildLossTerms(o, InputOf(scene), device);
+    EXPECT_EQ(Names(terms), (std::vector<std::string>{"image", "plane", "l2d", "l3d", "depth"}));
+    auto c = On(device, color), f = On(device, features), z = On(device, depth), a = On(device, alpha);
+    auto rgb = On(device, scene.frames[1].rgb.pixels);
+    auto cls = On(device, classes), tg = On(device, targets), cand = On(device, candidates);
+    auto x = On(device, means), pp = On(device, points), pn = On(device, normals), id = On(device, identity);
+    auto pv = On(device, valid);
+    auto cw = On(device, weights), cb = On(device, bias);
+    auto zeros = [&](std::size_t size) { return On(device, std::vector<float>(size, 0.f)); };
+    auto vc = zeros(pixels * 3), vf = zeros(pixels * d), vz = zeros(pixels), va = zeros(pixels), vm = zeros(n * 3),
+         vi = zeros(n * d), vw = zeros(k * d), vb = zeros(k);
+    int slots = 0;
+    for (const auto& t : terms) slots += t->sum_count();
+    auto sums = On(device, std::vector<double>(slots, 0.0));
+    IdentityLossWorkspace workspace(device);
+    LossStep step;
+    step.device = device;
+    step.view = 1;
+    step.iteration = 3;
+    step.seed = 9;
+    step.width = w;
+    step.height = h;
+    step.feature_dim = d;
+    step.color = c.data();
+    step.features = f.data();
+    step.depth = z.data();
+    step.alpha = a.data();
+    step.target_rgb = rgb.data();
+    step.classes = cls.data();
+    step.labelled_pixels = std::count_if(classes.begin(), classes.end(), [](std::int32_t v) { return v >= 0; });
+    step.v_color = vc.data();
+    step.v_features = vf.data();
+    step.v_depth = vz.data();
+    step.v_alpha = va.data();
+    step.count = n;
+    step.means = x.data();
+    step.identity = id.data();
+    step.targets = tg.data();
+    step.candidates = cand.data();
+    step.candidate_count = static_cast<std::int64_t>(candidates.size());
+    step.plane_points = pp.data();
+    step.plane_normals = pn.data();
+    step.plane_valid = pv.data();
+    step.plane_count = std::count(valid.begin(), valid.end(), 1);
+    step.v_means = vm.data();
+    step.v_identity = vi.data();
+    step.classifier = {d, k, cw.data(), cb.data(), vw.data(), vb.data()};
+    step.identity_workspace = &workspace;
+    int offset = 0;
+    for (const auto& t : terms) {
+      const double normaliser = t->Normaliser(step);
+      EXPECT_GT(normaliser, 0) << t->name();
+      t->Accumulate(step, static_cast<float>(t->weight() / normaliser), sums.data() + offset);
+      offset += t->sum_count();
+    }
+    return Result{sums.ToHost(), vc.ToHost(), vf.ToHost(), vz.ToHost(), va.ToHost(), vm.ToHost(),
+                  vi.ToHost(),   vw.ToHost(), vb.ToHost()};
+  };
+  const Result cpu = run(core::Device{}), cuda = run(core::Device{core::DeviceType::kCuda, 0});
+  ASSERT_EQ(cpu.sums.size(), cuda.sums.size());
+  // Sums of thousands of terms in another order (threads vs warps): 1e-5 relative.
+  for (std::size_t s = 0; s < cpu.sums.size(); ++s)
+    EXPECT_NEAR(cpu.sums[s], cuda.sums[s], 1e-5 * std::abs(cpu.sums[s]) + 1e-9) << "sum " << s;
+  // Per-element gradients from the same bodies (the image loss's blur and exp/log round apart).
+  EXPECT_LT(RelativeMaxError(cpu.v_color, cuda.v_color), 1e-4);
+  EXPECT_LT(RelativeMaxError(cpu.v_features, cuda.v_features), 1e-5);
+  EXPECT_LT(RelativeMaxError(cpu.v_depth, cuda.v_depth), 1e-6);
+  EXPECT_LT(RelativeMaxError(cpu.v_alpha, cuda.v_alpha), 1e-6);
+  EXPECT_LT(RelativeMaxError(cpu.v_means, cuda.v_means), 1e-6);
+  // L_3d scatters repeated rows with atomics, and the classifier's gradients are sums over rows.
+  EXPECT_LT(RelativeMaxError(cpu.v_identity, cuda.v_identity), 1e-5);
+  EXPECT_LT(RelativeMaxError(cpu.v_w, cuda.v_w), 1e-4);
+  EXPECT_LT(RelativeMaxError(cpu.v_b, cuda.v_b), 1e-4);
 }
 
 }  // namespace

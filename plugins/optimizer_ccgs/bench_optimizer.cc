@@ -4,7 +4,8 @@
 // Replica-scale run end to end (200 views at 640x480, 30000 iterations with densification up to
 // 1M Gaussians); and, with --room (full build only), a default-length fit on the generated room
 // (ground-truth P^s and masks, so the optimiser alone is measured) scored on held-out views, with
-// and without the plane terms. With --field and --cameras, the same step is timed on a user's field
+// and without the plane terms (with --room-depth-weight W: with the plane terms, with and without
+// a depth loss of weight W). With --field and --cameras, the same step is timed on a user's field
 // (a 3DGS PLY with or without identity columns) from its own cameras (a JSON camera list, see
 // framework/scene/camera_list.h): the trainer starts from the field's Gaussians, the training
 // images are the field's own renders from those cameras and the masks the labels of the nearest
@@ -14,7 +15,7 @@
 //                   [--sizes 160x120,320x240,640x480] [--iterations 10] [--sh-degree 3]
 //                   [--replica] [--replica-views 200] [--replica-iterations 30000]
 //                   [--replica-gaussians 1000000]
-//                   [--room] [--room-iterations N] [--room-frames 60]
+//                   [--room] [--room-iterations N] [--room-frames 60] [--room-depth-weight W]
 //                   [--field FIELD.ply --cameras CAMERAS.json]
 #include <cmath>
 #include <cstdio>
@@ -302,7 +303,8 @@ nlohmann::json ReplicaRun(core::Device device, int views, int iterations, std::i
 }
 
 #if defined(CCGS_BENCH_ROOM)
-nlohmann::json RoomFit(core::Device device, const io::Dataset& dataset, int iterations, bool planes) {
+nlohmann::json RoomFit(core::Device device, const io::Dataset& dataset, int iterations, bool planes,
+                       double depth_weight) {
   const std::vector<sdk::Frame> frames = dataset.LoadFrames(io::Split::kTrain);
   std::vector<sdk::MaskSet> masks;
   for (int i : dataset.FrameIndices(io::Split::kTrain)) masks.push_back(dataset.LoadInstanceMasks(i));
@@ -312,6 +314,7 @@ nlohmann::json RoomFit(core::Device device, const io::Dataset& dataset, int iter
   if (iterations > 0) o.iterations = iterations;
   o.plane_regularization = planes;
   o.split_projection = planes;
+  o.depth_weight = depth_weight;
   sdk::OptimizationInput input;
   input.frames = frames;
   input.masks = masks;
@@ -322,6 +325,7 @@ nlohmann::json RoomFit(core::Device device, const io::Dataset& dataset, int iter
   const auto evaluation = eval::EvaluateFieldOnDataset(field, dataset);
   nlohmann::json r;
   r["plane_terms"] = planes;
+  r["depth_weight"] = depth_weight;
   for (const auto& [k, v] : summary.figures) r["fit"][k] = v;
   for (const auto& [k, v] : eval::FieldScoreFigures(evaluation.scores)) r["heldout"][k] = v;
   return r;
@@ -334,6 +338,7 @@ int main(int argc, char** argv) {
   bool json = false, room = false, replica = false;
   std::string counts = "10000,100000,300000", sizes = "160x120,320x240,640x480", device_spec = "cpu";
   int iterations = 10, sh_degree = 3, room_iterations = 0, room_frames = 60, replica_views = 200, replica_iterations = 30000;
+  double room_depth_weight = -1;  // < 0: compare the plane terms instead
   std::int64_t replica_gaussians = 1000000;
   std::string room_dir = "bench_optimizer_room";
   std::string field_path, cameras_path;
@@ -360,6 +365,7 @@ int main(int argc, char** argv) {
     else if (a == "--room-iterations") room_iterations = std::stoi(next());
     else if (a == "--room-frames") room_frames = std::stoi(next());
     else if (a == "--room-dir") room_dir = next();
+    else if (a == "--room-depth-weight") room_depth_weight = std::stod(next());
     else if (a == "--field") field_path = next();
     else if (a == "--cameras") cameras_path = next();
     else {
@@ -426,9 +432,14 @@ int main(int argc, char** argv) {
     d.path = room_dir;
     d.test_every = 8;
     const auto dataset = io::OpenDataset(d);
-    for (bool planes : {true, false}) {
-      out["room"].push_back(RoomFit(device, *dataset, room_iterations, planes));
+    const auto fit = [&](bool planes, double depth_weight) {
+      out["room"].push_back(RoomFit(device, *dataset, room_iterations, planes, depth_weight));
       if (!json) std::printf("%s\n", out["room"].back().dump().c_str());
+    };
+    if (room_depth_weight < 0) {
+      for (bool planes : {true, false}) fit(planes, 0.0);
+    } else {
+      for (double depth_weight : {0.0, room_depth_weight}) fit(true, depth_weight);
     }
 #else
     std::fprintf(stderr, "bench_optimizer: --room needs the full build (dataset and generator libraries)\n");

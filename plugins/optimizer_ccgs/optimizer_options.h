@@ -30,9 +30,10 @@ struct OptimizerOptions {
   double w_3d = 1.0;
   // Depth loss: mean |rendered expected depth - frame depth| over the pixels with depth (0 = off,
   // as in the paper). Off by default: on the generated room (bench_optimizer --room
-  // --room-depth-weight 0.1, 700 iterations, ground-truth P^s and masks) weight 0.1 trades held-out
-  // PSNR (30.51 -> 30.23 dB) for mIoU_3D (93.4 -> 94.2) at about the same Chamfer distance
-  // (0.01336 -> 0.01331 scene units).
+  // --room-depth-weight W, 700 iterations, ground-truth P^s and masks) it shows no gain beyond the
+  // spread between runs. Held-out PSNR / mIoU_3D / Chamfer: without it 30.51 dB / 93.4 / 0.01336 and
+  // 30.21 / 93.9 / 0.01334 (two runs; threaded sums round differently), weight 0.1 30.23 / 94.2 /
+  // 0.01331, weight 0.03 29.90 / 93.4 / 0.01331.
   double depth_weight = 0.0;
   bool plane_regularization = true;  // L_plane on/off (ablation)
   bool split_projection = true;      // project split children onto the parent's plane (ablation)

@@ -10,10 +10,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <thread>
+#include <vector>
 
 #include "framework/core/check.h"
 #include "framework/scene/field_from_point_cloud.h"
@@ -327,6 +330,48 @@ TEST_F(ViewerServerTest, ServesTheProgressLogAsItStands) {
   const auto events = nlohmann::json::parse(client_->Get("/api/progress")->body);
   ASSERT_EQ(events.size(), 2u);
   EXPECT_EQ(events[1]["figures"]["loss"], 0.25);
+}
+
+// Clients that connect and then stall, more of them than the server has workers: each is cut
+// off by the read timeout, and a normal request made meanwhile is still answered.
+TEST_F(ViewerServerTest, StalledClientsDoNotStarveTheOthers) {
+  constexpr int kStalled = 100;  // the pool has 64 workers
+  std::vector<int> stalled;
+  for (int i = 0; i < kStalled; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_port = htons(static_cast<std::uint16_t>(server_->port()));
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+    const std::string partial = "GET /api/scene HTTP/1.1\r\nHost: 127.0.0.1\r\n";  // never finished
+    ::send(fd, partial.data(), partial.size(), MSG_NOSIGNAL);
+    stalled.push_back(fd);
+  }
+  const auto start = std::chrono::steady_clock::now();
+  httplib::Client other("127.0.0.1", server_->port());
+  other.set_connection_timeout(20, 0);
+  other.set_read_timeout(20, 0);
+  const auto answer = other.Get("/api/scene");
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(answer) << "no answer while " << kStalled << " clients stall";
+  EXPECT_EQ(answer->status, 200);
+  EXPECT_LT(waited, 15.0) << "the request waited for every stalled client in turn";
+  std::printf("answered after %.1f s with %d clients stalled\n", waited, kStalled);
+  // Every stalled connection is ended by the server (whatever it says first, recv then sees the
+  // end of the stream); none is kept open.
+  int closed = 0;
+  for (const int fd : stalled) {
+    timeval timeout{12, 0};
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    char buffer[512];
+    ssize_t n = 0;
+    while ((n = ::recv(fd, buffer, sizeof buffer, 0)) > 0) {
+    }
+    closed += n == 0;
+    ::close(fd);
+  }
+  EXPECT_EQ(closed, kStalled);
 }
 
 TEST_F(ViewerServerTest, AnswersOnlyRequestsAddressedToThisMachine) {

@@ -2,14 +2,19 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
+#include "framework/core/crash_report.h"
 #include "framework/core/device.h"
 #include "framework/core/parallel_for.h"
 
@@ -43,6 +48,33 @@ TEST(ParallelFor, NestedCallsRunInline) {
   std::atomic<int> total{0};
   core::ParallelFor(8, [&](std::int64_t) { core::ParallelFor(8, [&](std::int64_t) { total++; }); });
   EXPECT_EQ(total.load(), 64);
+}
+
+// Deep enough to overflow any thread's stack; the volatile buffer keeps every frame.
+int Recurse(int depth) {
+  volatile char frame[1024];
+  frame[0] = static_cast<char>(depth);
+  return depth > 1000000000 ? frame[0] : Recurse(depth + 1) + frame[0];
+}
+
+// A stage's work that overflows the stack of a ParallelFor worker (not the thread that opened the
+// scope) is still named, because every worker has an alternate signal stack for the handler.
+TEST(StageCrashScopeDeathTest, AStackOverflowOnAWorkerThreadIsNamed) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        core::SetThreadCount(4);
+        const std::thread::id caller = std::this_thread::get_id();
+        core::StageCrashScope scope("segment", "org.example.deep");
+        core::StageCrashScope::SetWhere("on frame 7 (rgb_7)");
+        core::ParallelFor(8, [&](std::int64_t) {
+          if (std::this_thread::get_id() != caller) std::exit(Recurse(0) == 0 ? 3 : 4);
+          std::this_thread::sleep_for(std::chrono::seconds(2));  // the workers take the other chunks
+        });
+        std::exit(5);
+      },
+      ::testing::ExitedWithCode(128 + SIGSEGV),
+      "error: segment stage \\(org\\.example\\.deep\\) crashed \\(SIGSEGV\\) on frame 7 \\(rgb_7\\)");
 }
 
 TEST(AtomicFile, WritesCompleteFileAndLeavesNothingOnFailure) {

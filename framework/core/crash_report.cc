@@ -112,8 +112,10 @@ void Copy(char* to, std::size_t size, const std::string& from) {
   to[n] = '\0';
 }
 
+}  // namespace
+
 // An alternate stack, so that a stack overflow in the plugin still gets its line.
-void EnsureAlternateStack() {
+void PrepareThreadForCrashReports() {
   static thread_local bool done = false;
   if (done) return;
   done = true;
@@ -124,15 +126,13 @@ void EnsureAlternateStack() {
   ::sigaltstack(&ss, nullptr);
 }
 
-}  // namespace
-
 StageCrashScope::StageCrashScope(const char* stage, const std::string& plugin) {
   std::lock_guard lock(g_mutex);
   g_active = 0;
   Copy(g_label, sizeof g_label, std::string(stage) + " stage (" + plugin + ")");
   g_frame[0] = '\0';
   if (g_depth++ == 0) {
-    EnsureAlternateStack();
+    PrepareThreadForCrashReports();
     struct sigaction action {};
     action.sa_handler = OnFatalSignal;
     action.sa_flags = SA_ONSTACK;

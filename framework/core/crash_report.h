@@ -24,6 +24,11 @@ class StageCrashScope {
   static void SetWhere(const std::string& where);
 };
 
+// Gives the calling thread its own alternate signal stack (once per thread), so that a stack
+// overflow on it still reaches the handler and prints its line. A StageCrashScope does this for
+// the thread that opens it; the ParallelFor workers do it when they start.
+void PrepareThreadForCrashReports();
+
 // What a crash inside a stage leaves behind is removed before the process ends (a staging folder,
 // a lock file; StagedOutput registers both), so a crashed run, like a failed one, leaves nothing
 // half-written. The removal uses system calls only (async-signal-safe). At most 8 at a time.

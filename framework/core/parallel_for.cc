@@ -9,6 +9,8 @@
 #include <thread>
 #include <vector>
 
+#include "framework/core/crash_report.h"
+
 namespace ccgs::core {
 namespace {
 
@@ -24,7 +26,12 @@ int DefaultThreadCount() {
 class ThreadPool {
  public:
   explicit ThreadPool(int threads) {
-    for (int i = 0; i + 1 < threads; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+    for (int i = 0; i + 1 < threads; ++i) {
+      workers_.emplace_back([this] {
+        PrepareThreadForCrashReports();  // a stage's work that overflows a worker's stack is still named
+        WorkerLoop();
+      });
+    }
   }
   ~ThreadPool() {
     {

@@ -6,11 +6,17 @@
 //   Speed: time per frame pair on one core (nearest-neighbour search included) and a whole
 //   sequence on two cores at 640x480, with peak memory.
 //
+//   Masks per frame: the speed sequence's first frames cut into K square tiles each (K masks per
+//   frame, every one overlapping a few of the next frame's), the time per frame for each K of
+//   --masks-per-frame: what the CCGS_MAX_MASKS_PER_FRAME limit is set from (<= 10 s per frame).
+//
 //   bench_association [--frames 120 --width 320 --height 240] [--speed-frames 200] [--json]
+//   bench_association --skip-quality --skip-speed --masks-per-frame 256,1024,4096
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -131,6 +137,27 @@ json RunPointmap(const Sequence& s, const PointmapAssociationOptions& options, s
   return j;
 }
 
+// The first `frames` frames of `s` with their masks replaced by a grid of about `count` square
+// tiles (ids 1..count, row-major); the ground truth becomes the tiles too.
+Sequence Tiled(const Sequence& s, std::size_t frames, int count) {
+  Sequence t;
+  frames = std::min(frames, s.frames.size());
+  t.frames.assign(s.frames.begin(), s.frames.begin() + static_cast<std::ptrdiff_t>(frames));
+  t.pointmaps.assign(s.pointmaps.begin(), s.pointmaps.begin() + static_cast<std::ptrdiff_t>(frames));
+  for (const sdk::Frame& f : t.frames) {
+    const int w = f.rgb.width, h = f.rgb.height;
+    const int side = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(w) * h / count)));
+    const int columns = (w + side - 1) / side;
+    sdk::LabelImage labels(w, h, 1);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) labels.at(x, y)[0] = static_cast<sdk::label_t>(1 + (y / side) * columns + x / side);
+    }
+    t.gt.push_back(labels);
+    t.masks.push_back(plugins::MakeMaskSet(f.index, labels));
+  }
+  return t;
+}
+
 json RunVideo2d(const Sequence& s, double max_cost) {
   sdk::AssociationResult r;
   Video2dAssociationOptions options;
@@ -244,6 +271,10 @@ int main(int argc, char** argv) {
   app.add_option("--work-dir", work_dir, "where generated rooms go (default: a temporary folder, removed)");
   app.add_flag("--reuse", reuse, "reuse rooms already generated in --work-dir");
   app.add_flag("--skip-speed", skip_speed);
+  std::vector<int> masks_per_frame;
+  app.add_option("--masks-per-frame", masks_per_frame, "mask counts per frame to time (tiles of the speed sequence)")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 1 << 20));
   app.add_flag("--skip-quality", skip_quality);
   app.add_flag("--json", json_output, "print the figures as JSON");
   CLI11_PARSE(app, argc, argv);
@@ -410,6 +441,28 @@ int main(int argc, char** argv) {
       }
       sp["inputs_in_memory_mb"] = input_bytes / 1048576.0;
       sp["peak_memory_mb"] = core::PeakMemoryBytes() / 1048576.0;
+      core::SetThreadCount(threads);
+    }
+    if (!masks_per_frame.empty()) {
+      synth::GenerateOptions gen = quality;
+      gen.frames = 6;
+      gen.width = speed_width;
+      gen.height = speed_height;
+      gen.write_mesh = false;
+      const Sequence s = Prepare(gen, root / "tiles", noise, reuse);
+      const int threads = core::ThreadCount();
+      core::SetThreadCount(std::min(2, std::max(1, threads)));
+      for (const int count : masks_per_frame) {
+        const Sequence tiled = Tiled(s, 6, count);
+        const nlohmann::json r = RunPointmap(tiled, {});
+        const double ms = 1e3 * r["seconds"].get<double>() / static_cast<double>(tiled.frames.size());
+        out["masks_per_frame"].push_back({{"masks", tiled.masks.front().masks.size()},
+                                          {"frames", tiled.frames.size()},
+                                          {"ms_per_frame", ms},
+                                          {"within_10_s", ms <= 1e4}});
+        std::fprintf(stderr, "bench_association: %zu masks per frame: %.0f ms per frame\n",
+                     tiled.masks.front().masks.size(), ms);
+      }
       core::SetThreadCount(threads);
     }
     if (!real_data.empty()) out["real_data"] = RunRealData(real_data);

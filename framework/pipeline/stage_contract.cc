@@ -5,6 +5,7 @@
 #include <set>
 
 #include "framework/core/check.h"
+#include "framework/io/limits.h"
 #include "framework/scene/field_check.h"
 
 namespace ccgs::pipeline {
@@ -46,6 +47,11 @@ void CheckMaskSet(const sdk::MaskSet& m, const sdk::Frame& frame, const StageOf&
   }
   CCGS_CHECK(areas.size() == m.masks.size(), at << areas.size() << " ids in the label image, " << m.masks.size()
                                                 << " in the mask list");
+  // Every segmenter's output, not only mask files: the association's time grows about with the
+  // cube of the masks per frame, so past the limit a run would take hours instead of failing.
+  const std::uint64_t limit = io::Limits().max_masks_per_frame;
+  CCGS_CHECK_INPUT(m.masks.size() <= limit, at << m.masks.size() << " masks, above the limit of " << limit
+                                               << " per frame (raise it with CCGS_MAX_MASKS_PER_FRAME)");
 }
 
 void CheckPointmap(const sdk::Pointmap& map, const sdk::Frame& frame, const StageOf& by) {

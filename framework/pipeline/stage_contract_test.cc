@@ -4,8 +4,10 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "framework/core/check.h"
+#include "framework/io/limits.h"
 
 namespace ccgs::pipeline {
 namespace {
@@ -70,6 +72,27 @@ TEST(StageContract, MaskViolationsNameTheStagePluginAndFrame) {
   m = GoodMasks();
   m.masks[1].score = std::numeric_limits<float>::quiet_NaN();
   EXPECT_EQ(ErrorOf([&] { CheckMaskSet(m, FrameOf(4, 2), kBy); }), at + "mask 5 has score nan, not in [0, 1]");
+}
+
+// From any segmenter, not only mask files: one mask more than the limit is refused as bad input.
+TEST(StageContract, MoreMasksThanTheLimitPerFrameAreRefused) {
+  const auto masks_of = [](std::uint64_t count) {
+    sdk::MaskSet m;
+    m.labels = sdk::LabelImage(64, 64, 1, 0);
+    for (std::uint64_t i = 0; i < count; ++i) {
+      m.labels.pixels[i] = static_cast<sdk::label_t>(i + 1);
+      m.masks.push_back({static_cast<sdk::label_t>(i + 1), 1.0f, 1});
+    }
+    return m;
+  };
+  const std::uint64_t limit = io::Limits().max_masks_per_frame;
+  ASSERT_LT(limit, 4096u) << "the test's 64x64 frame holds at most 4096 masks";
+  EXPECT_EQ(ErrorOf([&] { CheckMaskSet(masks_of(limit), FrameOf(64, 64), kBy); }), "(no error)");
+  EXPECT_THROW(CheckMaskSet(masks_of(limit + 1), FrameOf(64, 64), kBy), InputError);
+  EXPECT_EQ(ErrorOf([&] { CheckMaskSet(masks_of(limit + 1), FrameOf(64, 64), kBy); }),
+            "segment stage (org.example.segmenter): frame rgb_3: " + std::to_string(limit + 1) +
+                " masks, above the limit of " + std::to_string(limit) +
+                " per frame (raise it with CCGS_MAX_MASKS_PER_FRAME)");
 }
 
 TEST(StageContract, PointmapsNeedTheirSizesAndFiniteConfidentPoints) {

@@ -2,12 +2,9 @@
 
 #include <elf.h>
 
-#include <cxxabi.h>
-
-#include <cerrno>
-#include <cstdlib>
-#include <cstring>
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <string_view>
@@ -29,24 +26,36 @@ std::string Ends(const char* what, std::uint64_t index, std::uint64_t end, std::
          std::to_string(end) + ", the file has " + std::to_string(size) + " bytes";
 }
 
-// Whether a demangled name is the standard library's, ccgs's, or a table of one of their classes.
-bool OursOrTheStandardLibrarys(std::string_view name) {
-  for (const std::string_view table : {"typeinfo name for ", "typeinfo for ", "vtable for ", "VTT for ",
-                                       "construction vtable for ", "guard variable for "}) {
-    if (name.starts_with(table)) name.remove_prefix(table.size());
+// The outermost namespace of a mangled C++ name ("std", "ccgs", ...), "" when it has none (a
+// global function) or is not a C++ name. Special names (typeinfo, vtables, guard variables) are
+// looked through to the type or variable they are of.
+std::string_view OutermostNamespace(std::string_view name) {
+  if (!name.starts_with("_Z")) return {};
+  name.remove_prefix(2);
+  for (const std::string_view special : {"TI", "TS", "TV", "TT", "GV", "Th", "Tv", "TC"}) {
+    if (name.starts_with(special)) {
+      name.remove_prefix(2);
+      break;
+    }
   }
-  for (const std::string_view prefix : {"std::", "__gnu_cxx::", "__cxxabiv1::", "ccgs::"}) {
-    if (name.starts_with(prefix)) return true;
+  if (name.starts_with('N')) name.remove_prefix(1);
+  while (!name.empty() && (name.front() == 'r' || name.front() == 'V' || name.front() == 'K' || name.front() == 'R' ||
+                           name.front() == 'O')) {
+    name.remove_prefix(1);
   }
-  return false;
+  // St is std::, and Sa Sb Ss Si So Sd are std:: abbreviations (allocator, basic_string, ...).
+  if (name.size() >= 2 && name[0] == 'S' && std::string_view("tabsiod").find(name[1]) != std::string_view::npos) {
+    return "std";
+  }
+  std::size_t length = 0, digits = 0;
+  while (digits < name.size() && name[digits] >= '0' && name[digits] <= '9') length = length * 10 + (name[digits++] - '0');
+  if (digits == 0 || length == 0 || digits + length > name.size()) return {};
+  return name.substr(digits, length);
 }
 
-std::string Demangled(const char* name) {
-  int status = 0;
-  char* text = abi::__cxa_demangle(name, nullptr, nullptr, &status);
-  std::string out = status == 0 && text ? text : name;
-  std::free(text);
-  return out;
+bool OursOrTheStandardLibrarys(std::string_view mangled) {
+  const std::string_view space = OutermostNamespace(mangled);
+  return space == "std" || space == "__gnu_cxx" || space == "__cxxabiv1" || space == "ccgs";
 }
 
 }  // namespace
@@ -83,7 +92,7 @@ std::vector<std::string> ForeignExports(const std::filesystem::path& file) {
       if (std::memchr(name, '\0', strings.sh_size - symbol.st_name) == nullptr) continue;
       const std::string plain(name);
       if (plain == "ccgs_plugin_descriptor" || plain == "_init" || plain == "_fini" || plain == "_edata" ||
-          plain == "_end" || plain == "__bss_start" || OursOrTheStandardLibrarys(Demangled(name))) {
+          plain == "_end" || plain == "__bss_start" || OursOrTheStandardLibrarys(plain)) {
         continue;
       }
       foreign.push_back(plain);

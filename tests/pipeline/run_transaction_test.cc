@@ -60,7 +60,8 @@ std::vector<std::string> EnvironmentFor(Ending ending) {
 class Tool {
  public:
   // `max_file_bytes` > 0: no file the tool writes may grow beyond it (RLIMIT_FSIZE, with SIGXFSZ
-  // ignored so the write fails with EFBIG as a write to a full disk fails with ENOSPC).
+  // ignored so the write fails with EFBIG as a write to a full disk fails with ENOSPC). Its stderr
+  // then goes through a pipe, which the limit does not cover, so its message is read whole.
   Tool(const std::vector<std::string>& arguments, const fs::path& dir, Ending ending = Ending::kOwn,
        std::uint64_t max_file_bytes = 0)
       : out_(dir / "out.txt"), err_(dir / "err.txt") {
@@ -73,12 +74,15 @@ class Tool {
     argv.push_back(const_cast<char*>(CCGS_TOOL));
     for (const auto& a : arguments) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
+    int pipe_ends[2] = {-1, -1};
+    if (max_file_bytes > 0 && ::pipe(pipe_ends) != 0) pipe_ends[0] = pipe_ends[1] = -1;
     pid_ = ::fork();
     if (pid_ == 0) {
       const int out = ::open(out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int err = ::open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int err = pipe_ends[1] >= 0 ? pipe_ends[1] : ::open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       ::dup2(out, 1);
       ::dup2(err, 2);
+      if (pipe_ends[0] >= 0) ::close(pipe_ends[0]);
       if (max_file_bytes > 0) {
         ::signal(SIGXFSZ, SIG_IGN);
         const rlimit limit{max_file_bytes, max_file_bytes};
@@ -87,21 +91,33 @@ class Tool {
       ::execve(CCGS_TOOL, argv.data(), envp.data());
       ::_exit(127);
     }
+    if (pipe_ends[1] >= 0) ::close(pipe_ends[1]);
+    err_pipe_ = pipe_ends[0];
   }
   void Signal(int signal) const { ::kill(pid_, signal); }
   // The exit code, or 128 + signal when a signal ended it (as a shell reports it).
   int Wait() {
+    if (err_pipe_ >= 0) {  // read to the end first: a full pipe would stop the tool
+      char buffer[4096];
+      for (ssize_t n; (n = ::read(err_pipe_, buffer, sizeof buffer)) > 0;) piped_err_.append(buffer, static_cast<std::size_t>(n));
+      ::close(err_pipe_);
+      err_pipe_ = -1;
+      piped_ = true;
+    }
     int status = 0;
     ::waitpid(pid_, &status, 0);
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   }
-  std::string err() const { return ReadAll(err_); }
+  std::string err() const { return piped_ ? piped_err_ : ReadAll(err_); }
   std::string out() const { return ReadAll(out_); }
   pid_t pid() const { return pid_; }
 
  private:
   fs::path out_, err_;
   pid_t pid_ = -1;
+  int err_pipe_ = -1;  // stderr's pipe while the tool runs under a file size limit
+  bool piped_ = false;
+  std::string piped_err_;
 };
 
 struct Result {
@@ -455,7 +471,7 @@ TEST_F(RunTransaction, AWriteThatFailsPartWayLeavesThePreviousOutputAndExitsNonZ
     EXPECT_NE(code, 0) << "a run whose files could not grow past " << limit << " bytes exited 0";
     EXPECT_NE(code, 128 + SIGSEGV) << err;
     EXPECT_NE(code, 128 + SIGABRT) << err;
-    EXPECT_NE(err.find("error: "), std::string::npos) << "limit " << limit << ": " << err;
+    EXPECT_EQ(err.rfind("error: ", 0), 0u) << "limit " << limit << ": " << err;
     EXPECT_EQ(err.find(".staging-"), std::string::npos) << "the message names the staging folder: " << err;
     EXPECT_TRUE(Take(output) == finished) << "limit " << limit << " bytes: the previous output changed";
     EXPECT_TRUE(Leftovers(dir_).empty()) << "limit " << limit;

@@ -119,6 +119,10 @@ void PrepareThreadForCrashReports() {
   static thread_local bool done = false;
   if (done) return;
   done = true;
+  // A thread that has an alternate stack keeps it: the sanitizers' runtimes give every thread
+  // one and unmap it themselves when the thread ends (a replaced one makes that unmap fail).
+  stack_t current{};
+  if (::sigaltstack(nullptr, &current) == 0 && !(current.ss_flags & SS_DISABLE) && current.ss_size >= 32 * 1024) return;
   alignas(16) static thread_local char stack[64 * 1024];  // sanitizers need an aligned alternate stack
   stack_t ss {};
   ss.ss_sp = stack;

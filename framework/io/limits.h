@@ -5,8 +5,8 @@
 //
 //   CCGS_MAX_IMAGE_PIXELS     pixels of one image, pointmap or mask         default 268435456 (2^28)
 //   CCGS_MAX_TABLE_ROWS       rows of one PLY element (points, Gaussians)   default 268435456 (2^28)
-//   CCGS_MAX_MASKS_PER_FRAME  masks (ids) of one frame, from any segmenter    default 2048
-//                             (the association takes about 10 s per frame
+//   CCGS_MAX_MASKS_PER_FRAME  masks (ids) of one frame, from any segmenter    default 1536
+//                             (the association takes under 10 s per frame
 //                             at the limit on 2 cores at 640x480)
 //   CCGS_MAX_FILE_ROWS        lines of one text table (CSV, COLMAP .txt)    default 16777216 (2^24)
 //   CCGS_MAX_CONFIG_BYTES     bytes of a scene config, and of its text once
@@ -26,7 +26,7 @@ namespace ccgs::io {
 struct ResourceLimits {
   std::uint64_t max_image_pixels = std::uint64_t{1} << 28;
   std::uint64_t max_table_rows = std::uint64_t{1} << 28;
-  std::uint64_t max_masks_per_frame = 2048;
+  std::uint64_t max_masks_per_frame = 1536;
   std::uint64_t max_file_rows = std::uint64_t{1} << 24;
   std::uint64_t max_config_bytes = std::uint64_t{1} << 20;
   std::uint64_t max_config_depth = 64;

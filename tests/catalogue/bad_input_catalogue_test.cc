@@ -789,7 +789,7 @@ std::vector<Case> Cases() {
   for (int i = 0; i < 5000; ++i) many += std::to_string(i) + ",1\n";
   c.push_back({masks, "5000 SAM masks for one frame", sam(many), "run --quiet s.yaml", 1,
                "error: segment stage (org.ccgs.segmenter.maskfiles) failed: masks/rgb_0/metadata.csv: the mask count is "
-               "2049, above the limit of 2048 (raise it with CCGS_MAX_MASKS_PER_FRAME)\n"});
+               "1537, above the limit of 1536 (raise it with CCGS_MAX_MASKS_PER_FRAME)\n"});
   c.push_back({masks, "an id image with 5000 ids",
                [](const fs::path& d) {
                  LinkScene(d);
@@ -801,7 +801,7 @@ std::vector<Case> Cases() {
                },
                "run --quiet s.yaml", 1,
                "error: segment stage (org.ccgs.segmenter.maskfiles) failed: masks/rgb_0.png: the number of mask ids is "
-               "5000, above the limit of 2048 (raise it with CCGS_MAX_MASKS_PER_FRAME)\n"});
+               "5000, above the limit of 1536 (raise it with CCGS_MAX_MASKS_PER_FRAME)\n"});
   // ---- existing fields given to ccgs segment
   const std::string existing = "Existing fields (ccgs segment)";
   c.push_back({existing, "a PLY without the 3DGS columns",

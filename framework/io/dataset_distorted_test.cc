@@ -11,6 +11,7 @@
 
 #include "framework/core/check.h"
 #include "framework/io/dataset.h"
+#include "framework/io/dataset_test_helpers.h"
 #include "framework/io/image_io.h"
 
 namespace ccgs::io {
@@ -18,24 +19,8 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-fs::path TempDir(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / ("ccgs_distorted_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
-#define EXPECT_MENTIONS(message, text) EXPECT_NE((message).find(text), std::string::npos) << (message)
+using test::ErrorOf;
+using test::TempDir;
 
 // A lens in COLMAP's pixel convention (centre of the top-left pixel at 0.5, 0.5) with OpenCV's
 // full model: radial (1 + k1 r^2 + k2 r^4 + k3 r^6) / (1 + k4 r^2 + k5 r^4 + k6 r^6) and tangential p1 p2.

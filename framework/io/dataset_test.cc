@@ -9,6 +9,7 @@
 
 #include "framework/core/check.h"
 #include "framework/core/log.h"
+#include "framework/io/dataset_test_helpers.h"
 #include "framework/io/image_io.h"
 #include "framework/io/ply.h"
 
@@ -16,24 +17,9 @@ namespace ccgs::io {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path TempDir(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / ("ccgs_dataset_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using test::ErrorOf;
+using test::TempDir;
 
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
-#define EXPECT_MENTIONS(message, text) EXPECT_NE((message).find(text), std::string::npos) << (message)
 
 std::string PoseLine(double x, double y, double z) {
   std::ostringstream s;

@@ -13,11 +13,16 @@
 #include "framework/core/parallel_for.h"
 #include "framework/render/random_scene.h"
 #include "framework/render/rasterizer_cpu.h"
+#include "plugins/optimizer_ccgs/parity_test_support.h"
 #include "plugins/optimizer_ccgs/test_scene.h"
 #include "plugins/optimizer_ccgs/trainer.h"
 
 namespace ccgs::optim {
 namespace {
+
+using testing::On;
+using testing::RandomFloats;
+using testing::RelativeMaxError;
 
 using testing::InputOf;
 
@@ -251,36 +256,9 @@ TEST(DepthLoss, TrainingWithItBringsTheRenderedDepthToTheFrames) {
   EXPECT_EQ(Names(BuildLossTerms(o, no_depth, core::Device{})).back(), "l3d");
 }
 
-#define CCGS_REQUIRE_GPU()                                                                      \
-  do {                                                                                          \
-    if (!core::CudaCompiledIn()) GTEST_SKIP() << "this build has no CUDA back end";             \
-    if (core::CudaDeviceCount() == 0) GTEST_SKIP() << "no CUDA device on this machine";          \
-  } while (0)
 
-std::vector<float> RandomFloats(std::size_t n, float lo, float hi, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(lo, hi);
-  std::vector<float> v(n);
-  for (float& x : v) x = u(rng);
-  return v;
-}
 
-template <typename T>
-render::DeviceArray<T> On(core::Device device, const std::vector<T>& host) {
-  render::DeviceArray<T> a(device);
-  a.CopyFromHost(host);
-  return a;
-}
 
-double RelativeMaxError(const std::vector<float>& a, const std::vector<float>& b) {
-  EXPECT_EQ(a.size(), b.size());
-  double err = 0, scale = 1e-30;
-  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
-    err = std::max(err, static_cast<double>(std::abs(a[i] - b[i])));
-    scale = std::max(scale, static_cast<double>(std::abs(a[i])));
-  }
-  return err / scale;
-}
 
 // Every term of the list (L_img, L_plane, L_2d, L_3d, depth) through LossTerm::Accumulate on the
 // same step on both back ends.

@@ -12,6 +12,7 @@
 #include "framework/core/device.h"
 #include "framework/eval/field_metrics.h"
 #include "framework/render/device_array.h"
+#include "plugins/optimizer_ccgs/parity_test_support.h"
 #include "plugins/optimizer_ccgs/test_scene.h"
 #include "plugins/optimizer_ccgs/trainer.h"
 #include "plugins/optimizer_ccgs/training_ops.h"
@@ -20,38 +21,13 @@ namespace ccgs::optim {
 namespace {
 
 using render::DeviceArray;
+using testing::On;
+using testing::RandomFloats;
+using testing::RelativeMaxError;
 
-std::vector<float> RandomFloats(std::size_t n, float lo, float hi, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(lo, hi);
-  std::vector<float> v(n);
-  for (float& x : v) x = u(rng);
-  return v;
-}
 
-template <typename T>
-DeviceArray<T> On(core::Device device, const std::vector<T>& host) {
-  DeviceArray<T> a(device);
-  a.CopyFromHost(host);
-  return a;
-}
 
-// Largest |a - b| relative to the largest |a| (the scale of the values compared).
-double RelativeMaxError(const std::vector<float>& a, const std::vector<float>& b) {
-  EXPECT_EQ(a.size(), b.size());
-  double err = 0, scale = 1e-30;
-  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
-    err = std::max(err, static_cast<double>(std::abs(a[i] - b[i])));
-    scale = std::max(scale, static_cast<double>(std::abs(a[i])));
-  }
-  return err / scale;
-}
 
-#define CCGS_REQUIRE_GPU()                                                                      \
-  do {                                                                                          \
-    if (!core::CudaCompiledIn()) GTEST_SKIP() << "this build has no CUDA back end";             \
-    if (core::CudaDeviceCount() == 0) GTEST_SKIP() << "no CUDA device on this machine";          \
-  } while (0)
 
 const core::Device kCpu{};
 const core::Device kCuda{core::DeviceType::kCuda, 0};

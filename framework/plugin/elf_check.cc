@@ -6,7 +6,6 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <iterator>
 #include <string_view>
 #include <vector>
 
@@ -62,34 +61,43 @@ bool OursOrTheStandardLibrarys(std::string_view mangled) {
 
 std::vector<std::string> ForeignExports(const std::filesystem::path& file) {
   std::vector<std::string> foreign;
-  if (!ElfProblem(file).empty()) return foreign;
+  // Only the ELF header, the section headers and the dynamic symbol table with its strings are
+  // read; every range is checked against the file's size first.
   std::ifstream in(file, std::ios::binary);
-  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
-  const auto at = [&](std::uint64_t offset, std::uint64_t length) {
-    return offset <= bytes.size() && length <= bytes.size() - offset;
+  if (!in) return foreign;
+  in.seekg(0, std::ios::end);
+  const auto size = static_cast<std::uint64_t>(in.tellg());
+  const auto read = [&](std::uint64_t offset, std::uint64_t length, void* to) {
+    if (offset > size || length > size - offset) return false;
+    in.seekg(static_cast<std::streamoff>(offset));
+    return static_cast<bool>(in.read(static_cast<char*>(to), static_cast<std::streamsize>(length)));
   };
   Elf64_Ehdr header{};
-  std::memcpy(&header, bytes.data(), sizeof header);
-  if (header.e_shentsize != sizeof(Elf64_Shdr) || !at(header.e_shoff, std::uint64_t(header.e_shnum) * sizeof(Elf64_Shdr))) {
+  if (!read(0, sizeof header, &header) || std::memcmp(header.e_ident, ELFMAG, SELFMAG) != 0 ||
+      header.e_ident[EI_CLASS] != ELFCLASS64 || header.e_shentsize != sizeof(Elf64_Shdr)) {
     return foreign;
   }
   std::vector<Elf64_Shdr> sections(header.e_shnum);
-  std::memcpy(sections.data(), bytes.data() + header.e_shoff, sections.size() * sizeof(Elf64_Shdr));
+  if (!read(header.e_shoff, sections.size() * sizeof(Elf64_Shdr), sections.data())) return foreign;
   for (const Elf64_Shdr& table : sections) {
     if (table.sh_type != SHT_DYNSYM || table.sh_entsize != sizeof(Elf64_Sym) || table.sh_link >= sections.size()) continue;
-    const Elf64_Shdr& strings = sections[table.sh_link];
-    if (!at(table.sh_offset, table.sh_size) || !at(strings.sh_offset, strings.sh_size)) continue;
-    for (std::uint64_t k = 1; k < table.sh_size / sizeof(Elf64_Sym); ++k) {
-      Elf64_Sym symbol{};
-      std::memcpy(&symbol, bytes.data() + table.sh_offset + k * sizeof(Elf64_Sym), sizeof symbol);
+    const Elf64_Shdr& strings_section = sections[table.sh_link];
+    std::vector<Elf64_Sym> symbols(table.sh_size / sizeof(Elf64_Sym));
+    std::vector<char> strings(strings_section.sh_size);
+    if (!read(table.sh_offset, symbols.size() * sizeof(Elf64_Sym), symbols.data()) ||
+        !read(strings_section.sh_offset, strings.size(), strings.data())) {
+      continue;
+    }
+    for (std::size_t k = 1; k < symbols.size(); ++k) {
+      const Elf64_Sym& symbol = symbols[k];
       const int binding = ELF64_ST_BIND(symbol.st_info), type = ELF64_ST_TYPE(symbol.st_info);
       if (symbol.st_shndx == SHN_UNDEF || (binding != STB_GLOBAL && binding != STB_WEAK) ||
           ELF64_ST_VISIBILITY(symbol.st_other) != STV_DEFAULT || (type != STT_FUNC && type != STT_OBJECT) ||
-          symbol.st_name >= strings.sh_size) {
+          symbol.st_name >= strings.size()) {
         continue;
       }
-      const char* name = bytes.data() + strings.sh_offset + symbol.st_name;
-      if (std::memchr(name, '\0', strings.sh_size - symbol.st_name) == nullptr) continue;
+      const char* name = strings.data() + symbol.st_name;
+      if (std::memchr(name, '\0', strings.size() - symbol.st_name) == nullptr) continue;
       const std::string plain(name);
       if (plain == "ccgs_plugin_descriptor" || plain == "_init" || plain == "_fini" || plain == "_edata" ||
           plain == "_end" || plain == "__bss_start" || OursOrTheStandardLibrarys(plain)) {

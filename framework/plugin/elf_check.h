@@ -17,8 +17,8 @@ std::string ElfProblem(const std::filesystem::path& file);
 // dynamic symbol table) that belong neither to the SDK's entry point, the ELF boundary markers,
 // the C++ standard library nor the ccgs namespaces: typically a static library linked in without
 // -Wl,--exclude-libs,ALL (zlib's crc32, say), whose calls the host's own copy of that library can
-// then replace. Names as in the table (mangled); empty for a file ElfProblem accepts that has none,
-// and for one it would not.
+// then replace. Names as in the table (mangled); empty when there are none, and for a file that
+// is not a 64-bit ELF file with a readable section table. Reads only the tables it needs.
 std::vector<std::string> ForeignExports(const std::filesystem::path& file);
 
 }  // namespace ccgs::plugin

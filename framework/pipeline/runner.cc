@@ -269,9 +269,11 @@ std::string FormatSummary(const std::vector<StageRecord>& stages, double total_s
   std::string text = "stage       time      plugin                              result\n";
   char line[512];
   for (const auto& s : stages) {
-    std::snprintf(line, sizeof line, "%-10s %7.2fs   %-34s  %s\n", s.stage.c_str(), s.seconds,
-                  s.plugin.empty() ? "-" : s.plugin.c_str(), s.summary.brief.c_str());
-    text += line;
+    // The columns are formatted, the result is appended whole: a long one (the cleaning pass
+    // lists every object it changed) must not be cut off along with its line end.
+    std::snprintf(line, sizeof line, "%-10s %7.2fs   %-34s  ", s.stage.c_str(), s.seconds,
+                  s.plugin.empty() ? "-" : s.plugin.c_str());
+    text += line + s.summary.brief + "\n";
   }
   std::snprintf(line, sizeof line, "total      %7.2fs   peak memory %.0f MiB\n", total_seconds,
                 core::PeakMemoryBytes() / 1048576.0);

@@ -68,8 +68,10 @@ if(NOT CCGS_COMPUTE_CORE_ONLY)
     add_subdirectory(fuzz)
   endif()
 else()
-  # The optimiser's training loop, its tests and benchmark are part of the compute core.
+  # The optimiser's training loop and the lifting vote, their tests and benchmarks are part of the
+  # compute core.
   add_subdirectory(plugins/optimizer_ccgs)
+  add_subdirectory(plugins/optimizer_lift)
 endif()
 
 # The dependency rules of docs/ARCHITECTURE.md, checked by a test on the target graph.

@@ -46,6 +46,7 @@ struct SegmentArgs {
   std::string out;
   double min_share = 0.5;
   double min_weight = 0.05;
+  std::string device = "cpu";
   int width = 0, height = 0;
   int test_every = 0;
   std::string exports = "ply,glb,cloud";
@@ -127,7 +128,7 @@ std::string SceneConfigText(const SegmentArgs& a, const std::string& field, cons
   yaml << "pointmap:\n  plugin: " << pointmap << "\n"
        << "associator:\n  plugin: " << PluginId(a.associator, "associator") << "\n"
        << "optimizer:\n  plugin: org.ccgs.optimizer.lift\n  options:\n    min_share: " << a.min_share
-       << "\n    min_weight: " << a.min_weight << "\n";
+       << "\n    min_weight: " << a.min_weight << "\n    device: " << Quoted(a.device) << "\n";
   if (!a.exports.empty() && a.exports != "none") yaml << "export:\n  formats: [" << a.exports << "]\n  per_object: true\n";
   return yaml.str();
 }
@@ -165,6 +166,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
                      "... and when its blend weight over all views (pixels' worth of alpha * T) is at least this")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  command.add_option("--device", a->device,
+                     "Where the vote runs: cpu, cuda, cuda:N or auto (CUDA when a usable GPU is present)")
+      ->capture_default_str();
   command.add_option("--width", a->width, "Working width (with --height; default: native)")->check(CLI::Range(0, 1 << 15));
   command.add_option("--height", a->height, "Working height")->check(CLI::Range(0, 1 << 15));
   command.add_option("--test-every", a->test_every, "Hold out every n-th frame (0: use every frame)")

@@ -207,4 +207,18 @@ void Backward(const GaussianParams& gaussians, const ForwardState& state, const 
   BackwardCpu(gaussians, state, output_gradients, gradients);
 }
 
+BlendWeightCost AddBlendWeights(const ForwardState& state, const std::int32_t* pixel_class, const ClassSlots& slots) {
+  CCGS_CHECK(pixel_class != nullptr && slots.label != nullptr && slots.weight != nullptr && slots.other != nullptr &&
+                 slots.slots > 0,
+             "render::AddBlendWeights: null argument or no slots");
+  if (state.device.is_cuda()) {
+#if defined(CCGS_RENDER_CUDA)
+    return AddBlendWeightsCuda(state, pixel_class, slots);
+#else
+    CCGS_THROW("render::AddBlendWeights: a " << state.device.ToString() << " state in a build without CUDA");
+#endif
+  }
+  return AddBlendWeightsCpu(state, pixel_class, slots);
+}
+
 }  // namespace ccgs::render

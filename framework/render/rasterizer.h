@@ -198,8 +198,33 @@ struct ClassWeight {
 // Each pixel walks its list front to back exactly as Forward did (same skip and stop rules), so
 // the weights of a pixel sum to its alpha. (*per_tile)[t] receives tile t's sums, one entry per
 // (Gaussian, class) pair with a positive weight, Gaussians in tile-list order; the vectors are
-// reused between calls. CPU states only (the CUDA back end has no kernel for it yet: throws).
+// reused between calls. CPU states only (AddBlendWeights is the form for both back ends).
 void SumBlendWeights(const ForwardState& state, const std::int32_t* pixel_class,
                      std::vector<std::vector<ClassWeight>>* per_tile);
+
+// A vote's per-Gaussian class slots (class_slots_impl.h), in the memory of the state's device:
+// each Gaussian keeps its first `slots` classes with their summed weights, later classes add to
+// its `other` sum.
+struct ClassSlots {
+  std::int32_t* label = nullptr;  // [N, slots] class, or kFreeClassSlot (-1); start all free
+  float* weight = nullptr;        // [N, slots]
+  float* other = nullptr;         // [N]
+  int slots = 0;
+};
+
+// What one AddBlendWeights call took.
+struct BlendWeightCost {
+  double sum_seconds = 0;    // walking the tile lists (the CPU's per-tile sums, the CUDA kernel)
+  double merge_seconds = 0;  // adding the CPU's per-tile sums into the slots (0 on CUDA)
+  std::size_t scratch_bytes = 0;  // the per-tile sums the CPU keeps in the state's workspace
+};
+
+// Adds the blend weights of the Forward that filled `state`, summed per Gaussian and pixel class
+// as SumBlendWeights sums them, into `slots`; pixel_class [H, W] is in the state's device memory.
+// The CPU back end sums per tile and merges in tile order, each thread owning a range of
+// Gaussians: the result does not depend on the thread count. The CUDA back end adds each pixel's
+// weights atomically: equal to the CPU's up to float rounding, except that for a Gaussian with
+// more classes than slots, which classes got a slot depends on arrival order.
+BlendWeightCost AddBlendWeights(const ForwardState& state, const std::int32_t* pixel_class, const ClassSlots& slots);
 
 }  // namespace ccgs::render

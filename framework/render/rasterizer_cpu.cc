@@ -18,6 +18,7 @@
 
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
+#include "framework/render/class_slots_impl.h"
 #include "framework/render/gaussian_impl.h"
 #include "framework/render/workspace.h"
 
@@ -668,6 +669,32 @@ void SumBlendWeights(const ForwardState& s, const std::int32_t* pixel_class,
                      pixel_class, &(*per_tile)[t]);
     }
   });
+}
+
+BlendWeightCost AddBlendWeightsCpu(const ForwardState& s, const std::int32_t* pixel_class, const ClassSlots& slots) {
+  BlendWeightCost cost;
+  core::Timer timer;
+  CCGS_CHECK(s.workspace, "render::AddBlendWeights: the state was not filled by render::Forward");
+  std::vector<std::vector<ClassWeight>>& tiles = s.workspace->cpu_class_weights;
+  SumBlendWeights(s, pixel_class, &tiles);
+  cost.sum_seconds = timer.Seconds();
+  // Merge in tile order, each thread owning a range of Gaussians: a Gaussian's sums arrive in the
+  // same order whatever the thread count.
+  const std::int64_t n = s.count;
+  const int shards = std::max(1, core::ThreadCount());
+  core::ParallelFor(shards, [&](std::int64_t shard) {
+    const std::int64_t lo = n * shard / shards, hi = n * (shard + 1) / shards;
+    for (const auto& tile : tiles)
+      for (const ClassWeight& c : tile) {
+        if (c.gaussian < lo || c.gaussian >= hi) continue;
+        const std::size_t row = static_cast<std::size_t>(c.gaussian) * slots.slots;
+        AddToClassSlots(slots.label + row, slots.weight + row, slots.other + c.gaussian, slots.slots, c.pixel_class,
+                        c.weight, PlainSlotOps{});
+      }
+  });
+  cost.merge_seconds = timer.Seconds() - cost.sum_seconds;
+  for (const auto& t : tiles) cost.scratch_bytes += t.capacity() * sizeof(ClassWeight);
+  return cost;
 }
 
 template void ForwardCpu(const RenderCamera&, const GaussianParamsT<float>&, const RenderOptions&,

@@ -16,6 +16,10 @@ template <typename T>
 void BackwardCpu(const GaussianParamsT<T>& gaussians, const ForwardStateT<T>& state,
                  const OutputGradientsT<T>& output_gradients, const GaussianGradientsT<T>& gradients);
 
+// The CPU form of AddBlendWeights (host pointers, a CPU state).
+BlendWeightCost AddBlendWeightsCpu(const ForwardState& state, const std::int32_t* pixel_class,
+                                   const ClassSlots& slots);
+
 // Points the state at `device`, records what Forward was called with and sizes the per-Gaussian
 // and per-pixel arrays (tile lists are sized by the back end once it knows their length).
 template <typename T>

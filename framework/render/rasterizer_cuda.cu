@@ -13,6 +13,7 @@
 #include <cstdint>
 
 #include "framework/core/check.h"
+#include "framework/render/class_slots_impl.h"
 #include "framework/render/cuda_helpers.cuh"
 #include "framework/render/gaussian_impl.h"
 #include "framework/render/rasterizer_cpu.h"
@@ -221,6 +222,56 @@ __global__ void __launch_bounds__(kBlock)
   if (out.alpha) out.alpha[pix] = 1.0f - trans;
   if (out.features)
     for (int d = 0; d < D; ++d) out.features[pix * D + d] = acc[kFeatureOffset + d];
+}
+
+// The slot operations of many threads adding to one Gaussian's row at once (class_slots_impl.h).
+struct AtomicSlotOps {
+  __device__ std::int32_t Load(const std::int32_t* p) const { return *reinterpret_cast<const volatile std::int32_t*>(p); }
+  __device__ std::int32_t CompareExchange(std::int32_t* p, std::int32_t expected, std::int32_t desired) const {
+    return atomicCAS(p, expected, desired);
+  }
+  __device__ void Add(float* p, float v) const { atomicAdd(p, v); }
+};
+
+// The vote's blend weights: each pixel walks its tile's list as BlendForwardKernel does (same skip
+// and stop rules, geometry staged in shared memory) and adds alpha * T of every contributor to the
+// contributor's slot for the pixel's class. Pixels of class -1 count for nothing.
+__global__ void __launch_bounds__(kBlock)
+    AddBlendWeightsKernel(BlendInputs in, const std::int32_t* pixel_class, ClassSlots slots) {
+  using Batch = TileBatch<-1, kBlock>;
+  const int tile = blockIdx.x;
+  const int px = (tile % in.tiles_x) * kTileSize + threadIdx.x % kTileSize;
+  const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
+  const bool inside = px < in.width && py < in.height;
+  const std::int32_t cls = inside ? pixel_class[static_cast<std::int64_t>(py) * in.width + px] : -1;
+  bool done = cls < 0;
+  const int begin = in.ranges[2 * tile], end = in.ranges[2 * tile + 1];
+  __shared__ typename Batch::Shared shared;
+  const Batch entries{&shared};
+  float trans = 1.0f;
+  const float fx = static_cast<float>(px), fy = static_cast<float>(py);
+  for (int base = begin; base < end; base += kBlock) {
+    if (__syncthreads_count(done) == kBlock) break;  // also the barrier before reloading
+    const int k = base + threadIdx.x;
+    if (k < end) entries.Load(in, threadIdx.x, in.ids[k]);
+    __syncthreads();
+    const int batch = min(kBlock, end - base);
+    for (int j = 0; !done && j < batch; ++j) {
+      const float4 co = entries.ConicOpacity(j);
+      const float sigma = GaussianSigma(entries.Mean(j), Sym2<float>{co.x, co.y, co.z}, fx, fy);
+      float alpha, vis;
+      if (sigma > entries.Cutoff(j) || !AlphaFromSigma(co.w, sigma, &alpha, &vis)) continue;
+      const float next = trans * (1.0f - alpha);
+      if (next < kMinTransmittance) {
+        done = true;
+        break;
+      }
+      const std::int64_t row = static_cast<std::int64_t>(entries.Id(j)) * slots.slots;
+      AddToClassSlots(slots.label + row, slots.weight + row, slots.other + entries.Id(j), slots.slots, cls,
+                      alpha * trans, AtomicSlotOps{});
+      trans = next;
+    }
+  }
 }
 
 // One step of TransposedWarpSum: lanes whose bit kHalf is set keep the upper half of the kHalf * 2
@@ -502,6 +553,23 @@ void BackwardCuda(const GaussianParams& g, const ForwardState& s, const OutputGr
     CCGS_CUDA_CHECK(cudaGetLastError());
   }
   clock.Lap("backward");
+}
+
+BlendWeightCost AddBlendWeightsCuda(const ForwardState& s, const std::int32_t* pixel_class, const ClassSlots& slots) {
+  CCGS_CUDA_CHECK(cudaSetDevice(s.device.index));
+  CheckDevicePointer(pixel_class, "pixel_class");
+  CheckDevicePointer(slots.label, "slots.label");
+  BlendWeightCost cost;
+  core::Timer timer;
+  const int tile_count = s.camera.tiles_x() * s.camera.tiles_y();
+  if (s.count > 0 && tile_count > 0) {
+    BlendInputs in = MakeBlendInputs(s, GaussianParams{});
+    AddBlendWeightsKernel<<<tile_count, kBlock>>>(in, pixel_class, slots);
+    CCGS_CUDA_CHECK(cudaGetLastError());
+    CCGS_CUDA_CHECK(cudaDeviceSynchronize());
+  }
+  cost.sum_seconds = timer.Seconds();
+  return cost;
 }
 
 }  // namespace ccgs::render

@@ -14,4 +14,8 @@ void ForwardCuda(core::Device device, const RenderCamera& camera, const Gaussian
 void BackwardCuda(const GaussianParams& gaussians, const ForwardState& state, const OutputGradients& output_gradients,
                   const GaussianGradients& gradients);
 
+// Device pointers; the state was filled by ForwardCuda.
+BlendWeightCost AddBlendWeightsCuda(const ForwardState& state, const std::int32_t* pixel_class,
+                                    const ClassSlots& slots);
+
 }  // namespace ccgs::render

@@ -37,6 +37,8 @@ struct RenderWorkspace {
   // (double states exist for the finite-difference tests).
   std::shared_ptr<CpuTileLists<float>> cpu_tile_lists;
   std::shared_ptr<CpuTileLists<double>> cpu_tile_lists_double;
+  // CPU: the per-tile class sums of the last AddBlendWeights (the lift's vote), reused.
+  std::vector<std::vector<ClassWeight>> cpu_class_weights;
 };
 
 // The state's workspace, created (or recreated) on the state's device.

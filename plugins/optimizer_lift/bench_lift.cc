@@ -1,8 +1,9 @@
 // Lifting speed and memory: the closed-form vote of org.ccgs.optimizer.lift over V views of a
 // field of N Gaussians (one forward pass and one blend-weight pass per view).
 //
-//   bench_lift [--json] [--threads 2] [--gaussians 1000000] [--views 200] [--size 640x480] [--sh-degree 3]
-//   bench_lift --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N]
+//   bench_lift [--json] [--threads 2] [--device cpu] [--gaussians 1000000] [--views 200] [--size 640x480]
+//              [--sh-degree 3]
+//   bench_lift --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N] [--device cpu|cuda]
 //
 // The generated field fills the frustum of a reference camera (render/random_scene.h); the views
 // look at its centre from a circle of eyes around the reference one. The id images split every
@@ -20,8 +21,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "framework/core/device.h"
 #include "framework/core/parallel_for.h"
 #include "framework/core/timer.h"
+#include "framework/render/device_array.h"
 #include "framework/render/random_scene.h"
 #include "framework/scene/camera_list.h"
 #include "framework/scene/field_ply.h"
@@ -34,6 +37,7 @@ namespace {
 struct Args {
   bool json = false;
   int threads = 2;
+  std::string device = "cpu";
   long gaussians = 1000000;
   int views = 200;
   int width = 640, height = 480;
@@ -43,8 +47,9 @@ struct Args {
 
 [[noreturn]] void Usage(const std::string& problem) {
   std::cerr << "bench_lift: " << problem
-            << "\nusage: bench_lift [--json] [--threads N] [--gaussians N] [--views V] [--size WxH] [--sh-degree 0..3]\n"
-               "       bench_lift --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N]\n";
+            << "\nusage: bench_lift [--json] [--threads N] [--device cpu|cuda] [--gaussians N] [--views V] [--size WxH] "
+               "[--sh-degree 0..3]\n"
+               "       bench_lift --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N] [--device cpu|cuda]\n";
   std::exit(2);
 }
 
@@ -67,6 +72,8 @@ Args Parse(int argc, char** argv) {
       a.json = true;
     } else if (f == "--threads") {
       a.threads = static_cast<int>(ParseInt(value(), f));
+    } else if (f == "--device") {
+      a.device = value();
     } else if (f == "--gaussians") {
       a.gaussians = ParseInt(value(), f);
     } else if (f == "--views") {
@@ -157,11 +164,20 @@ int main(int argc, char** argv) {
     ids.push_back(BlockIds(cameras[v].width, cameras[v].height, static_cast<int>(v)));
   const std::int64_t peak_before = core::PeakMemoryBytes();
   const double cpu_before = CpuSeconds();
+  lift::VoteOptions options;
+  options.device = a.device;
   core::Timer timer;
-  lift::FieldVote vote(field, {});
-  for (std::size_t v = 0; v < cameras.size(); ++v) vote.AddView(cameras[v], ids[v]);
-  sdk::GaussianField out = field;
-  const lift::VoteSummary s = vote.Finish(&out);
+  sdk::GaussianField out;
+  lift::VoteSummary s;
+  try {
+    lift::FieldVote vote(field, options);
+    for (std::size_t v = 0; v < cameras.size(); ++v) vote.AddView(cameras[v], ids[v]);
+    out = field;
+    s = vote.Finish(&out);
+  } catch (const std::exception& e) {
+    std::cerr << "bench_lift: " << e.what() << "\n";
+    return 1;
+  }
   const double seconds = timer.Seconds();
   const nlohmann::json result = {
       {"gaussians", static_cast<std::int64_t>(field.size())},
@@ -170,6 +186,9 @@ int main(int argc, char** argv) {
       {"height", cameras.empty() ? 0 : cameras[0].height},
       {"sh_degree", field.sh_degree},
       {"threads", a.threads},
+      {"device", s.device},
+      {"gpu", core::CudaDeviceName(0)},
+      {"gpu_peak_bytes", render::CudaPeakBytes()},
       {"seconds", seconds},
       {"seconds_per_view", s.views > 0 ? seconds / s.views : 0},
       {"forward_seconds", s.forward_seconds},
@@ -188,9 +207,9 @@ int main(int argc, char** argv) {
   if (a.json) {
     std::cout << result.dump(2) << "\n";
   } else {
-    std::printf("lift vote: %lld Gaussians (SH %d), %d views at %dx%d, %d threads: %.2f s (%.3f s/view); %lld seen, "
+    std::printf("lift vote on %s: %lld Gaussians (SH %d), %d views at %dx%d, %d threads: %.2f s (%.3f s/view); %lld seen, "
                 "%lld labelled (forward %.2f s, weights %.2f s, merge %.2f s; %.0f CPU s); vote state %.0f MiB = %.2f x the field's %.0f MiB; peak %.0f MiB (%.0f before)\n",
-                static_cast<long long>(field.size()), field.sh_degree, s.views, result["width"].get<int>(),
+                s.device.c_str(), static_cast<long long>(field.size()), field.sh_degree, s.views, result["width"].get<int>(),
                 result["height"].get<int>(), a.threads, seconds, result["seconds_per_view"].get<double>(),
                 static_cast<long long>(s.seen), static_cast<long long>(s.labelled), s.forward_seconds, s.weight_seconds,
                 s.merge_seconds, CpuSeconds() - cpu_before, s.vote_bytes / 1048576.0,

@@ -8,6 +8,7 @@
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
 #include "framework/core/timer.h"
+#include "framework/render/class_slots_impl.h"
 
 namespace ccgs::lift {
 
@@ -50,9 +51,29 @@ std::vector<float> IdentityCodes(int count, int dim, std::uint64_t seed) {
 FieldVote::FieldVote(const sdk::GaussianField& field, const VoteOptions& options)
     : field_(field), options_(options), n_(static_cast<std::int64_t>(field.size())) {
   options_.Check();
-  slot_label_.assign(static_cast<std::size_t>(n_) * kSlots, -1);
+  device_ = core::ResolveDevice(options_.device);
+  slot_label_.assign(static_cast<std::size_t>(n_) * kSlots, render::kFreeClassSlot);
   slot_weight_.assign(static_cast<std::size_t>(n_) * kSlots, 0.f);
   other_.assign(static_cast<std::size_t>(n_), 0.f);
+  if (device_.is_cuda()) {
+    for (auto* a : {&device_weight_, &device_other_, &means_, &log_scales_, &rotations_, &opacity_logits_, &sh_})
+      a->SetDevice(device_);
+    device_label_.SetDevice(device_);
+    device_class_.SetDevice(device_);
+    device_label_.CopyFromHost(slot_label_.data(), slot_label_.size());
+    device_weight_.CopyFromHost(slot_weight_.data(), slot_weight_.size());
+    device_other_.CopyFromHost(other_.data(), other_.size());
+    means_.CopyFromHost(field.means.data(), field.means.size());
+    log_scales_.CopyFromHost(field.log_scales.data(), field.log_scales.size());
+    rotations_.CopyFromHost(field.rotations.data(), field.rotations.size());
+    opacity_logits_.CopyFromHost(field.opacity_logits.data(), field.opacity_logits.size());
+    // Weights do not depend on colour: only the degree-0 coefficients go to the device.
+    const std::size_t k = static_cast<std::size_t>(field.sh_coefficients());
+    std::vector<float> dc(static_cast<std::size_t>(n_) * 3);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(n_); ++i)
+      for (int c = 0; c < 3; ++c) dc[i * 3 + c] = field.sh[i * k * 3 + c];
+    sh_.CopyFromHost(dc.data(), dc.size());
+  }
 }
 
 void FieldVote::AddView(const sdk::Camera& camera, const sdk::LabelImage& labels, const std::string& view_name) {
@@ -65,61 +86,61 @@ void FieldVote::AddView(const sdk::Camera& camera, const sdk::LabelImage& labels
   // Weights do not depend on colour: the view is rendered at SH degree 0 without features.
   render::GaussianParams g;
   g.count = n_;
-  g.means = field_.means.data();
-  g.log_scales = field_.log_scales.data();
-  g.quats = field_.rotations.data();
-  g.opacity_logits = field_.opacity_logits.data();
-  g.sh = field_.sh.data();
-  g.sh_coefficients = field_.sh_coefficients();
   g.sh_degree = 0;
-  render::Forward(core::Device{}, render::RenderCamera::FromSdk(camera), g, render::RenderOptions{},
-                  render::RenderOutputs{}, &state_);
+  if (device_.is_cuda()) {
+    g.means = means_.data();
+    g.log_scales = log_scales_.data();
+    g.quats = rotations_.data();
+    g.opacity_logits = opacity_logits_.data();
+    g.sh = sh_.data();
+    g.sh_coefficients = 1;
+  } else {
+    g.means = field_.means.data();
+    g.log_scales = field_.log_scales.data();
+    g.quats = field_.rotations.data();
+    g.opacity_logits = field_.opacity_logits.data();
+    g.sh = field_.sh.data();
+    g.sh_coefficients = field_.sh_coefficients();
+  }
+  render::Forward(device_, render::RenderCamera::FromSdk(camera), g, render::RenderOptions{}, render::RenderOutputs{},
+                  &state_);
+  render::SynchronizeDevice(device_);
   forward_seconds_ += timer.Seconds();
   tile_entries_ += state_.intersection_count;
-  const std::int32_t* classes = labels.pixels.data();
-  if (!options_.count_unmasked) {
-    pixel_class_.resize(labels.pixels.size());
-    for (std::size_t p = 0; p < labels.pixels.size(); ++p)
-      pixel_class_[p] = labels.pixels[p] == sdk::kNoObject ? -1 : labels.pixels[p];
-    classes = pixel_class_.data();
+  pixel_class_.resize(labels.pixels.size());
+  for (std::size_t p = 0; p < labels.pixels.size(); ++p)
+    pixel_class_[p] = labels.pixels[p] == sdk::kNoObject && !options_.count_unmasked ? -1 : labels.pixels[p];
+  const std::int32_t* classes = pixel_class_.data();
+  render::ClassSlots slots{slot_label_.data(), slot_weight_.data(), other_.data(), kSlots};
+  if (device_.is_cuda()) {
+    device_class_.CopyFromHost(pixel_class_.data(), pixel_class_.size());
+    classes = device_class_.data();
+    slots = {device_label_.data(), device_weight_.data(), device_other_.data(), kSlots};
+    host_stale_ = true;
   }
-  const double before_weights = timer.Seconds();
-  render::SumBlendWeights(state_, classes, &tiles_);
-  const double before_merge = timer.Seconds();
-  weight_seconds_ += before_merge - before_weights;
-
-  // Merge in tile order, each thread owning a range of Gaussians: a Gaussian's sums arrive in the
-  // same order whatever the thread count, so the result is deterministic.
-  const int shards = std::max(1, core::ThreadCount());
-  core::ParallelFor(shards, [&](std::int64_t shard) {
-    const std::int64_t lo = n_ * shard / shards, hi = n_ * (shard + 1) / shards;
-    for (const auto& tile : tiles_)
-      for (const render::ClassWeight& c : tile) {
-        if (c.gaussian < lo || c.gaussian >= hi) continue;
-        sdk::label_t* label = slot_label_.data() + static_cast<std::size_t>(c.gaussian) * kSlots;
-        float* weight = slot_weight_.data() + static_cast<std::size_t>(c.gaussian) * kSlots;
-        int s = 0;
-        while (s < kSlots && label[s] != c.pixel_class && label[s] != -1) ++s;
-        if (s == kSlots) {
-          other_[c.gaussian] += c.weight;
-          continue;
-        }
-        label[s] = c.pixel_class;
-        weight[s] += c.weight;
-      }
-  });
+  const render::BlendWeightCost cost = render::AddBlendWeights(state_, classes, slots);
+  weight_seconds_ += cost.sum_seconds;
+  merge_seconds_ += cost.merge_seconds;
+  scratch_bytes_ = std::max(scratch_bytes_, cost.scratch_bytes);
   ++views_;
-  const double seconds = timer.Seconds();
-  merge_seconds_ += seconds - before_merge;
-  seconds_ += seconds;
+  seconds_ += timer.Seconds();
+}
+
+void FieldVote::SyncSlots() const {
+  if (!host_stale_) return;
+  slot_label_ = device_label_.ToHost();
+  slot_weight_ = device_weight_.ToHost();
+  other_ = device_other_.ToHost();
+  host_stale_ = false;
 }
 
 sdk::label_t FieldVote::Best(std::int64_t i, double* share, double* total) const {
+  SyncSlots();
   const sdk::label_t* label = slot_label_.data() + static_cast<std::size_t>(i) * kSlots;
   const float* weight = slot_weight_.data() + static_cast<std::size_t>(i) * kSlots;
   double sum = other_[i];
   int best = -1;
-  for (int s = 0; s < kSlots && label[s] != -1; ++s) {
+  for (int s = 0; s < kSlots && label[s] != render::kFreeClassSlot; ++s) {
     sum += weight[s];
     if (best < 0 || weight[s] > weight[best] || (weight[s] == weight[best] && label[s] < label[best])) best = s;
   }
@@ -185,7 +206,7 @@ VoteSummary FieldVote::Finish(sdk::GaussianField* out) {
         const float* weight = slot_weight_.data() + static_cast<std::size_t>(i) * kSlots;
         double total = 0;
         Best(i, nullptr, &total);
-        for (int q = 0; q < kSlots && label[q] != -1; ++q) {
+        for (int q = 0; q < kSlots && label[q] != render::kFreeClassSlot; ++q) {
           const float* c = code_of(label[q]);
           if (!c) continue;
           const float f = static_cast<float>(weight[q] / total);
@@ -205,11 +226,12 @@ VoteSummary FieldVote::Finish(sdk::GaussianField* out) {
   summary.weight_seconds = weight_seconds_;
   summary.merge_seconds = merge_seconds_;
   summary.tile_entries = tile_entries_;
-  std::size_t tile_bytes = 0;
-  for (const auto& t : tiles_) tile_bytes += t.capacity() * sizeof(render::ClassWeight);
+  summary.device = device_.ToString();
   summary.vote_bytes = slot_label_.size() * sizeof(sdk::label_t) + slot_weight_.size() * sizeof(float) +
-                       other_.size() * sizeof(float) + pixel_class_.capacity() * sizeof(std::int32_t) + tile_bytes +
-                       state_.bytes();
+                       other_.size() * sizeof(float) + pixel_class_.capacity() * sizeof(std::int32_t) +
+                       scratch_bytes_ + state_.bytes() + device_label_.bytes() + device_weight_.bytes() +
+                       device_other_.bytes() + device_class_.bytes() + means_.bytes() + log_scales_.bytes() +
+                       rotations_.bytes() + opacity_logits_.bytes() + sh_.bytes();
   return summary;
 }
 

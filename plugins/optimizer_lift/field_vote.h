@@ -31,6 +31,8 @@ struct VoteOptions {
   // Length of the identity encoding written for each Gaussian (one code per object id).
   std::int64_t identity_dim = 16;
   std::int64_t seed = 1;  // of the identity codes beyond the first identity_dim (orthonormal) ones
+  // Where the forward passes and the vote run: cpu | cuda | cuda:N | auto (core::ResolveDevice).
+  std::string device = "cpu";
   // Throws std::invalid_argument naming the option.
   void Check() const;
 };
@@ -49,9 +51,11 @@ struct VoteSummary {
   double seconds = 0;           // in AddView and Finish, of which:
   double forward_seconds = 0;   //   the rasteriser's forward pass
   double weight_seconds = 0;    //   the blend-weight pass over its tile lists
-  double merge_seconds = 0;     //   adding the sums into the per-Gaussian slots
+  double merge_seconds = 0;     //   adding the sums into the per-Gaussian slots (CPU)
+  std::string device;           // where it ran
   std::int64_t tile_entries = 0;  // Gaussian-tile pairs over all views (the blend work)
-  std::size_t vote_bytes = 0;   // the vote's own state (per-Gaussian slots, tile sums, render state)
+  std::size_t vote_bytes = 0;   // the vote's own state (per-Gaussian slots, tile sums, render state;
+                                //   on CUDA the device copies of the field's geometry too)
 };
 
 class FieldVote {
@@ -71,21 +75,34 @@ class FieldVote {
   // The best id of Gaussian i so far and its share of the total weight (kNoObject, 0 when unseen).
   sdk::label_t Best(std::int64_t i, double* share = nullptr, double* total = nullptr) const;
 
+  core::Device device() const { return device_; }
+
  private:
   static constexpr int kSlots = 4;  // ids kept per Gaussian; weight of further ids goes to other_
 
+  // Brings the host copies of the slots up to date after CUDA votes.
+  void SyncSlots() const;
+
   const sdk::GaussianField& field_;
   VoteOptions options_;
+  core::Device device_;
   std::int64_t n_ = 0;
   int views_ = 0;
   double seconds_ = 0, forward_seconds_ = 0, weight_seconds_ = 0, merge_seconds_ = 0;
   std::int64_t tile_entries_ = 0;
-  std::vector<sdk::label_t> slot_label_;  // [N, kSlots], -1 = free
-  std::vector<float> slot_weight_;        // [N, kSlots]
-  std::vector<float> other_;              // [N] weight of ids that found no free slot
+  std::size_t scratch_bytes_ = 0;
+  // Host slots (the CPU vote's own; on CUDA a copy, refreshed by SyncSlots when stale).
+  mutable std::vector<sdk::label_t> slot_label_;  // [N, kSlots], kFreeClassSlot = free
+  mutable std::vector<float> slot_weight_;        // [N, kSlots]
+  mutable std::vector<float> other_;              // [N] weight of ids that found no free slot
+  mutable bool host_stale_ = false;
   std::vector<std::int32_t> pixel_class_;
   render::ForwardState state_;
-  std::vector<std::vector<render::ClassWeight>> tiles_;
+  // On CUDA: the slots, the id image and the geometry the forward passes read.
+  render::DeviceArray<sdk::label_t> device_label_;
+  render::DeviceArray<float> device_weight_, device_other_;
+  render::DeviceArray<std::int32_t> device_class_;
+  render::DeviceArray<float> means_, log_scales_, rotations_, opacity_logits_, sh_;
 };
 
 // `count` identity codes of length `dim`: orthonormal for the first min(count, dim), unit vectors

@@ -5,9 +5,12 @@
 
 #include <cmath>
 #include <filesystem>
+#include <memory>
 
 #include "framework/core/check.h"
+#include "framework/core/device.h"
 #include "framework/core/parallel_for.h"
+#include "framework/render/random_scene.h"
 #include "framework/scene/field_ply.h"
 #include "plugins/optimizer_lift/lift.h"
 
@@ -236,6 +239,69 @@ TEST(FieldVote, TheResultDoesNotDependOnTheThreadCount) {
   const std::vector<double> one = run(1), two = run(2);
   core::SetThreadCount(threads);
   EXPECT_EQ(one, two);
+}
+
+// The CUDA vote against the CPU vote on a random field seen from six views with block ids (a
+// tile sees one to four ids): the same best id, share and total weight per Gaussian.
+TEST(FieldVoteParity, TheCudaVoteMatchesTheCpuVote) {
+  if (core::CudaDeviceCount() == 0) GTEST_SKIP() << "no usable CUDA device (or a build without CUDA)";
+  const int width = 200, height = 150;
+  const double origin[3] = {0, 0, 0}, centre[3] = {0, 0, 3.5};
+  const sdk::Camera reference = render::LookAtCamera(width, height, 0.9 * width, origin, centre);
+  const auto scene = render::RandomScene<float>(render::RenderCamera::FromSdk(reference), 20000, 3, 0, 11, 1.0, 6.0, 2.0);
+  sdk::GaussianField field;
+  field.sh_degree = 3;
+  field.identity_dim = 0;
+  field.means = scene.means;
+  field.log_scales = scene.log_scales;
+  field.rotations = scene.quats;
+  field.opacity_logits = scene.opacity_logits;
+  field.sh = scene.sh;
+  field.labels.assign(20000, sdk::kNoObject);
+  std::vector<sdk::Camera> cameras;
+  std::vector<sdk::LabelImage> ids;
+  for (int v = 0; v < 6; ++v) {
+    const double t = 2 * M_PI * v / 6;
+    const double eye[3] = {0.4 * std::cos(t), 0.3 * std::sin(t), 0.1 * v};
+    cameras.push_back(render::LookAtCamera(width, height, 0.9 * width, eye, centre));
+    sdk::LabelImage image(width, height, 1);
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x)  // a band of unmasked pixels down the middle
+        image.at(x, y)[0] = x >= width / 2 - 3 && x < width / 2 + 3 ? sdk::kNoObject : 1 + x * 8 / width + 8 * (y * 6 / height);
+    ids.push_back(std::move(image));
+  }
+  auto vote_on = [&](const std::string& device, sdk::GaussianField* out, VoteSummary* summary) {
+    VoteOptions options;
+    options.device = device;
+    auto vote = std::make_unique<FieldVote>(field, options);
+    for (int v = 0; v < 6; ++v) vote->AddView(cameras[v], ids[v]);
+    *out = field;
+    *summary = vote->Finish(out);
+    return vote;
+  };
+  sdk::GaussianField cpu_field, cuda_field;
+  VoteSummary cpu, cuda;
+  const auto cpu_vote = vote_on("cpu", &cpu_field, &cpu);
+  const auto cuda_vote = vote_on("cuda", &cuda_field, &cuda);
+  EXPECT_EQ(cuda.device, "cuda:0");
+  EXPECT_EQ(cpu.tile_entries, cuda.tile_entries);
+  ASSERT_GT(cpu.labelled, 5000);
+  int label_differences = 0;
+  for (std::int64_t i = 0; i < 20000; ++i) {
+    double cpu_share = 0, cpu_total = 0, cuda_share = 0, cuda_total = 0;
+    const sdk::label_t a = cpu_vote->Best(i, &cpu_share, &cpu_total);
+    const sdk::label_t b = cuda_vote->Best(i, &cuda_share, &cuda_total);
+    ASSERT_NEAR(cuda_total, cpu_total, 1e-4 * cpu_total + 1e-6) << "Gaussian " << i;
+    if (a != b) {
+      ++label_differences;  // a near tie between two ids, or an id that found no slot on one side
+      continue;
+    }
+    ASSERT_NEAR(cuda_share, cpu_share, 1e-4) << "Gaussian " << i;
+  }
+  EXPECT_LE(label_differences, 20) << "of 20000 Gaussians";
+  EXPECT_NEAR(double(cuda.labelled), double(cpu.labelled), 0.002 * cpu.labelled);
+  EXPECT_EQ(cuda.seen, cpu.seen);
+  EXPECT_EQ(cuda.classes, cpu.classes);
 }
 
 TEST(RunLift, AFieldNoCameraSeesIsAnErrorNamingTheFile) {

@@ -24,7 +24,8 @@ const sdk::OptionSchema<LiftOptions>& LiftSchema() {
                 "pixels no mask covers vote for 'no object' (false: they do not vote)"),
       sdk::Int("identity_dim", &V::identity_dim, 1, 64, "length of the identity encoding written per Gaussian"),
       sdk::Int("seed", &V::seed, 0, std::int64_t(1) << 62,
-               "seed of the identity codes beyond the first identity_dim (orthonormal) ones")};
+               "seed of the identity codes beyond the first identity_dim (orthonormal) ones"),
+      sdk::Text("device", &V::device, "where the vote runs: cpu | cuda | cuda:N | auto (a GPU when there is one)")};
   return schema;
 }
 
@@ -83,9 +84,10 @@ void RunLift(const LiftOptions& options, const sdk::OptimizationInput& input, co
                       {"peak_memory_bytes", double(core::PeakMemoryBytes())}};
   char brief[256];
   std::snprintf(brief, sizeof brief,
-                "%lld Gaussians over %d views in %.1f s: %lld labelled (%d ids), %lld ambiguous, %lld weak, %lld on "
+                "%lld Gaussians over %d views in %.1f s on %s: %lld labelled (%d ids), %lld ambiguous, %lld weak, %lld on "
                 "unmasked pixels, %lld unseen%s",
-                static_cast<long long>(v.gaussians), v.views, seconds, static_cast<long long>(v.labelled), v.classes,
+                static_cast<long long>(v.gaussians), v.views, seconds, v.device.c_str(), static_cast<long long>(v.labelled),
+                v.classes,
                 static_cast<long long>(v.ambiguous), static_cast<long long>(v.weak),
                 static_cast<long long>(v.background), static_cast<long long>(v.unseen),
                 stopped ? " (stopped early)" : "");

@@ -286,18 +286,25 @@ TEST(FieldVoteParity, TheCudaVoteMatchesTheCpuVote) {
   EXPECT_EQ(cuda.device, "cuda:0");
   EXPECT_EQ(cpu.tile_entries, cuda.tile_entries);
   ASSERT_GT(cpu.labelled, 5000);
+  // Per Gaussian, the totals agree up to float rounding and a few pixels whose walk stops one
+  // Gaussian earlier or later on one back end (T crossing kMinTransmittance: at most 1e-4 each);
+  // over the field, the differences are a small fraction of the weight.
   int label_differences = 0;
+  double total_weight = 0, total_difference = 0;
   for (std::int64_t i = 0; i < 20000; ++i) {
     double cpu_share = 0, cpu_total = 0, cuda_share = 0, cuda_total = 0;
     const sdk::label_t a = cpu_vote->Best(i, &cpu_share, &cpu_total);
     const sdk::label_t b = cuda_vote->Best(i, &cuda_share, &cuda_total);
-    ASSERT_NEAR(cuda_total, cpu_total, 1e-4 * cpu_total + 1e-6) << "Gaussian " << i;
+    ASSERT_NEAR(cuda_total, cpu_total, 1e-4 * cpu_total + 5 * 1e-4) << "Gaussian " << i;
+    total_weight += cpu_total;
+    total_difference += std::abs(cuda_total - cpu_total);
     if (a != b) {
       ++label_differences;  // a near tie between two ids, or an id that found no slot on one side
       continue;
     }
-    ASSERT_NEAR(cuda_share, cpu_share, 1e-4) << "Gaussian " << i;
+    if (cpu_total > 0.05) ASSERT_NEAR(cuda_share, cpu_share, 5e-3) << "Gaussian " << i;
   }
+  EXPECT_LT(total_difference, 1e-4 * total_weight) << "of " << total_weight;
   EXPECT_LE(label_differences, 20) << "of 20000 Gaussians";
   EXPECT_NEAR(double(cuda.labelled), double(cpu.labelled), 0.002 * cpu.labelled);
   EXPECT_EQ(cuda.seen, cpu.seen);

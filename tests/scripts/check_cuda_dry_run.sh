@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The GPU run's command, dry-run on the CPU back end with this build (scripts/check-cuda --device
 # cpu --skip-build): every step it takes on a GPU machine runs, and its result files hold what the
-# GPU run reports (parity summaries, the stage split and tile-list entries, the Replica-scale figures).
+# GPU run reports (parity summaries, the stage split and tile-list entries, the lifting vote, the
+# Replica-scale figures).
 #   check_cuda_dry_run.sh SOURCE_DIR BUILD_DIR WORK_DIR
 set -euo pipefail
 src="$1"; build="$2"; work="$3"
@@ -26,7 +27,7 @@ import json, sys, pathlib
 out = pathlib.Path(sys.argv[1])
 parity = (out / "parity.txt").read_text().splitlines()
 passed = [l for l in parity if l.startswith("[  PASSED  ]")]
-assert len(passed) == 2 and not any("FAILED" in l for l in parity), parity
+assert len(passed) == 3 and not any("FAILED" in l for l in parity), parity  # render, optimiser, lift
 stages = json.loads((out / "stages.json").read_text())
 assert stages["device"] == "cpu", stages["device"]
 run = stages["by_resolution"][0]
@@ -34,6 +35,9 @@ assert (run["width"], run["height"]) == (160, 120), run
 assert run["sh_degree"] == 3 and run["identity_dim"] == 16, run
 assert run["seconds_per_iteration"] > 0 and run["tile_entries"] > 0, run
 assert len(run["ms_per_iteration_by_stage"]) >= 3, run["ms_per_iteration_by_stage"]
+lift = json.loads((out / "lift.json").read_text())
+assert lift["device"] == "cpu" and lift["gaussians"] == 20000 and lift["views"] == 4, lift
+assert lift["seen"] > 0 and 0 < lift["labelled"] <= lift["seen"] and lift["seconds"] > 0, lift
 replica = json.loads((out / "replica.json").read_text())["replica"]
 assert replica["views"] >= 1 and replica["seconds_end_to_end"] > 0, replica
 assert 5 < replica["heldout_psnr"] < 60, replica

@@ -135,6 +135,7 @@ template void CheckForwardInputs(const RenderCamera&, const GaussianParamsT<doub
 template <typename T>
 void CheckBackwardInputs(const GaussianParamsT<T>& gaussians, const ForwardStateT<T>& state) {
   gaussians.Check();
+  CCGS_CHECK(state.options.blend, "render::Backward: the state's Forward did not blend (RenderOptions::blend false)");
   CCGS_CHECK(gaussians.count == state.count && gaussians.sh_degree == state.sh_degree &&
                  gaussians.sh_coefficients == state.sh_coefficients &&
                  gaussians.feature_dim == state.feature_dim,
@@ -182,6 +183,8 @@ void Forward(core::Device device, const RenderCamera& camera, const GaussianPara
              const RenderOptions& options, const RenderOutputs& outputs, ForwardState* state) {
   CCGS_CHECK(state, "render::Forward: state is null");
   CheckForwardInputs(camera, gaussians, options);
+  CCGS_CHECK(options.blend || (!outputs.color && !outputs.features && !outputs.depth && !outputs.alpha),
+             "render::Forward: images asked for with RenderOptions::blend false");
   if (device.is_cuda()) {
 #if defined(CCGS_RENDER_CUDA)
     ForwardCuda(device, camera, gaussians, options, outputs, state);

@@ -457,6 +457,7 @@ void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const R
       tile.Gather(*s, g.features, D, begin, end);
       const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
       tile.BuildSubBlocks(end - begin, x0, y0);
+      if (!options.blend) continue;
       T* ft = s->final_transmittance.data();
       std::int32_t* lc = s->last_contributor.data();
       switch (C) {

@@ -508,6 +508,7 @@ void ForwardCuda(core::Device device, const RenderCamera& camera, const Gaussian
   clock.Lap("sort");
 
   // 3. Blend.
+  if (!options.blend) return;
   const BlendInputs in = MakeBlendInputs(*s, g);
   float* ft = s->final_transmittance.data();
   std::int32_t* lc = s->last_contributor.data();

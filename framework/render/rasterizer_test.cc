@@ -497,6 +497,54 @@ TEST(RasterizerForward, PublicFloatApiMatchesAndReusesState) {
   EXPECT_GT(norm, 0.0);
 }
 
+// Forward without the blend (the lifting vote's form) builds the same tile lists, and the blend
+// weights summed over them are those of a blended Forward; it writes no image and Backward
+// refuses its state.
+TEST(RasterizerForward, WithoutTheBlendTheTileListsAndBlendWeightsAreTheSame) {
+  const RenderCamera camera = TestCamera(48, 40);
+  const SceneBuffers<float> scene = RandomScene<float>(camera, 400, 1, 0, 21);
+  ForwardState blended, lists_only;
+  std::vector<float> alpha(48 * 40);
+  Forward(core::Device{}, camera, scene.View(), RenderOptions{}, {nullptr, nullptr, nullptr, alpha.data()}, &blended);
+  RenderOptions no_blend;
+  no_blend.blend = false;
+  Forward(core::Device{}, camera, scene.View(), no_blend, {}, &lists_only);
+  ASSERT_GT(blended.intersection_count, 400);
+  EXPECT_EQ(lists_only.intersection_count, blended.intersection_count);
+  EXPECT_EQ(lists_only.sorted_ids.ToHost(), blended.sorted_ids.ToHost());
+  EXPECT_EQ(lists_only.tile_ranges.ToHost(), blended.tile_ranges.ToHost());
+  std::vector<std::int32_t> classes(48 * 40);
+  for (int p = 0; p < 48 * 40; ++p) classes[p] = (p % 48) < 24 ? 3 : 7;
+  std::vector<std::vector<ClassWeight>> a, b;
+  SumBlendWeights(blended, classes.data(), &a);
+  SumBlendWeights(lists_only, classes.data(), &b);
+  double sum = 0;
+  std::size_t entries = 0;
+  for (std::size_t t = 0; t < a.size(); ++t) {
+    ASSERT_EQ(a[t].size(), b[t].size()) << "tile " << t;
+    for (std::size_t k = 0; k < a[t].size(); ++k) {
+      EXPECT_EQ(a[t][k].gaussian, b[t][k].gaussian);
+      EXPECT_EQ(a[t][k].pixel_class, b[t][k].pixel_class);
+      EXPECT_EQ(a[t][k].weight, b[t][k].weight);
+      sum += a[t][k].weight;
+      ++entries;
+    }
+  }
+  // The weights of a pixel sum to its alpha.
+  double alpha_sum = 0;
+  for (float v : alpha) alpha_sum += v;
+  EXPECT_GT(entries, 400u);
+  EXPECT_NEAR(sum, alpha_sum, 1e-3 * alpha_sum);
+  std::vector<float> color(48 * 40 * 3);
+  EXPECT_THROW(Forward(core::Device{}, camera, scene.View(), no_blend, {color.data(), nullptr, nullptr, nullptr},
+                       &lists_only),
+               Error);
+  std::vector<float> v_means(1200);
+  GaussianGradients grads;
+  grads.v_means = v_means.data();
+  EXPECT_THROW(Backward(scene.View(), lists_only, {color.data(), nullptr, nullptr, nullptr}, grads), Error);
+}
+
 TEST(RasterizerForward, RejectsBadInputNamingTheField) {
   const RenderCamera camera = TestCamera();
   SceneBuffers<float> scene = RandomScene<float>(camera, 3, 1, 0, 1);

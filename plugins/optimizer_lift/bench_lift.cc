@@ -140,6 +140,12 @@ std::size_t FieldBytes(const sdk::GaussianField& f) {
           f.identity.size()) * sizeof(float) + f.labels.size() * sizeof(sdk::label_t);
 }
 
+nlohmann::json ForwardSplit(const lift::VoteSummary& s) {
+  nlohmann::json split = nlohmann::json::object();
+  for (const auto& [step, seconds] : s.forward_split) split[step] = seconds;
+  return split;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -192,6 +198,7 @@ int main(int argc, char** argv) {
       {"seconds", seconds},
       {"seconds_per_view", s.views > 0 ? seconds / s.views : 0},
       {"forward_seconds", s.forward_seconds},
+      {"forward_seconds_by_step", ForwardSplit(s)},
       {"weight_seconds", s.weight_seconds},
       {"merge_seconds", s.merge_seconds},
       {"tile_entries_per_view", s.views > 0 ? double(s.tile_entries) / s.views : 0},
@@ -207,6 +214,9 @@ int main(int argc, char** argv) {
   if (a.json) {
     std::cout << result.dump(2) << "\n";
   } else {
+    std::printf("forward passes by step:");
+    for (const auto& [step, seconds] : s.forward_split) std::printf(" %s %.2f s", step.c_str(), seconds);
+    std::printf("\n");
     std::printf("lift vote on %s: %lld Gaussians (SH %d), %d views at %dx%d, %d threads: %.2f s (%.3f s/view); %lld seen, "
                 "%lld labelled (forward %.2f s, weights %.2f s, merge %.2f s; %.0f CPU s); vote state %.0f MiB = %.2f x the field's %.0f MiB; peak %.0f MiB (%.0f before)\n",
                 s.device.c_str(), static_cast<long long>(field.size()), field.sh_degree, s.views, result["width"].get<int>(),

@@ -52,6 +52,7 @@ FieldVote::FieldVote(const sdk::GaussianField& field, const VoteOptions& options
     : field_(field), options_(options), n_(static_cast<std::int64_t>(field.size())) {
   options_.Check();
   device_ = core::ResolveDevice(options_.device);
+  state_.profile = &forward_split_;
   slot_label_.assign(static_cast<std::size_t>(n_) * kSlots, render::kFreeClassSlot);
   slot_weight_.assign(static_cast<std::size_t>(n_) * kSlots, 0.f);
   other_.assign(static_cast<std::size_t>(n_), 0.f);
@@ -102,8 +103,9 @@ void FieldVote::AddView(const sdk::Camera& camera, const sdk::LabelImage& labels
     g.sh = field_.sh.data();
     g.sh_coefficients = field_.sh_coefficients();
   }
-  render::Forward(device_, render::RenderCamera::FromSdk(camera), g, render::RenderOptions{}, render::RenderOutputs{},
-                  &state_);
+  render::RenderOptions tile_lists_only;
+  tile_lists_only.blend = false;  // AddBlendWeights walks the lists itself
+  render::Forward(device_, render::RenderCamera::FromSdk(camera), g, tile_lists_only, render::RenderOutputs{}, &state_);
   render::SynchronizeDevice(device_);
   forward_seconds_ += timer.Seconds();
   tile_entries_ += state_.intersection_count;
@@ -223,6 +225,7 @@ VoteSummary FieldVote::Finish(sdk::GaussianField* out) {
   seconds_ += timer.Seconds();
   summary.seconds = seconds_;
   summary.forward_seconds = forward_seconds_;
+  summary.forward_split = forward_split_.totals();
   summary.weight_seconds = weight_seconds_;
   summary.merge_seconds = merge_seconds_;
   summary.tile_entries = tile_entries_;

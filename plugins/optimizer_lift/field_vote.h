@@ -49,7 +49,8 @@ struct VoteSummary {
   std::int64_t unseen = 0;      // no weight in any view
   int classes = 0;              // distinct object ids given to Gaussians
   double seconds = 0;           // in AddView and Finish, of which:
-  double forward_seconds = 0;   //   the rasteriser's forward pass
+  double forward_seconds = 0;   //   the rasteriser's forward pass, of which by step:
+  std::vector<std::pair<std::string, double>> forward_split;  //   project, sort, blend_forward
   double weight_seconds = 0;    //   the blend-weight pass over its tile lists
   double merge_seconds = 0;     //   adding the sums into the per-Gaussian slots (CPU)
   std::string device;           // where it ran
@@ -98,6 +99,7 @@ class FieldVote {
   mutable bool host_stale_ = false;
   std::vector<std::int32_t> pixel_class_;
   render::ForwardState state_;
+  core::StageTimes forward_split_;
   // On CUDA: the slots, the id image and the geometry the forward passes read.
   render::DeviceArray<sdk::label_t> device_label_;
   render::DeviceArray<float> device_weight_, device_other_;

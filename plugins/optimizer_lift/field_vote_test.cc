@@ -241,8 +241,10 @@ TEST(FieldVote, TheResultDoesNotDependOnTheThreadCount) {
   EXPECT_EQ(one, two);
 }
 
-// The CUDA vote against the CPU vote on a random field seen from six views with block ids (a
-// tile sees one to four ids): the same best id, share and total weight per Gaussian.
+// The CUDA vote against the CPU vote on a random field seen from six views with quadrant ids and
+// an unmasked band: the same best id, share and total weight per Gaussian. Four ids fit every
+// Gaussian's slots, so no sum depends on which ids arrived first (beyond kSlots ids, the CUDA
+// vote keeps those that arrive first, the CPU vote those first in tile order).
 TEST(FieldVoteParity, TheCudaVoteMatchesTheCpuVote) {
   if (core::CudaDeviceCount() == 0) GTEST_SKIP() << "no usable CUDA device (or a build without CUDA)";
   const int width = 200, height = 150;
@@ -267,7 +269,7 @@ TEST(FieldVoteParity, TheCudaVoteMatchesTheCpuVote) {
     sdk::LabelImage image(width, height, 1);
     for (int y = 0; y < height; ++y)
       for (int x = 0; x < width; ++x)  // a band of unmasked pixels down the middle
-        image.at(x, y)[0] = x >= width / 2 - 3 && x < width / 2 + 3 ? sdk::kNoObject : 1 + x * 8 / width + 8 * (y * 6 / height);
+        image.at(x, y)[0] = x >= width / 2 - 3 && x < width / 2 + 3 ? sdk::kNoObject : 1 + (2 * x >= width) + 2 * (2 * y >= height);
     ids.push_back(std::move(image));
   }
   auto vote_on = [&](const std::string& device, sdk::GaussianField* out, VoteSummary* summary) {

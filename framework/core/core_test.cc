@@ -1,4 +1,6 @@
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -48,6 +50,74 @@ TEST(ParallelFor, NestedCallsRunInline) {
   std::atomic<int> total{0};
   core::ParallelFor(8, [&](std::int64_t) { core::ParallelFor(8, [&](std::int64_t) { total++; }); });
   EXPECT_EQ(total.load(), 64);
+}
+
+// fork() keeps only the calling thread: a child that found the parent's pool would wait forever
+// for workers that do not exist. It starts a pool of its own instead.
+TEST(ParallelFor, AForkedChildRunsParallelLoopsWithWorkersOfItsOwn) {
+  const int threads_before = core::ThreadCount();
+  core::SetThreadCount(4);
+  std::atomic<int> warm{0};
+  core::ParallelFor(64, [&](std::int64_t) { warm++; });  // the parent's workers are running
+  ASSERT_EQ(warm.load(), 64);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::alarm(20);  // a hang ends the child (SIGALRM) instead of the test
+    std::atomic<std::int64_t> sum{0};
+    std::atomic<int> other_threads{0};
+    const std::thread::id self = std::this_thread::get_id();
+    core::ParallelFor(64, [&](std::int64_t i) {
+      sum += i;
+      if (std::this_thread::get_id() != self) other_threads++;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    });
+    ::_exit(sum == 63 * 64 / 2 ? (other_threads > 0 ? 0 : 2) : 1);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status)) << "ended by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 0);  // 2: the child ran the loop inline
+  // And the parent's pool still works.
+  warm = 0;
+  core::ParallelFor(64, [&](std::int64_t) { warm++; });
+  EXPECT_EQ(warm.load(), 64);
+  core::SetThreadCount(threads_before);
+}
+
+// A forked child that crashes inside a stage: ended by the signal itself (for its parent to name)
+// and, having forgotten them, without removing the parent's registered paths.
+TEST(StageCrashScope, AForkedChildEndsByTheSignalAndLeavesTheParentsPaths) {
+  const fs::path kept = fs::temp_directory_path() / ("ccgs_crash_kept_" + std::to_string(::getpid()));
+  std::ofstream(kept) << "the parent's";
+  core::RegisterCrashCleanup(kept.string());
+  auto crash_in_child = [&](bool forget) {
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      const rlimit no_core{0, 0};
+      ::setrlimit(RLIMIT_CORE, &no_core);
+      if (forget) core::ForgetCrashCleanups();
+      core::EndCrashesBySignal();
+      core::StageCrashScope scope("segment", "org.example.crashing");
+      std::raise(SIGBUS);
+      ::_exit(0);
+    }
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    return status;
+  };
+  int status = crash_in_child(true);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  EXPECT_EQ(WTERMSIG(status), SIGBUS);
+  EXPECT_TRUE(fs::exists(kept));
+  // Without forgetting, the child's crash handler removes what is registered.
+  status = crash_in_child(false);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  EXPECT_FALSE(fs::exists(kept));
+  core::UnregisterCrashCleanup(kept.string());
+  EXPECT_EQ(core::FatalSignalName(SIGSEGV), "SIGSEGV");
+  EXPECT_EQ(core::FatalSignalName(SIGKILL), "SIGKILL");
+  EXPECT_EQ(core::FatalSignalName(SIGABRT), "SIGABRT");
 }
 
 // Deep enough to overflow any thread's stack; the volatile buffer keeps every frame.

@@ -1,6 +1,7 @@
 #include "framework/core/crash_report.h"
 
 #include <fcntl.h>
+#include <pthread.h>
 #include <signal.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -10,6 +11,7 @@
 #include <cstdint>
 #include <cstring>
 #include <mutex>
+#include <string>
 
 namespace ccgs::core {
 namespace {
@@ -21,6 +23,7 @@ constexpr std::size_t kSignalCount = sizeof kSignals / sizeof kSignals[0];
 char g_label[512];
 char g_frame[256];
 volatile sig_atomic_t g_active = 0;
+volatile sig_atomic_t g_end_by_signal = 0;
 struct sigaction g_previous[kSignalCount];
 std::mutex g_mutex;
 int g_depth = 0;
@@ -103,6 +106,18 @@ void OnFatalSignal(int signal) {
     Write("\n");
     RunCleanups();
   }
+  if (g_end_by_signal) {
+    // The default action, delivered now: the signal is blocked while its handler runs.
+    struct sigaction fallback {};
+    fallback.sa_handler = SIG_DFL;
+    sigemptyset(&fallback.sa_mask);
+    ::sigaction(signal, &fallback, nullptr);
+    sigset_t unblock;
+    sigemptyset(&unblock);
+    sigaddset(&unblock, signal);
+    ::pthread_sigmask(SIG_UNBLOCK, &unblock, nullptr);
+    ::raise(signal);
+  }
   ::_exit(128 + signal);
 }
 
@@ -173,6 +188,18 @@ void UnregisterCrashCleanup(const std::string& path) {
       return;
     }
   }
+}
+
+void ForgetCrashCleanups() {
+  std::lock_guard lock(g_mutex);
+  for (int i = 0; i < kCleanupSlots; ++i) g_cleanup_used[i] = 0;
+}
+
+void EndCrashesBySignal() { g_end_by_signal = 1; }
+
+std::string FatalSignalName(int signal) {
+  if (const char* abbreviation = ::sigabbrev_np(signal)) return std::string("SIG") + abbreviation;
+  return "signal " + std::to_string(signal);
 }
 
 void StageCrashScope::SetWhere(const std::string& where) {

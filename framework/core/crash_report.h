@@ -29,10 +29,21 @@ class StageCrashScope {
 // the thread that opens it; the ParallelFor workers do it when they start.
 void PrepareThreadForCrashReports();
 
+// For a process forked to run one stage in isolation: after its line, a crash ends the process by
+// the signal itself (its default action) rather than with exit status 128 + signal, so the parent
+// waiting for it sees which signal it was.
+void EndCrashesBySignal();
+
+// "SIGSEGV", "SIGKILL", ...: the name of any signal, for a message about a process it ended.
+std::string FatalSignalName(int signal);
+
 // What a crash inside a stage leaves behind is removed before the process ends (a staging folder,
 // a lock file; StagedOutput registers both), so a crashed run, like a failed one, leaves nothing
 // half-written. The removal uses system calls only (async-signal-safe). At most 8 at a time.
 void RegisterCrashCleanup(const std::string& path);
 void UnregisterCrashCleanup(const std::string& path);
+// Drops every registered path without removing it: a forked child must not remove what belongs to
+// its parent, which cleans up after itself.
+void ForgetCrashCleanups();
 
 }  // namespace ccgs::core

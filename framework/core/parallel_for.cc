@@ -1,5 +1,7 @@
 #include "framework/core/parallel_for.h"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
@@ -108,7 +110,27 @@ int g_thread_count = 0;
 ThreadPool* g_pool = nullptr;
 thread_local bool t_inside_parallel = false;
 
+// fork() copies only the calling thread: a child would find a pool whose workers do not exist and
+// wait for them forever. The pool's lock is held across the fork (so no other thread is half-way
+// through creating or replacing the pool), and the child forgets the pool it inherited (leaked,
+// as its workers cannot be joined) and starts its own on its first parallel loop.
+void LockPoolForFork() { g_pool_mutex.lock(); }
+void UnlockPoolAfterFork() { g_pool_mutex.unlock(); }
+void ResetPoolInChild() {
+  g_pool = nullptr;
+  g_pool_mutex.unlock();
+}
+
+void InstallForkHandlers() {
+  static const bool installed = [] {
+    ::pthread_atfork(LockPoolForFork, UnlockPoolAfterFork, ResetPoolInChild);
+    return true;
+  }();
+  (void)installed;
+}
+
 ThreadPool& Pool() {
+  InstallForkHandlers();
   std::lock_guard<std::mutex> lock(g_pool_mutex);
   if (g_thread_count == 0) g_thread_count = DefaultThreadCount();
   if (!g_pool || g_pool->size() != g_thread_count) {

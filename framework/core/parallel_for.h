@@ -1,6 +1,7 @@
 // The one place that knows how to run CPU work in parallel: a persistent pool of worker threads.
 // Every threaded CPU back end goes through ParallelFor, so the thread count is set in one place
-// (CCGS_NUM_THREADS, else the hardware concurrency).
+// (CCGS_NUM_THREADS, else the hardware concurrency). The pool is fork-safe: a child of fork()
+// (an isolated stage's process) starts a pool of its own on its first parallel loop.
 #pragma once
 
 #include <cstdint>

@@ -76,11 +76,12 @@ class ConfigReader {
   }
 
   StageConfig Stage(const YAML::Node& node, const std::string& key) const {
-    ExpectMap(node, key, {"plugin", "options"});
+    ExpectMap(node, key, {"plugin", "options", "isolate"});
     StageConfig stage;
     if (!node["plugin"]) Fail(node, key, "needs a 'plugin' id");
     stage.plugin = String(node["plugin"], Join(key, "plugin"));
     stage.line = node["plugin"].Mark().line + 1;
+    if (const YAML::Node isolate = node["isolate"]) stage.isolate = Bool(isolate, Join(key, "isolate"));
     if (const YAML::Node options = node["options"]) {
       if (options.IsNull()) return stage;
       if (!options.IsMap()) Fail(options, Join(key, "options"), "must be a mapping of option names to values");

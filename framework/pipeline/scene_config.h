@@ -23,6 +23,9 @@ struct StageConfig {
   plugin::OptionMap options;    // as written: one value, or a list's elements
   int line = 0;                 // where the stage's 'plugin' key is (1-based; 0 when not from a file)
   std::map<std::string, int> option_lines;  // where each option is, for messages
+  // `isolate: true`: the stage runs in a child process of its own (stage_isolation.h), so that a
+  // crash or a leak in its plugin cannot take the host down; its outputs come back through a file.
+  bool isolate = false;
 };
 
 struct ExportConfig {

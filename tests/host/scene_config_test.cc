@@ -84,9 +84,29 @@ TEST(SceneConfig, UpAxisAndCleaning) {
             "scene.yaml:3: 'up' must be +x, -x, +y, -y, +z, -z, three components x,y,z or auto, got 'sideways'");
 }
 
+TEST(SceneConfig, IsolateIsABooleanPerStage) {
+  const auto config = ParseSceneConfig(
+      "dataset: d\noutput: o\nsegmenter: {plugin: s, isolate: true}\npointmap: {plugin: p, isolate: false}\n"
+      "associator:\n  plugin: a\n  isolate: yes\noptimizer: {plugin: g}\n",
+      "s.yaml", "/base");
+  ASSERT_TRUE(config.segmenter && config.pointmap && config.associator && config.optimizer);
+  EXPECT_TRUE(config.segmenter->isolate);
+  EXPECT_FALSE(config.pointmap->isolate);
+  EXPECT_TRUE(config.associator->isolate);
+  EXPECT_FALSE(config.optimizer->isolate);  // in-process unless asked
+  EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nsegmenter:\n  plugin: x\n  isolate: maybe\n"),
+            "scene.yaml:5: 'segmenter.isolate' must be true or false, got 'maybe'");
+  EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nsegmenter: {plugin: x}\nassociator: {plugin: y, isolate: [true]}\n"),
+            "scene.yaml:4: 'associator.isolate' must be a single value");
+}
+
 TEST(SceneConfig, UnknownKeysAreErrorsNamingKeyAndLine) {
   EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nsegmenter:\n  plugin: x\n  optoins: {a: 1}\n"),
-            "scene.yaml:5: 'segmenter.optoins' is not a known key (expected one of: options, plugin); did you mean 'options'?");
+            "scene.yaml:5: 'segmenter.optoins' is not a known key (expected one of: isolate, options, plugin); did you mean "
+            "'options'?");
+  EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nsegmenter:\n  plugin: x\n  isolated: true\n"),
+            "scene.yaml:5: 'segmenter.isolated' is not a known key (expected one of: isolate, options, plugin); did you "
+            "mean 'isolate'?");
   EXPECT_EQ(ErrorOf("dataset: {path: d, strid: 2}\noutput: o\n"),
             "scene.yaml:1: 'dataset.strid' is not a known key (expected one of: height, instance_ground_truth, "
             "max_frames, path, stride, test_every, width); did you mean 'stride'?");

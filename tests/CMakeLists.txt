@@ -12,6 +12,7 @@ set(test_plugin_definitions
   CCGS_TEST_GOOD_PLUGINS="${CMAKE_CURRENT_BINARY_DIR}/plugins/good"
   CCGS_TEST_BAD_PLUGINS="${CMAKE_CURRENT_BINARY_DIR}/plugins/bad"
   CCGS_TEST_THROWING_PLUGINS="${CMAKE_CURRENT_BINARY_DIR}/plugins/throwing"
+  CCGS_TEST_CRASHING_PLUGINS="${CCGS_TEST_CRASHING_PLUGINS}"
   CCGS_TOOL="$<TARGET_FILE:ccgs_tool>")
 
 ccgs_add_test(NAME host_test

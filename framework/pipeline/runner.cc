@@ -14,6 +14,7 @@
 #include "framework/core/spelling.h"
 #include "framework/core/timer.h"
 #include "framework/pipeline/stage_contract.h"
+#include "framework/pipeline/stage_isolation.h"
 
 namespace ccgs::pipeline {
 namespace {
@@ -128,35 +129,58 @@ PipelineResult PipelineRunner::Run(const SceneConfig& given, std::span<const sdk
 
   PipelineResult result;
   auto keep_going = [&](const sdk::ProgressEvent& event) {
-    // Where a stage that works on all frames at once is, for a crash report.
-    if (event.total > 0) {
-      core::StageCrashScope::SetWhere("after " + std::to_string(event.done) + " of " + std::to_string(event.total) +
-                                      " " + event.step + " steps");
-    }
     const bool go = sdk::ReportProgress(progress_, event);
     if (!go) result.stopped_early = true;
     return go;
+  };
+  // The progress a stage's work reports through: where a stage that works on all frames at once
+  // is, for a crash report (in the process that runs it), then on to keep_going.
+  auto noting_where = [](const sdk::ProgressCallback& report) {
+    return [&report](const sdk::ProgressEvent& event) {
+      if (event.total > 0) {
+        core::StageCrashScope::SetWhere("after " + std::to_string(event.done) + " of " +
+                                        std::to_string(event.total) + " " + event.step + " steps");
+      }
+      return report(event);
+    };
   };
 
   if (segmenter) {
     core::Timer timer;
     const std::string& id = config.segmenter->plugin;
-    result.masks.resize(frames.size());
-    std::int64_t mask_count = 0;
-    for (std::size_t i = 0; i < frames.size(); ++i) {
-      CallStage("segment", id, [&] {
-        core::StageCrashScope::SetWhere("on frame " + std::to_string(frames[i].index) + " (" + frames[i].name + ")");
-        return segmenter->Segment(frames[i], &result.masks[i]);
-      });
-      CheckMaskSet(result.masks[i], frames[i], {"segment", id});
-      result.masks[i].frame = frames[i].index;
-      mask_count += static_cast<std::int64_t>(result.masks[i].masks.size());
-      if (!keep_going({"segment", static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(frames.size()),
-                       {{"masks", double(mask_count)}}})) {
-        result.masks.resize(i + 1);
-        break;
+    const StageOf by{"segment", id};
+    RunStage(config.segmenter->isolate, "segment", id, keep_going, [&](const sdk::ProgressCallback& report) {
+      result.masks.resize(frames.size());
+      std::int64_t mask_count = 0;
+      for (std::size_t i = 0; i < frames.size(); ++i) {
+        CallStage("segment", id, [&] {
+          core::StageCrashScope::SetWhere("on frame " + std::to_string(frames[i].index) + " (" + frames[i].name + ")");
+          return segmenter->Segment(frames[i], &result.masks[i]);
+        });
+        CheckMaskSet(result.masks[i], frames[i], by);
+        result.masks[i].frame = frames[i].index;
+        mask_count += static_cast<std::int64_t>(result.masks[i].masks.size());
+        if (!report({"segment", static_cast<std::int64_t>(i + 1), static_cast<std::int64_t>(frames.size()),
+                     {{"masks", double(mask_count)}}})) {
+          result.masks.resize(i + 1);
+          break;
+        }
+      }
+    }, &result.masks);
+    if (config.segmenter->isolate) {
+      // What came back from the child, checked as the loop checked it there.
+      CCGS_CHECK(result.masks.size() <= frames.size(), "segment stage (" << id << ") returned " << result.masks.size()
+                                                                          << " mask sets for " << frames.size()
+                                                                          << " frames");
+      for (std::size_t i = 0; i < result.masks.size(); ++i) {
+        CheckMaskSet(result.masks[i], frames[i], by);
+        CCGS_CHECK(result.masks[i].frame == frames[i].index,
+                   "segment stage (" << id << ") returned the mask set of frame " << result.masks[i].frame << " as "
+                                     << frames[i].name);
       }
     }
+    std::int64_t mask_count = 0;
+    for (const auto& m : result.masks) mask_count += static_cast<std::int64_t>(m.masks.size());
     char brief[128];
     std::snprintf(brief, sizeof brief, "%zu frames, %.1f masks per frame", result.masks.size(),
                   result.masks.empty() ? 0.0 : double(mask_count) / result.masks.size());
@@ -168,7 +192,9 @@ PipelineResult PipelineRunner::Run(const SceneConfig& given, std::span<const sdk
   if (pointmap) {
     core::Timer timer;
     const std::string& id = config.pointmap->plugin;
-    CallStage("pointmap", id, [&] { return pointmap->Compute(frames, keep_going, &result.pointmaps); });
+    RunStage(config.pointmap->isolate, "pointmap", id, keep_going, [&](const sdk::ProgressCallback& report) {
+      CallStage("pointmap", id, [&] { return pointmap->Compute(frames, noting_where(report), &result.pointmaps); });
+    }, &result.pointmaps);
     CCGS_CHECK(result.stopped_early || result.pointmaps.size() == frames.size(),
                "pointmap stage (" << id << ") returned " << result.pointmaps.size() << " pointmaps for "
                                   << frames.size() << " frames");
@@ -193,7 +219,9 @@ PipelineResult PipelineRunner::Run(const SceneConfig& given, std::span<const sdk
     core::Timer timer;
     const std::string& id = config.associator->plugin;
     sdk::AssociationInput input{frames.first(result.masks.size()), result.masks, result.pointmaps};
-    CallStage("associate", id, [&] { return associator->Associate(input, keep_going, &result.association); });
+    RunStage(config.associator->isolate, "associate", id, keep_going, [&](const sdk::ProgressCallback& report) {
+      CallStage("associate", id, [&] { return associator->Associate(input, noting_where(report), &result.association); });
+    }, &result.association);
     if (!result.stopped_early) CheckAssociation(result.association, input.frames, {"associate", id});
     result.stages.push_back({"associate", id, timer.Seconds(), result.association.summary});
   }
@@ -214,7 +242,10 @@ PipelineResult PipelineRunner::Run(const SceneConfig& given, std::span<const sdk
                                   << " mask sets for " << frames.size() << " frames");
     sdk::OptimizationInput input{frames, result.association.masks, &result.association.cloud};
     sdk::StageSummary summary;
-    CallStage("optimise", id, [&] { return optimizer->Optimize(input, keep_going, &result.field, &summary); });
+    RunStage(config.optimizer->isolate, "optimise", id, keep_going, [&](const sdk::ProgressCallback& report) {
+      CallStage("optimise", id,
+                [&] { return optimizer->Optimize(input, noting_where(report), &result.field, &summary); });
+    }, &result.field, &summary);
     CheckField(result.field, {"optimise", id});
     result.has_field = true;
     result.stopped_early = result.stopped_early || summary.stopped_early;

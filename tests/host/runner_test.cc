@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <tuple>
+
 #include "framework/core/check.h"
 #include "framework/core/log.h"
 #include "framework/pipeline/runner.h"
@@ -8,10 +11,10 @@ using namespace ccgs;
 
 namespace {
 
-// Two frames of a 32x16 scene: a left-to-right brightness ramp at 2 m depth.
-std::vector<sdk::Frame> RampFrames() {
-  std::vector<sdk::Frame> frames(2);
-  for (int f = 0; f < 2; ++f) {
+// Frames of a 32x16 scene (two unless asked): a left-to-right brightness ramp at 2 m depth.
+std::vector<sdk::Frame> RampFrames(int count = 2) {
+  std::vector<sdk::Frame> frames(count);
+  for (int f = 0; f < count; ++f) {
     sdk::Frame& frame = frames[f];
     frame.index = f;
     frame.name = "ramp" + std::to_string(f);
@@ -140,4 +143,183 @@ TEST(PipelineRunner, StageFailureNamesStageAndPlugin) {
     EXPECT_EQ(std::string(e.what()), "pointmap stage (org.ccgs.test.pointmap) failed: ramp1: has no depth");
   }
   EXPECT_THROW(runner.Run(FullConfig(), std::span<const sdk::Frame>()), InputError);
+}
+
+namespace {
+
+pipeline::SceneConfig Isolated(pipeline::SceneConfig config) {
+  for (auto* stage : {&config.segmenter, &config.pointmap, &config.associator, &config.optimizer}) {
+    if (*stage) (*stage)->isolate = true;
+  }
+  return config;
+}
+
+template <typename T>
+bool SameBits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+void ExpectSameMasks(const std::vector<sdk::MaskSet>& a, const std::vector<sdk::MaskSet>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].frame, b[i].frame);
+    EXPECT_EQ(a[i].labels.width, b[i].labels.width);
+    EXPECT_EQ(a[i].labels.height, b[i].labels.height);
+    EXPECT_EQ(a[i].labels.pixels, b[i].labels.pixels);
+    ASSERT_EQ(a[i].masks.size(), b[i].masks.size());
+    for (std::size_t m = 0; m < a[i].masks.size(); ++m) {
+      EXPECT_EQ(std::tie(a[i].masks[m].id, a[i].masks[m].score, a[i].masks[m].area),
+                std::tie(b[i].masks[m].id, b[i].masks[m].score, b[i].masks[m].area));
+    }
+  }
+}
+
+using Events = std::vector<std::tuple<std::string, std::int64_t, std::int64_t, sdk::Figures>>;
+
+}  // namespace
+
+// A plugin that crashes in its isolated process is an error naming the stage, the plugin and the
+// signal; the host (this test) lives on and runs the next config.
+TEST(PipelineRunner, AnIsolatedStageThatCrashesIsAnErrorAndTheHostLivesOn) {
+  QuietLog quiet;
+  plugin::PluginHost host;
+  host.ScanFolders({CCGS_TEST_GOOD_PLUGINS, CCGS_TEST_CRASHING_PLUGINS});
+  std::vector<std::int64_t> done;
+  pipeline::PipelineRunner runner(host, [&](const sdk::ProgressEvent& e) { return done.push_back(e.done), true; });
+  auto config = FullConfig();
+  config.segmenter = pipeline::StageConfig{"org.ccgs.test.crashing", {}, 3, {}, true};
+  const auto frames = RampFrames(4);
+  try {
+    runner.Run(config, frames);
+    FAIL() << "the crash was not reported";
+  } catch (const InputError& e) {
+    FAIL() << "a crash reported as bad input: " << e.what();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "segment stage (org.ccgs.test.crashing) crashed (SIGSEGV) in its isolated process");
+  }
+  EXPECT_EQ(done, (std::vector<std::int64_t>{1, 2}));  // frames 0 and 1 were segmented first
+  done.clear();
+  const auto result = runner.Run(FullConfig(), frames);
+  EXPECT_EQ(result.masks.size(), 4u);
+  EXPECT_EQ(result.field.size(), 4u * 24 * 16);
+}
+
+// Isolated, every stage gives exactly what it gives in-process, with the same progress events.
+TEST(PipelineRunner, IsolatedStagesGiveExactlyTheInProcessResults) {
+  QuietLog quiet;
+  plugin::PluginHost host;
+  host.ScanFolders({CCGS_TEST_GOOD_PLUGINS});
+  Events events;
+  pipeline::PipelineRunner runner(host, [&](const sdk::ProgressEvent& e) {
+    events.emplace_back(e.step, e.done, e.total, e.figures);
+    return true;
+  });
+  auto config = FullConfig();
+  config.optimizer->options["weights"] = plugin::OptionValue::List({"0.5", "2"});
+  const auto frames = RampFrames(3);
+  const auto here = runner.Run(config, frames);
+  const Events here_events = events;
+  events.clear();
+  const auto apart = runner.Run(Isolated(config), frames);
+
+  EXPECT_EQ(events, here_events);
+  EXPECT_EQ(here_events.size(), 3u + 3u + 3u + 25u);
+  ExpectSameMasks(apart.masks, here.masks);
+  EXPECT_EQ(apart.masks[2].masks.size(), 3u);
+  ASSERT_EQ(apart.pointmaps.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(apart.pointmaps[i].frame, here.pointmaps[i].frame);
+    EXPECT_EQ(apart.pointmaps[i].width, here.pointmaps[i].width);
+    EXPECT_EQ(apart.pointmaps[i].height, here.pointmaps[i].height);
+    EXPECT_TRUE(SameBits(apart.pointmaps[i].xyz, here.pointmaps[i].xyz));
+    EXPECT_TRUE(SameBits(apart.pointmaps[i].confidence, here.pointmaps[i].confidence));
+  }
+  ExpectSameMasks(apart.association.masks, here.association.masks);
+  EXPECT_TRUE(SameBits(apart.association.cloud.xyz, here.association.cloud.xyz));
+  EXPECT_EQ(apart.association.cloud.rgb, here.association.cloud.rgb);
+  EXPECT_EQ(apart.association.cloud.labels, here.association.cloud.labels);
+  EXPECT_EQ(apart.association.cloud.size(), 3u * 24 * 16);
+  EXPECT_EQ(apart.association.summary.brief, here.association.summary.brief);
+  EXPECT_EQ(apart.association.summary.figures, here.association.summary.figures);
+  const sdk::GaussianField& a = apart.field;
+  const sdk::GaussianField& b = here.field;
+  EXPECT_EQ(a.sh_degree, b.sh_degree);
+  EXPECT_EQ(a.identity_dim, b.identity_dim);
+  EXPECT_TRUE(SameBits(a.means, b.means));
+  EXPECT_TRUE(SameBits(a.log_scales, b.log_scales));
+  EXPECT_TRUE(SameBits(a.rotations, b.rotations));
+  EXPECT_TRUE(SameBits(a.opacity_logits, b.opacity_logits));
+  EXPECT_TRUE(SameBits(a.sh, b.sh));
+  EXPECT_TRUE(SameBits(a.identity, b.identity));
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_TRUE(SameBits(a.classifier_weights, b.classifier_weights));
+  EXPECT_TRUE(SameBits(a.classifier_bias, b.classifier_bias));
+  EXPECT_EQ(a.class_labels, b.class_labels);
+  EXPECT_EQ(a.size(), 3u * 24 * 16);
+  ASSERT_EQ(apart.stages.size(), here.stages.size());
+  for (std::size_t i = 0; i < here.stages.size(); ++i) {
+    EXPECT_EQ(apart.stages[i].stage, here.stages[i].stage);
+    EXPECT_EQ(apart.stages[i].plugin, here.stages[i].plugin);
+    EXPECT_EQ(apart.stages[i].summary.brief, here.stages[i].summary.brief);
+    EXPECT_EQ(apart.stages[i].summary.figures, here.stages[i].summary.figures);
+    EXPECT_EQ(apart.stages[i].summary.stopped_early, here.stages[i].summary.stopped_early);
+  }
+  // The optimiser's summary came back whole: its figures include the list option's values.
+  EXPECT_EQ(apart.stages[3].summary.figures,
+            (sdk::Figures{{"iterations", 25}, {"gaussians", 3 * 24 * 16}, {"weight_0", 0.5}, {"weight_1", 2}}));
+  EXPECT_EQ(apart.has_field, here.has_field);
+  EXPECT_FALSE(apart.stopped_early);
+}
+
+TEST(PipelineRunner, AStopRequestReachesAnIsolatedStage) {
+  QuietLog quiet;
+  plugin::PluginHost host;
+  host.ScanFolders({CCGS_TEST_GOOD_PLUGINS});
+  pipeline::PipelineRunner runner(host, [](const sdk::ProgressEvent& e) {
+    return !(e.step == "optimise" && e.done >= 5);
+  });
+  const auto frames = RampFrames();
+  const auto result = runner.Run(Isolated(FullConfig()), frames);
+  EXPECT_TRUE(result.stopped_early);
+  ASSERT_EQ(result.stages.size(), 6u);
+  EXPECT_EQ(result.stages[3].summary.figures[0].second, 5.0);
+  EXPECT_TRUE(result.stages[3].summary.stopped_early);
+  EXPECT_TRUE(result.has_field);
+
+  // Stopped in the segmenter's loop: the mask sets segmented so far come back, and nothing runs after.
+  pipeline::PipelineRunner early(host, [](const sdk::ProgressEvent& e) { return !(e.step == "segment" && e.done == 2); });
+  const auto segmented = early.Run(Isolated(FullConfig()), RampFrames(4));
+  EXPECT_TRUE(segmented.stopped_early);
+  ASSERT_EQ(segmented.masks.size(), 2u);
+  EXPECT_EQ(segmented.masks[1].frame, 1);
+  EXPECT_TRUE(segmented.pointmaps.empty());
+  EXPECT_FALSE(segmented.has_field);
+}
+
+TEST(PipelineRunner, AnIsolatedStagesFailureIsTheSameError) {
+  QuietLog quiet;
+  plugin::PluginHost host;
+  host.ScanFolders({CCGS_TEST_GOOD_PLUGINS});
+  pipeline::PipelineRunner runner(host, nullptr);
+  auto frames = RampFrames();
+  frames[1].depth = {};
+  try {
+    runner.Run(Isolated(FullConfig()), frames);
+    FAIL();
+  } catch (const InputError& e) {
+    FAIL() << "came back as bad input: " << e.what();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "pointmap stage (org.ccgs.test.pointmap) failed: ramp1: has no depth");
+  }
+  // A check on what came back from the child: every depth reading is missing, an input error.
+  for (auto& f : frames) f.depth = sdk::DepthImage(32, 16, 1, 0.0f);
+  try {
+    runner.Run(Isolated(FullConfig()), frames);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pointmap stage (org.ccgs.test.pointmap) found no valid 3D point in any of "
+                                         "the 2 frames"),
+              std::string::npos)
+        << e.what();
+  }
 }

@@ -440,6 +440,19 @@ std::vector<Case> Cases() {
                },
                "--plugin-dir plugins run --quiet s.yaml", 139,
                "error: segment stage (org.ccgs.test.crashing) crashed (SIGSEGV) on frame 2 (rgb_2)\n"});
+  // Isolated, the crash ends only the stage's own process (which still prints its line): the run
+  // fails as for any stage error, the previous result stays as it was and no staging is left.
+  c.push_back({plugins, "a segmenter that dereferences null on frame 2, isolated (`isolate: true`)",
+               [](const fs::path& d) {
+                 LinkScene(d);
+                 fs::create_directory_symlink(CCGS_TEST_CRASHING_PLUGINS, d / "plugins");
+                 Text(d / "out" / ".ccgs-output", "written by ccgs run\n");
+                 Text(d / "out" / "field.ply", FieldPly());
+                 Text(d / "s.yaml", StageConfig("segmenter: {plugin: org.ccgs.test.crashing, isolate: true}\n"));
+               },
+               "--plugin-dir plugins run --quiet s.yaml", 1,
+               "error: segment stage (org.ccgs.test.crashing) crashed (SIGSEGV) on frame 2 (rgb_2)\n"
+               "error: segment stage (org.ccgs.test.crashing) crashed (SIGSEGV) in its isolated process\n"});
   c.push_back({plugins, "a misspelt plugin option",
                [](const fs::path& d) {
                  LinkScene(d);
@@ -880,7 +893,8 @@ std::string Markdown(const std::vector<Case>& cases) {
      << "this file is what its table generates. Regenerate it after changing a case with\n\n"
      << "    CCGS_WRITE_CATALOGUE=docs/BAD_INPUTS.md build/bin/bad_input_catalogue_test\n\n"
      << "Exit codes: 1 for a bad file or value found at run time, 2 for command-line misuse, 130 for Ctrl-C,\n"
-     << "128 + the signal's number for a plugin that crashes (139 for SIGSEGV). A refused command changes\n"
+     << "128 + the signal's number for a plugin that crashes (139 for SIGSEGV), 1 for one that crashes in its\n"
+     << "isolated process (`isolate: true`, the first line then being the child's). A refused command changes\n"
      << "nothing: the test compares every file of the case's folder (and the dataset it links) before and after.\n"
      << "A message ending in `…` continues with a list (of formats, for instance). " << cases.size() << " cases.\n";
   std::string group;

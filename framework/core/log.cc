@@ -1,5 +1,7 @@
 #include "framework/core/log.h"
 
+#include <pthread.h>
+
 #include <cstdio>
 #include <mutex>
 
@@ -8,6 +10,13 @@ namespace {
 std::mutex g_log_mutex;
 LogSink g_sink;
 bool g_quiet = false;
+
+// Held across fork(), so that a child (an isolated stage's process) never inherits it locked by
+// a thread that does not exist there.
+[[maybe_unused]] const bool g_fork_handlers = [] {
+  ::pthread_atfork([] { g_log_mutex.lock(); }, [] { g_log_mutex.unlock(); }, [] { g_log_mutex.unlock(); });
+  return true;
+}();
 }  // namespace
 
 LogSink SetLogSink(LogSink sink) {

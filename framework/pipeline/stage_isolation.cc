@@ -18,6 +18,7 @@
 
 #include "framework/core/check.h"
 #include "framework/core/crash_report.h"
+#include "framework/core/log.h"
 
 namespace ccgs::pipeline {
 namespace fs = std::filesystem;
@@ -75,6 +76,16 @@ bool ReceiveAll(int fd, void* data, std::size_t size) {
   return true;
 }
 
+// What the child sends: a progress event, which the parent answers with one byte (1 = go on), or
+// a log line, which it passes to its own log.
+enum class Message : std::uint8_t { kProgress = 1, kLog = 2 };
+
+bool SendMessage(int fd, Message type, const std::string& body) {
+  const std::uint8_t t = static_cast<std::uint8_t>(type);
+  const std::uint32_t length = static_cast<std::uint32_t>(body.size());
+  return SendAll(fd, &t, 1) && SendAll(fd, &length, sizeof length) && SendAll(fd, body.data(), body.size());
+}
+
 std::string EncodeEvent(const sdk::ProgressEvent& event) {
   StageWriter w;
   w.String(event.step);
@@ -128,6 +139,8 @@ std::optional<std::string> ReadFile(const fs::path& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return std::nullopt;
   std::string bytes;
+  struct stat st {};
+  if (::fstat(fd, &st) == 0 && st.st_size > 0) bytes.reserve(static_cast<std::size_t>(st.st_size));
   char buffer[1 << 16];
   for (;;) {
     const ssize_t n = ::read(fd, buffer, sizeof buffer);
@@ -146,21 +159,27 @@ std::optional<std::string> ReadFile(const fs::path& path) {
   // crash should end this process by the signal, for the parent to name.
   core::ForgetCrashCleanups();
   core::EndCrashesBySignal();
-  std::mutex channel_mutex;  // a plugin may report from several threads
+  std::mutex channel_mutex;  // a plugin may report (and log) from several threads
   bool parent_gone = false;
   const sdk::ProgressCallback forward = [&](const sdk::ProgressEvent& event) {
     std::lock_guard lock(channel_mutex);
     if (parent_gone) return false;
-    const std::string message = EncodeEvent(event);
-    const std::uint32_t length = static_cast<std::uint32_t>(message.size());
     char answer = 0;
-    if (!SendAll(channel, &length, sizeof length) || !SendAll(channel, message.data(), message.size()) ||
-        !ReceiveAll(channel, &answer, 1)) {
+    if (!SendMessage(channel, Message::kProgress, EncodeEvent(event)) || !ReceiveAll(channel, &answer, 1)) {
       parent_gone = true;  // no one to report to: stop as soon as the stage can
       return false;
     }
     return answer == 1;
   };
+  // Log lines go to the parent's log (its sink, its quiet setting), in order with the progress.
+  core::SetLogSink([&](core::LogLevel level, const std::string& line) {
+    std::lock_guard lock(channel_mutex);
+    if (parent_gone) return;
+    StageWriter w;
+    w.U8(static_cast<std::uint8_t>(level));
+    w.String(line);
+    if (!SendMessage(channel, Message::kLog, w.bytes())) parent_gone = true;
+  });
   int code = 0;
   try {
     work(forward);
@@ -269,25 +288,41 @@ void RunIsolated(const std::string& stage, const std::string& plugin, const sdk:
       if (child.Poll(false)) break;
       continue;
     }
+    std::uint8_t type = 0;
     std::uint32_t length = 0;
-    if (n < 0 || !ReceiveAll(parent_end.fd, &length, sizeof length)) break;
+    if (n < 0 || !ReceiveAll(parent_end.fd, &type, 1) || !ReceiveAll(parent_end.fd, &length, sizeof length)) break;
     std::string message(length, '\0');
     if (!ReceiveAll(parent_end.fd, message.data(), length)) break;
+    if (type == static_cast<std::uint8_t>(Message::kLog)) {
+      StageReader r(message, stage);
+      const std::uint8_t level = r.U8();
+      const std::string line = r.String();
+      r.ExpectEnd();
+      if (level > static_cast<std::uint8_t>(core::LogLevel::kError)) r.Corrupt("a log level of " + std::to_string(level));
+      core::Log(static_cast<core::LogLevel>(level), line);
+      continue;
+    }
+    if (type != static_cast<std::uint8_t>(Message::kProgress)) {
+      CCGS_THROW(who << ": its isolated process sent a message of unknown type " << int(type));
+    }
     const bool go_on = sdk::ReportProgress(progress, DecodeEvent(message, stage));
     const char answer = go_on ? 1 : 0;
     SendAll(parent_end.fd, &answer, 1);  // a child that has just crashed reads no answer
   }
   child.Wait();
   const int status = child.status();
-  if (WIFSIGNALED(status)) {
+  // -1: the status is lost (a host that ignores SIGCHLD has its children reaped for it); the
+  // file alone then says how the child ended.
+  const bool known = status != -1;
+  if (known && WIFSIGNALED(status)) {
     CCGS_THROW(who << " crashed (" << core::FatalSignalName(WTERMSIG(status)) << ") in its isolated process");
   }
-  CCGS_CHECK(status != -1, who << ": lost track of its isolated process");
-  CCGS_CHECK(WIFEXITED(status) && WEXITSTATUS(status) == 0,
+  CCGS_CHECK(!known || (WIFEXITED(status) && WEXITSTATUS(status) == 0),
              who << ": its isolated process ended with exit status " << WEXITSTATUS(status)
                  << " before handing back its outputs");
   const std::optional<std::string> bytes = ReadFile(file);
-  CCGS_CHECK(bytes, who << ": its isolated process ended (exit status 0) without writing its outputs");
+  CCGS_CHECK(bytes, who << ": its isolated process ended " << (known ? "(exit status 0)" : "(its exit status unknown)")
+                        << " without writing its outputs");
   StagePayload kind{};
   const std::string_view payload = DecodeStageFile(*bytes, stage, &kind);
   StageReader r(payload, stage);

@@ -5,10 +5,10 @@
 // the inputs as they are in memory, runs exactly the work the host would have run (inside the
 // same StageCrashScope, so a crash still prints its line naming the stage, plugin and frame),
 // sends every progress event to the parent and waits for its answer (a stop request reaches the
-// stage as it would in-process), writes the stage's outputs to a file in a private folder
-// (stage_outputs.h) and ends with _exit(0). An exception in the child is written back instead
-// and rethrown by the parent as the same type (ccgs::InputError or ccgs::Error) with the same
-// message.
+// stage as it would in-process), sends its log lines to the parent's log, writes the stage's
+// outputs to a file in a private folder (stage_outputs.h) and ends with _exit(0). An exception in
+// the child is written back instead and rethrown by the parent as the same type
+// (ccgs::InputError or ccgs::Error) with the same message.
 //
 // The cost: one fork (copy-on-write: the inputs are not copied) and the outputs written and read
 // once. A child has none of the parent's other threads: the ParallelFor pool starts afresh in it.

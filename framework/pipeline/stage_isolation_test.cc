@@ -17,6 +17,7 @@
 
 #include "framework/core/check.h"
 #include "framework/core/crash_report.h"
+#include "framework/core/log.h"
 #include "framework/core/parallel_for.h"
 
 using namespace ccgs;
@@ -212,4 +213,50 @@ TEST(StageIsolation, TheChildRunsParallelLoopsAfterTheHostsPoolStarted) {
   EXPECT_EQ(summary.figures[0].second, 63 * 64 / 2);
   EXPECT_GT(summary.figures[1].second, 1.0);  // the child started workers of its own
   core::SetThreadCount(threads_before);
+}
+
+TEST(StageIsolation, TheChildsLogLinesReachTheHostsLogInOrderWithItsProgress) {
+  std::vector<std::string> seen;
+  const core::LogSink previous = core::SetLogSink([&](core::LogLevel level, const std::string& line) {
+    seen.push_back((level == core::LogLevel::kWarning ? "warning " : level == core::LogLevel::kInfo ? "info " : "error ") +
+                   line);
+  });
+  sdk::StageSummary summary;
+  pipeline::RunStage(true, "segment", "org.example.segmenter",
+                     [&](const sdk::ProgressEvent& e) { return seen.push_back("progress " + std::to_string(e.done)), true; },
+                     [&](const sdk::ProgressCallback& report) {
+                       CCGS_INFO("loading the model");
+                       report({"segment", 1, 2, {}});
+                       CCGS_WARN("frame 1: 3 masks dropped");
+                       report({"segment", 2, 2, {}});
+                       core::Log(core::LogLevel::kError, "done badly");
+                     },
+                     &summary);
+  core::SetLogSink(previous);
+  EXPECT_EQ(seen, (std::vector<std::string>{"info loading the model", "progress 1", "warning frame 1: 3 masks dropped",
+                                            "progress 2", "error done badly"}));
+}
+
+// A host that ignores SIGCHLD has its children reaped for it: the outputs still come back, and a
+// child that left none is still an error.
+TEST(StageIsolation, AHostThatIgnoresSigchldStillGetsTheOutputs) {
+  OwnTempDir tmp;
+  struct sigaction ignore {}, previous {};
+  ignore.sa_handler = SIG_IGN;
+  sigemptyset(&ignore.sa_mask);
+  ::sigaction(SIGCHLD, &ignore, &previous);
+  std::vector<sdk::MaskSet> masks;
+  pipeline::RunStage(true, "segment", "org.example.segmenter", nullptr,
+                     [&](const sdk::ProgressCallback&) { masks.resize(2), masks[1].frame = 5; }, &masks);
+  const std::string error = ErrorOf([&] {
+    pipeline::RunStage(true, "segment", "org.example.segmenter", nullptr,
+                       [&](const sdk::ProgressCallback&) { ::_exit(0); }, &masks);
+  });
+  ::sigaction(SIGCHLD, &previous, nullptr);
+  ASSERT_EQ(masks.size(), 2u);
+  EXPECT_EQ(masks[1].frame, 5);
+  EXPECT_EQ(error,
+            "segment stage (org.example.segmenter): its isolated process ended (its exit status unknown) without "
+            "writing its outputs");
+  EXPECT_EQ(tmp.entries(), 0u);
 }

@@ -26,6 +26,8 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
 include(CcgsTargets)
 include(CcgsDependencies)
+set(CCGS_TREE_INCLUDE_ROOT "${CMAKE_BINARY_DIR}/include")
+ccgs_include_root()
 
 # The build tree mirrors the install tree (bin/, lib/, lib/ccgs/plugins/) so the tool finds its
 # plugins relative to itself in both.

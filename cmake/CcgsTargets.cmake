@@ -5,7 +5,8 @@
 #       -> shared library target ccgs_<NAME>, alias ccgs::<NAME>, installed. With EXPORT_AS it is
 #          part of the installed `ccgs` CMake package as ccgs::<name>, and its folder's headers
 #          (but *_impl.h, *_internal.h, tests and PRIVATE_HEADERS) are installed under
-#          include/ccgs/<folder>; without, only the library is installed (for what links it).
+#          include/ccgs/<folder>, included as "ccgs/<folder>/<name>.h" from the one include root
+#          include/ (cmake/install_headers.cmake); without, only the library is installed.
 #   ccgs_add_plugin(NAME segmenter_rgbd SOURCES ... [DEPS ...] [OUTPUT_DIRECTORY dir NO_INSTALL])
 #       -> loadable module in lib/ccgs/plugins, hidden symbols but the entry point, installed
 #          (test plugins go to their own folder and are not installed)
@@ -18,8 +19,12 @@ set(CCGS_WARNING_FLAGS -Wall -Wextra -Wno-unused-parameter)
 function(_ccgs_common target)
   target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${CCGS_WARNING_FLAGS}>
                                            $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr>)
+  # In the tree: the source root ("framework/core/check.h") and the installation's include root
+  # ("ccgs/framework/core/check.h", through the links of ccgs_include_root); installed: that one
+  # root (cmake/install_headers.cmake rewrites the installed copies' includes).
   target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/ccgs>)
+                                              $<BUILD_INTERFACE:${CCGS_TREE_INCLUDE_ROOT}>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   if(CCGS_HAVE_CUDA)
     target_compile_definitions(${target} PUBLIC CCGS_HAVE_CUDA=1)
   endif()
@@ -54,13 +59,29 @@ function(ccgs_add_library)
   set_target_properties(${target} PROPERTIES EXPORT_NAME ${ARG_EXPORT_AS})
   install(TARGETS ${target} EXPORT ccgsTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime)
   file(RELATIVE_PATH folder "${PROJECT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}")
-  set(excluded)
+  set(excluded "_impl\\.h$" "_internal\\.h$" "_test")
   foreach(header ${ARG_PRIVATE_HEADERS})
-    list(APPEND excluded PATTERN ${header} EXCLUDE)
+    string(REPLACE "." "\\." header "${header}")
+    list(APPEND excluded "^${header}$")
   endforeach()
-  install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/" DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/ccgs/${folder}"
-          COMPONENT runtime FILES_MATCHING PATTERN "*.h"
-          PATTERN "*_impl.h" EXCLUDE PATTERN "*_internal.h" EXCLUDE PATTERN "*_test*" EXCLUDE ${excluded})
+  install(CODE "set(SOURCE_DIR \"${CMAKE_CURRENT_SOURCE_DIR}\")
+                set(FOLDER \"${folder}\")
+                set(INCLUDE_DIR \"${CMAKE_INSTALL_INCLUDEDIR}\")
+                set(EXCLUDE \"${excluded}\")
+                include(\"${PROJECT_SOURCE_DIR}/cmake/install_headers.cmake\")"
+          COMPONENT runtime)
+endfunction()
+
+# The tree's copy of the installation's include root: <build>/include/ccgs/{framework,exporters}
+# link to the source folders, so code built in the tree (samples/host_app) includes public
+# headers exactly as it does against an installation.
+function(ccgs_include_root)
+  file(MAKE_DIRECTORY "${CCGS_TREE_INCLUDE_ROOT}/ccgs")
+  foreach(folder framework exporters)
+    if(NOT EXISTS "${CCGS_TREE_INCLUDE_ROOT}/ccgs/${folder}")
+      file(CREATE_LINK "${PROJECT_SOURCE_DIR}/${folder}" "${CCGS_TREE_INCLUDE_ROOT}/ccgs/${folder}" SYMBOLIC)
+    endif()
+  endforeach()
 endfunction()
 
 function(ccgs_add_plugin)

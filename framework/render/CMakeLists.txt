@@ -4,7 +4,9 @@ set(render_cuda_sources)
 if(CCGS_HAVE_CUDA)
   set(render_cuda_sources rasterizer_cuda.cu image_loss_cuda.cu)
 endif()
-ccgs_add_library(NAME render EXPORT_AS render
+# image_loss.h stays out of the install: its inputs come from the per-element body
+# (image_loss_impl.h), which is internal; the optimiser and the metrics use it in the tree.
+ccgs_add_library(NAME render EXPORT_AS render PRIVATE_HEADERS image_loss.h
   SOURCES device_array.cc field_render.cc image_loss.cc rasterizer.cc rasterizer_cpu.cc
   CUDA_SOURCES ${render_cuda_sources}
   PUBLIC_DEPS ccgs::core ccgs::sdk Eigen3::Eigen)

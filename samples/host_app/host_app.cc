@@ -20,13 +20,13 @@
 #include <string>
 #include <string_view>
 
-#include "framework/core/interrupt.h"
-#include "framework/pipeline/presets.h"
-#include "framework/pipeline/scene_config.h"
-#include "framework/plugin/plugin_host.h"
-#include "framework/plugin/search_path.h"
-#include "framework/run/generate_dataset.h"
-#include "framework/run/run.h"
+#include "ccgs/framework/core/interrupt.h"
+#include "ccgs/framework/pipeline/presets.h"
+#include "ccgs/framework/pipeline/scene_config.h"
+#include "ccgs/framework/plugin/plugin_host.h"
+#include "ccgs/framework/plugin/search_path.h"
+#include "ccgs/framework/run/generate_dataset.h"
+#include "ccgs/framework/run/run.h"
 
 namespace {
 

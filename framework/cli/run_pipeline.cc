@@ -23,12 +23,15 @@ RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& 
 
 void FinishRun(const pipeline::SceneConfig& config, RunReport& report, double total_seconds, bool json,
                const RunOptions& options) {
-  const run::RunSummary summary = run::FinishRun(config, report, total_seconds, options);
+  PrintSummary(run::FinishRun(config, report, total_seconds, options), json);
+}
+
+void PrintSummary(const run::RunSummary& summary, bool json) {
   if (json) {
     std::printf("%s\n", summary.json.dump(2).c_str());
     return;
   }
-  std::printf("%s", pipeline::FormatSummary(summary.steps, total_seconds).c_str());
+  std::printf("%s", pipeline::FormatSummary(summary.steps, summary.total_seconds).c_str());
 }
 
 void AddRunOptions(CLI::App& command, RunOptions& options) {

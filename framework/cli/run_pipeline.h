@@ -19,6 +19,9 @@ RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& 
 void FinishRun(const pipeline::SceneConfig& config, RunReport& report, double total_seconds, bool json,
                const RunOptions& options = {});
 
+// Prints a run's summary: JSON, or the table.
+void PrintSummary(const run::RunSummary& summary, bool json);
+
 // The --keep-partial flag that `ccgs run` and `ccgs demo` share.
 void AddRunOptions(CLI::App& command, RunOptions& options);
 

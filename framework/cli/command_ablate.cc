@@ -23,9 +23,8 @@
 #include "framework/cli/arguments.h"
 #include "framework/cli/command.h"
 #include "framework/cli/plugin_loading.h"
+#include "framework/cli/run_pipeline.h"
 #include "framework/core/check.h"
-#include "framework/core/interrupt.h"
-#include "framework/core/progress.h"
 #include "framework/eval/field_evaluation.h"
 #include "framework/pipeline/presets.h"
 #include "framework/run/ablation.h"
@@ -93,19 +92,14 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     CCGS_CHECK_INPUT(!options.presets.empty() || !options.plane_knn.empty(),
                      "--presets and --plane-knn name no rows to run");
     const auto host = LoadPlugins(global);
-    core::ProgressReporter reporter(global.quiet ? core::ProgressReporter::Style::kSilent
-                                                 : core::ProgressReporter::Style::kAuto);
-    const auto progress = [&](const sdk::ProgressEvent& event) {
-      if (core::InterruptSignal()) reporter.RequestStop();
-      return reporter.Report(event);
-    };
+    ToolProgress progress(global);
     eval::FieldEvaluationOptions eval_options;
     eval_options.miou3d.gamma = args->gamma;
     const auto score = [&](const sdk::GaussianField& field, const io::Dataset& dataset) {
-      reporter.Finish();
+      progress.Finish();
       return eval::FieldScoreFigures(eval::EvaluateFieldOnDataset(field, dataset, eval_options).scores);
     };
-    const run::AblationTable table = run::RunAblation(options, *host, progress, score);
+    const run::AblationTable table = run::RunAblation(options, *host, progress.Callback(), score);
     const nlohmann::json& rows = table.rows;
     const std::vector<std::string>& scenes = options.scenes;
     if (args->json) {

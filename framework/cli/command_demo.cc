@@ -13,7 +13,6 @@
 #include "framework/cli/run_pipeline.h"
 #include "framework/core/check.h"
 #include "framework/core/interrupt.h"
-#include "framework/core/progress.h"
 #include "framework/core/timer.h"
 #include "framework/eval/field_evaluation.h"
 #include "framework/eval/mask_metrics.h"
@@ -115,19 +114,14 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     options.scene.height = size.height;
     options.out = args->out;
     const auto host = LoadPlugins(global);
-    core::ProgressReporter reporter(global.quiet ? core::ProgressReporter::Style::kSilent
-                                                 : core::ProgressReporter::Style::kAuto);
-    const auto progress = [&](const sdk::ProgressEvent& event) {
-      if (core::InterruptSignal()) reporter.RequestStop();
-      return reporter.Report(event);
-    };
+    ToolProgress progress(global);
     const auto evaluate = [&](run::RunState& state) {
-      reporter.Finish();
+      progress.Finish();
       std::vector<pipeline::StageRecord> steps{EvaluateMasks(state)};
       if (state.result.has_field && !state.stopped_early) steps.push_back(EvaluateField(state));
       return steps;
     };
-    const run::DemoSummary demo = run::RunDemo(options, *host, progress, evaluate);
+    const run::DemoSummary demo = run::RunDemo(options, *host, progress.Callback(), evaluate);
     PrintSummary(demo.run, args->json);
     if (!args->json) {
       std::printf("outputs in %s (repeat with: ccgs run %s)\n", demo.run.output.string().c_str(),

@@ -4,20 +4,24 @@
 
 #include "framework/cli/plugin_loading.h"
 #include "framework/core/interrupt.h"
-#include "framework/core/progress.h"
 
 namespace ccgs::cli {
 
+ToolProgress::ToolProgress(const GlobalOptions& global)
+    : reporter_(global.quiet ? core::ProgressReporter::Style::kSilent : core::ProgressReporter::Style::kAuto) {}
+
+sdk::ProgressCallback ToolProgress::Callback() {
+  return [this](const sdk::ProgressEvent& event) {
+    if (core::InterruptSignal()) reporter_.RequestStop();
+    return reporter_.Report(event);
+  };
+}
+
 RunReport RunPipeline(const pipeline::SceneConfig& config, const GlobalOptions& global, const RunOptions& options) {
   const auto host = LoadPlugins(global);
-  core::ProgressReporter reporter(global.quiet ? core::ProgressReporter::Style::kSilent
-                                               : core::ProgressReporter::Style::kAuto);
-  const auto progress = [&](const sdk::ProgressEvent& event) {
-    if (core::InterruptSignal()) reporter.RequestStop();
-    return reporter.Report(event);
-  };
-  RunReport report = run::StartRun(config, *host, progress, options);
-  reporter.Finish();
+  ToolProgress progress(global);
+  RunReport report = run::StartRun(config, *host, progress.Callback(), options);
+  progress.Finish();
   return report;
 }
 

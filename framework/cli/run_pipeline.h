@@ -3,6 +3,7 @@
 #pragma once
 
 #include "framework/cli/command.h"
+#include "framework/core/progress.h"
 #include "framework/pipeline/scene_config.h"
 #include "framework/run/run.h"
 
@@ -10,6 +11,20 @@ namespace ccgs::cli {
 
 using RunReport = run::RunState;
 using run::RunOptions;
+
+// The tool's progress on the terminal (silent with --quiet): a signal (Ctrl-C, inside a
+// core::InterruptScope) asks the running step to stop.
+class ToolProgress {
+ public:
+  explicit ToolProgress(const GlobalOptions& global);
+  // Bound to this object, which must outlive it.
+  sdk::ProgressCallback Callback();
+  // Ends the current step's line.
+  void Finish() { reporter_.Finish(); }
+
+ private:
+  core::ProgressReporter reporter_;
+};
 
 // run::StartRun with the tool's plugins and progress reporter. Call it inside a
 // core::InterruptScope.

@@ -7,8 +7,10 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
 
 #include "framework/core/check.h"
+#include "tests/support/error_of.h"
 
 namespace ccgs::io::test {
 
@@ -26,12 +28,7 @@ inline std::filesystem::path TempDir(const std::string& name) {
 // The message of the InputError `f` throws, "(no error)" when it throws none.
 template <typename F>
 std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return ::ccgs::test::ErrorOf<InputError>(std::forward<F>(f), "(no error)");
 }
 
 }  // namespace ccgs::io::test

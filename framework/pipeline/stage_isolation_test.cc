@@ -19,6 +19,7 @@
 #include "framework/core/crash_report.h"
 #include "framework/core/log.h"
 #include "framework/core/parallel_for.h"
+#include "tests/support/error_of.h"
 
 using namespace ccgs;
 namespace fs = std::filesystem;
@@ -51,14 +52,7 @@ class OwnTempDir {
   std::optional<std::string> previous_;
 };
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::ErrorOf;
 
 int g_touched_by_child = 0;
 

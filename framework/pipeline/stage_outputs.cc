@@ -1,6 +1,9 @@
 #include "framework/pipeline/stage_outputs.h"
 
+#include <concepts>
 #include <cstring>
+#include <type_traits>
+#include <utility>
 
 #include "framework/core/check.h"
 
@@ -9,35 +12,146 @@ namespace {
 
 constexpr char kMagic[8] = {'C', 'C', 'G', 'S', 'S', 'T', 'G', '\0'};
 
+// Every value the file holds, in both directions: a StageWriter takes it (const), a StageReader
+// fills it in.
+void Value(StageWriter& w, std::int32_t v) { w.I32(v); }
+void Value(StageReader& r, std::int32_t& v) { v = r.I32(); }
+void Value(StageWriter& w, std::int64_t v) { w.I64(v); }
+void Value(StageReader& r, std::int64_t& v) { v = r.I64(); }
+void Value(StageWriter& w, float v) { w.F32(v); }
+void Value(StageReader& r, float& v) { v = r.F32(); }
+void Value(StageWriter& w, double v) { w.F64(v); }
+void Value(StageReader& r, double& v) { v = r.F64(); }
+void Value(StageWriter& w, bool v) { w.Bool(v); }
+void Value(StageReader& r, bool& v) { v = r.Bool(); }
+void Value(StageWriter& w, const std::string& v) { w.String(v); }
+void Value(StageReader& r, std::string& v) { v = r.String(); }
 template <typename T>
-void WriteImage(StageWriter& w, const sdk::Image<T>& image) {
-  w.I32(image.width);
-  w.I32(image.height);
-  w.I32(image.channels);
-  w.Array(image.pixels);
+  requires std::is_arithmetic_v<T>
+void Value(StageWriter& w, const std::vector<T>& v) {
+  w.Array(v);
+}
+template <typename T>
+  requires std::is_arithmetic_v<T>
+void Value(StageReader& r, std::vector<T>& v) {
+  r.Array(&v);
 }
 
-template <typename T>
-void ReadImage(StageReader& r, sdk::Image<T>* image) {
-  image->width = r.I32();
-  image->height = r.I32();
-  image->channels = r.I32();
-  r.Array(&image->pixels);
-}
-
-template <typename T>
-void WriteList(StageWriter& w, const std::vector<T>& items) {
+// A list of records: a count, then each record as `fields` gives it (a generic lambda calling
+// Fields, written where the record type's Fields is declared). Each record takes at least
+// `min_bytes` in the file, so a corrupt count cannot allocate more records than the file holds.
+template <typename T, typename RecordFields>
+void List(StageWriter& w, const std::vector<T>& items, std::size_t, RecordFields fields) {
   w.U64(items.size());
-  for (const T& item : items) Write(w, item);
+  for (const T& item : items) fields(w, item);
+}
+template <typename T, typename RecordFields>
+void List(StageReader& r, std::vector<T>& items, std::size_t min_bytes, RecordFields fields) {
+  items.clear();
+  items.resize(r.Count(min_bytes));
+  for (T& item : items) fields(r, item);
 }
 
-// Each element takes at least `min_bytes` in the file: a corrupt count cannot allocate more
-// elements than the file could hold.
+// One field list per type, in file order, for both directions (M is T or const T).
+template <typename M, typename T>
+concept Either = std::same_as<std::remove_const_t<M>, T>;
+
+template <typename A, typename M>
+  requires Either<M, sdk::LabelImage>
+void Fields(A& a, M& image) {
+  Value(a, image.width);
+  Value(a, image.height);
+  Value(a, image.channels);
+  Value(a, image.pixels);
+}
+
+template <typename A, typename M>
+  requires Either<M, sdk::MaskInfo>
+void Fields(A& a, M& mask) {
+  Value(a, mask.id);
+  Value(a, mask.score);
+  Value(a, mask.area);
+}
+
+template <typename A, typename M>
+  requires Either<M, sdk::MaskSet>
+void Fields(A& a, M& masks) {
+  Value(a, masks.frame);
+  Fields(a, masks.labels);
+  List(a, masks.masks, 4 + 4 + 8, [](auto& b, auto& mask) { Fields(b, mask); });
+}
+
+template <typename A, typename M>
+  requires Either<M, sdk::Pointmap>
+void Fields(A& a, M& map) {
+  Value(a, map.frame);
+  Value(a, map.width);
+  Value(a, map.height);
+  Value(a, map.xyz);
+  Value(a, map.confidence);
+}
+
+template <typename A, typename M>
+  requires Either<M, sdk::SegmentedPointCloud>
+void Fields(A& a, M& cloud) {
+  Value(a, cloud.xyz);
+  Value(a, cloud.rgb);
+  Value(a, cloud.labels);
+}
+
+template <typename A, typename M>
+  requires Either<M, std::pair<std::string, double>>
+void Fields(A& a, M& figure) {
+  Value(a, figure.first);
+  Value(a, figure.second);
+}
+
+template <typename A, typename M>
+  requires Either<M, sdk::StageSummary>
+void Fields(A& a, M& summary) {
+  Value(a, summary.brief);
+  List(a, summary.figures, 8 + 8, [](auto& b, auto& figure) { Fields(b, figure); });
+  Value(a, summary.stopped_early);
+}
+
+// A mask set is at least its frame, three image sizes and two counts; a pointmap its frame, its
+// size and two counts.
+constexpr std::size_t kMinMaskSetBytes = 4 + 12 + 8 + 8;
+constexpr std::size_t kMinPointmapBytes = 4 + 8 + 8 + 8;
+
+template <typename A, typename M>
+  requires Either<M, sdk::AssociationResult>
+void Fields(A& a, M& result) {
+  List(a, result.masks, kMinMaskSetBytes, [](auto& b, auto& masks) { Fields(b, masks); });
+  Fields(a, result.cloud);
+  Fields(a, result.summary);
+}
+
+template <typename A, typename M>
+  requires Either<M, sdk::GaussianField>
+void Fields(A& a, M& field) {
+  Value(a, field.sh_degree);
+  Value(a, field.identity_dim);
+  Value(a, field.means);
+  Value(a, field.log_scales);
+  Value(a, field.rotations);
+  Value(a, field.opacity_logits);
+  Value(a, field.sh);
+  Value(a, field.identity);
+  Value(a, field.labels);
+  Value(a, field.classifier_weights);
+  Value(a, field.classifier_bias);
+  Value(a, field.class_labels);
+}
+
+// A stage's list of records (mask sets, pointmaps).
 template <typename T>
-void ReadList(StageReader& r, std::vector<T>* items, std::size_t min_bytes) {
-  items->clear();
-  items->resize(r.Count(min_bytes));
-  for (T& item : *items) Read(r, &item);
+void Write(StageWriter& w, const std::vector<T>& items, std::size_t min_bytes) {
+  List(w, items, min_bytes, [](auto& b, auto& item) { Fields(b, item); });
+}
+template <typename T>
+void Read(StageReader& r, std::vector<T>& items, std::size_t min_bytes) {
+  List(r, items, min_bytes, [](auto& b, auto& item) { Fields(b, item); });
 }
 
 }  // namespace
@@ -87,124 +201,23 @@ void StageReader::ExpectEnd() {
   if (left() != 0) Corrupt(std::to_string(left()) + " bytes after the outputs");
 }
 
-void Write(StageWriter& w, const sdk::MaskSet& masks) {
-  w.I32(masks.frame);
-  WriteImage(w, masks.labels);
-  w.U64(masks.masks.size());
-  for (const sdk::MaskInfo& m : masks.masks) {
-    w.I32(m.id);
-    w.F32(m.score);
-    w.I64(m.area);
-  }
-}
+void Write(StageWriter& w, const sdk::MaskSet& masks) { Fields(w, masks); }
+void Write(StageWriter& w, const sdk::Pointmap& map) { Fields(w, map); }
+void Write(StageWriter& w, const sdk::SegmentedPointCloud& cloud) { Fields(w, cloud); }
+void Write(StageWriter& w, const sdk::StageSummary& summary) { Fields(w, summary); }
+void Write(StageWriter& w, const sdk::AssociationResult& result) { Fields(w, result); }
+void Write(StageWriter& w, const sdk::GaussianField& field) { Fields(w, field); }
+void Write(StageWriter& w, const std::vector<sdk::MaskSet>& masks) { Write(w, masks, kMinMaskSetBytes); }
+void Write(StageWriter& w, const std::vector<sdk::Pointmap>& maps) { Write(w, maps, kMinPointmapBytes); }
 
-void Read(StageReader& r, sdk::MaskSet* masks) {
-  masks->frame = r.I32();
-  ReadImage(r, &masks->labels);
-  masks->masks.resize(r.Count(4 + 4 + 8));
-  for (sdk::MaskInfo& m : masks->masks) {
-    m.id = r.I32();
-    m.score = r.F32();
-    m.area = r.I64();
-  }
-}
-
-void Write(StageWriter& w, const sdk::Pointmap& map) {
-  w.I32(map.frame);
-  w.I32(map.width);
-  w.I32(map.height);
-  w.Array(map.xyz);
-  w.Array(map.confidence);
-}
-
-void Read(StageReader& r, sdk::Pointmap* map) {
-  map->frame = r.I32();
-  map->width = r.I32();
-  map->height = r.I32();
-  r.Array(&map->xyz);
-  r.Array(&map->confidence);
-}
-
-void Write(StageWriter& w, const sdk::SegmentedPointCloud& cloud) {
-  w.Array(cloud.xyz);
-  w.Array(cloud.rgb);
-  w.Array(cloud.labels);
-}
-
-void Read(StageReader& r, sdk::SegmentedPointCloud* cloud) {
-  r.Array(&cloud->xyz);
-  r.Array(&cloud->rgb);
-  r.Array(&cloud->labels);
-}
-
-void Write(StageWriter& w, const sdk::StageSummary& summary) {
-  w.String(summary.brief);
-  w.U64(summary.figures.size());
-  for (const auto& [name, value] : summary.figures) {
-    w.String(name);
-    w.F64(value);
-  }
-  w.Bool(summary.stopped_early);
-}
-
-void Read(StageReader& r, sdk::StageSummary* summary) {
-  summary->brief = r.String();
-  summary->figures.resize(r.Count(8 + 8));
-  for (auto& [name, value] : summary->figures) {
-    name = r.String();
-    value = r.F64();
-  }
-  summary->stopped_early = r.Bool();
-}
-
-void Write(StageWriter& w, const sdk::AssociationResult& result) {
-  Write(w, result.masks);
-  Write(w, result.cloud);
-  Write(w, result.summary);
-}
-
-void Read(StageReader& r, sdk::AssociationResult* result) {
-  Read(r, &result->masks);
-  Read(r, &result->cloud);
-  Read(r, &result->summary);
-}
-
-void Write(StageWriter& w, const sdk::GaussianField& field) {
-  w.I32(field.sh_degree);
-  w.I32(field.identity_dim);
-  w.Array(field.means);
-  w.Array(field.log_scales);
-  w.Array(field.rotations);
-  w.Array(field.opacity_logits);
-  w.Array(field.sh);
-  w.Array(field.identity);
-  w.Array(field.labels);
-  w.Array(field.classifier_weights);
-  w.Array(field.classifier_bias);
-  w.Array(field.class_labels);
-}
-
-void Read(StageReader& r, sdk::GaussianField* field) {
-  field->sh_degree = r.I32();
-  field->identity_dim = r.I32();
-  r.Array(&field->means);
-  r.Array(&field->log_scales);
-  r.Array(&field->rotations);
-  r.Array(&field->opacity_logits);
-  r.Array(&field->sh);
-  r.Array(&field->identity);
-  r.Array(&field->labels);
-  r.Array(&field->classifier_weights);
-  r.Array(&field->classifier_bias);
-  r.Array(&field->class_labels);
-}
-
-// A mask set is at least its frame, three image sizes and two counts.
-void Write(StageWriter& w, const std::vector<sdk::MaskSet>& masks) { WriteList(w, masks); }
-void Read(StageReader& r, std::vector<sdk::MaskSet>* masks) { ReadList(r, masks, 4 + 12 + 8 + 8); }
-// A pointmap is at least its frame, its size and two counts.
-void Write(StageWriter& w, const std::vector<sdk::Pointmap>& maps) { WriteList(w, maps); }
-void Read(StageReader& r, std::vector<sdk::Pointmap>* maps) { ReadList(r, maps, 4 + 8 + 8 + 8); }
+void Read(StageReader& r, sdk::MaskSet* masks) { Fields(r, *masks); }
+void Read(StageReader& r, sdk::Pointmap* map) { Fields(r, *map); }
+void Read(StageReader& r, sdk::SegmentedPointCloud* cloud) { Fields(r, *cloud); }
+void Read(StageReader& r, sdk::StageSummary* summary) { Fields(r, *summary); }
+void Read(StageReader& r, sdk::AssociationResult* result) { Fields(r, *result); }
+void Read(StageReader& r, sdk::GaussianField* field) { Fields(r, *field); }
+void Read(StageReader& r, std::vector<sdk::MaskSet>* masks) { Read(r, *masks, kMinMaskSetBytes); }
+void Read(StageReader& r, std::vector<sdk::Pointmap>* maps) { Read(r, *maps, kMinPointmapBytes); }
 
 std::string EncodeStageFile(std::string_view stage, StagePayload kind, std::string_view payload) {
   StageWriter w;

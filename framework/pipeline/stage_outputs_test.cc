@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "framework/core/check.h"
+#include "tests/support/error_of.h"
 
 using namespace ccgs;
 using pipeline::StagePayload;
@@ -115,14 +116,7 @@ T RoundTrip(const T& value, std::size_t* file_bytes = nullptr) {
   return back;
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::ErrorOf;
 
 }  // namespace
 

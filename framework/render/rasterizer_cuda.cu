@@ -164,29 +164,15 @@ struct TileBatch {
   }
 };
 
-// kD >= 0 fixes the feature count at compile time (registers, staged values); -1 reads it at run
-// time. The depth channel is blended only when a depth image is asked for.
-template <int kD>
-__global__ void __launch_bounds__(kBlock)
-    BlendForwardKernel(BlendInputs in, RenderOutputs out, float* final_transmittance, std::int32_t* last_contributor) {
-  using Batch = TileBatch<kD, kBlock>;
-  constexpr int kArray = Batch::kArray;
-  const int D = kD >= 0 ? kD : in.feature_dim;
-  const int C = kFeatureOffset + D;
-  const bool with_depth = out.depth != nullptr;
-  const int tile = blockIdx.x;
-  const int px = (tile % in.tiles_x) * kTileSize + threadIdx.x % kTileSize;
-  const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
-  const bool inside = px < in.width && py < in.height;
-  bool done = !inside;
-  const int begin = in.ranges[2 * tile], end = in.ranges[2 * tile + 1];
-  __shared__ typename Batch::Shared shared;
-  const Batch entries{&shared};
-  float acc[kArray];
-  for (int c = 0; c < kArray; ++c) acc[c] = 0.0f;
+// One pixel's walk of its tile's list [begin, end), front to back, in batches staged in shared
+// memory by the block's threads: visit(slot, index, w) for every Gaussian that contributes, with
+// `index` its place in the tile's list and w = alpha * T; stops where T would fall below
+// kMinTransmittance. Every thread of the block calls it (the batches need them all); a pixel that
+// takes no part starts with `done` set. Returns the pixel's final transmittance.
+template <typename Batch, typename Visit>
+__device__ __forceinline__ float WalkTileList(const BlendInputs& in, const Batch& entries, int begin, int end,
+                                              float fx, float fy, bool done, Visit&& visit) {
   float trans = 1.0f;
-  int last = 0;
-  const float fx = static_cast<float>(px), fy = static_cast<float>(py);
   for (int base = begin; base < end; base += kBlock) {
     if (__syncthreads_count(done) == kBlock) break;  // also the barrier before reloading
     const int k = base + threadIdx.x;
@@ -203,15 +189,41 @@ __global__ void __launch_bounds__(kBlock)
         done = true;
         break;
       }
-      const float w = alpha * trans;
-      float v[kArray];
-      entries.Values(in, j, C, v);
-      for (int c = 0; c < C; ++c)
-        if (c != kDepthChannel || with_depth) acc[c] += w * v[c];
+      visit(j, base - begin + j, alpha * trans);
       trans = next;
-      last = base - begin + j + 1;
     }
   }
+  return trans;
+}
+
+// kD >= 0 fixes the feature count at compile time (registers, staged values); -1 reads it at run
+// time. The depth channel is blended only when a depth image is asked for.
+template <int kD>
+__global__ void __launch_bounds__(kBlock)
+    BlendForwardKernel(BlendInputs in, RenderOutputs out, float* final_transmittance, std::int32_t* last_contributor) {
+  using Batch = TileBatch<kD, kBlock>;
+  constexpr int kArray = Batch::kArray;
+  const int D = kD >= 0 ? kD : in.feature_dim;
+  const int C = kFeatureOffset + D;
+  const bool with_depth = out.depth != nullptr;
+  const int tile = blockIdx.x;
+  const int px = (tile % in.tiles_x) * kTileSize + threadIdx.x % kTileSize;
+  const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
+  const bool inside = px < in.width && py < in.height;
+  const int begin = in.ranges[2 * tile], end = in.ranges[2 * tile + 1];
+  __shared__ typename Batch::Shared shared;
+  const Batch entries{&shared};
+  float acc[kArray];
+  for (int c = 0; c < kArray; ++c) acc[c] = 0.0f;
+  int last = 0;
+  const float fx = static_cast<float>(px), fy = static_cast<float>(py);
+  const float trans = WalkTileList(in, entries, begin, end, fx, fy, !inside, [&](int j, int index, float w) {
+    float v[kArray];
+    entries.Values(in, j, C, v);
+    for (int c = 0; c < C; ++c)
+      if (c != kDepthChannel || with_depth) acc[c] += w * v[c];
+    last = index + 1;
+  });
   if (!inside) return;
   const std::int64_t pix = static_cast<std::int64_t>(py) * in.width + px;
   final_transmittance[pix] = trans;
@@ -244,34 +256,15 @@ __global__ void __launch_bounds__(kBlock)
   const int py = (tile / in.tiles_x) * kTileSize + threadIdx.x / kTileSize;
   const bool inside = px < in.width && py < in.height;
   const std::int32_t cls = inside ? pixel_class[static_cast<std::int64_t>(py) * in.width + px] : -1;
-  bool done = cls < 0;
   const int begin = in.ranges[2 * tile], end = in.ranges[2 * tile + 1];
   __shared__ typename Batch::Shared shared;
   const Batch entries{&shared};
-  float trans = 1.0f;
   const float fx = static_cast<float>(px), fy = static_cast<float>(py);
-  for (int base = begin; base < end; base += kBlock) {
-    if (__syncthreads_count(done) == kBlock) break;  // also the barrier before reloading
-    const int k = base + threadIdx.x;
-    if (k < end) entries.Load(in, threadIdx.x, in.ids[k]);
-    __syncthreads();
-    const int batch = min(kBlock, end - base);
-    for (int j = 0; !done && j < batch; ++j) {
-      const float4 co = entries.ConicOpacity(j);
-      const float sigma = GaussianSigma(entries.Mean(j), Sym2<float>{co.x, co.y, co.z}, fx, fy);
-      float alpha, vis;
-      if (sigma > entries.Cutoff(j) || !AlphaFromSigma(co.w, sigma, &alpha, &vis)) continue;
-      const float next = trans * (1.0f - alpha);
-      if (next < kMinTransmittance) {
-        done = true;
-        break;
-      }
-      const std::int64_t row = static_cast<std::int64_t>(entries.Id(j)) * slots.slots;
-      AddToClassSlots(slots.label + row, slots.weight + row, slots.other + entries.Id(j), slots.slots, cls,
-                      alpha * trans, AtomicSlotOps{});
-      trans = next;
-    }
-  }
+  WalkTileList(in, entries, begin, end, fx, fy, cls < 0, [&](int j, int, float w) {
+    const std::int64_t row = static_cast<std::int64_t>(entries.Id(j)) * slots.slots;
+    AddToClassSlots(slots.label + row, slots.weight + row, slots.other + entries.Id(j), slots.slots, cls, w,
+                    AtomicSlotOps{});
+  });
 }
 
 // One step of TransposedWarpSum: lanes whose bit kHalf is set keep the upper half of the kHalf * 2

@@ -84,6 +84,20 @@ TEST(PipelineRunner, RunsEveryStageInOrderThroughPlugins) {
   EXPECT_NE(table.find(std::to_string(labelled) + " Gaussians"), std::string::npos);
 }
 
+namespace {
+
+// Every configured stage with `isolate: true`.
+pipeline::SceneConfig Isolated(pipeline::SceneConfig config) {
+  for (auto* stage : {&config.segmenter, &config.pointmap, &config.associator, &config.optimizer}) {
+    if (*stage) (*stage)->isolate = true;
+  }
+  return config;
+}
+
+}  // namespace
+
+// In process and in an isolated stage's child alike, a stop request from the progress callback
+// reaches the stage.
 TEST(PipelineRunner, ProgressCallbackCanStopEarly) {
   QuietLog quiet;
   plugin::PluginHost host;
@@ -92,11 +106,15 @@ TEST(PipelineRunner, ProgressCallbackCanStopEarly) {
     return !(e.step == "optimise" && e.done >= 5);
   });
   const auto frames = RampFrames();
-  const auto result = runner.Run(FullConfig(), frames);
-  EXPECT_TRUE(result.stopped_early);
-  ASSERT_EQ(result.stages.size(), 6u);  // a field stopped early still gets the final pass
-  EXPECT_EQ(result.stages[3].summary.figures[0].second, 5.0);
-  EXPECT_TRUE(result.stages[3].summary.stopped_early);
+  for (const bool isolate : {false, true}) {
+    SCOPED_TRACE(isolate ? "isolated" : "in process");
+    const auto result = runner.Run(isolate ? Isolated(FullConfig()) : FullConfig(), frames);
+    EXPECT_TRUE(result.stopped_early);
+    ASSERT_EQ(result.stages.size(), 6u);  // a field stopped early still gets the final pass
+    EXPECT_EQ(result.stages[3].summary.figures[0].second, 5.0);
+    EXPECT_TRUE(result.stages[3].summary.stopped_early);
+    EXPECT_TRUE(result.has_field);
+  }
 }
 
 TEST(PipelineRunner, BadOptionFailsBeforeAnyStageRuns) {
@@ -146,13 +164,6 @@ TEST(PipelineRunner, StageFailureNamesStageAndPlugin) {
 }
 
 namespace {
-
-pipeline::SceneConfig Isolated(pipeline::SceneConfig config) {
-  for (auto* stage : {&config.segmenter, &config.pointmap, &config.associator, &config.optimizer}) {
-    if (*stage) (*stage)->isolate = true;
-  }
-  return config;
-}
 
 template <typename T>
 bool SameBits(const std::vector<T>& a, const std::vector<T>& b) {
@@ -271,21 +282,10 @@ TEST(PipelineRunner, IsolatedStagesGiveExactlyTheInProcessResults) {
   EXPECT_FALSE(apart.stopped_early);
 }
 
-TEST(PipelineRunner, AStopRequestReachesAnIsolatedStage) {
+TEST(PipelineRunner, AStopRequestInAnIsolatedSegmenterKeepsTheMasksSoFar) {
   QuietLog quiet;
   plugin::PluginHost host;
   host.ScanFolders({CCGS_TEST_GOOD_PLUGINS});
-  pipeline::PipelineRunner runner(host, [](const sdk::ProgressEvent& e) {
-    return !(e.step == "optimise" && e.done >= 5);
-  });
-  const auto frames = RampFrames();
-  const auto result = runner.Run(Isolated(FullConfig()), frames);
-  EXPECT_TRUE(result.stopped_early);
-  ASSERT_EQ(result.stages.size(), 6u);
-  EXPECT_EQ(result.stages[3].summary.figures[0].second, 5.0);
-  EXPECT_TRUE(result.stages[3].summary.stopped_early);
-  EXPECT_TRUE(result.has_field);
-
   // Stopped in the segmenter's loop: the mask sets segmented so far come back, and nothing runs after.
   pipeline::PipelineRunner early(host, [](const sdk::ProgressEvent& e) { return !(e.step == "segment" && e.done == 2); });
   const auto segmented = early.Run(Isolated(FullConfig()), RampFrames(4));

@@ -88,9 +88,10 @@ struct RenderOptions {
   std::array<float, 3> background = {0, 0, 0};
   // Variance in px^2 added to the diagonal of every 2D covariance (EWA low-pass, 3DGS uses 0.3).
   float low_pass = 0.3f;
-  // false: Forward projects and builds the tile lists only, writing no image (the outputs must all
-  // be null) and leaving final_transmittance and last_contributor unset; what AddBlendWeights
-  // needs, at a fraction of the cost. Backward refuses such a state.
+  // false: Forward projects and sorts the tile lists only, writing no image (the outputs must all
+  // be null), leaving final_transmittance and last_contributor unset and keeping no gathered
+  // tile lists (the CPU back end's largest buffers); what AddBlendWeights needs, at a fraction of
+  // the time and memory. Backward refuses such a state.
   bool blend = true;
   // Throws naming the bad field.
   void Check() const;

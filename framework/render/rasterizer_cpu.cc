@@ -443,7 +443,12 @@ void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const R
   BinAndSort(s);
   clock.Lap("sort");
 
-  // 3. Blend, one tile per work item, one pixel at a time over the tile's list.
+  // 3. Blend, one tile per work item, one pixel at a time over the tile's list. Without the blend
+  // the gathered lists are not kept either: SumBlendWeights gathers each tile as it goes.
+  if (!options.blend) {
+    if constexpr (std::is_same_v<T, float>) EnsureWorkspace(s);  // for AddBlendWeights' sums
+    return;
+  }
   const int width = camera.width, height = camera.height;
   const int D = g.feature_dim;
   const int C = kFeatureOffset + D;
@@ -457,7 +462,6 @@ void ForwardCpu(const RenderCamera& camera, const GaussianParamsT<T>& g, const R
       tile.Gather(*s, g.features, D, begin, end);
       const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
       tile.BuildSubBlocks(end - begin, x0, y0);
-      if (!options.blend) continue;
       T* ft = s->final_transmittance.data();
       std::int32_t* lc = s->last_contributor.data();
       switch (C) {
@@ -658,16 +662,24 @@ void SumBlendWeights(const ForwardState& s, const std::int32_t* pixel_class,
              "render::SumBlendWeights: the state was filled on " << s.device.ToString()
                                                                  << "; only CPU states are supported");
   CCGS_CHECK(pixel_class != nullptr && per_tile != nullptr, "render::SumBlendWeights: null argument");
-  const CpuTileLists<float>& lists = ForwardTileLists(s);
+  // A blended state keeps every tile's gathered list; without the blend each tile is gathered
+  // here, into a list of the thread's own, and dropped (memory of one tile per thread).
+  const CpuTileLists<float>* lists = s.options.blend ? &ForwardTileLists(s) : nullptr;
   const int tiles_x = s.camera.tiles_x(), tiles_y = s.camera.tiles_y();
   const int tile_count = tiles_x * tiles_y;
   per_tile->resize(tile_count);
   core::ParallelForRange(tile_count, 1, [&](std::int64_t chunk_begin, std::int64_t chunk_end) {
+    thread_local TileList<float> gathered;
     for (std::int64_t t = chunk_begin; t < chunk_end; ++t) {
-      const std::int32_t begin = s.tile_ranges.data()[2 * t];
+      const std::int32_t begin = s.tile_ranges.data()[2 * t], end = s.tile_ranges.data()[2 * t + 1];
       const int x0 = static_cast<int>(t % tiles_x) * kTileSize, y0 = static_cast<int>(t / tiles_x) * kTileSize;
-      SumTileWeights(lists.tiles[t], s.sorted_ids.data() + begin, x0, y0, s.camera.width, s.camera.height,
-                     pixel_class, &(*per_tile)[t]);
+      const TileList<float>* tile = lists ? &lists->tiles[t] : &gathered;
+      if (!lists) {
+        gathered.Gather(s, nullptr, 0, begin, end);
+        gathered.BuildSubBlocks(end - begin, x0, y0);
+      }
+      SumTileWeights(*tile, s.sorted_ids.data() + begin, x0, y0, s.camera.width, s.camera.height, pixel_class,
+                     &(*per_tile)[t]);
     }
   });
 }

@@ -22,3 +22,4 @@ ccgs_add_fuzzer(fuzz_sam_folder SOURCES fuzz_sam_folder.cc ${PROJECT_SOURCE_DIR}
 ccgs_add_fuzzer(fuzz_field_sidecar SOURCES fuzz_field_sidecar.cc DEPS ccgs::scene)
 ccgs_add_fuzzer(fuzz_scene_config SOURCES fuzz_scene_config.cc DEPS ccgs::pipeline)
 ccgs_add_fuzzer(fuzz_viewer_http SOURCES fuzz_viewer_http.cc DEPS ccgs::viewer ccgs::scene)
+ccgs_add_fuzzer(fuzz_stage_outputs SOURCES fuzz_stage_outputs.cc DEPS ccgs::pipeline)

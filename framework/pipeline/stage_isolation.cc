@@ -323,18 +323,7 @@ void RunIsolated(const std::string& stage, const std::string& plugin, const sdk:
   const std::optional<std::string> bytes = ReadFile(file);
   CCGS_CHECK(bytes, who << ": its isolated process ended " << (known ? "(exit status 0)" : "(its exit status unknown)")
                         << " without writing its outputs");
-  StagePayload kind{};
-  const std::string_view payload = DecodeStageFile(*bytes, stage, &kind);
-  StageReader r(payload, stage);
-  if (kind == StagePayload::kError) {
-    const bool input_error = r.Bool();
-    const std::string message = r.String();
-    r.ExpectEnd();
-    if (input_error) throw InputError(message);
-    throw Error(message);
-  }
-  load(r);
-  r.ExpectEnd();
+  LoadStageFile(*bytes, stage, load);
 }
 
 }  // namespace ccgs::pipeline

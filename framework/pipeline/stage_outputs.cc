@@ -241,4 +241,19 @@ std::string_view DecodeStageFile(std::string_view file, std::string_view stage, 
   return file.substr(file.size() - length);
 }
 
+void LoadStageFile(std::string_view file, const std::string& stage, const std::function<void(StageReader&)>& load) {
+  StagePayload kind{};
+  const std::string_view payload = DecodeStageFile(file, stage, &kind);
+  StageReader r(payload, stage);
+  if (kind == StagePayload::kError) {
+    const bool input_error = r.Bool();
+    const std::string message = r.String();
+    r.ExpectEnd();
+    if (input_error) throw InputError(message);
+    throw Error(message);
+  }
+  load(r);
+  r.ExpectEnd();
+}
+
 }  // namespace ccgs::pipeline

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -113,5 +114,10 @@ enum class StagePayload : std::uint8_t { kOutputs = 1, kError = 2 };
 std::string EncodeStageFile(std::string_view stage, StagePayload kind, std::string_view payload);
 // The payload's bytes (a view into `file`); `kind` receives which kind it is.
 std::string_view DecodeStageFile(std::string_view file, std::string_view stage, StagePayload* kind);
+
+// What the host does with the file a child wrote: an outputs payload is passed to `load`, which
+// must read it to its end; an error payload (a flag for an input error, then the message) is
+// rethrown, as ccgs::InputError or ccgs::Error. A short or corrupt file is a ccgs::Error.
+void LoadStageFile(std::string_view file, const std::string& stage, const std::function<void(StageReader&)>& load);
 
 }  // namespace ccgs::pipeline

@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <limits>
 
@@ -246,4 +249,78 @@ TEST(StageOutputs, AShortOrCorruptFileIsAnErrorNamingTheStage) {
               r.ExpectEnd();
             }).find("1 bytes after the outputs"),
             std::string::npos);
+}
+
+// The files the host reads as a stage's isolated process writes them, one for each stage's outputs
+// and for each kind of error: read back through LoadStageFile here, and written as the seed corpus
+// of fuzz/fuzz_stage_outputs.cc with CCGS_WRITE_FUZZ_SEEDS=fuzz/corpus/fuzz_stage_outputs.
+TEST(StageOutputs, EachStagesFileLoadsAsTheHostLoadsIt) {
+  std::vector<std::pair<std::string, std::string>> files;  // name, bytes
+  const auto outputs = [&](const std::string& name, const std::string& stage, const std::function<void(StageWriter&)>& save) {
+    StageWriter w;
+    save(w);
+    files.emplace_back(name, pipeline::EncodeStageFile(stage, StagePayload::kOutputs, w.bytes()));
+  };
+  outputs("segment_masks", "segment", [](StageWriter& w) { pipeline::Write(w, SomeMasks()); });
+  outputs("segment_none", "segment", [](StageWriter& w) { pipeline::Write(w, std::vector<sdk::MaskSet>{}); });
+  outputs("pointmap_maps", "pointmap", [](StageWriter& w) { pipeline::Write(w, SomePointmaps()); });
+  sdk::AssociationResult association;
+  association.masks = SomeMasks();
+  association.cloud.xyz = {0.5f, -1.25f, 3.0f, 1e-30f, 2.0f, -0.0f};
+  association.cloud.rgb = {255, 0, 17, 1, 2, 254};
+  association.cloud.labels = {3, 0};
+  association.summary = SomeSummary();
+  outputs("associate_result", "associate", [&](StageWriter& w) { pipeline::Write(w, association); });
+  outputs("optimise_field", "optimise", [](StageWriter& w) {
+    pipeline::Write(w, SomeField());
+    pipeline::Write(w, SomeSummary());
+  });
+  const auto error = [&](const std::string& name, const std::string& stage, bool input_error, const std::string& message) {
+    StageWriter w;
+    w.Bool(input_error);
+    w.String(message);
+    files.emplace_back(name, pipeline::EncodeStageFile(stage, StagePayload::kError, w.bytes()));
+  };
+  error("segment_input_error", "segment", true, "frame 3: the mask image is 4x4, the frame 8x6");
+  error("optimise_error", "optimise", false, "optimise stage (org.example.optimizer): out of memory");
+
+  for (const auto& [name, bytes] : files) {
+    const std::string stage = name.substr(0, name.find('_'));
+    bool loaded = false;
+    const std::string error = ErrorOf([&, bytes = bytes] {
+      pipeline::LoadStageFile(bytes, stage, [&](StageReader& r) {
+        if (stage == "segment") {
+          std::vector<sdk::MaskSet> masks;
+          pipeline::Read(r, &masks);
+        } else if (stage == "pointmap") {
+          std::vector<sdk::Pointmap> maps;
+          pipeline::Read(r, &maps);
+        } else if (stage == "associate") {
+          sdk::AssociationResult a;
+          pipeline::Read(r, &a);
+        } else {
+          sdk::GaussianField f;
+          sdk::StageSummary summary;
+          pipeline::Read(r, &f);
+          pipeline::Read(r, &summary);
+        }
+        loaded = true;
+      });
+    });
+    if (name.ends_with("error")) {
+      EXPECT_FALSE(loaded) << name;
+      EXPECT_NE(error, "") << name;
+      EXPECT_EQ(error.find("short or corrupt"), std::string::npos) << name << ": " << error;
+    } else {
+      EXPECT_TRUE(loaded) << name << ": " << error;
+    }
+  }
+  EXPECT_THROW(pipeline::LoadStageFile(files[0].second, "segment", [](StageReader&) {}), Error);  // not read to its end
+
+  if (const char* dir = std::getenv("CCGS_WRITE_FUZZ_SEEDS")) {
+    std::filesystem::create_directories(dir);
+    for (const auto& [name, bytes] : files) {
+      std::ofstream(std::filesystem::path(dir) / name, std::ios::binary) << bytes;
+    }
+  }
 }

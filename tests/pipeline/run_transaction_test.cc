@@ -4,7 +4,8 @@
 // interrupted run (SIGINT, SIGTERM) leaves the previous output untouched and exits 128 + signal,
 // a second concurrent run fails at once naming the holder's pid, and a SIGKILL at any moment
 // leaves either the old or the new complete output, after which the next run succeeds. A write
-// that fails part-way (a full disk, shown here by a file size limit) leaves the previous output too.
+// that fails part-way (a full disk, shown here by a file size limit) leaves the previous output too,
+// of `ccgs run`, `ccgs export` and `ccgs edit` alike.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/file.h>
@@ -18,6 +19,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -440,45 +442,146 @@ TEST_F(RunTransaction, SigkillDuringExportLeavesTheOldOrTheNewExport) {
 
 namespace {
 
+// The sizes of the files under `path` (or of the file itself): limits just below up to 12 of them,
+// spread over the range from the smallest to the largest, let the smaller files be written and
+// stop the first one that grows past the limit.
+std::vector<std::uint64_t> LimitsBelowFileSizes(const std::vector<fs::path>& paths) {
+  std::vector<std::uintmax_t> sizes;
+  for (const fs::path& path : paths) {
+    if (fs::is_regular_file(path) && fs::file_size(path) > 0) sizes.push_back(fs::file_size(path));
+    if (!fs::is_directory(path)) continue;
+    for (const auto& e : fs::recursive_directory_iterator(path)) {
+      if (e.is_regular_file() && e.file_size() > 0) sizes.push_back(e.file_size());
+    }
+  }
+  std::sort(sizes.begin(), sizes.end());
+  sizes.erase(std::unique(sizes.begin(), sizes.end()), sizes.end());
+  std::vector<std::uint64_t> limits;
+  if (sizes.empty()) return limits;
+  for (std::size_t k = 0; k < 12; ++k) {
+    const std::uintmax_t size = sizes[k * (sizes.size() - 1) / 11];
+    if (limits.empty() || limits.back() != size - 1) limits.push_back(size - 1);
+  }
+  return limits;
+}
+
+// Every file under `folder`, by relative path, with its bytes ("(missing)" without the folder).
+std::map<std::string, std::string> Contents(const fs::path& folder) {
+  std::map<std::string, std::string> files;
+  if (!fs::exists(folder)) return {{"(missing)", ""}};
+  for (const auto& e : fs::recursive_directory_iterator(folder)) {
+    const std::string name = e.path().lexically_relative(folder).string();
+    files[name] = e.is_regular_file() ? ReadAll(e.path()) : "(folder)";
+  }
+  return files;
+}
+
+// Runs `arguments` once under each file size limit, as on a disk that fills up at that write:
+// each run must exit 1 with a message starting "error: " that does not name a staging folder, and
+// `check(limit)` then looks at what the run left.
+void UnderEachLimit(const std::vector<std::string>& arguments, const fs::path& dir,
+                    const std::vector<std::uint64_t>& limits, const std::function<void(std::uint64_t)>& check) {
+  ASSERT_FALSE(limits.empty());
+  for (const std::uint64_t limit : limits) {
+    Tool tool(arguments, dir, Ending::kOwn, limit);
+    const int code = tool.Wait();
+    const std::string err = tool.err();
+    EXPECT_EQ(code, 1) << "files limited to " << limit << " bytes: " << err;
+    EXPECT_EQ(err.rfind("error: ", 0), 0u) << "limit " << limit << ": " << err;
+    EXPECT_EQ(err.find(".staging-"), std::string::npos) << "the message names the staging folder: " << err;
+    check(limit);
+  }
+}
+
 // The disk fills up at some write of a run: every file of the run may be the one that cannot be
-// written. Each limit below lets the files smaller than it be written and stops the first one
-// that grows past it (field, masks, point cloud, report, exports, summary, progress log). Each
-// such run must exit non-zero, say which file could not be written, and leave the previous
-// complete output exactly as it was, with no staging folder or temporary beside it.
+// written (field, masks, point cloud, report, exports, summary, progress log). Each such run must
+// leave the previous complete output exactly as it was, with no staging folder or temporary beside it.
 TEST_F(RunTransaction, AWriteThatFailsPartWayLeavesThePreviousOutputAndExitsNonZero) {
   const fs::path output = dir_ / "fullness";
   const fs::path config = Config("fullness", "fullness", 3, 10, "export: {formats: [ply, cloud], per_object: true}\n");
   Result r = RunTool({"run", "--quiet", config.string()}, dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Snapshot finished = Take(output);
-  std::vector<std::uintmax_t> sizes;
-  for (const auto& e : fs::recursive_directory_iterator(output)) {
-    if (e.is_regular_file() && e.file_size() > 0) sizes.push_back(e.file_size());
-  }
-  std::sort(sizes.begin(), sizes.end());
-  sizes.erase(std::unique(sizes.begin(), sizes.end()), sizes.end());
-  ASSERT_GE(sizes.size(), 4u);
-  // A limit just below each of up to 12 file sizes spread over the range, smallest to largest.
-  std::vector<std::uint64_t> limits;
-  for (std::size_t k = 0; k < 12; ++k) {
-    const std::uintmax_t size = sizes[k * (sizes.size() - 1) / 11];
-    if (limits.empty() || limits.back() != size - 1) limits.push_back(size - 1);
-  }
-  for (const std::uint64_t limit : limits) {
-    Tool tool({"run", "--quiet", config.string()}, dir_, Ending::kOwn, limit);
-    const int code = tool.Wait();
-    const std::string err = tool.err();
-    EXPECT_NE(code, 0) << "a run whose files could not grow past " << limit << " bytes exited 0";
-    EXPECT_NE(code, 128 + SIGSEGV) << err;
-    EXPECT_NE(code, 128 + SIGABRT) << err;
-    EXPECT_EQ(err.rfind("error: ", 0), 0u) << "limit " << limit << ": " << err;
-    EXPECT_EQ(err.find(".staging-"), std::string::npos) << "the message names the staging folder: " << err;
+  const std::vector<std::uint64_t> limits = LimitsBelowFileSizes({output});
+  ASSERT_GE(limits.size(), 4u);
+  UnderEachLimit({"run", "--quiet", config.string()}, dir_, limits, [&](std::uint64_t limit) {
     EXPECT_TRUE(Take(output) == finished) << "limit " << limit << " bytes: the previous output changed";
     EXPECT_TRUE(Leftovers(dir_).empty()) << "limit " << limit;
-  }
+  });
   r = RunTool({"run", "--quiet", config.string()}, dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(Take(output).names, finished.names);
+}
+
+// `ccgs export` on a full disk: the previous export folder is replaced only by a complete one, so
+// a failed write at any of its files leaves it byte for byte, and its folder holds nothing else.
+TEST_F(RunTransaction, AnExportThatCannotWriteAFileLeavesThePreviousExport) {
+  const Result run = RunTool({"run", "--quiet", Config("fullexport", "fullexport", 3, 10).string()}, dir_);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const fs::path exports = dir_ / "fullexports";
+  fs::create_directories(exports);
+  const std::vector<std::string> arguments = {"export", (dir_ / "fullexport" / "field.ply").string(), "--out",
+                                              (exports / "e").string(), "--format", "all", "--per-object"};
+  const Result first = RunTool(arguments, dir_);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  const auto previous = Contents(exports);
+  const auto input = Contents(dir_ / "fullexport");
+  const std::vector<std::uint64_t> limits = LimitsBelowFileSizes({exports / "e"});
+  ASSERT_GE(limits.size(), 4u);
+  UnderEachLimit(arguments, dir_, limits, [&](std::uint64_t limit) {
+    EXPECT_TRUE(Contents(exports) == previous) << "limit " << limit << " bytes: the previous export changed";
+    EXPECT_TRUE(Contents(dir_ / "fullexport") == input) << "limit " << limit << " bytes: the field changed";
+    EXPECT_TRUE(Leftovers(exports).empty()) << "limit " << limit;
+  });
+  const Result again = RunTool(arguments, dir_);
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_TRUE(Contents(exports) == previous);  // the export is deterministic
+}
+
+// `ccgs edit` on a full disk: the output PLY and its sidecar change together or not at all (the
+// previous pair stays byte for byte, with no temporary or journal beside it), and the input
+// field and its sidecar never change. The PLY is written first: a move writes a PLY larger than
+// its sidecar, so every limit stops the PLY; the smallest object extracted is a PLY smaller than
+// its sidecar (which holds the classifier), so a limit between the two stops the sidecar.
+TEST_F(RunTransaction, AnEditThatCannotWriteLeavesThePreviousFieldAndSidecar) {
+  const Result run = RunTool({"run", "--quiet", Config("fulledit", "fulledit", 3, 10).string()}, dir_);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const fs::path field = dir_ / "fulledit" / "field.ply";
+  ASSERT_TRUE(fs::exists(dir_ / "fulledit" / "field.field.json"));
+  std::map<sdk::label_t, std::size_t> counts;
+  for (const sdk::label_t l : scene::ReadFieldPly(field).labels) {
+    if (l != sdk::kNoObject) ++counts[l];
+  }
+  ASSERT_FALSE(counts.empty());
+  const sdk::label_t largest = counts.rbegin()->first;
+  const sdk::label_t smallest =
+      std::min_element(counts.begin(), counts.end(), [](const auto& a, const auto& b) { return a.second < b.second; })->first;
+  const fs::path edits = dir_ / "fulledits";
+  for (const auto& [edit, value] : std::vector<std::pair<std::string, std::string>>{
+           {"--move", std::to_string(largest) + ":0.5,0,0"}, {"--extract", std::to_string(smallest)}}) {
+    SCOPED_TRACE(edit);
+    fs::remove_all(edits);
+    fs::create_directories(edits);
+    const fs::path out = edits / "g.ply";
+    const std::vector<std::string> arguments = {"edit", field.string(), "--out", out.string(), edit, value};
+    const Result first = RunTool(arguments, dir_);
+    ASSERT_EQ(first.exit_code, 0) << first.err;
+    ASSERT_TRUE(fs::exists(edits / "g.field.json"));
+    if (edit == "--extract") ASSERT_LT(fs::file_size(out), fs::file_size(edits / "g.field.json"));
+    const auto previous = Contents(edits);
+    const auto input = Contents(dir_ / "fulledit");
+    // Below each of the two files, and limits that stop the first write at once.
+    std::vector<std::uint64_t> limits = LimitsBelowFileSizes({out, edits / "g.field.json"});
+    for (const std::uint64_t small : {1, 64, 256}) limits.insert(limits.begin(), small);
+    UnderEachLimit(arguments, dir_, limits, [&](std::uint64_t limit) {
+      EXPECT_TRUE(Contents(edits) == previous) << "limit " << limit << " bytes: the previous edit changed";
+      EXPECT_TRUE(Contents(dir_ / "fulledit") == input) << "limit " << limit << " bytes: the input changed";
+      EXPECT_NO_THROW(scene::ReadFieldPly(out)) << "limit " << limit;
+    });
+    const Result again = RunTool(arguments, dir_);
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    EXPECT_TRUE(Contents(edits) == previous);
+  }
 }
 
 TEST_F(RunTransaction, SigkillDuringEditLeavesTheOldOrTheNewFieldAndSidecar) {

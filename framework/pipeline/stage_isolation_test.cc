@@ -172,7 +172,13 @@ TEST(StageIsolation, ACrashOrAnExitInTheChildIsAnErrorAndTheHostLivesOn) {
   EXPECT_EQ(run([] { std::abort(); }), "associate stage (org.example.associator) crashed (SIGABRT) in its isolated process");
   EXPECT_EQ(run([] { std::raise(SIGKILL); }),
             "associate stage (org.example.associator) crashed (SIGKILL) in its isolated process");
-  EXPECT_EQ(run([] { std::raise(SIGFPE); }), "associate stage (org.example.associator) crashed (SIGFPE) in its isolated process");
+  // A SIGFPE is taken by the crash scope as a stage runs (outside one, a sanitizer build's own
+  // handler would report it and exit instead).
+  EXPECT_EQ(run([] {
+              core::StageCrashScope scope("associate", "org.example.associator");
+              std::raise(SIGFPE);
+            }),
+            "associate stage (org.example.associator) crashed (SIGFPE) in its isolated process");
   EXPECT_EQ(run([] { std::_Exit(3); }),
             "associate stage (org.example.associator): its isolated process ended with exit status 3 before handing "
             "back its outputs");

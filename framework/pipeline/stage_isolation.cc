@@ -79,6 +79,10 @@ bool ReceiveAll(int fd, void* data, std::size_t size) {
 // What the child sends: a progress event, which the parent answers with one byte (1 = go on), or
 // a log line, which it passes to its own log.
 enum class Message : std::uint8_t { kProgress = 1, kLog = 2 };
+// No message is longer: a child that corrupted its own memory cannot make the host allocate
+// gigabytes. Log lines are cut to kMaxLogLine bytes before they are sent.
+constexpr std::uint32_t kMaxMessageBytes = 1u << 20;
+constexpr std::size_t kMaxLogLine = 64 * 1024;
 
 bool SendMessage(int fd, Message type, const std::string& body) {
   const std::uint8_t t = static_cast<std::uint8_t>(type);
@@ -177,7 +181,7 @@ std::optional<std::string> ReadFile(const fs::path& path) {
     if (parent_gone) return;
     StageWriter w;
     w.U8(static_cast<std::uint8_t>(level));
-    w.String(line);
+    w.String(line.size() > kMaxLogLine ? line.substr(0, kMaxLogLine) + " [cut]" : line);
     if (!SendMessage(channel, Message::kLog, w.bytes())) parent_gone = true;
   });
   int code = 0;
@@ -291,6 +295,8 @@ void RunIsolated(const std::string& stage, const std::string& plugin, const sdk:
     std::uint8_t type = 0;
     std::uint32_t length = 0;
     if (n < 0 || !ReceiveAll(parent_end.fd, &type, 1) || !ReceiveAll(parent_end.fd, &length, sizeof length)) break;
+    CCGS_CHECK(length <= kMaxMessageBytes, who << ": its isolated process sent a message of " << length
+                                               << " bytes (at most " << kMaxMessageBytes << ")");
     std::string message(length, '\0');
     if (!ReceiveAll(parent_end.fd, message.data(), length)) break;
     if (type == static_cast<std::uint8_t>(Message::kLog)) {

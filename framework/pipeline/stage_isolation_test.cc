@@ -230,9 +230,13 @@ TEST(StageIsolation, TheChildsLogLinesReachTheHostsLogInOrderWithItsProgress) {
                        CCGS_WARN("frame 1: 3 masks dropped");
                        report({"segment", 2, 2, {}});
                        core::Log(core::LogLevel::kError, "done badly");
+                       CCGS_INFO(std::string(3 << 20, 'x'));  // a 3 MiB line arrives cut to 64 KiB
                      },
                      &summary);
   core::SetLogSink(previous);
+  ASSERT_EQ(seen.size(), 6u);
+  EXPECT_EQ(seen.back(), "info " + std::string(64 * 1024, 'x') + " [cut]");
+  seen.pop_back();
   EXPECT_EQ(seen, (std::vector<std::string>{"info loading the model", "progress 1", "warning frame 1: 3 masks dropped",
                                             "progress 2", "error done badly"}));
 }

@@ -35,6 +35,20 @@ struct SceneBuffers {
     v.feature_dim = feature_dim;
     return v;
   }
+  // The scene as an SDK field without labels or identity (float scenes; every Gaussian
+  // unlabelled), for the benchmarks and tests that take a field.
+  sdk::GaussianField ToField() const {
+    sdk::GaussianField f;
+    f.sh_degree = sh_degree;
+    f.identity_dim = 0;
+    f.means.assign(means.begin(), means.end());
+    f.log_scales.assign(log_scales.begin(), log_scales.end());
+    f.rotations.assign(quats.begin(), quats.end());
+    f.opacity_logits.assign(opacity_logits.begin(), opacity_logits.end());
+    f.sh.assign(sh.begin(), sh.end());
+    f.labels.assign(static_cast<std::size_t>(count), sdk::kNoObject);
+    return f;
+  }
   void Resize(std::int64_t n) {
     count = n;
     means.resize(n * 3);

@@ -104,15 +104,7 @@ sdk::GaussianField GeneratedField(const Args& a, std::vector<sdk::Camera>* camer
   const sdk::Camera reference = render::LookAtCamera(a.width, a.height, 0.9 * a.width, origin, centre);
   const auto scene = render::RandomScene<float>(render::RenderCamera::FromSdk(reference), a.gaussians, a.sh_degree,
                                                 0, 7, 1.0, 6.0, 2.0);
-  sdk::GaussianField f;
-  f.sh_degree = a.sh_degree;
-  f.identity_dim = 0;
-  f.means = scene.means;
-  f.log_scales = scene.log_scales;
-  f.rotations = scene.quats;
-  f.opacity_logits = scene.opacity_logits;
-  f.sh = scene.sh;
-  f.labels.assign(a.gaussians, sdk::kNoObject);
+  sdk::GaussianField f = scene.ToField();
   for (int v = 0; v < a.views; ++v) {
     const double t = 2 * M_PI * v / a.views;
     const double eye[3] = {0.4 * std::cos(t), 0.3 * std::sin(t), 0.2 * std::sin(2 * t)};

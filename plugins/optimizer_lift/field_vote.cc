@@ -96,12 +96,9 @@ void FieldVote::AddView(const sdk::Camera& camera, const sdk::LabelImage& labels
     g.sh = sh_.data();
     g.sh_coefficients = 1;
   } else {
-    g.means = field_.means.data();
-    g.log_scales = field_.log_scales.data();
-    g.quats = field_.rotations.data();
-    g.opacity_logits = field_.opacity_logits.data();
-    g.sh = field_.sh.data();
-    g.sh_coefficients = field_.sh_coefficients();
+    g = render::ViewOf(field_, /*active_sh_degree=*/0);
+    g.features = nullptr;
+    g.feature_dim = 0;
   }
   render::RenderOptions tile_lists_only;
   tile_lists_only.blend = false;  // AddBlendWeights walks the lists itself

@@ -251,15 +251,7 @@ TEST(FieldVoteParity, TheCudaVoteMatchesTheCpuVote) {
   const double origin[3] = {0, 0, 0}, centre[3] = {0, 0, 3.5};
   const sdk::Camera reference = render::LookAtCamera(width, height, 0.9 * width, origin, centre);
   const auto scene = render::RandomScene<float>(render::RenderCamera::FromSdk(reference), 20000, 3, 0, 11, 1.0, 6.0, 2.0);
-  sdk::GaussianField field;
-  field.sh_degree = 3;
-  field.identity_dim = 0;
-  field.means = scene.means;
-  field.log_scales = scene.log_scales;
-  field.rotations = scene.quats;
-  field.opacity_logits = scene.opacity_logits;
-  field.sh = scene.sh;
-  field.labels.assign(20000, sdk::kNoObject);
+  const sdk::GaussianField field = scene.ToField();
   std::vector<sdk::Camera> cameras;
   std::vector<sdk::LabelImage> ids;
   for (int v = 0; v < 6; ++v) {

@@ -147,6 +147,7 @@ TEST(PipelineRunner, BadOptionFailsBeforeAnyStageRuns) {
   EXPECT_EQ(events, 0);
 }
 
+// In process and from an isolated stage's child alike: the same error type and message.
 TEST(PipelineRunner, StageFailureNamesStageAndPlugin) {
   QuietLog quiet;
   plugin::PluginHost host;
@@ -154,11 +155,16 @@ TEST(PipelineRunner, StageFailureNamesStageAndPlugin) {
   pipeline::PipelineRunner runner(host, nullptr);
   auto frames = RampFrames();
   frames[1].depth = {};
-  try {
-    runner.Run(FullConfig(), frames);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "pointmap stage (org.ccgs.test.pointmap) failed: ramp1: has no depth");
+  for (const bool isolate : {false, true}) {
+    SCOPED_TRACE(isolate ? "isolated" : "in process");
+    try {
+      runner.Run(isolate ? Isolated(FullConfig()) : FullConfig(), frames);
+      FAIL();
+    } catch (const InputError& e) {
+      FAIL() << "came back as bad input: " << e.what();
+    } catch (const Error& e) {
+      EXPECT_STREQ(e.what(), "pointmap stage (org.ccgs.test.pointmap) failed: ramp1: has no depth");
+    }
   }
   EXPECT_THROW(runner.Run(FullConfig(), std::span<const sdk::Frame>()), InputError);
 }
@@ -296,21 +302,12 @@ TEST(PipelineRunner, AStopRequestInAnIsolatedSegmenterKeepsTheMasksSoFar) {
   EXPECT_FALSE(segmented.has_field);
 }
 
-TEST(PipelineRunner, AnIsolatedStagesFailureIsTheSameError) {
+TEST(PipelineRunner, ChecksOnWhatAnIsolatedStageHandsBackAreInputErrors) {
   QuietLog quiet;
   plugin::PluginHost host;
   host.ScanFolders({CCGS_TEST_GOOD_PLUGINS});
   pipeline::PipelineRunner runner(host, nullptr);
   auto frames = RampFrames();
-  frames[1].depth = {};
-  try {
-    runner.Run(Isolated(FullConfig()), frames);
-    FAIL();
-  } catch (const InputError& e) {
-    FAIL() << "came back as bad input: " << e.what();
-  } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "pointmap stage (org.ccgs.test.pointmap) failed: ramp1: has no depth");
-  }
   // A check on what came back from the child: every depth reading is missing, an input error.
   for (auto& f : frames) f.depth = sdk::DepthImage(32, 16, 1, 0.0f);
   try {

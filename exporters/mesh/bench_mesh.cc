@@ -103,7 +103,8 @@ int main(int argc, char** argv) {
       const core::Timer timer;
       const std::clock_t cpu = std::clock();
       const exporters::TriangleMesh mesh = exporters::ReconstructObjectMesh(graph.field(), node, options);
-      seconds += timer.Seconds();
+      const double object_seconds = timer.Seconds();
+      seconds += object_seconds;
       cpu_seconds += double(std::clock() - cpu) / CLOCKS_PER_SEC;
       const bool has_mesh = !mesh.triangles.empty();
       eligible += node.count() >= static_cast<std::size_t>(options.min_points);
@@ -135,7 +136,8 @@ int main(int argc, char** argv) {
                       {"class", gt_id != gt_of.end() && gt_class.contains(gt_id->second) ? gt_class[gt_id->second] : ""},
                       {"triangles", mesh.triangles.size() / 3},
                       {"overhang", overhang},
-                      {"chamfer", chamfer}});
+                      {"chamfer", chamfer},
+                      {"seconds", object_seconds}});
     }
     std::sort(chamfers.begin(), chamfers.end());
     const double median = chamfers.empty() ? 0 : chamfers[chamfers.size() / 2];
@@ -148,11 +150,13 @@ int main(int argc, char** argv) {
       std::printf("%s\n", doc.dump(2).c_str());
       return 0;
     }
-    std::printf("%-4s %-16s %9s %9s %9s %9s\n", "id", "class (gt)", "Gaussians", "triangles", "overhang", "Chamfer");
+    std::printf("%-4s %-16s %9s %9s %9s %9s %8s\n", "id", "class (gt)", "Gaussians", "triangles", "overhang", "Chamfer",
+                "seconds");
     for (const auto& r : rows) {
-      std::printf("%-4d %-16s %9zu %9zu %8.3fm %9s\n", r["id"].get<int>(), r["class"].get<std::string>().c_str(),
+      std::printf("%-4d %-16s %9zu %9zu %8.3fm %9s %8.2f\n", r["id"].get<int>(), r["class"].get<std::string>().c_str(),
                   r["gaussians"].get<std::size_t>(), r["triangles"].get<std::size_t>(), r["overhang"].get<double>(),
-                  r["chamfer"].is_null() ? "-" : (std::to_string(r["chamfer"].get<double>()).substr(0, 6) + "m").c_str());
+                  r["chamfer"].is_null() ? "-" : (std::to_string(r["chamfer"].get<double>()).substr(0, 6) + "m").c_str(),
+                  r["seconds"].get<double>());
     }
     std::printf("%zu of %zu objects with >= %d samples meshed, %zu within 5 cm of their Gaussians' box; median Chamfer "
                 "%.4f m; reconstruction %.2f s wall, %.2f s CPU\n",

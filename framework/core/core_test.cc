@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <link.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -158,6 +159,31 @@ TEST(StageCrashScopeDeathTest, AStackOverflowOnAWorkerThreadIsNamed) {
       },
       ::testing::ExitedWithCode(128 + SIGSEGV),
       "error: segment stage \\(org\\.example\\.deep\\) crashed \\(SIGSEGV\\) on frame 7 \\(rgb_7\\)");
+}
+
+// The worker stacks for crash reports live on the heap: a static thread_local buffer in a ccgs
+// library is part of the TLS block every thread of the process gets zeroed when it starts, which
+// made the tens of thousands of short threads of Open3D's Poisson reconstruction cost seconds.
+TEST(StageCrashScope, CcgsLibrariesAddLittleToEveryThreadsStaticTls) {
+  core::PrepareThreadForCrashReports();
+  struct Found {
+    std::size_t libraries = 0;
+    std::size_t tls_bytes = 0;
+  } found;
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, std::size_t, void* data) {
+        auto* f = static_cast<Found*>(data);
+        const std::string name = info->dlpi_name ? info->dlpi_name : "";
+        if (name.find("libccgs_") == std::string::npos) return 0;
+        ++f->libraries;
+        for (int k = 0; k < info->dlpi_phnum; ++k) {
+          if (info->dlpi_phdr[k].p_type == PT_TLS) f->tls_bytes += info->dlpi_phdr[k].p_memsz;
+        }
+        return 0;
+      },
+      &found);
+  ASSERT_GE(found.libraries, 1u);  // libccgs_core at least
+  EXPECT_LT(found.tls_bytes, 4096u) << "thread-local storage of the ccgs libraries";
 }
 
 TEST(AtomicFile, WritesCompleteFileAndLeavesNothingOnFailure) {

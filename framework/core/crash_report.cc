@@ -10,7 +10,9 @@
 #include <atomic>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <mutex>
+#include <new>
 #include <string>
 
 namespace ccgs::core {
@@ -129,6 +131,38 @@ void Copy(char* to, std::size_t size, const std::string& from) {
 
 }  // namespace
 
+namespace {
+
+// A thread's alternate signal stack, on the heap: a static thread_local array would be part of the
+// static TLS block that every thread of the process gets zeroed at its start (64 KiB for each of
+// the tens of thousands of short threads Open3D's Poisson reconstruction starts). Disabled and
+// freed when the thread ends.
+class AlternateStack {
+ public:
+  static constexpr std::size_t kSize = 64 * 1024;
+  void Install() {
+    memory_.reset(new (std::align_val_t(16)) char[kSize]);  // sanitizers need an aligned alternate stack
+    stack_t ss{};
+    ss.ss_sp = memory_.get();
+    ss.ss_size = kSize;
+    if (::sigaltstack(&ss, nullptr) != 0) memory_.reset();
+  }
+  ~AlternateStack() {
+    if (!memory_) return;
+    stack_t ss{};
+    ss.ss_flags = SS_DISABLE;
+    ::sigaltstack(&ss, nullptr);
+  }
+
+ private:
+  struct AlignedDelete {
+    void operator()(char* p) const { ::operator delete[](p, std::align_val_t(16)); }
+  };
+  std::unique_ptr<char[], AlignedDelete> memory_;
+};
+
+}  // namespace
+
 // An alternate stack, so that a stack overflow in the plugin still gets its line.
 void PrepareThreadForCrashReports() {
   static thread_local bool done = false;
@@ -138,11 +172,8 @@ void PrepareThreadForCrashReports() {
   // one and unmap it themselves when the thread ends (a replaced one makes that unmap fail).
   stack_t current{};
   if (::sigaltstack(nullptr, &current) == 0 && !(current.ss_flags & SS_DISABLE) && current.ss_size >= 32 * 1024) return;
-  alignas(16) static thread_local char stack[64 * 1024];  // sanitizers need an aligned alternate stack
-  stack_t ss {};
-  ss.ss_sp = stack;
-  ss.ss_size = sizeof stack;
-  ::sigaltstack(&ss, nullptr);
+  static thread_local AlternateStack stack;
+  stack.Install();
 }
 
 StageCrashScope::StageCrashScope(const char* stage, const std::string& plugin) {

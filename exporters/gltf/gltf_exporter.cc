@@ -155,7 +155,8 @@ void WriteSplatGltf(const std::filesystem::path& path, const scene::SceneGraph& 
     json extras = {{"id", node->id},
                    {"class", node->class_name.empty() ? json(nullptr) : json(node->class_name)},
                    {"color", node->color},
-                   {"bbox", BoxJson(frame.Box(node->bounds))},
+                   {"bbox", BoxJson(frame.Box(node->body))},
+                   {"bbox_all", BoxJson(frame.Box(node->bounds))},
                    {"gaussians", node->count()}};
     gltf_nodes.push_back({{"name", node->name}, {"mesh", meshes.size() - 1}, {"extras", extras}});
     gltf_nodes[0]["children"].push_back(gltf_nodes.size() - 1);

@@ -125,7 +125,8 @@ void WriteObjectsJson(const fs::path& path, const scene::SceneGraph& scene, cons
                 {"name", node.name},
                 {"class", node.class_name.empty() ? json(nullptr) : json(node.class_name)},
                 {"color", node.color},
-                {"bbox", {{"min", node.bounds.min}, {"max", node.bounds.max}}},
+                {"bbox", {{"min", node.body.min}, {"max", node.body.max}}},
+                {"bbox_all", {{"min", node.bounds.min}, {"max", node.bounds.max}}},
                 {"gaussians", node.count()},
                 {"files", files_of(node.id, false)},
                 {"ranges", ranges_of(node.id)}};

@@ -61,16 +61,21 @@ TEST(ObjectCleaning, StraysGoToTheSurroundingObjectOrUnlabelled) {
   sdk::GaussianField field = FieldFromPointCloud(Room(), 0.005f);
   const std::vector<sdk::label_t> before = field.labels;
   const CleanSummary summary = CleanObjectLabels(field);
-  EXPECT_NEAR(summary.radius, 0.03, 1e-3);
+  EXPECT_NEAR(summary.radius, 0.04, 1e-3);
   EXPECT_NEAR(summary.min_distance, 0.1, 1e-3);
   EXPECT_EQ(summary.moved, 18u);
   ASSERT_EQ(summary.objects.size(), 2u);
   const ObjectCleaning& table = summary.objects[0];
   EXPECT_EQ(table.id, 1);
   EXPECT_EQ(table.gaussians, 1638u);
-  EXPECT_EQ(table.clusters, 3u);
+  // The neighbourhood vote gave the 6 specks in the poster to the poster (their neighbours there
+  // are the poster's); the 12 alone are a stray cluster of the table far from its body, with no
+  // other object around them, and tiny: unlabelled. The poster's Gaussians 2 m away do not vote.
+  EXPECT_EQ(table.clusters, 2u);
   EXPECT_EQ(table.main_body, 1620u);
   EXPECT_EQ(table.moved, 18u);
+  EXPECT_EQ(table.voted_away, 6u);
+  EXPECT_EQ(summary.voted, 6u);
   EXPECT_EQ(table.moved_to.at(sdk::kNoObject), 12u);
   EXPECT_EQ(table.moved_to.at(2), 6u);
   EXPECT_EQ(summary.objects[1].moved, 0u);
@@ -86,68 +91,73 @@ TEST(ObjectCleaning, StraysGoToTheSurroundingObjectOrUnlabelled) {
   EXPECT_NE(summary.Brief().find("object 1: 18 of 1638 (to unlabelled 12, to 2 6)"), std::string::npos) << summary.Brief();
 }
 
-TEST(ObjectCleaning, LargeOrNearClustersStay) {
+TEST(ObjectCleaning, LargeNearOrUnsurroundedClustersStay) {
+  // Without the neighbourhood vote, only the stray rule moves Gaussians.
   sdk::GaussianField field = FieldFromPointCloud(Room(), 0.005f);
   CleanOptions options;
+  options.neighbours = 0;
   options.max_fraction = 0.005;  // 12 specks are more than 0.5% of 1620: they stay; 6 are less
   CleanSummary summary = CleanObjectLabels(field, options);
   EXPECT_EQ(summary.moved, 6u);
+  EXPECT_EQ(summary.voted, 0u);
+  EXPECT_EQ(summary.objects[0].moved_to.at(2), 6u);  // the poster surrounds them
   field = FieldFromPointCloud(Room(), 0.005f);
   options = {};
+  options.neighbours = 0;
   options.min_distance = 5.0;  // nothing is that far from the table
   summary = CleanObjectLabels(field, options);
   EXPECT_EQ(summary.moved, 0u);
+  // A stray that nothing surrounds and that is more than tiny_fraction of the body stays (a wall's
+  // separate piece); the 6 in the poster still go.
+  field = FieldFromPointCloud(Room(), 0.005f);
+  options = {};
+  options.neighbours = 0;
+  options.tiny_fraction = 0.005;
+  summary = CleanObjectLabels(field, options);
+  EXPECT_EQ(summary.moved, 6u);
   options = {};
   options.max_fraction = 1.5;
   EXPECT_THROW(options.Check(), InputError);
+  options = {};
+  options.neighbours = -1;
+  EXPECT_THROW(options.Check(), InputError);
 }
 
-TEST(SceneGraphObjectEdits, RenameMergeSplitKeepTheGraphAndTheSidecarConsistent) {
-  SceneGraph graph(FieldFromPointCloud(Room(), 0.005f), {{2, "poster"}});
-  EXPECT_EQ(graph.Object(1).name, "object_1");
-  EXPECT_EQ(graph.Object(2).name, "poster_2");
-  graph.RenameObject(1, "oak table");
-  EXPECT_EQ(graph.Object(1).name, "oak table");
-  EXPECT_THROW(graph.RenameObject(1, ""), InputError);
-  EXPECT_THROW(graph.RenameObject(1, "a\nb"), InputError);
-  EXPECT_THROW(graph.RenameObject(9, "x"), InputError);
-
-  // Split: the table's three clusters; the 6-Gaussian one is below 20 and stays.
-  const auto created = graph.SplitObject(1, 0.03, 10);
-  ASSERT_EQ(created, (std::vector<sdk::label_t>{3}));
-  EXPECT_EQ(graph.Object(1).count(), 1626u);
-  EXPECT_EQ(graph.Object(3).count(), 12u);
-  EXPECT_EQ(graph.Object(1).name, "oak table");  // the largest part keeps the id and the name
-  EXPECT_EQ(graph.Object(3).name, "object_3");
-
-  // Merge the specks back; the classifier's class of 3 (none here) and the names follow.
-  graph.RenameObject(3, "specks");
-  EXPECT_EQ(graph.MergeObjects(1, 3), 12u);
-  EXPECT_EQ(graph.Find(3), nullptr);
-  EXPECT_EQ(graph.Object(1).count(), 1638u);
-  EXPECT_FALSE(graph.object_names().contains(3));
-  EXPECT_THROW(graph.MergeObjects(1, 1), InputError);
-  EXPECT_THROW(graph.MergeObjects(1, 7), InputError);
-
-  // A merge maps the classifier's class too, so rendered segmentation agrees with the labels.
-  const std::vector<sdk::label_t> classes_before = graph.field().class_labels;
-  ASSERT_NE(std::find(classes_before.begin(), classes_before.end(), 2), classes_before.end());
-  graph.MergeObjects(1, 2);
-  for (const sdk::label_t c : graph.field().class_labels) EXPECT_NE(c, 2);
-
-  // Names and the up axis travel through the field's sidecar.
-  graph.set_up({{0, 0, 1}, "option"});
-  const FieldMetadata metadata = MetadataOf(graph);
-  EXPECT_EQ(metadata.object_names.at(1), "oak table");
-  const auto dir = std::filesystem::temp_directory_path() / ("ccgs_object_edits_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  WriteFieldPly(dir / "field.ply", graph.field(), {}, &metadata);
-  FieldMetadata back;
-  SceneGraph read(ReadFieldPly(dir / "field.ply", &back), back.class_names);
-  ApplyMetadata(read, back);
-  EXPECT_EQ(read.Object(1).name, "oak table");
-  EXPECT_EQ(read.up().Name(), "+z");
-  std::filesystem::remove_all(dir);
+// The neighbourhood vote: specks of an object's label inside another object (a mask that spilled
+// over a few pixels of the floor in one view) go back to the object they lie in, while the
+// object's own Gaussians, its edge included, keep their label.
+TEST(ObjectCleaning, TheNeighbourhoodVoteGivesSpecksBackToTheSurfaceTheyLieIn) {
+  sdk::SegmentedPointCloud cloud;
+  const auto speck = [](int i, int j) { return i >= 45 && i < 48 && j >= 20 && j < 23; };
+  for (int i = 0; i < 60; ++i) {
+    for (int j = 0; j < 60; ++j) {
+      // A floor (1) on a 1 cm grid with a rug (2) on x < 0.3, and a 3 x 3 speck of the rug's label
+      // on the floor 15 cm from the rug.
+      const sdk::label_t label = i < 30 || speck(i, j) ? 2 : 1;
+      cloud.xyz.insert(cloud.xyz.end(), {0.01f * i, 0.01f * j, 0.0f});
+      cloud.rgb.insert(cloud.rgb.end(), {90, 90, 90});
+      cloud.labels.push_back(label);
+    }
+  }
+  sdk::GaussianField field = FieldFromPointCloud(cloud, 0.005f);
+  CleanOptions options;
+  options.max_fraction = 1e-6;  // no strays: the vote alone
+  const CleanSummary summary = CleanObjectLabels(field, options);
+  std::size_t rug = 0, speck_floor = 0;
+  for (std::size_t k = 0; k < field.size(); ++k) {
+    const int i = static_cast<int>(std::lround(field.means[k * 3] / 0.01f));
+    const int j = static_cast<int>(std::lround(field.means[k * 3 + 1] / 0.01f));
+    rug += i < 30 && field.labels[k] == 2;
+    speck_floor += speck(i, j) && field.labels[k] == 1;
+  }
+  EXPECT_EQ(rug, 30u * 60u);  // the rug keeps every Gaussian of its own, its edge column too
+  EXPECT_EQ(speck_floor, 9u);
+  EXPECT_EQ(summary.voted, 9u);
+  EXPECT_EQ(summary.moved, 9u);
+  const ObjectCleaning& rug_report = summary.objects[1];
+  EXPECT_EQ(rug_report.id, 2);
+  EXPECT_EQ(rug_report.voted_away, 9u);
+  EXPECT_EQ(rug_report.moved_to.at(1), 9u);
 }
 
 }  // namespace

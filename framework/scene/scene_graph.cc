@@ -23,6 +23,36 @@ std::array<float, 3> Bounds::Center() const {
   return {0.5f * (min[0] + max[0]), 0.5f * (min[1] + max[1]), 0.5f * (min[2] + max[2])};
 }
 
+Bounds BodyBounds(const sdk::GaussianField& field, std::span<const std::uint32_t> gaussians) {
+  Bounds all;
+  for (const std::uint32_t i : gaussians) all.Add(&field.means[i * 3]);
+  constexpr std::size_t kFewest = 20;
+  constexpr double kTrim = 0.01;  // share of the opacity left out at each end of each axis
+  if (gaussians.size() < kFewest) return all;
+  std::vector<double> weight(gaussians.size());
+  double total = 0;
+  for (std::size_t k = 0; k < gaussians.size(); ++k) {
+    weight[k] = 1.0 / (1.0 + std::exp(-double(field.opacity_logits[gaussians[k]])));
+    total += weight[k];
+  }
+  if (!(total > 0)) std::fill(weight.begin(), weight.end(), 1.0), total = static_cast<double>(weight.size());
+  Bounds body;
+  std::vector<std::uint32_t> order(gaussians.size());
+  for (int a = 0; a < 3; ++a) {
+    for (std::uint32_t k = 0; k < order.size(); ++k) order[k] = k;
+    const auto coordinate = [&](std::uint32_t k) { return field.means[gaussians[k] * 3 + a]; };
+    std::sort(order.begin(), order.end(), [&](std::uint32_t x, std::uint32_t y) { return coordinate(x) < coordinate(y); });
+    // The first centre past kTrim of the weight from below, and the same from above.
+    double below = 0, above = 0;
+    std::size_t lo = 0, hi = order.size() - 1;
+    while (lo < hi && (below += weight[order[lo]]) < kTrim * total) ++lo;
+    while (hi > lo && (above += weight[order[hi]]) < kTrim * total) --hi;
+    body.min[a] = coordinate(order[lo]);
+    body.max[a] = coordinate(order[hi]);
+  }
+  return body;
+}
+
 sdk::GaussianField SubsetField(const sdk::GaussianField& f, std::span<const std::uint32_t> indices) {
   sdk::GaussianField out;
   out.sh_degree = f.sh_degree;
@@ -106,7 +136,9 @@ void SceneGraph::Rebuild() {
     node.gaussians.push_back(static_cast<std::uint32_t>(i));
     node.bounds.Add(&field_.means[i * 3]);
   }
+  unlabelled_.body = BodyBounds(field_, unlabelled_.gaussians);
   for (ObjectNode& node : objects_) {
+    node.body = BodyBounds(field_, node.gaussians);
     node.color = io::LabelColour(node.id);
     const auto it = class_names_.find(node.id);
     node.class_name = it == class_names_.end() ? "" : it->second;
@@ -228,9 +260,11 @@ void SceneGraph::TranslateObject(sdk::label_t id, const std::array<float, 3>& of
   for (const std::uint32_t i : node.gaussians) {
     for (int a = 0; a < 3; ++a) field_.means[i * 3 + a] += offset[a];
   }
-  for (int a = 0; a < 3; ++a) {
-    node.bounds.min[a] += offset[a];
-    node.bounds.max[a] += offset[a];
+  for (Bounds* box : {&node.bounds, &node.body}) {
+    for (int a = 0; a < 3; ++a) {
+      box->min[a] += offset[a];
+      box->max[a] += offset[a];
+    }
   }
 }
 
@@ -259,6 +293,7 @@ void SceneGraph::RotateObject(sdk::label_t id, const std::array<double, 4>& q, c
     for (int a = 0; a < 4; ++a) g[a] = static_cast<float>(turned[a]);
     sh_rotation.Apply(&field_.sh[i * sh_per]);
   }
+  node.body = BodyBounds(field_, node.gaussians);
 }
 
 sdk::GaussianField SceneGraph::ExtractObject(sdk::label_t id) const { return SubsetField(field_, Object(id).gaussians); }

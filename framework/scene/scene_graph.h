@@ -35,11 +35,20 @@ struct ObjectNode {
                                      // known, else "object_<id>"; "unlabelled" for the unlabelled node
   std::string class_name;            // empty when unknown
   std::array<std::uint8_t, 3> color = {0, 0, 0};  // display colour (io::LabelColour of the id)
-  Bounds bounds;                                   // of the Gaussian centres
+  Bounds bounds;                                   // of every Gaussian centre
+  Bounds body;                                     // of the object's body (BodyBounds): what objects.json,
+                                                   // the glTF extras and the viewer show as its box
   std::vector<std::uint32_t> gaussians;            // ascending indices into the field
 
   std::size_t count() const { return gaussians.size(); }
 };
+
+// The box of an object's body: on each axis, the span between the 1% and 99% points of its
+// Gaussians' opacity (a Gaussian's share is its opacity after the sigmoid), so the faint haze a
+// splat keeps a few centimetres around every object (Gaussians of opacity ~0.1 that barely show)
+// does not swell the box; the box of every centre is Bounds. Unweighted when every opacity is 0;
+// every centre for fewer than 20 Gaussians.
+Bounds BodyBounds(const sdk::GaussianField& field, std::span<const std::uint32_t> gaussians);
 
 // Throws ccgs::InputError when `name` cannot name object `id` (empty, over 200 bytes, control characters).
 void CheckObjectName(sdk::label_t id, const std::string& name);

@@ -258,7 +258,8 @@ json ViewerScene::Describe() const {
                        {"class", node.class_name.empty() ? json(nullptr) : json(node.class_name)},
                        {"color", node.color},
                        {"gaussians", node.count()},
-                       {"bbox", {{"min", node.bounds.min}, {"max", node.bounds.max}}},
+                       {"bbox", {{"min", node.body.min}, {"max", node.body.max}}},
+                       {"bbox_all", {{"min", node.bounds.min}, {"max", node.bounds.max}}},
                        {"files", object_files_.contains(id) ? object_files_[id] : json::array()}});
   }
   const std::size_t n = order_.size();

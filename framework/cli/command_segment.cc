@@ -2,9 +2,10 @@
 // field trained elsewhere (Inria 3DGS, gsplat, nerfstudio's ns-export, a ccgs field) without
 // retraining it. It builds the scene config — masks from files or a segmenter, pointmaps from the
 // dataset's depth or rendered from the field itself, pointmap association, the lift stage
-// (org.ccgs.optimizer.lift) reading the field — runs it as `ccgs run` does and writes the usual
-// result folder (field.ply with label + identity columns, masks, exports, summary, report),
-// together with the scene.yaml that `ccgs run` repeats it from.
+// (org.ccgs.optimizer.lift) reading the field, with --refine its identity-only optimisation — runs
+// it as `ccgs run` does and writes the usual result folder (field.ply with label + identity
+// columns, masks, exports, summary, report), together with the scene.yaml that `ccgs run` repeats
+// it from.
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -47,6 +48,8 @@ struct SegmentArgs {
   double min_share = 0.5;
   double min_weight = 0.05;
   std::string device = "cpu";
+  bool refine = false;
+  int refine_iterations = 300;
   int width = 0, height = 0;
   int test_every = 0;
   std::string exports = "ply,glb,cloud";
@@ -129,6 +132,7 @@ std::string SceneConfigText(const SegmentArgs& a, const std::string& field, cons
        << "associator:\n  plugin: " << PluginId(a.associator, "associator") << "\n"
        << "optimizer:\n  plugin: org.ccgs.optimizer.lift\n  options:\n    min_share: " << a.min_share
        << "\n    min_weight: " << a.min_weight << "\n    device: " << Quoted(a.device) << "\n";
+  if (a.refine) yaml << "    refine: true\n    refine_iterations: " << a.refine_iterations << "\n";
   if (!a.exports.empty() && a.exports != "none") yaml << "export:\n  formats: [" << a.exports << "]\n  per_object: true\n";
   return yaml.str();
 }
@@ -167,8 +171,16 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   command.add_option("--device", a->device,
-                     "Where the vote runs: cpu, cuda, cuda:N or auto (CUDA when a usable GPU is present)")
+                     "Where the vote (and --refine) runs: cpu, cuda, cuda:N or auto (CUDA when a usable GPU is "
+                     "present)")
       ->capture_default_str();
+  command.add_flag("--refine", a->refine,
+                   "After the vote, refine the identities by a short optimisation of the paper's 2D and 3D "
+                   "cross-entropy (L_2d, L_3d against the vote's labels) with geometry and colour frozen, on --device; "
+                   "labels = the classifier's argmax");
+  command.add_option("--refine-iterations", a->refine_iterations, "Iterations of --refine (one training view each)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   command.add_option("--width", a->width, "Working width (with --height; default: native)")->check(CLI::Range(0, 1 << 15));
   command.add_option("--height", a->height, "Working height")->check(CLI::Range(0, 1 << 15));
   command.add_option("--test-every", a->test_every, "Hold out every n-th frame (0: use every frame)")

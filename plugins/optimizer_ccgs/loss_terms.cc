@@ -200,13 +200,16 @@ std::vector<std::unique_ptr<LossTerm>> BuildLossTerms(const OptimizerOptions& op
                                                       const sdk::OptimizationInput& input, core::Device device) {
   std::vector<std::unique_ptr<LossTerm>> terms;
   // The order is the order of the total's sum.
-  terms.push_back(std::make_unique<ImageTerm>(options.lambda_dssim, device));
-  if (options.plane_regularization && options.w_plane > 0) terms.push_back(std::make_unique<PlaneTerm>(options.w_plane));
+  // The geometry terms only where geometry trains.
+  const bool geometry = options.train_geometry;
+  if (geometry) terms.push_back(std::make_unique<ImageTerm>(options.lambda_dssim, device));
+  if (geometry && options.plane_regularization && options.w_plane > 0)
+    terms.push_back(std::make_unique<PlaneTerm>(options.w_plane));
   if (!input.masks.empty() && options.w_2d > 0) terms.push_back(std::make_unique<Identity2dTerm>(options.w_2d));
   if (options.w_3d > 0) terms.push_back(std::make_unique<Identity3dTerm>(options.w_3d, options.l3d_samples, device));
   const bool any_depth = std::any_of(input.frames.begin(), input.frames.end(),
                                      [](const sdk::Frame& f) { return !f.depth.empty(); });
-  if (options.depth_weight > 0 && any_depth)
+  if (geometry && options.depth_weight > 0 && any_depth)
     terms.push_back(std::make_unique<DepthTerm>(options.depth_weight, input.frames, device));
   RenderChannels taken;
   for (const auto& term : terms) {

@@ -117,6 +117,7 @@ class LossTerm {
 
 // The active terms of `options` over `input`, their buffers on `device`: L_img (always), then
 // L_plane, L_2d, L_3d and the depth loss where their weights are positive and their inputs exist.
+// With options.train_geometry false only L_2d and L_3d (the terms that move no geometry).
 // Throws ccgs::Error if two terms declare the same image-space channel.
 std::vector<std::unique_ptr<LossTerm>> BuildLossTerms(const OptimizerOptions& options,
                                                       const sdk::OptimizationInput& input, core::Device device);

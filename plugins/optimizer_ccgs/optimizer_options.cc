@@ -32,6 +32,8 @@ const sdk::OptionSchema<OptimizerOptions>& OptimizerSchema() {
       sdk::Flag("split_projection", &O::split_projection, "project split Gaussians onto the parent's local plane"),
       sdk::Flag("l2d_ignore_unlabelled", &O::l2d_ignore_unlabelled,
                 "leave pixels without a mask out of L_2d (false: a background class)"),
+      sdk::Flag("train_geometry", &O::train_geometry,
+                "false: geometry and colour stay as they start; only identity and classifier train (L_2d, L_3d)"),
       Int("identity_dim", &O::identity_dim, 1, 64, "length of the identity encoding"),
       Int("plane_knn", &O::plane_knn, 3, 64, "same-class neighbours per plane fit"),
       Int("l3d_samples", &O::l3d_samples, 0, kCount, "Gaussians sampled per iteration for L_3d (0 = all)"),
@@ -79,6 +81,9 @@ void OptimizerOptions::Check() const {
   CCGS_CHECK_INPUT(densify_until >= densify_from,
                    "optimizer options 'densify_from' (" << densify_from << ") and 'densify_until' ("
                                                         << densify_until << ") must satisfy from <= until");
+  CCGS_CHECK_INPUT(train_geometry || w_2d > 0 || w_3d > 0,
+                   "optimizer option 'train_geometry' is false (identity only) but 'w_2d' and 'w_3d' are both 0: "
+                   "nothing would train");
 }
 
 int OptimizerOptions::Scaled(int reference_value, int floor) const {

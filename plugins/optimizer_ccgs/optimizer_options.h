@@ -41,6 +41,12 @@ struct OptimizerOptions {
   // them out of L_2d (true) or train them as a "background" class (false, Gaussian Grouping's way).
   bool l2d_ignore_unlabelled = true;
 
+  // false: the geometry (means, scales, rotations, opacities) and colour (SH) of the start field
+  // stay as they are, bit for bit: no image, plane or depth loss, no Adam step of those groups, no
+  // densification, pruning, opacity reset or plane refit; only the identity encodings and the
+  // classifier train, on L_2d and L_3d (the refinement of a field segmented by the lift stage).
+  bool train_geometry = true;
+
   // Identity encoding and plane fitting.
   int identity_dim = 16;
   // Gaussians L_3d is evaluated on per iteration (a fresh random sample each time, an unbiased
@@ -99,7 +105,7 @@ struct OptimizerOptions {
   int progress_interval = 10;  // iterations between progress events
 
   // Throws ccgs::InputError naming the first bad field (the schema's ranges, then densify_from <=
-  // densify_until).
+  // densify_until, then an identity-only run without an identity term).
   void Check() const;
   // An interval or iteration of the reference schedule, scaled to `iterations` and at least
   // `floor` (intervals keep a floor so that short runs do not refit or densify every iteration).

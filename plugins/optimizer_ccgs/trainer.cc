@@ -33,6 +33,19 @@ void Upload(render::DeviceArray<T>* array, core::Device device, const std::vecto
   array->CopyFromHost(host);
 }
 
+// The classes the classifier scores: `base` (P^s's labels, kNoObject among them the background
+// class, or a start field's classes) and every mask id, kNoObject from the masks only when
+// unlabelled pixels train a background class.
+std::vector<sdk::label_t> TrainingClasses(std::vector<sdk::label_t> base, std::span<const sdk::MaskSet> masks,
+                                          bool ignore_unlabelled) {
+  std::vector<sdk::label_t> mask_ids = CollectClasses(masks, sdk::SegmentedPointCloud{});
+  if (ignore_unlabelled) mask_ids.erase(std::remove(mask_ids.begin(), mask_ids.end(), sdk::kNoObject), mask_ids.end());
+  base.insert(base.end(), mask_ids.begin(), mask_ids.end());
+  std::sort(base.begin(), base.end());
+  base.erase(std::unique(base.begin(), base.end()), base.end());
+  return base;
+}
+
 }  // namespace
 
 // A plane refit running on a CPU thread while the device trains (CUDA back end).
@@ -42,11 +55,17 @@ struct Trainer::PendingRefit {
 };
 
 Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& input)
+    : Trainer(options, input, nullptr) {}
+
+Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& input, const sdk::GaussianField& start)
+    : Trainer(options, input, &start) {}
+
+Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& input, const sdk::GaussianField* start)
     : options_(options), rng_(options.seed) {
   options_.Check();
   device_ = core::ResolveDevice(options_.device);
   mirror_ = DeviceMirror(device_);
-  CCGS_CHECK_INPUT(input.cloud != nullptr, "optimiser: no segmented point cloud given");
+  CCGS_CHECK_INPUT(start || input.cloud != nullptr, "optimiser: no segmented point cloud given");
   CCGS_CHECK_INPUT(!input.frames.empty(), "optimiser: no training frames given");
   CCGS_CHECK_INPUT(input.masks.empty() || input.masks.size() == input.frames.size(),
                    "optimiser: " << input.masks.size() << " mask sets for " << input.frames.size()
@@ -54,21 +73,14 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
   // Without P^s (a 2D-only association) the frames' depth stands in for it.
   sdk::SegmentedPointCloud fallback;
   const sdk::SegmentedPointCloud* cloud = input.cloud;
-  if (cloud->size() == 0) {
+  if (!start && cloud->size() == 0) {
     fallback = CloudFromFrames(input.frames, input.masks, options_.max_initial_gaussians);
     cloud = &fallback;
     CCGS_WARN("optimiser: no segmented point cloud given; initialised from " << fallback.size()
                                                                              << " depth points labelled by the masks");
   }
-  classes_ = CollectClasses(options_.l2d_ignore_unlabelled ? std::span<const sdk::MaskSet>() : input.masks, *cloud);
-  if (options_.l2d_ignore_unlabelled) {
-    // Mask ids the cloud lacks still need a class.
-    std::vector<sdk::label_t> extra = CollectClasses(input.masks, sdk::SegmentedPointCloud{});
-    extra.erase(std::remove(extra.begin(), extra.end(), sdk::kNoObject), extra.end());
-    classes_.insert(classes_.end(), extra.begin(), extra.end());
-    std::sort(classes_.begin(), classes_.end());
-    classes_.erase(std::unique(classes_.begin(), classes_.end()), classes_.end());
-  }
+  classes_ = TrainingClasses(start ? start->class_labels : std::vector<sdk::label_t>(cloud->labels.begin(), cloud->labels.end()),
+                             input.masks, options_.l2d_ignore_unlabelled);
   background_class_ = ClassIndex(classes_, sdk::kNoObject);
   views_.resize(input.frames.size());
   std::vector<std::int32_t> classes;
@@ -81,7 +93,7 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
                                           << "x" << frame.rgb.channels << " image for a " << frame.camera.width
                                           << "x" << frame.camera.height << " camera");
     view.camera = render::RenderCamera::FromSdk(frame.camera);
-    Upload(&view.rgb, device_, frame.rgb.pixels);
+    if (options_.train_geometry) Upload(&view.rgb, device_, frame.rgb.pixels);  // only the image loss reads it
     if (!input.masks.empty()) {
       const sdk::LabelImage& labels = input.masks[i].labels;
       CCGS_CHECK_INPUT(labels.width == frame.rgb.width && labels.height == frame.rgb.height && labels.channels == 1,
@@ -98,12 +110,16 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
       Upload(&view.classes, device_, classes);
     }
   }
-  InitialField init = InitializeField(*cloud, classes_, options_.sh_degree, options_.identity_dim,
-                                      options_.max_initial_gaussians, options_.seed);
-  host_.field = std::move(init.field);
-  host_.ResetAuxiliary();
-  host_.targets = std::move(init.targets);
-  classifier_ = std::move(init.classifier);
+  if (start) {
+    StartFrom(*start);
+  } else {
+    InitialField init = InitializeField(*cloud, classes_, options_.sh_degree, options_.identity_dim,
+                                        options_.max_initial_gaussians, options_.seed);
+    host_.field = std::move(init.field);
+    host_.ResetAuxiliary();
+    host_.targets = std::move(init.targets);
+    classifier_ = std::move(init.classifier);
+  }
   m_classifier_w_.m.assign(classifier_.weights.size(), 0.f);
   m_classifier_w_.v.assign(classifier_.weights.size(), 0.f);
   m_classifier_b_.m.assign(classifier_.bias.size(), 0.f);
@@ -130,8 +146,46 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
   sums_.SetDevice(device_);
   sums_.Resize(sums);
   sums_.SetZero();
-  if (options_.plane_regularization || options_.split_projection) RefitPlanes();
+  if (options_.train_geometry && (options_.plane_regularization || options_.split_projection)) RefitPlanes();
   StateChangedOnHost();
+}
+
+void Trainer::StartFrom(const sdk::GaussianField& start) {
+  const std::int64_t n = static_cast<std::int64_t>(start.size());
+  const int d = options_.identity_dim;
+  const std::size_t k_start = start.class_labels.size();
+  CCGS_CHECK_INPUT(n > 0, "optimiser: the start field has no Gaussians");
+  CCGS_CHECK_INPUT(start.identity_dim == d && start.identity.size() == static_cast<std::size_t>(n) * d,
+                   "optimiser: the start field has identity_dim " << start.identity_dim << " (" << start.identity.size()
+                                                                   << " values for " << n
+                                                                   << " Gaussians); option 'identity_dim' is " << d);
+  CCGS_CHECK_INPUT(k_start > 0 && start.classifier_weights.size() == k_start * d &&
+                       start.classifier_bias.size() == k_start && start.labels.size() == static_cast<std::size_t>(n),
+                   "optimiser: the start field has no classifier for its " << k_start << " classes ("
+                                                                           << start.classifier_weights.size()
+                                                                           << " weights, " << start.classifier_bias.size()
+                                                                           << " biases, " << start.labels.size()
+                                                                           << " labels)");
+  host_.field = start;
+  host_.ResetAuxiliary();
+  if (!options_.train_geometry) {
+    // Nothing reads the moments of the frozen groups or the densification statistics.
+    for (AdamMoments* m : {&host_.m_means, &host_.m_log_scales, &host_.m_rotations, &host_.m_opacity, &host_.m_sh})
+      m->m = {}, m->v = {};
+    host_.grad_accum = {}, host_.grad_count = {}, host_.max_radii = {};
+  }
+  const int classes_n = static_cast<int>(classes_.size());
+  classifier_.dim = d;
+  classifier_.classes = classes_n;
+  classifier_.weights.assign(static_cast<std::size_t>(classes_n) * d, 0.f);
+  classifier_.bias.assign(classes_n, 0.f);
+  for (std::size_t k = 0; k < k_start; ++k) {
+    const int row = ClassIndex(classes_, start.class_labels[k]);
+    std::copy_n(start.classifier_weights.begin() + k * d, d, classifier_.weights.begin() + static_cast<std::size_t>(row) * d);
+    classifier_.bias[row] = start.classifier_bias[k];
+  }
+  for (std::int64_t i = 0; i < n; ++i)
+    host_.targets[i] = start.labels[i] == sdk::kNoObject ? -1 : ClassIndex(classes_, start.labels[i]);
 }
 
 Trainer::~Trainer() {
@@ -273,7 +327,8 @@ render::GaussianParams Trainer::Params() const {
   g.opacity_logits = On(f.opacity_logits);
   g.sh = On(f.sh);
   g.sh_coefficients = f.sh_coefficients();
-  g.sh_degree = std::min(active_sh_degree(), f.sh_degree);
+  // Without a term reading colour, degree 0 is the cheapest projection (the colour is not blended).
+  g.sh_degree = channels_.color ? std::min(active_sh_degree(), f.sh_degree) : 0;
   g.features = On(f.identity);
   g.feature_dim = f.identity_dim;
   return g;
@@ -332,14 +387,14 @@ void Trainer::Step() {
   sdk::GaussianField& f = host_.field;
   const render::GaussianParams params = Params();
 
-  // Render colour, identity features and, when a term reads it, depth.
-  color_.Resize(pixels * 3);
+  // Render identity features and, when a term reads them, colour and depth.
+  if (channels_.color) color_.Resize(pixels * 3);
   features_.Resize(pixels * d);
   render::RenderOptions ropts;
   const float grey = static_cast<float>(options_.background);
   ropts.background = {grey, grey, grey};
   render::RenderOutputs outputs;
-  outputs.color = color_.data();
+  outputs.color = channels_.color ? color_.data() : nullptr;
   outputs.features = features_.data();
   if (channels_.depth) {
     depth_.Resize(pixels);
@@ -371,11 +426,11 @@ void Trainer::Step() {
   step.width = w;
   step.height = h;
   step.feature_dim = d;
-  step.color = color_.data();
+  step.color = channels_.color ? color_.data() : nullptr;
   step.features = features_.data();
   step.depth = channels_.depth ? depth_.data() : nullptr;
   step.alpha = channels_.depth ? alpha_.data() : nullptr;
-  step.target_rgb = view.rgb.data();
+  step.target_rgb = view.rgb.empty() ? nullptr : view.rgb.data();
   step.classes = view.classes.empty() ? nullptr : view.classes.data();
   step.labelled_pixels = view.labelled_pixels;
   step.v_color = channels_.color ? v_color_.data() : nullptr;
@@ -392,7 +447,8 @@ void Trainer::Step() {
   step.plane_normals = On(host_.planes.normals);
   step.plane_valid = On(host_.planes.valid);
   step.plane_count = plane_count_;
-  step.v_means = v_means_.data();
+  const bool geometry = options_.train_geometry;
+  step.v_means = geometry ? v_means_.data() : nullptr;
   step.v_identity = v_identity_.data();
   step.classifier = ClassifierOnDevice();
   step.identity_workspace = &identity_workspace_;
@@ -419,38 +475,42 @@ void Trainer::Step() {
   };
   run_terms(GradientSpace::kImage);
 
-  // Backward through the rasteriser.
-  v_means_.Resize(n * 3);
-  v_log_scales_.Resize(n * 3);
-  v_rotations_.Resize(n * 4);
-  v_opacity_.Resize(n);
-  v_sh_.Resize(f.sh.size());
+  // Backward through the rasteriser: the identity gradients, and those of geometry and colour
+  // where they train.
   v_identity_.Resize(n * d);
-  v_means2d_.Resize(n * 2);
   render::OutputGradients og;
   og.v_color = step.v_color;
   og.v_features = step.v_features;
   og.v_depth = step.v_depth;
   og.v_alpha = step.v_alpha;
   render::GaussianGradients gg;
-  gg.v_means = v_means_.data();
-  gg.v_log_scales = v_log_scales_.data();
-  gg.v_quats = v_rotations_.data();
-  gg.v_opacity_logits = v_opacity_.data();
-  gg.v_sh = v_sh_.data();
   gg.v_features = v_identity_.data();
-  gg.v_means2d = v_means2d_.data();
+  if (geometry) {
+    v_means_.Resize(n * 3);
+    v_log_scales_.Resize(n * 3);
+    v_rotations_.Resize(n * 4);
+    v_opacity_.Resize(n);
+    v_sh_.Resize(f.sh.size());
+    v_means2d_.Resize(n * 2);
+    gg.v_means = v_means_.data();
+    gg.v_log_scales = v_log_scales_.data();
+    gg.v_quats = v_rotations_.data();
+    gg.v_opacity_logits = v_opacity_.data();
+    gg.v_sh = v_sh_.data();
+    gg.v_means2d = v_means2d_.data();
+  }
   render::Backward(params, forward_, og, gg);  // times itself ("backward")
   clock.Restart();
 
   // The Gaussian-space terms add to the gradients the backward wrote.
-  step.v_means = v_means_.data();
+  step.v_means = gg.v_means;
   step.v_identity = v_identity_.data();
   run_terms(GradientSpace::kGaussian);
 
   // Densification statistics (before the parameters move), then Adam.
-  AccumulateScreenGradients(device_, forward_.radii.data(), v_means2d_.data(), n, w, h, On(host_.grad_accum),
-                            On(host_.grad_count), On(host_.max_radii));
+  if (geometry)
+    AccumulateScreenGradients(device_, forward_.radii.data(), v_means2d_.data(), n, w, h, On(host_.grad_accum),
+                              On(host_.grad_count), On(host_.max_radii));
   AdamUpdates();
   clock.Lap("optimizer");
   losses_current_ = false;
@@ -483,18 +543,20 @@ void Trainer::AdamUpdates() {
   sh.row_active = sdk::ShCoefficientCount(active_sh_degree()) * 3;
   sh.row_primary = 3;
   sh.secondary = at(options_.lr_sh_rest);
-  const AdamGroup groups[] = {group(f.means, host_.m_means, v_means_, lr_pos),
+  const AdamGroup groups[] = {group(f.identity, host_.m_identity, v_identity_, options_.lr_identity),
+                              group(classifier_.weights, m_classifier_w_, v_classifier_w_, options_.lr_classifier),
+                              group(classifier_.bias, m_classifier_b_, v_classifier_b_, options_.lr_classifier),
+                              group(f.means, host_.m_means, v_means_, lr_pos),
                               group(f.log_scales, host_.m_log_scales, v_log_scales_, options_.lr_scaling),
                               group(f.rotations, host_.m_rotations, v_rotations_, options_.lr_rotation),
                               group(f.opacity_logits, host_.m_opacity, v_opacity_, options_.lr_opacity),
-                              group(f.identity, host_.m_identity, v_identity_, options_.lr_identity),
-                              sh,
-                              group(classifier_.weights, m_classifier_w_, v_classifier_w_, options_.lr_classifier),
-                              group(classifier_.bias, m_classifier_b_, v_classifier_b_, options_.lr_classifier)};
-  AdamGroups(device_, groups, static_cast<int>(std::size(groups)));
+                              sh};
+  // Frozen geometry and colour: only the first three (identity and classifier) step.
+  AdamGroups(device_, groups, options_.train_geometry ? static_cast<int>(std::size(groups)) : 3);
 }
 
 void Trainer::Schedules() {
+  if (!options_.train_geometry) return;  // every schedule moves geometry or colour
   const int it = iteration_;  // iterations done, as 3DGS counts
   const int from = options_.DensifyFrom(), until = options_.DensifyUntil();
   const int interval = options_.DensificationInterval();
@@ -597,6 +659,26 @@ sdk::GaussianField Trainer::Field() const {
   return field;
 }
 
+bool StepWithProgress(Trainer& trainer, int iterations, int progress_interval, const std::string& step_name,
+                      const sdk::ProgressCallback& progress, const std::function<void(const Trainer&)>& after_step) {
+  while (trainer.iteration() < iterations) {
+    trainer.Step();
+    if (after_step) after_step(trainer);
+    const bool report = trainer.iteration() % progress_interval == 0 || trainer.iteration() == iterations;
+    if (!report) continue;
+    sdk::ProgressEvent event;
+    event.step = step_name;
+    event.done = trainer.iteration();
+    event.total = iterations;
+    const IterationLosses& l = trainer.losses();
+    event.figures = {{"loss", l.total}};
+    for (const TermLoss& term : l.terms) event.figures.emplace_back(term.name, term.value);
+    event.figures.emplace_back("gaussians", static_cast<double>(trainer.gaussian_count()));
+    if (!sdk::ReportProgress(progress, event)) return false;
+  }
+  return true;
+}
+
 void RunOptimization(const OptimizerOptions& options, const sdk::OptimizationInput& input,
                      const sdk::ProgressCallback& progress, sdk::GaussianField* field, sdk::StageSummary* summary,
                      core::StageTimes* profile) {
@@ -604,25 +686,7 @@ void RunOptimization(const OptimizerOptions& options, const sdk::OptimizationInp
   Trainer trainer(options, input);
   trainer.set_profile(profile);
   const double setup_seconds = timer.Seconds();
-  bool stopped = false;
-  for (int i = 0; i < options.iterations; ++i) {
-    trainer.Step();
-    const bool report = trainer.iteration() % options.progress_interval == 0 || trainer.iteration() == options.iterations;
-    if (report) {
-      sdk::ProgressEvent event;
-      event.step = "optimise";
-      event.done = trainer.iteration();
-      event.total = options.iterations;
-      const IterationLosses& l = trainer.losses();
-      event.figures = {{"loss", l.total}};
-      for (const TermLoss& term : l.terms) event.figures.emplace_back(term.name, term.value);
-      event.figures.emplace_back("gaussians", static_cast<double>(trainer.gaussian_count()));
-      if (!sdk::ReportProgress(progress, event)) {
-        stopped = true;
-        break;
-      }
-    }
-  }
+  const bool stopped = !StepWithProgress(trainer, options.iterations, options.progress_interval, "optimise", progress);
   *field = trainer.Field();
   const double seconds = timer.Seconds();
   const IterationLosses& l = trainer.losses();

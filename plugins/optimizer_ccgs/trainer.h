@@ -1,7 +1,9 @@
 // The CCGS optimisation loop, one iteration at a time: render a training view, the image-space loss
 // terms (loss_terms.h: L_img, L_2d, ...) on the rendered outputs, backward through the rasteriser,
 // the Gaussian-space terms (L_3d, L_plane) on the Gaussians themselves, Adam on every parameter
-// group, and the schedules (SH degree, plane refits, densification, opacity resets). One loop for both back ends: every
+// group, and the schedules (SH degree, plane refits, densification, opacity resets); or, with
+// OptimizerOptions::train_geometry false, L_2d and L_3d on the identities and classifier alone.
+// One loop for both back ends: every
 // per-iteration operation is a device-dispatched op (render::Forward/Backward, render::ImageLoss,
 // training_ops.h) over buffers in the memory of the trainer's device. On the CPU the state lives
 // in host arrays; on CUDA it lives on the device (DeviceMirror) and comes back to the host only
@@ -10,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <random>
 #include <string>
@@ -57,6 +60,13 @@ class Trainer {
  public:
   // Copies what it needs from `input` (frames and masks must stay valid only during construction).
   Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& input);
+  // Starts from the field `start` instead of P^s (input.cloud is not read): its Gaussians, identity
+  // encodings ([N, options.identity_dim]) and classifier as they are, its labels the L_3d targets
+  // (kNoObject: none). The classes are its class_labels and the mask ids; a mask id it has no class
+  // for starts with a zero classifier row. With options.train_geometry false this is the
+  // identity-only refinement of a field: Field() returns its geometry and colour bit for bit.
+  // Throws ccgs::InputError when the field has no identity of that length or no classifier for it.
+  Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& input, const sdk::GaussianField& start);
   ~Trainer();
 
   // One iteration (iteration() counts from 0 before the first).
@@ -100,6 +110,10 @@ class Trainer {
     std::int64_t labelled_pixels = 0;             // pixels with a class >= 0
   };
   struct PendingRefit;
+
+  Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& input, const sdk::GaussianField* start);
+  // The state, classes' classifier and targets from `start` (the field constructor).
+  void StartFrom(const sdk::GaussianField& start);
 
   // The device copy of a host array of the state (the array itself on the CPU).
   template <typename T>
@@ -158,6 +172,14 @@ class Trainer {
   render::DeviceArray<float> v_classifier_w_, v_classifier_b_;
   render::DeviceArray<std::int32_t> candidates_;  // Gaussians with a class (L_3d draws among them)
 };
+
+// Steps `trainer` until it has done `iterations`, reporting progress under `step_name` every
+// `progress_interval` iterations and at the last (figures: loss, each term, Gaussians);
+// `after_step`, when given, sees the trainer after every step. Returns false when `progress` asked
+// to stop (the loop stops there).
+bool StepWithProgress(Trainer& trainer, int iterations, int progress_interval, const std::string& step_name,
+                      const sdk::ProgressCallback& progress,
+                      const std::function<void(const Trainer&)>& after_step = {});
 
 // The optimiser stage: resolves the device, runs options.iterations steps with progress (a false
 // return from `progress` stops early), fills the field and summary.

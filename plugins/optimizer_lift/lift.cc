@@ -7,6 +7,7 @@
 #include "framework/core/log.h"
 #include "framework/core/timer.h"
 #include "framework/scene/field_ply.h"
+#include "plugins/optimizer_lift/identity_refine.h"
 
 namespace ccgs::lift {
 
@@ -25,7 +26,13 @@ const sdk::OptionSchema<LiftOptions>& LiftSchema() {
       sdk::Int("identity_dim", &V::identity_dim, 1, 64, "length of the identity encoding written per Gaussian"),
       sdk::Int("seed", &V::seed, 0, std::int64_t(1) << 62,
                "seed of the identity codes beyond the first identity_dim (orthonormal) ones"),
-      sdk::Text("device", &V::device, "where the vote runs: cpu | cuda | cuda:N | auto (a GPU when there is one)")};
+      sdk::Text("device", &V::device,
+                "where the vote (and the refinement) runs: cpu | cuda | cuda:N | auto (a GPU when there is one)"),
+      sdk::Flag("refine", &O::refine,
+                "after the vote, a short identity-only optimisation (L_2d + L_3d against the vote's labels, "
+                "geometry and colour frozen); labels = the classifier's argmax"),
+      sdk::Int("refine_iterations", &O::refine_iterations, 1, 100000,
+               "iterations of the refinement (one training view each)")};
   return schema;
 }
 
@@ -65,6 +72,22 @@ void RunLift(const LiftOptions& options, const sdk::OptimizationInput& input, co
   CCGS_CHECK_INPUT(v.labelled > 0, options.field << ": no Gaussian took an object id (" << v.seen << " seen, "
                                                  << v.ambiguous << " ambiguous, " << v.weak << " weak, " << v.background
                                                  << " on unmasked pixels): are the masks empty?");
+  RefineSummary r;
+  if (options.refine && !stopped) {
+    std::vector<bool> seen(field->size());
+    for (std::size_t i = 0; i < seen.size(); ++i) {
+      double total = 0;
+      vote.Best(static_cast<std::int64_t>(i), nullptr, &total);
+      seen[i] = total > 0;
+    }
+    RefineOptions refine;
+    refine.iterations = static_cast<int>(options.refine_iterations);
+    refine.device = options.device;
+    refine.seed = static_cast<std::uint64_t>(options.seed);
+    refine.train_unmasked = options.count_unmasked;
+    r = RefineIdentities(refine, input, seen, progress, field);
+    stopped = r.stopped;
+  }
   const double seconds = timer.Seconds();
   summary->stopped_early = stopped;
   summary->figures = {{"gaussians", double(v.gaussians)},
@@ -82,6 +105,15 @@ void RunLift(const LiftOptions& options, const sdk::OptimizationInput& input, co
                       {"seconds_per_view", v.views > 0 ? v.seconds / v.views : 0},
                       {"vote_bytes", double(v.vote_bytes)},
                       {"peak_memory_bytes", double(core::PeakMemoryBytes())}};
+  if (options.refine) {
+    summary->figures.insert(summary->figures.end(), {{"refine_iterations", double(r.iterations)},
+                                                     {"refine_seconds", r.seconds},
+                                                     {"refine_changed", double(r.changed)},
+                                                     {"refine_loss_l2d_start", r.l2d_start},
+                                                     {"refine_loss_l2d", r.l2d_end},
+                                                     {"refine_loss_l3d_start", r.l3d_start},
+                                                     {"refine_loss_l3d", r.l3d_end}});
+  }
   char brief[256];
   std::snprintf(brief, sizeof brief,
                 "%lld Gaussians over %d views in %.1f s on %s: %lld labelled (%d ids), %lld ambiguous, %lld weak, %lld on "
@@ -92,6 +124,14 @@ void RunLift(const LiftOptions& options, const sdk::OptimizationInput& input, co
                 static_cast<long long>(v.background), static_cast<long long>(v.unseen),
                 stopped ? " (stopped early)" : "");
   summary->brief = brief;
+  if (options.refine && r.iterations > 0) {
+    std::snprintf(brief, sizeof brief,
+                  "; refined over %d iterations in %.1f s on %s: %lld labels changed, L_2d %.3f -> %.3f, L_3d %.3f -> "
+                  "%.3f",
+                  r.iterations, r.seconds, r.device.c_str(), static_cast<long long>(r.changed), r.l2d_start, r.l2d_end,
+                  r.l3d_start, r.l3d_end);
+    summary->brief += brief;
+  }
 }
 
 }  // namespace ccgs::lift

@@ -8,7 +8,7 @@ if(NOT CCGS_COMPUTE_CORE_ONLY)
   ccgs_add_plugin(NAME optimizer_lift SOURCES plugin.cc DEPS ccgs::optimizer_lift_core)
 endif()
 
-ccgs_add_test(NAME optimizer_lift_test SOURCES field_vote_test.cc DEPS ccgs::optimizer_lift_core)
+ccgs_add_test(NAME optimizer_lift_test SOURCES field_vote_test.cc identity_refine_test.cc DEPS ccgs::optimizer_lift_core)
 
 if(CCGS_BUILD_BENCHMARKS)
   ccgs_add_program(NAME bench_lift SOURCES bench_lift.cc DEPS ccgs::optimizer_lift_core nlohmann_json::nlohmann_json)

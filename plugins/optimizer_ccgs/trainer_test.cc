@@ -134,6 +134,46 @@ TEST(Trainer, RejectsMismatchedMasksAndAnUnusableDevice) {
   EXPECT_THROW(Trainer(bad, InputOf(scene)), ccgs::InputError);
 }
 
+TEST(Trainer, IdentityOnlyFromAFieldKeepsGeometryAndColourAndTrainsTheIdentities) {
+  const auto scene = testing::MakeTestScene(48, 36, 6, 0.1f, 0.01f);
+  // A start field: a short full run, its identities then scrambled so that L_2d has work to do.
+  Trainer full(SmallRun(40), InputOf(scene));
+  for (int i = 0; i < 40; ++i) full.Step();
+  sdk::GaussianField start = full.Field();
+  for (std::size_t j = 0; j < start.identity.size(); ++j) start.identity[j] *= (j % 3 == 0) ? -0.5f : 0.5f;
+  OptimizerOptions o = SmallRun(60);
+  o.train_geometry = false;
+  o.densify_from = 0;  // schedules that would densify and refit planes in a full run
+  o.densification_interval = 1;
+  Trainer trainer(o, InputOf(scene), start);
+  std::vector<std::string> names;
+  double l2d_first = 0, l2d_late = 0;
+  for (int i = 0; i < o.iterations; ++i) {
+    trainer.Step();
+    if (i < 6) l2d_first += trainer.losses().l2d / 6;
+    if (i >= o.iterations - 6) l2d_late += trainer.losses().l2d / 6;
+  }
+  for (const TermLoss& t : trainer.losses().terms) names.push_back(t.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"l2d", "l3d"}));
+  EXPECT_LT(l2d_late, 0.7 * l2d_first) << "first " << l2d_first;
+  const sdk::GaussianField field = trainer.Field();
+  EXPECT_EQ(field.means, start.means);
+  EXPECT_EQ(field.log_scales, start.log_scales);
+  EXPECT_EQ(field.rotations, start.rotations);
+  EXPECT_EQ(field.opacity_logits, start.opacity_logits);
+  EXPECT_EQ(field.sh, start.sh);
+  EXPECT_NE(field.identity, start.identity);
+  EXPECT_EQ(trainer.densify_totals().cloned + trainer.densify_totals().split + trainer.densify_totals().pruned, 0);
+  EXPECT_EQ(trainer.state().planes.valid_count(), 0);
+  // Nothing to train is refused, naming the option.
+  o.w_2d = o.w_3d = 0;
+  try {
+    Trainer refused(o, InputOf(scene), start);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'train_geometry'"), std::string::npos) << e.what();
+  }
+}
 
 TEST(Schedule, ShortRunsNeitherResetNorPruneLargeAndLongRunsFollow3dgs) {
   auto resets = [](int iterations) {

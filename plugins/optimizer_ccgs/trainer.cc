@@ -79,8 +79,9 @@ Trainer::Trainer(const OptimizerOptions& options, const sdk::OptimizationInput& 
     CCGS_WARN("optimiser: no segmented point cloud given; initialised from " << fallback.size()
                                                                              << " depth points labelled by the masks");
   }
-  classes_ = TrainingClasses(start ? start->class_labels : std::vector<sdk::label_t>(cloud->labels.begin(), cloud->labels.end()),
-                             input.masks, options_.l2d_ignore_unlabelled);
+  const std::vector<sdk::label_t> base =
+      start ? start->class_labels : std::vector<sdk::label_t>(cloud->labels.begin(), cloud->labels.end());
+  classes_ = TrainingClasses(base, input.masks, options_.l2d_ignore_unlabelled);
   background_class_ = ClassIndex(classes_, sdk::kNoObject);
   views_.resize(input.frames.size());
   std::vector<std::int32_t> classes;
@@ -161,11 +162,9 @@ void Trainer::StartFrom(const sdk::GaussianField& start) {
                                                                    << " Gaussians); option 'identity_dim' is " << d);
   CCGS_CHECK_INPUT(k_start > 0 && start.classifier_weights.size() == k_start * d &&
                        start.classifier_bias.size() == k_start && start.labels.size() == static_cast<std::size_t>(n),
-                   "optimiser: the start field has no classifier for its " << k_start << " classes ("
-                                                                           << start.classifier_weights.size()
-                                                                           << " weights, " << start.classifier_bias.size()
-                                                                           << " biases, " << start.labels.size()
-                                                                           << " labels)");
+                   "optimiser: the start field has no classifier for its "
+                       << k_start << " classes (" << start.classifier_weights.size() << " weights, "
+                       << start.classifier_bias.size() << " biases, " << start.labels.size() << " labels)");
   host_.field = start;
   host_.ResetAuxiliary();
   if (!options_.train_geometry) {
@@ -181,7 +180,8 @@ void Trainer::StartFrom(const sdk::GaussianField& start) {
   classifier_.bias.assign(classes_n, 0.f);
   for (std::size_t k = 0; k < k_start; ++k) {
     const int row = ClassIndex(classes_, start.class_labels[k]);
-    std::copy_n(start.classifier_weights.begin() + k * d, d, classifier_.weights.begin() + static_cast<std::size_t>(row) * d);
+    std::copy_n(start.classifier_weights.begin() + k * d, d,
+                classifier_.weights.begin() + static_cast<std::size_t>(row) * d);
     classifier_.bias[row] = start.classifier_bias[k];
   }
   for (std::int64_t i = 0; i < n; ++i)

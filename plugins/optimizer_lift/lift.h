@@ -27,8 +27,8 @@ struct LiftOptions : VoteOptions {
 const sdk::OptionSchema<LiftOptions>& LiftSchema();
 
 // Reads options.field, votes over the training views and masks of `input` (then, with
-// options.refine, refines the result) and fills *field and *summary. Throws ccgs::InputError naming the field file when it is not a 3DGS PLY, or when no
-// camera sees any of its Gaussians.
+// options.refine, refines the result) and fills *field and *summary. Throws ccgs::InputError
+// naming the field file when it is not a 3DGS PLY, or when no camera sees any of its Gaussians.
 void RunLift(const LiftOptions& options, const sdk::OptimizationInput& input, const sdk::ProgressCallback& progress,
              sdk::GaussianField* field, sdk::StageSummary* summary);
 

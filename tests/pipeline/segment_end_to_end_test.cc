@@ -132,6 +132,31 @@ TEST_F(SegmentEndToEnd, LabelsAFieldTrainedWithoutIdentityLeavingItsGeometry) {
   EXPECT_EQ(scene::ReadFieldPly(dir_ / "seg" / "field.ply").labels, seg.labels);
 }
 
+TEST_F(SegmentEndToEnd, RefineTrainsTheIdentitiesLeavingTheGeometry) {
+  const Outcome o = RunTool(Segment("--refine --refine-iterations 40", "seg_refine"));
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const auto summary = nlohmann::json::parse(o.out);
+  const nlohmann::json* lift = Stage(summary, "optimise");
+  ASSERT_NE(lift, nullptr);
+  const auto& figures = (*lift)["figures"];
+  EXPECT_EQ(figures["refine_iterations"], 40);
+  EXPECT_GT(figures["refine_seconds"].get<double>(), 0);
+  EXPECT_NE((*lift)["brief"].get<std::string>().find("refined over 40 iterations"), std::string::npos);
+  const sdk::GaussianField seg = scene::ReadFieldPly(dir_ / "seg_refine" / "field.ply");
+  EXPECT_EQ(seg.means, field_.means);
+  EXPECT_EQ(seg.log_scales, field_.log_scales);
+  EXPECT_EQ(seg.rotations, field_.rotations);
+  EXPECT_EQ(seg.opacity_logits, field_.opacity_logits);
+  EXPECT_EQ(seg.sh, field_.sh);
+  std::ifstream yaml(dir_ / "seg_refine" / "scene.yaml");
+  const std::string text((std::istreambuf_iterator<char>(yaml)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("refine: true"), std::string::npos) << text;
+  EXPECT_NE(text.find("refine_iterations: 40"), std::string::npos) << text;
+  const nlohmann::json scores = Scores(dir_ / "seg_refine" / "field.ply");
+  EXPECT_GT(scores.value("miou_m", 0.0), 50.0) << scores.dump();
+  EXPECT_GT(scores.value("miou_3d", 0.0), 40.0) << scores.dump();
+}
+
 TEST_F(SegmentEndToEnd, PointmapsRenderedFromTheFieldServeAssociation) {
   const Outcome o = RunTool(Segment("--pointmap field", "seg_field_depth"));
   ASSERT_EQ(o.exit_code, 0) << o.err;
@@ -174,6 +199,11 @@ TEST_F(SegmentEndToEnd, UsageErrorsExitTwo) {
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("--masks"), std::string::npos);
   EXPECT_NE(help.out.find("Inria 3DGS output folder"), std::string::npos);
+  EXPECT_NE(help.out.find("--refine"), std::string::npos);
+  const Outcome no_iterations =
+      RunTool("segment " + (dir_ / "splat.ply").string() + " --dataset scene --masks m --out x --refine-iterations 0");
+  EXPECT_EQ(no_iterations.exit_code, 2);
+  EXPECT_NE(no_iterations.err.find("--refine-iterations"), std::string::npos) << no_iterations.err;
 }
 
 TEST_F(SegmentEndToEnd, AnOutputFolderHoldingTheFieldIsRefused) {

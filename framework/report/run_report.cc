@@ -101,7 +101,9 @@ std::string TrainingSection(const fs::path& dir) {
   std::map<std::string, Series> losses;
   Series gaussians{"Gaussians", {}, {}};
   for (const auto& e : events) {
-    if (e.value("step", "") != "optimise") continue;
+    // The optimiser's iterations, or the lift stage's refinement (a run has one or the other).
+    const std::string step = e.value("step", "");
+    if (step != "optimise" && step != "refine") continue;
     const double x = e.value("done", 0.0);
     for (const auto& [name, value] : e["figures"].items()) {
       if (!value.is_number()) continue;

@@ -185,6 +185,25 @@ TEST(Refine, AgreesWithTheMasksAtLeastAsWellAsTheVoteAndL2dFalls) {
   EXPECT_LT(Figure(summary, "refine_loss_l2d"), 0.8 * Figure(summary, "refine_loss_l2d_start"));
 }
 
+TEST(Refine, WithCountUnmaskedTheUnmaskedPixelsTrainANoObjectClass) {
+  Scene scene("unmasked");
+  for (sdk::MaskSet& mask : scene.masks)  // a band no mask covers, besides the background
+    for (int y = 0; y < kHeight; ++y)
+      for (int x = 0; x < 12; ++x) mask.labels.at(x, y)[0] = sdk::kNoObject;
+  LiftOptions options = Options(scene, true);
+  options.count_unmasked = true;
+  options.refine_iterations = 30;
+  sdk::GaussianField refined;
+  sdk::StageSummary summary;
+  RunLift(options, scene.Input(), {}, &refined, &summary);
+  // The vote has no class for "no object"; the refinement adds one and may label Gaussians with it.
+  EXPECT_NE(std::find(refined.class_labels.begin(), refined.class_labels.end(), sdk::kNoObject),
+            refined.class_labels.end());
+  EXPECT_EQ(refined.classifier_weights.size(), refined.class_labels.size() * refined.identity_dim);
+  EXPECT_EQ(refined.means, scene.field.means);
+  EXPECT_GT(scene.LabelAgreement(refined), 0.5);
+}
+
 TEST(Refine, OptionsAreCheckedNamingTheKey) {
   auto message = [](const std::vector<std::pair<std::string, std::string>>& pairs) {
     try {

@@ -241,7 +241,11 @@ CleanSummary CleanObjectLabels(sdk::GaussianField& field, const CleanOptions& op
     if (id == sdk::kNoObject) continue;
     ObjectCleaning& report = reports[id];
     report.id = id;
-    const auto clusters = SpatialClusters(means, members, summary.radius);
+    // Sparse objects (a lifted field's bookshelf, a rarely seen ceiling) link over their own spacing.
+    std::vector<float> own(members.size() * 3);
+    for (std::size_t k = 0; k < members.size(); ++k) std::copy_n(&means[members[k] * 3], 3, &own[k * 3]);
+    const double radius = std::max(summary.radius, options.radius > 0 ? 0.0 : options.radius_factor * FieldSpacing(own));
+    const auto clusters = SpatialClusters(means, members, radius);
     report.clusters = clusters.size();
     report.main_body = clusters.front().size();
     if (clusters.size() < 2) continue;

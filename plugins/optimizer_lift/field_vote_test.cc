@@ -296,7 +296,9 @@ TEST(FieldVoteParity, TheCudaVoteMatchesTheCpuVote) {
       ++label_differences;  // a near tie between two ids, or an id that found no slot on one side
       continue;
     }
-    if (cpu_total > 0.05) ASSERT_NEAR(cuda_share, cpu_share, 5e-3) << "Gaussian " << i;
+    if (cpu_total > 0.05) {
+      ASSERT_NEAR(cuda_share, cpu_share, 5e-3) << "Gaussian " << i;
+    }
   }
   EXPECT_LT(total_difference, 1e-4 * total_weight) << "of " << total_weight;
   EXPECT_LE(label_differences, 20) << "of 20000 Gaussians";

@@ -119,7 +119,9 @@ std::string SceneConfigText(const SegmentArgs& a, const std::string& field, cons
        << "field: " << path(field) << "\n"
        << "segmenter:\n";
   if (!a.masks.empty()) {
-    yaml << "  plugin: org.ccgs.segmenter.maskfiles\n  options:\n    dir: " << path(a.masks) << "\n";
+    // Mask files are made from the images as stored; a distorted camera's frames are undistorted
+    // on load, and so are these masks with them.
+    yaml << "  plugin: org.ccgs.segmenter.maskfiles\n  undistort_masks: true\n  options:\n    dir: " << path(a.masks) << "\n";
   } else {
     yaml << "  plugin: " << PluginId(a.segmenter, "segmenter") << "\n";
     if (!a.segmenter_options.empty()) yaml << "  options:\n";
@@ -149,7 +151,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
                      "reads); for an Inria output folder, default: the source_path of its cfg_args");
   auto* masks = command.add_option("--masks", a->masks,
                                    "Folder of masks per image: SAM automatic-mask-generator folders "
-                                   "(<image>/metadata.csv + PNGs) or single-channel id PNGs (<image>.png)");
+                                   "(<image>/metadata.csv + PNGs) or single-channel id PNGs (<image>.png), "
+                                   "made from the images as stored (a distorted camera's masks are undistorted "
+                                   "with its frames)");
   auto* segmenter =
       command.add_option("--segmenter", a->segmenter,
                          "A segmenter plugin instead of mask files (id, or short name such as rgbd)");

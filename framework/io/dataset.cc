@@ -335,6 +335,17 @@ sdk::LabelImage LoadLabels(const std::string& path, const sdk::Camera& native, c
 }
 }  // namespace
 
+sdk::LabelImage Dataset::LabelsOfStoredImage(int i, const sdk::LabelImage& labels) const {
+  const sdk::Camera working = CameraAt(i);
+  const auto at = [](const sdk::LabelImage& image, int width, int height) {
+    return image.width == width && image.height == height ? image : ResizeLabels(image, width, height);
+  };
+  const Undistorter* undistort = UndistorterOf(static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)]));
+  if (!undistort) return at(labels, working.width, working.height);
+  const sdk::Camera& stored = undistort->distorted();
+  return at(undistort->Labels(at(labels, stored.width, stored.height)), working.width, working.height);
+}
+
 sdk::MaskSet Dataset::LoadInstanceMasks(int i) const {
   const FrameFiles& files = FilesAt(i);
   CCGS_CHECK_INPUT(!files.instance.empty(), contents_.path << ": the dataset has no instance masks for frame "

@@ -130,6 +130,11 @@ class Dataset {
   // Indices (into 0..size()-1) of a split's frames.
   std::vector<int> FrameIndices(Split split) const;
   bool IsTestFrame(int i) const;
+  // Labels drawn on frame i's image as stored (mask files a user's segmenter made from a distorted
+  // camera's pictures; at the stored size or at the working size) in the frame as loaded:
+  // undistorted like its colour image (nearest neighbour: no invented ids), at the working size.
+  // A pinhole frame's labels are only resized when their size differs.
+  sdk::LabelImage LabelsOfStoredImage(int i, const sdk::LabelImage& labels) const;
   // Camera of frame i at the working resolution, without reading any image.
   sdk::Camera CameraAt(int i) const;
   const FrameFiles& FilesAt(int i) const;

@@ -253,6 +253,12 @@ TEST(DistortedDataset, ColmapModelsAreUndistortedIntoPinholeFrames) {
       for (int u = 0; u < kW; ++u) wrong += masks.labels.at(u, v)[0] != Quadrant((u - c.cx) / c.fx, (v - c.cy) / c.fy);
     }
     EXPECT_LE(wrong, kW + kH);  // at most the pixels within half a pixel of the two boundary lines
+    // A user's mask files, made from the images as stored, come into the frame the same way.
+    const sdk::LabelImage stored = DistortedLabels(lens, kW, kH);
+    const sdk::LabelImage undistorted = ds->LabelsOfStoredImage(0, stored);
+    EXPECT_EQ(undistorted.pixels, masks.labels.pixels);
+    // (Radial models keep the centred quadrants in place; the tangential terms move them.)
+    if (model == std::string("OPENCV") || model == std::string("FULL_OPENCV")) EXPECT_NE(undistorted.pixels, stored.pixels);
 
     // `ccgs info --json`: the stored model, its parameters, and both sets of intrinsics.
     const json j = json::parse(DatasetInfoJson(ds->Info()));

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
+#include <map>
 #include <sstream>
 #include <filesystem>
 #include <memory>
@@ -38,6 +39,24 @@ void CallStage(const char* stage, const std::string& plugin, Call&& call) {
 
 std::string Where(const SceneConfig& config, int line) {
   return config.source.string() + (line > 0 ? ":" + std::to_string(line) : "") + ": ";
+}
+
+// `masks` with its label image replaced by `labels` (the same frame, resampled): each mask's area
+// counted again, masks no pixel keeps dropped, scores kept.
+sdk::MaskSet MasksOfFrame(const sdk::MaskSet& masks, sdk::LabelImage labels) {
+  std::map<sdk::label_t, std::int64_t> area;
+  for (const sdk::label_t id : labels.pixels) {
+    if (id != sdk::kNoObject) ++area[id];
+  }
+  sdk::MaskSet out;
+  out.frame = masks.frame;
+  out.labels = std::move(labels);
+  for (const sdk::MaskInfo& info : masks.masks) {
+    const auto it = area.find(info.id);
+    if (it == area.end()) continue;
+    out.masks.push_back({info.id, info.score, it->second});
+  }
+  return out;
 }
 
 }  // namespace
@@ -179,11 +198,20 @@ PipelineResult PipelineRunner::Run(const SceneConfig& given, std::span<const sdk
                                      << frames[i].name);
       }
     }
+    const bool undistort = config.segmenter->undistort_masks && control.labels_of_stored_image;
+    if (undistort) {
+      // Masks of the images as stored, into the frames as loaded.
+      for (std::size_t i = 0; i < result.masks.size(); ++i) {
+        result.masks[i] = MasksOfFrame(result.masks[i], control.labels_of_stored_image(frames[i], result.masks[i].labels));
+        CheckMaskSet(result.masks[i], frames[i], by);
+      }
+    }
     std::int64_t mask_count = 0;
     for (const auto& m : result.masks) mask_count += static_cast<std::int64_t>(m.masks.size());
     char brief[128];
-    std::snprintf(brief, sizeof brief, "%zu frames, %.1f masks per frame", result.masks.size(),
-                  result.masks.empty() ? 0.0 : double(mask_count) / result.masks.size());
+    std::snprintf(brief, sizeof brief, "%zu frames, %.1f masks per frame%s", result.masks.size(),
+                  result.masks.empty() ? 0.0 : double(mask_count) / result.masks.size(),
+                  undistort ? " (undistorted with the frames)" : "");
     result.stages.push_back({"segment", id, timer.Seconds(),
                              {brief, {{"frames", double(result.masks.size())}, {"masks", double(mask_count)}}}});
   }

@@ -46,6 +46,10 @@ struct RunControl {
   // The association's result taken from a stage folder instead of segmenting, computing pointmaps
   // and associating (those plugins are then not created).
   const sdk::AssociationResult* reused_association = nullptr;
+  // For a segmenter stage with `undistort_masks: true`: a frame's labels of its image as stored, in
+  // the frame as loaded (run::StartRun passes io::Dataset::LabelsOfStoredImage). Unset: the masks
+  // are taken as they come.
+  std::function<sdk::LabelImage(const sdk::Frame&, const sdk::LabelImage&)> labels_of_stored_image;
 };
 
 class PipelineRunner {

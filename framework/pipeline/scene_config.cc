@@ -76,12 +76,20 @@ class ConfigReader {
   }
 
   StageConfig Stage(const YAML::Node& node, const std::string& key) const {
-    ExpectMap(node, key, {"plugin", "options", "isolate"});
+    // Only the segmenter's masks can be of the images as stored.
+    if (key == "segmenter") {
+      ExpectMap(node, key, {"plugin", "options", "isolate", "undistort_masks"});
+    } else {
+      ExpectMap(node, key, {"plugin", "options", "isolate"});
+    }
     StageConfig stage;
     if (!node["plugin"]) Fail(node, key, "needs a 'plugin' id");
     stage.plugin = String(node["plugin"], Join(key, "plugin"));
     stage.line = node["plugin"].Mark().line + 1;
     if (const YAML::Node isolate = node["isolate"]) stage.isolate = Bool(isolate, Join(key, "isolate"));
+    if (key == "segmenter" && node["undistort_masks"]) {
+      stage.undistort_masks = Bool(node["undistort_masks"], Join(key, "undistort_masks"));
+    }
     if (const YAML::Node options = node["options"]) {
       if (options.IsNull()) return stage;
       if (!options.IsMap()) Fail(options, Join(key, "options"), "must be a mapping of option names to values");

@@ -26,6 +26,10 @@ struct StageConfig {
   // `isolate: true`: the stage runs in a child process of its own (stage_isolation.h), so that a
   // crash or a leak in its plugin cannot take the host down; its outputs come back through a file.
   bool isolate = false;
+  // Segmenter only, `undistort_masks: true`: its masks are of the images as stored (mask files made
+  // from a distorted camera's pictures, `ccgs segment --masks`); the host undistorts them as the
+  // dataset undistorts the frames (io::Dataset::LabelsOfStoredImage). A no-op for pinhole frames.
+  bool undistort_masks = false;
 };
 
 struct ExportConfig {

@@ -148,7 +148,12 @@ RunState StartRun(const pipeline::SceneConfig& config, const plugin::PluginHost&
   if (options.from == "optimise") reused = pipeline::ReuseAssociation(config.output, fingerprint);
 
   pipeline::PipelineRunner runner(host, stage_progress);
-  state.result = runner.Run(config, state.frames, {options.until, reused ? &*reused : nullptr});
+  pipeline::RunControl control{options.until, reused ? &*reused : nullptr, {}};
+  const io::Dataset& dataset = *state.dataset;
+  control.labels_of_stored_image = [&dataset](const sdk::Frame& frame, const sdk::LabelImage& labels) {
+    return dataset.LabelsOfStoredImage(static_cast<int>(frame.index), labels);
+  };
+  state.result = runner.Run(config, state.frames, control);
   StopIfInterrupted(config, options);
   state.stopped_early = state.result.stopped_early;
   state.steps.insert(state.steps.end(), state.result.stages.begin(), state.result.stages.end());

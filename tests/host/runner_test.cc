@@ -84,6 +84,52 @@ TEST(PipelineRunner, RunsEveryStageInOrderThroughPlugins) {
   EXPECT_NE(table.find(std::to_string(labelled) + " Gaussians"), std::string::npos);
 }
 
+// `undistort_masks: true`: the host resamples the segmenter's masks of the images as stored into
+// the frames (here a shift by 16 columns stands in for the undistortion) and counts each mask's area
+// again, dropping masks no pixel keeps; without the key the masks are taken as they come. The
+// test segmenter's masks are bands of 8 columns (x 8..15, 16..23, 24..31; x < 8 is no object).
+TEST(PipelineRunner, MasksOfTheStoredImagesAreResampledIntoTheFrames) {
+  QuietLog quiet;
+  plugin::PluginHost host;
+  host.ScanFolders({CCGS_TEST_GOOD_PLUGINS});
+  pipeline::PipelineRunner runner(host, {});
+  pipeline::SceneConfig config = FullConfig();
+  config.pointmap.reset();
+  config.associator.reset();
+  config.optimizer.reset();
+  pipeline::RunControl control;
+  int calls = 0;
+  control.labels_of_stored_image = [&calls](const sdk::Frame& frame, const sdk::LabelImage& labels) {
+    ++calls;
+    EXPECT_EQ(labels.width, frame.camera.width);
+    sdk::LabelImage shifted(labels.width, labels.height, 1);
+    for (int y = 0; y < labels.height; ++y) {
+      for (int x = 0; x + 16 < labels.width; ++x) shifted.at(x, y)[0] = labels.at(x + 16, y)[0];
+    }
+    return shifted;
+  };
+  const auto frames = RampFrames();
+  const auto as_given = runner.Run(config, frames, control);
+  EXPECT_EQ(calls, 0);
+  ASSERT_EQ(as_given.masks[0].masks.size(), 3u);
+
+  config.segmenter->undistort_masks = true;
+  const auto resampled = runner.Run(config, frames, control);
+  EXPECT_EQ(calls, 2);
+  ASSERT_EQ(resampled.masks.size(), 2u);
+  const sdk::MaskSet& masks = resampled.masks[0];
+  // The band of x 8..15 moved out of the image; the two others moved left by 16 columns.
+  ASSERT_EQ(masks.masks.size(), 2u);
+  EXPECT_EQ(masks.masks[0].id, as_given.masks[0].masks[1].id);
+  EXPECT_EQ(masks.masks[1].id, as_given.masks[0].masks[2].id);
+  EXPECT_EQ(masks.masks[0].area, 8 * 16);
+  EXPECT_EQ(masks.masks[1].area, 8 * 16);
+  EXPECT_EQ(masks.labels.at(3, 3)[0], masks.masks[0].id);
+  EXPECT_EQ(masks.labels.at(8, 3)[0], masks.masks[1].id);
+  EXPECT_EQ(masks.labels.at(30, 3)[0], sdk::kNoObject);
+  EXPECT_NE(resampled.stages[0].summary.brief.find("undistorted with the frames"), std::string::npos);
+}
+
 namespace {
 
 // Every configured stage with `isolate: true`.

@@ -100,13 +100,27 @@ TEST(SceneConfig, IsolateIsABooleanPerStage) {
             "scene.yaml:4: 'associator.isolate' must be a single value");
 }
 
+// Only a segmenter's masks can be of the images as stored.
+TEST(SceneConfig, UndistortMasksIsABooleanOfTheSegmenterStage) {
+  const auto config = ParseSceneConfig("dataset: d\noutput: o\nsegmenter: {plugin: s, undistort_masks: true}\n",
+                                       "s.yaml", "/base");
+  ASSERT_TRUE(config.segmenter);
+  EXPECT_TRUE(config.segmenter->undistort_masks);
+  EXPECT_FALSE(ParseSceneConfig("dataset: d\noutput: o\nsegmenter: {plugin: s}\n", "s.yaml", "/base")
+                   .segmenter->undistort_masks);
+  EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nsegmenter:\n  plugin: x\n  undistort_masks: sometimes\n"),
+            "scene.yaml:5: 'segmenter.undistort_masks' must be true or false, got 'sometimes'");
+  EXPECT_EQ(ErrorOf("dataset: d\noutput: o\noptimizer:\n  plugin: x\n  undistort_masks: true\n"),
+            "scene.yaml:5: 'optimizer.undistort_masks' is not a known key (expected one of: isolate, options, plugin)");
+}
+
 TEST(SceneConfig, UnknownKeysAreErrorsNamingKeyAndLine) {
   EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nsegmenter:\n  plugin: x\n  optoins: {a: 1}\n"),
-            "scene.yaml:5: 'segmenter.optoins' is not a known key (expected one of: isolate, options, plugin); did you mean "
-            "'options'?");
+            "scene.yaml:5: 'segmenter.optoins' is not a known key (expected one of: isolate, options, plugin, "
+            "undistort_masks); did you mean 'options'?");
   EXPECT_EQ(ErrorOf("dataset: d\noutput: o\nsegmenter:\n  plugin: x\n  isolated: true\n"),
-            "scene.yaml:5: 'segmenter.isolated' is not a known key (expected one of: isolate, options, plugin); did you "
-            "mean 'isolate'?");
+            "scene.yaml:5: 'segmenter.isolated' is not a known key (expected one of: isolate, options, plugin, "
+            "undistort_masks); did you mean 'isolate'?");
   EXPECT_EQ(ErrorOf("dataset: {path: d, strid: 2}\noutput: o\n"),
             "scene.yaml:1: 'dataset.strid' is not a known key (expected one of: height, instance_ground_truth, "
             "max_frames, path, stride, test_every, width); did you mean 'stride'?");

@@ -9,3 +9,7 @@ endforeach()
 ccgs_add_program(NAME ccgs_tool OUTPUT_NAME ccgs SOURCES main.cc arguments.cc object_edits.cc command_registry.cc plugin_loading.cc run_pipeline.cc ${command_sources}
                  DEPS ${cli_deps} INSTALL)
 target_compile_definitions(ccgs_tool PRIVATE CCGS_VERSION="${PROJECT_VERSION}")
+# The tool parses arguments and calls the libraries, where the work is. Its CLI11 templates take a
+# third of a cold release build at -O3 (about 9 s per command file on one core), and -O1 builds
+# them about 30 % faster; nothing in the tool runs long enough to notice.
+target_compile_options(ccgs_tool PRIVATE $<$<CONFIG:Release>:-O1>)

@@ -8,6 +8,7 @@
 #include "framework/eval/field_metrics.h"
 #include "plugins/optimizer_ccgs/initialize.h"
 #include "plugins/optimizer_ccgs/test_scene.h"
+#include "tests/support/field_expectations.h"
 
 namespace ccgs::optim {
 namespace {
@@ -157,11 +158,7 @@ TEST(Trainer, IdentityOnlyFromAFieldKeepsGeometryAndColourAndTrainsTheIdentities
   EXPECT_EQ(names, (std::vector<std::string>{"l2d", "l3d"}));
   EXPECT_LT(l2d_late, 0.7 * l2d_first) << "first " << l2d_first;
   const sdk::GaussianField field = trainer.Field();
-  EXPECT_EQ(field.means, start.means);
-  EXPECT_EQ(field.log_scales, start.log_scales);
-  EXPECT_EQ(field.rotations, start.rotations);
-  EXPECT_EQ(field.opacity_logits, start.opacity_logits);
-  EXPECT_EQ(field.sh, start.sh);
+  test::ExpectSameGeometryAndColour(field, start);
   EXPECT_NE(field.identity, start.identity);
   EXPECT_EQ(trainer.densify_totals().cloned + trainer.densify_totals().split + trainer.densify_totals().pruned, 0);
   EXPECT_EQ(trainer.state().planes.valid_count(), 0);

@@ -15,6 +15,7 @@
 #include "plugins/optimizer_ccgs/losses_impl.h"
 #include "plugins/optimizer_ccgs/trainer.h"
 #include "plugins/optimizer_lift/lift.h"
+#include "tests/support/field_expectations.h"
 
 namespace ccgs::lift {
 namespace {
@@ -144,12 +145,7 @@ TEST(Refine, GeometryAndColourStayBitForBitOnlyIdentityAndLabelsMove) {
   };
   RunLift(Options(scene, true), scene.Input(), progress, &refined, &summary);
   EXPECT_EQ(steps, (std::vector<std::string>{"lift", "refine"}));
-  EXPECT_EQ(refined.means, scene.field.means);
-  EXPECT_EQ(refined.log_scales, scene.field.log_scales);
-  EXPECT_EQ(refined.rotations, scene.field.rotations);
-  EXPECT_EQ(refined.opacity_logits, scene.field.opacity_logits);
-  EXPECT_EQ(refined.sh, scene.field.sh);
-  EXPECT_EQ(refined.sh_degree, scene.field.sh_degree);
+  test::ExpectSameGeometryAndColour(refined, scene.field);
   // The identities did train.
   ASSERT_EQ(refined.identity.size(), voted.identity.size());
   EXPECT_NE(refined.identity, voted.identity);
@@ -260,11 +256,7 @@ TEST(RefineParity, TheCudaRefinementFreezesGeometryAndTrainsLikeTheCpuOne) {
   sdk::StageSummary cpu_summary, cuda_summary;
   RunLift(cpu, scene.Input(), {}, &cpu_field, &cpu_summary);
   RunLift(cuda, scene.Input(), {}, &cuda_field, &cuda_summary);
-  EXPECT_EQ(cuda_field.means, scene.field.means);
-  EXPECT_EQ(cuda_field.log_scales, scene.field.log_scales);
-  EXPECT_EQ(cuda_field.rotations, scene.field.rotations);
-  EXPECT_EQ(cuda_field.opacity_logits, scene.field.opacity_logits);
-  EXPECT_EQ(cuda_field.sh, scene.field.sh);
+  test::ExpectSameGeometryAndColour(cuda_field, scene.field);
   EXPECT_NE(cuda_summary.brief.find("on cuda"), std::string::npos) << cuda_summary.brief;
   const double cpu_l2d = Figure(cpu_summary, "refine_loss_l2d"), cuda_l2d = Figure(cuda_summary, "refine_loss_l2d");
   EXPECT_NEAR(cuda_l2d, cpu_l2d, 0.05 * cpu_l2d + 1e-3);

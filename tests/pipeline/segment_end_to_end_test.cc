@@ -13,6 +13,7 @@
 #include "framework/scene/field_ply.h"
 #include "framework/synth/generate.h"
 #include "tests/support/run_command.h"
+#include "tests/support/field_expectations.h"
 
 namespace fs = std::filesystem;
 using namespace ccgs;
@@ -106,11 +107,7 @@ TEST_F(SegmentEndToEnd, LabelsAFieldTrainedWithoutIdentityLeavingItsGeometry) {
 
   // Geometry and colour bit for bit; labels and identity from the vote.
   const sdk::GaussianField seg = scene::ReadFieldPly(dir_ / "seg" / "field.ply");
-  EXPECT_EQ(seg.means, field_.means);
-  EXPECT_EQ(seg.log_scales, field_.log_scales);
-  EXPECT_EQ(seg.rotations, field_.rotations);
-  EXPECT_EQ(seg.opacity_logits, field_.opacity_logits);
-  EXPECT_EQ(seg.sh, field_.sh);
+  test::ExpectSameGeometryAndColour(seg, field_);
   EXPECT_EQ(seg.identity_dim, 16);
   EXPECT_EQ(seg.class_labels.size(), static_cast<std::size_t>(figures["classes"].get<double>()));
   std::set<sdk::label_t> labels(seg.labels.begin(), seg.labels.end());
@@ -143,11 +140,7 @@ TEST_F(SegmentEndToEnd, RefineTrainsTheIdentitiesLeavingTheGeometry) {
   EXPECT_GT(figures["refine_seconds"].get<double>(), 0);
   EXPECT_NE((*lift)["brief"].get<std::string>().find("refined over 40 iterations"), std::string::npos);
   const sdk::GaussianField seg = scene::ReadFieldPly(dir_ / "seg_refine" / "field.ply");
-  EXPECT_EQ(seg.means, field_.means);
-  EXPECT_EQ(seg.log_scales, field_.log_scales);
-  EXPECT_EQ(seg.rotations, field_.rotations);
-  EXPECT_EQ(seg.opacity_logits, field_.opacity_logits);
-  EXPECT_EQ(seg.sh, field_.sh);
+  test::ExpectSameGeometryAndColour(seg, field_);
   std::ifstream yaml(dir_ / "seg_refine" / "scene.yaml");
   const std::string text((std::istreambuf_iterator<char>(yaml)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("refine: true"), std::string::npos) << text;

@@ -7,6 +7,7 @@
 #include "framework/core/check.h"
 #include "framework/io/ply.h"
 #include "framework/scene/field_from_point_cloud.h"
+#include "tests/support/field_expectations.h"
 
 namespace ccgs::scene {
 namespace {
@@ -20,13 +21,8 @@ fs::path TempDir(const std::string& name) {
 }
 
 void ExpectSameField(const sdk::GaussianField& a, const sdk::GaussianField& b) {
-  EXPECT_EQ(a.sh_degree, b.sh_degree);
+  test::ExpectSameGeometryAndColour(a, b);
   EXPECT_EQ(a.identity_dim, b.identity_dim);
-  EXPECT_EQ(a.means, b.means);
-  EXPECT_EQ(a.log_scales, b.log_scales);
-  EXPECT_EQ(a.rotations, b.rotations);
-  EXPECT_EQ(a.opacity_logits, b.opacity_logits);
-  EXPECT_EQ(a.sh, b.sh);
   EXPECT_EQ(a.identity, b.identity);
   EXPECT_EQ(a.labels, b.labels);
   EXPECT_EQ(a.classifier_weights, b.classifier_weights);

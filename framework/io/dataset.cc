@@ -324,14 +324,13 @@ bool Dataset::HasInstanceMasks() const { return !contents_.files.front().instanc
 bool Dataset::HasSemanticClasses() const { return !contents_.files.front().semantic.empty(); }
 
 namespace {
-sdk::LabelImage LoadLabels(const std::string& path, const sdk::Camera& native, const sdk::Camera& working,
-                           const Undistorter* undistort, const char* what) {
+// A label image of the dataset as stored (the size of its colour image), checked.
+sdk::LabelImage ReadStoredLabels(const std::string& path, const sdk::Camera& native, const char* what) {
   sdk::LabelImage labels = ReadLabelPng(path);
   CCGS_CHECK_INPUT(labels.width == native.width && labels.height == native.height,
                    path << ": " << what << " image is " << labels.width << "x" << labels.height
                         << " but its colour image is " << native.width << "x" << native.height);
-  if (undistort) labels = undistort->Labels(labels);
-  return ResizeLabels(labels, working.width, working.height);
+  return labels;
 }
 }  // namespace
 
@@ -353,8 +352,7 @@ sdk::MaskSet Dataset::LoadInstanceMasks(int i) const {
   const sdk::Camera& native = contents_.cameras[static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)])];
   sdk::MaskSet set;
   set.frame = i;
-  set.labels = LoadLabels(files.instance, native, CameraAt(i),
-                          UndistorterOf(static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)])), "instance mask");
+  set.labels = LabelsOfStoredImage(i, ReadStoredLabels(files.instance, native, "instance mask"));
   std::vector<std::pair<sdk::label_t, std::int64_t>> counts;
   std::vector<sdk::label_t> sorted = set.labels.pixels;
   std::sort(sorted.begin(), sorted.end());
@@ -372,8 +370,7 @@ sdk::LabelImage Dataset::LoadSemanticClasses(int i) const {
   CCGS_CHECK_INPUT(!files.semantic.empty(), contents_.path << ": the dataset has no semantic classes for frame "
                                                            << files.name);
   const sdk::Camera& native = contents_.cameras[static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)])];
-  return LoadLabels(files.semantic, native, CameraAt(i),
-                    UndistorterOf(static_cast<std::size_t>(selected_[static_cast<std::size_t>(i)])), "semantic class");
+  return LabelsOfStoredImage(i, ReadStoredLabels(files.semantic, native, "semantic class"));
 }
 
 sdk::SegmentedPointCloud Dataset::LoadPointCloud() const {

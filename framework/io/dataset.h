@@ -133,7 +133,8 @@ class Dataset {
   // Labels drawn on frame i's image as stored (mask files a user's segmenter made from a distorted
   // camera's pictures; at the stored size or at the working size) in the frame as loaded:
   // undistorted like its colour image (nearest neighbour: no invented ids), at the working size.
-  // A pinhole frame's labels are only resized when their size differs.
+  // A pinhole frame's labels are only resized when their size differs. The dataset's own instance
+  // masks and semantic classes come into the frame the same way.
   sdk::LabelImage LabelsOfStoredImage(int i, const sdk::LabelImage& labels) const;
   // Camera of frame i at the working resolution, without reading any image.
   sdk::Camera CameraAt(int i) const;

@@ -258,7 +258,9 @@ TEST(DistortedDataset, ColmapModelsAreUndistortedIntoPinholeFrames) {
     const sdk::LabelImage undistorted = ds->LabelsOfStoredImage(0, stored);
     EXPECT_EQ(undistorted.pixels, masks.labels.pixels);
     // (Radial models keep the centred quadrants in place; the tangential terms move them.)
-    if (model == std::string("OPENCV") || model == std::string("FULL_OPENCV")) EXPECT_NE(undistorted.pixels, stored.pixels);
+    if (model == std::string("OPENCV") || model == std::string("FULL_OPENCV")) {
+      EXPECT_NE(undistorted.pixels, stored.pixels);
+    }
 
     // `ccgs info --json`: the stored model, its parameters, and both sets of intrinsics.
     const json j = json::parse(DatasetInfoJson(ds->Info()));

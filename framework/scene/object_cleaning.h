@@ -1,7 +1,7 @@
 // Per-object cleaning, two steps. First a neighbourhood vote: every Gaussian takes the label most
-// of its nearest Gaussians within the linking radius carry (itself among them), so the rim of floor or wall a few views'
-// masks gave to the object standing on it, and single specks inside another object, go to the
-// object around them. Then an object's Gaussians are split into spatial clusters (Gaussians closer
+// of its nearest Gaussians within the linking radius carry (itself among them), so the rim of
+// floor or wall a few views' masks gave to the object standing on it, and single specks inside
+// another object, go to the object around them. Then an object's Gaussians are split into spatial clusters (Gaussians closer
 // than a radius derived from the field's spacing are linked); clusters that are small against the
 // object's main body (its largest cluster) and far from it — specks a few views' masks put on a
 // wall, the other side of the room — are relabelled to the object whose Gaussians surround them
@@ -28,7 +28,9 @@ struct CleanOptions {
   // radius below; 0: no vote. A tie keeps the Gaussian's own label when it is among the most
   // voted, else the smallest of them.
   int neighbours = 32;
-  // Cluster linking radius (field units); 0: radius_factor x the field's spacing (FieldSpacing).
+  // Cluster linking radius (field units); 0: radius_factor x the field's spacing (FieldSpacing),
+  // and for an object's own clusters radius_factor x the larger of that and the object's spacing
+  // (a sparse object links over its own gaps).
   double radius = 0;
   double radius_factor = 4.0;
   // A cluster is a stray when it holds at most this share of the main body's Gaussians ...

@@ -24,11 +24,13 @@ std::array<float, 3> Bounds::Center() const {
 }
 
 Bounds BodyBounds(const sdk::GaussianField& field, std::span<const std::uint32_t> gaussians) {
-  Bounds all;
-  for (const std::uint32_t i : gaussians) all.Add(&field.means[i * 3]);
   constexpr std::size_t kFewest = 20;
   constexpr double kTrim = 0.01;  // share of the opacity left out at each end of each axis
-  if (gaussians.size() < kFewest) return all;
+  if (gaussians.size() < kFewest) {
+    Bounds all;
+    for (const std::uint32_t i : gaussians) all.Add(&field.means[i * 3]);
+    return all;
+  }
   std::vector<double> weight(gaussians.size());
   double total = 0;
   for (std::size_t k = 0; k < gaussians.size(); ++k) {

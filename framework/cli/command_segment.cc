@@ -47,6 +47,7 @@ struct SegmentArgs {
   std::string out;
   double min_share = 0.5;
   double min_weight = 0.05;
+  double w_3d = 1.0;
   std::string device = "cpu";
   bool refine = false;
   int refine_iterations = 300;
@@ -133,7 +134,7 @@ std::string SceneConfigText(const SegmentArgs& a, const std::string& field, cons
   yaml << "pointmap:\n  plugin: " << pointmap << "\n"
        << "associator:\n  plugin: " << PluginId(a.associator, "associator") << "\n"
        << "optimizer:\n  plugin: org.ccgs.optimizer.lift\n  options:\n    min_share: " << a.min_share
-       << "\n    min_weight: " << a.min_weight << "\n    device: " << Quoted(a.device) << "\n";
+       << "\n    min_weight: " << a.min_weight << "\n    w_3d: " << a.w_3d << "\n    device: " << Quoted(a.device) << "\n";
   if (a.refine) yaml << "    refine: true\n    refine_iterations: " << a.refine_iterations << "\n";
   if (!a.exports.empty() && a.exports != "none") yaml << "export:\n  formats: [" << a.exports << "]\n  per_object: true\n";
   return yaml.str();
@@ -172,6 +173,11 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
       ->check(CLI::Range(0.0, 1.0));
   command.add_option("--min-weight", a->min_weight,
                      "... and when its blend weight over all views (pixels' worth of alpha * T) is at least this")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  command.add_option("--w-3d", a->w_3d,
+                     "Weight of the segmented point cloud's labels (each Gaussian's nearest P^s points) against the "
+                     "views' blend-weight shares in the vote; 0: the views alone")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   command.add_option("--device", a->device,

@@ -4,7 +4,8 @@
 # part of the compute core (the vote runs on CUDA when it is built).
 ccgs_add_library(NAME optimizer_lift_core
   SOURCES field_vote.cc identity_refine.cc lift.cc
-  PUBLIC_DEPS ccgs::sdk ccgs::core ccgs::render ccgs::field_file ccgs::optimizer_ccgs_core)
+  PUBLIC_DEPS ccgs::sdk ccgs::core ccgs::render ccgs::field_file ccgs::optimizer_ccgs_core
+  PRIVATE_DEPS ccgs::algorithms)
 if(NOT CCGS_COMPUTE_CORE_ONLY)
   ccgs_add_plugin(NAME optimizer_lift SOURCES plugin.cc DEPS ccgs::optimizer_lift_core)
 endif()

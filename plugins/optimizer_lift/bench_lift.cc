@@ -1,8 +1,9 @@
 // Lifting speed and memory: the closed-form vote of org.ccgs.optimizer.lift over V views of a
-// field of N Gaussians (one forward pass and one blend-weight pass per view).
+// field of N Gaussians (one forward pass and one blend-weight pass per view), then the segmented
+// point cloud's 3D evidence (a P^s of --cloud-points labelled points near the field's surface).
 //
 //   bench_lift [--json] [--threads 2] [--device cpu] [--gaussians 1000000] [--views 200] [--size 640x480]
-//              [--sh-degree 3]
+//              [--sh-degree 3] [--cloud-points 300000]
 //   bench_lift --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N] [--device cpu|cuda]
 //
 // The generated field fills the frustum of a reference camera (render/random_scene.h); the views
@@ -12,6 +13,7 @@
 // 3DGS cameras.json too) with the same block ids.
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -42,13 +44,14 @@ struct Args {
   int views = 200;
   int width = 640, height = 480;
   int sh_degree = 3;
+  long cloud_points = 300000;  // 0: no P^s
   std::string field, cameras;
 };
 
 [[noreturn]] void Usage(const std::string& problem) {
   std::cerr << "bench_lift: " << problem
             << "\nusage: bench_lift [--json] [--threads N] [--device cpu|cuda] [--gaussians N] [--views V] [--size WxH] "
-               "[--sh-degree 0..3]\n"
+               "[--sh-degree 0..3] [--cloud-points N]\n"
                "       bench_lift --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N] [--device cpu|cuda]\n";
   std::exit(2);
 }
@@ -87,6 +90,9 @@ Args Parse(int argc, char** argv) {
     } else if (f == "--sh-degree") {
       a.sh_degree = std::atoi(value().c_str());
       if (a.sh_degree < 0 || a.sh_degree > 3) Usage("--sh-degree must be 0..3");
+    } else if (f == "--cloud-points") {
+      const std::string v = value();
+      a.cloud_points = v == "0" ? 0 : ParseInt(v, f);
     } else if (f == "--field") {
       a.field = value();
     } else if (f == "--cameras") {
@@ -160,6 +166,15 @@ int main(int argc, char** argv) {
   std::vector<sdk::LabelImage> ids;
   for (std::size_t v = 0; v < cameras.size(); ++v)
     ids.push_back(BlockIds(cameras[v].width, cameras[v].height, static_cast<int>(v)));
+  // P^s: every k-th Gaussian centre moved by a small deterministic offset, with ids of 48 slabs.
+  sdk::SegmentedPointCloud cloud;
+  const std::size_t stride =
+      a.cloud_points > 0 ? std::max<std::size_t>(1, field.size() / static_cast<std::size_t>(a.cloud_points)) : 0;
+  for (std::size_t i = 0; stride > 0 && i < field.size(); i += stride) {
+    const float offset = 1e-3f * static_cast<float>(static_cast<int>(i % 7) - 3);
+    for (int c = 0; c < 3; ++c) cloud.xyz.push_back(field.means[i * 3 + c] + offset);
+    cloud.labels.push_back(static_cast<sdk::label_t>(1 + (i / stride) % 48));
+  }
   const std::int64_t peak_before = core::PeakMemoryBytes();
   const double cpu_before = CpuSeconds();
   lift::VoteOptions options;
@@ -167,9 +182,13 @@ int main(int argc, char** argv) {
   core::Timer timer;
   sdk::GaussianField out;
   lift::VoteSummary s;
+  double cloud_seconds = 0;
   try {
     lift::FieldVote vote(field, options);
     for (std::size_t v = 0; v < cameras.size(); ++v) vote.AddView(cameras[v], ids[v]);
+    core::Timer cloud_timer;
+    if (!cloud.labels.empty()) vote.AddPointCloud(cloud);
+    cloud_seconds = cloud_timer.Seconds();
     out = field;
     s = vote.Finish(&out);
   } catch (const std::exception& e) {
@@ -193,6 +212,9 @@ int main(int argc, char** argv) {
       {"forward_seconds_by_step", ForwardSplit(s)},
       {"weight_seconds", s.weight_seconds},
       {"merge_seconds", s.merge_seconds},
+      {"cloud_points", s.cloud_points},
+      {"cloud_seconds", cloud_seconds},
+      {"cloud_supported", s.cloud_supported},
       {"tile_entries_per_view", s.views > 0 ? double(s.tile_entries) / s.views : 0},
       {"cpu_seconds", CpuSeconds() - cpu_before},
       {"seen", s.seen},
@@ -210,11 +232,11 @@ int main(int argc, char** argv) {
     for (const auto& [step, seconds] : s.forward_split) std::printf(" %s %.2f s", step.c_str(), seconds);
     std::printf("\n");
     std::printf("lift vote on %s: %lld Gaussians (SH %d), %d views at %dx%d, %d threads: %.2f s (%.3f s/view); %lld seen, "
-                "%lld labelled (forward %.2f s, weights %.2f s, merge %.2f s; %.0f CPU s); vote state %.0f MiB = %.2f x the field's %.0f MiB; peak %.0f MiB (%.0f before)\n",
+                "%lld labelled (forward %.2f s, weights %.2f s, merge %.2f s, P^s of %lld points %.2f s; %.0f CPU s); vote state %.0f MiB = %.2f x the field's %.0f MiB; peak %.0f MiB (%.0f before)\n",
                 s.device.c_str(), static_cast<long long>(field.size()), field.sh_degree, s.views, result["width"].get<int>(),
                 result["height"].get<int>(), a.threads, seconds, result["seconds_per_view"].get<double>(),
                 static_cast<long long>(s.seen), static_cast<long long>(s.labelled), s.forward_seconds, s.weight_seconds,
-                s.merge_seconds, CpuSeconds() - cpu_before, s.vote_bytes / 1048576.0,
+                s.merge_seconds, static_cast<long long>(s.cloud_points), cloud_seconds, CpuSeconds() - cpu_before, s.vote_bytes / 1048576.0,
                 double(s.vote_bytes) / double(field_bytes), field_bytes / 1048576.0,
                 core::PeakMemoryBytes() / 1048576.0, peak_before / 1048576.0);
   }

@@ -1,10 +1,12 @@
 #include "plugins/optimizer_lift/field_vote.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <random>
 #include <stdexcept>
 
+#include "framework/algorithms/point_index.h"
 #include "framework/core/check.h"
 #include "framework/core/parallel_for.h"
 #include "framework/core/timer.h"
@@ -15,6 +17,10 @@ namespace ccgs::lift {
 void VoteOptions::Check() const {
   if (!(min_share > 0 && min_share <= 1)) throw std::invalid_argument("option 'min_share' must be in (0, 1]");
   if (!(min_weight >= 0) || !std::isfinite(min_weight)) throw std::invalid_argument("option 'min_weight' must be >= 0");
+  if (!(w_3d >= 0) || !std::isfinite(w_3d)) throw std::invalid_argument("option 'w_3d' must be >= 0");
+  if (neighbours_3d < 1 || neighbours_3d > kMaxNeighbours3d)
+    throw std::invalid_argument("option 'neighbours_3d' must be between 1 and " + std::to_string(kMaxNeighbours3d));
+  if (!(radius_3d > 0) || !std::isfinite(radius_3d)) throw std::invalid_argument("option 'radius_3d' must be > 0");
   if (identity_dim < 1 || identity_dim > render::kMaxFeatureDim)
     throw std::invalid_argument("option 'identity_dim' must be between 1 and " +
                                 std::to_string(render::kMaxFeatureDim));
@@ -133,6 +139,98 @@ void FieldVote::SyncSlots() const {
   host_stale_ = false;
 }
 
+void FieldVote::AddPointCloud(const sdk::SegmentedPointCloud& cloud) {
+  core::Timer timer;
+  CCGS_CHECK(cloud_label_.empty() && cloud_points_ == 0, "FieldVote::AddPointCloud: called twice");
+  CCGS_CHECK_INPUT(cloud.xyz.size() == cloud.labels.size() * 3, "segmented point cloud: " << cloud.xyz.size() / 3
+                                                                 << " points for " << cloud.labels.size() << " labels");
+  if (!(options_.w_3d > 0)) return;
+  std::vector<float> xyz;
+  std::vector<sdk::label_t> labels;
+  for (std::size_t i = 0; i < cloud.labels.size(); ++i) {
+    if (cloud.labels[i] == sdk::kNoObject && !options_.count_unmasked) continue;
+    xyz.insert(xyz.end(), cloud.xyz.begin() + static_cast<std::ptrdiff_t>(i * 3),
+               cloud.xyz.begin() + static_cast<std::ptrdiff_t>(i * 3 + 3));
+    labels.push_back(cloud.labels[i]);
+  }
+  cloud_points_ = static_cast<std::int64_t>(labels.size());
+  if (labels.size() < 2) return;
+  const algorithms::PointIndex index(xyz);
+  // The cloud's spacing: the median distance of a point to its nearest other point, over up to
+  // 20000 evenly strided points.
+  std::vector<float> nearest;
+  const std::size_t stride = std::max<std::size_t>(1, labels.size() / 20000);
+  for (std::size_t j = 0; j < labels.size(); j += stride) {
+    std::uint32_t idx[2];
+    float d2[2];
+    if (index.Nearest(xyz.data() + j * 3, 2, idx, d2) == 2) nearest.push_back(std::sqrt(d2[1]));
+  }
+  if (nearest.empty()) return;
+  std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2), nearest.end());
+  cloud_radius_ = options_.radius_3d * nearest[nearest.size() / 2];
+  if (!(cloud_radius_ > 0)) return;  // the points coincide
+  const float radius2 = static_cast<float>(cloud_radius_ * cloud_radius_);
+  const int k = static_cast<int>(options_.neighbours_3d);
+  cloud_label_.assign(static_cast<std::size_t>(n_) * kSlots, render::kFreeClassSlot);
+  cloud_share_.assign(static_cast<std::size_t>(n_) * kSlots, 0.f);
+  std::atomic<std::int64_t> supported{0};
+  core::ParallelForRange(n_, 1024, [&](std::int64_t begin, std::int64_t end) {
+    std::uint32_t idx[kMaxNeighbours3d];
+    float d2[kMaxNeighbours3d];
+    std::pair<int, sdk::label_t> count[kMaxNeighbours3d];  // (-count, label): most first, then smaller id
+    std::int64_t local = 0;
+    for (std::int64_t i = begin; i < end; ++i) {
+      const int found = index.Nearest(field_.means.data() + i * 3, k, idx, d2);
+      int within = 0, distinct = 0;
+      for (int q = 0; q < found && d2[q] <= radius2; ++q, ++within) {
+        const sdk::label_t label = labels[idx[q]];
+        int c = 0;
+        while (c < distinct && count[c].second != label) ++c;
+        if (c == distinct) count[distinct++] = {0, label};
+        --count[c].first;
+      }
+      if (within == 0) continue;
+      ++local;
+      std::sort(count, count + distinct);
+      for (int c = 0; c < std::min(distinct, kSlots); ++c) {
+        cloud_label_[static_cast<std::size_t>(i) * kSlots + c] = count[c].second;
+        cloud_share_[static_cast<std::size_t>(i) * kSlots + c] = static_cast<float>(-count[c].first) / within;
+      }
+    }
+    supported += local;
+  });
+  cloud_supported_ = supported;
+  seconds_ += timer.Seconds();
+}
+
+int FieldVote::Shares(std::int64_t i, sdk::label_t* labels, double* shares, double* total) const {
+  SyncSlots();
+  const sdk::label_t* label = slot_label_.data() + static_cast<std::size_t>(i) * kSlots;
+  const float* weight = slot_weight_.data() + static_cast<std::size_t>(i) * kSlots;
+  double sum = other_[i];
+  for (int s = 0; s < kSlots && label[s] != render::kFreeClassSlot; ++s) sum += weight[s];
+  *total = sum;
+  int n = 0;
+  if (sum > 0) {
+    for (int s = 0; s < kSlots && label[s] != render::kFreeClassSlot; ++s, ++n) {
+      labels[n] = label[s];
+      shares[n] = weight[s] / sum;
+    }
+  }
+  const sdk::label_t* near = cloud_label_.empty() ? nullptr : cloud_label_.data() + static_cast<std::size_t>(i) * kSlots;
+  if (!near || near[0] == render::kFreeClassSlot) return n;
+  const double w = options_.w_3d;
+  for (int q = 0; q < n; ++q) shares[q] /= 1 + w;
+  const float* near_share = cloud_share_.data() + static_cast<std::size_t>(i) * kSlots;
+  for (int s = 0; s < kSlots && near[s] != render::kFreeClassSlot; ++s) {
+    int q = 0;
+    while (q < n && labels[q] != near[s]) ++q;
+    if (q == n) labels[n] = near[s], shares[n++] = 0;
+    shares[q] += w * near_share[s] / (1 + w);
+  }
+  return n;
+}
+
 sdk::label_t FieldVote::Best(std::int64_t i, double* share, double* total) const {
   SyncSlots();
   const sdk::label_t* label = slot_label_.data() + static_cast<std::size_t>(i) * kSlots;
@@ -159,10 +257,17 @@ VoteSummary FieldVote::Finish(sdk::GaussianField* out) {
   std::vector<sdk::label_t> labels(static_cast<std::size_t>(n_), sdk::kNoObject);
   enum Kind : char { kUnseen, kWeak, kAmbiguous, kBackground, kLabelled };
   std::vector<char> kind(static_cast<std::size_t>(n_), kUnseen);
+  sdk::label_t ids[2 * kSlots];
+  double shares[2 * kSlots];
   for (std::int64_t i = 0; i < n_; ++i) {
-    double share = 0, total = 0;
-    const sdk::label_t best = Best(i, &share, &total);
+    double total = 0;
+    const int count = Shares(i, ids, shares, &total);
     if (!(total > 0)) continue;
+    int top = 0;
+    for (int q = 1; q < count; ++q)
+      if (shares[q] > shares[top] || (shares[q] == shares[top] && ids[q] < ids[top])) top = q;
+    const sdk::label_t best = count > 0 ? ids[top] : sdk::kNoObject;
+    const double share = count > 0 ? shares[top] : 0.0;
     ++summary.seen;
     if (total < options_.min_weight) {
       kind[i] = kWeak, ++summary.weak;
@@ -176,6 +281,9 @@ VoteSummary FieldVote::Finish(sdk::GaussianField* out) {
     }
   }
   summary.unseen = n_ - summary.seen;
+  summary.cloud_points = cloud_points_;
+  summary.cloud_supported = cloud_supported_;
+  summary.cloud_radius = cloud_radius_;
 
   std::vector<sdk::label_t> classes(labels);
   std::sort(classes.begin(), classes.end());
@@ -200,15 +308,15 @@ VoteSummary FieldVote::Finish(sdk::GaussianField* out) {
         const float* c = code_of(labels[i]);
         std::copy(c, c + dim, s);
       } else if (kind[i] == kWeak || kind[i] == kAmbiguous) {
-        // Rendered, such a Gaussian adds each object in proportion to what it saw of it.
-        const sdk::label_t* label = slot_label_.data() + static_cast<std::size_t>(i) * kSlots;
-        const float* weight = slot_weight_.data() + static_cast<std::size_t>(i) * kSlots;
+        // Rendered, such a Gaussian adds each object in proportion to its share of it.
+        sdk::label_t id[2 * kSlots];
+        double share[2 * kSlots];
         double total = 0;
-        Best(i, nullptr, &total);
-        for (int q = 0; q < kSlots && label[q] != render::kFreeClassSlot; ++q) {
-          const float* c = code_of(label[q]);
+        const int count = Shares(i, id, share, &total);
+        for (int q = 0; q < count; ++q) {
+          const float* c = code_of(id[q]);
           if (!c) continue;
-          const float f = static_cast<float>(weight[q] / total);
+          const float f = static_cast<float>(share[q]);
           for (int d = 0; d < dim; ++d) s[d] += f * c[d];
         }
       }
@@ -228,7 +336,8 @@ VoteSummary FieldVote::Finish(sdk::GaussianField* out) {
   summary.tile_entries = tile_entries_;
   summary.device = device_.ToString();
   summary.vote_bytes = slot_label_.size() * sizeof(sdk::label_t) + slot_weight_.size() * sizeof(float) +
-                       other_.size() * sizeof(float) + pixel_class_.capacity() * sizeof(std::int32_t) +
+                       other_.size() * sizeof(float) + cloud_label_.size() * sizeof(sdk::label_t) +
+                       cloud_share_.size() * sizeof(float) + pixel_class_.capacity() * sizeof(std::int32_t) +
                        scratch_bytes_ + state_.bytes() + device_label_.bytes() + device_weight_.bytes() +
                        device_other_.bytes() + device_class_.bytes() + means_.bytes() + log_scales_.bytes() +
                        rotations_.bytes() + opacity_logits_.bytes() + sh_.bytes();

@@ -110,6 +110,87 @@ TEST(FieldVote, AGaussianSeenByTwoIdsTakesTheLargerShare) {
   EXPECT_EQ(out.labels[0], sdk::kNoObject);
 }
 
+TEST(FieldVote, PointCloudNeighboursWeighAgainstTheViews) {
+  // Gaussian 0 is seen about two thirds on id 1 and one third on id 2, while the segmented point
+  // cloud around it is all id 2; Gaussian 1 is seen on id 1 only, with no cloud point near; the
+  // unseen Gaussian 2 sits among id 2 points behind the camera.
+  sdk::GaussianField field =
+      Field({{-0.05f, 0.f, 2.f}, {-0.5f, 0.f, 2.f}, {-0.05f, 0.f, -2.f}}, 0.15f, {0.f, 0.f, 0.f});
+  sdk::SegmentedPointCloud cloud;
+  for (const float z : {2.f, -2.f}) {
+    for (int j = -3; j <= 4; ++j) {  // spacing 0.01: 8 points within 4 x 0.01 of the Gaussian
+      cloud.xyz.insert(cloud.xyz.end(), {-0.05f + 0.01f * j, 0.f, z});
+      cloud.labels.push_back(2);
+    }
+  }
+  for (int j = 1; j <= 20; ++j) {  // unlabelled points right at Gaussian 0: they do not vote
+    cloud.xyz.insert(cloud.xyz.end(), {-0.05f, 0.0001f * j, 2.f});
+    cloud.labels.push_back(sdk::kNoObject);
+  }
+  FieldVote views_only(field, {});
+  views_only.AddView(TestCamera(), Ids(1, 2));
+  double share_1 = 0, total = 0;
+  ASSERT_EQ(views_only.Best(0, &share_1, &total), 1);
+  ASSERT_GT(share_1, 0.6);
+  ASSERT_LT(share_1, 0.75);
+
+  for (const double w : {0.0, 0.25, 1.0}) {
+    SCOPED_TRACE(w);
+    VoteOptions options;
+    options.w_3d = w;
+    FieldVote vote(field, options);
+    vote.AddView(TestCamera(), Ids(1, 2));
+    vote.AddPointCloud(cloud);
+    sdk::GaussianField out = field;
+    const VoteSummary s = vote.Finish(&out);
+    // Combined share of id 2: ((1 - share_1) + w * 1) / (1 + w); it wins once that passes 1/2.
+    const bool cloud_wins = ((1 - share_1) + w) / (1 + w) > 0.5;
+    EXPECT_EQ(cloud_wins, w == 1.0);
+    EXPECT_EQ(out.labels, (std::vector<sdk::label_t>{cloud_wins ? 2 : 1, 1, sdk::kNoObject}));
+    EXPECT_EQ(s.unseen, 1);
+    if (w == 0) {
+      EXPECT_EQ(s.cloud_points, 0);  // not consulted at all
+      EXPECT_EQ(s.cloud_supported, 0);
+    } else {
+      EXPECT_EQ(s.cloud_points, 16);  // the labelled ones
+      EXPECT_NEAR(s.cloud_radius, 4 * 0.01, 1e-6);
+      EXPECT_EQ(s.cloud_supported, 2);  // Gaussians 0 and 2
+    }
+  }
+
+  // With count_unmasked the unlabelled points vote for "no object" (Gaussian 0's nearest points
+  // are all unlabelled): at w_3d 2 "no object" holds two thirds of its share.
+  VoteOptions counting;
+  counting.count_unmasked = true;
+  counting.w_3d = 2;
+  FieldVote vote(field, counting);
+  vote.AddView(TestCamera(), Ids(1, 2));
+  vote.AddPointCloud(cloud);
+  sdk::GaussianField out = field;
+  const VoteSummary s = vote.Finish(&out);
+  EXPECT_EQ(s.cloud_points, 36);
+  EXPECT_EQ(out.labels[0], sdk::kNoObject);
+  EXPECT_EQ(s.background, 1);
+}
+
+TEST(FieldVote, PointCloudOptionsAreChecked) {
+  VoteOptions o;
+  o.w_3d = -1;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = {};
+  o.neighbours_3d = 0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = {};
+  o.radius_3d = 0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  sdk::SegmentedPointCloud broken;
+  broken.xyz = {0, 0, 0, 1, 1, 1};
+  broken.labels = {1};
+  sdk::GaussianField field = Field({{0.f, 0.f, 2.f}}, 0.1f, {0.f});
+  FieldVote vote(field, {});
+  EXPECT_THROW(vote.AddPointCloud(broken), InputError);
+}
+
 TEST(FieldVote, GaussiansNoCameraSeesStayUnlabelled) {
   // Behind the camera, far outside the view, and one in view on id 4.
   sdk::GaussianField field = Field({{0.f, 0.f, -2.f}, {50.f, 0.f, 2.f}, {0.f, 0.f, 2.f}}, 0.1f, {2.f, 2.f, 2.f});

@@ -21,6 +21,13 @@ const sdk::OptionSchema<LiftOptions>& LiftSchema() {
                   "a Gaussian takes its best id when at least this share of its blend weight lands on it"),
       sdk::Number("min_weight", &V::min_weight, sdk::AtLeast(0),
                   "... and its blend weight over all views (pixels' worth of alpha * T) is at least this"),
+      sdk::Number("w_3d", &V::w_3d, sdk::AtLeast(0),
+                  "weight of the segmented point cloud P^s's labels (each Gaussian's nearest points) against "
+                  "the views' blend-weight shares; 0: the views alone"),
+      sdk::Int("neighbours_3d", &V::neighbours_3d, 1, kMaxNeighbours3d,
+               "P^s neighbours a Gaussian consults (its nearest within radius_3d)"),
+      sdk::Number("radius_3d", &V::radius_3d, sdk::Above(0),
+                  "... within this many times the cloud's point spacing"),
       sdk::Flag("count_unmasked", &V::count_unmasked,
                 "pixels no mask covers vote for 'no object' (false: they do not vote)"),
       sdk::Int("identity_dim", &V::identity_dim, 1, 64, "length of the identity encoding written per Gaussian"),
@@ -60,6 +67,7 @@ void RunLift(const LiftOptions& options, const sdk::OptimizationInput& input, co
       break;
     }
   }
+  if (!stopped && input.cloud && options.w_3d > 0) vote.AddPointCloud(*input.cloud);
   const VoteSummary v = vote.Finish(field);
   CCGS_CHECK_INPUT(v.seen > 0, options.field << ": none of its " << v.gaussians << " Gaussians is seen by any of the "
                                              << v.views
@@ -98,6 +106,9 @@ void RunLift(const LiftOptions& options, const sdk::OptimizationInput& input, co
                       {"weak", double(v.weak)},
                       {"background", double(v.background)},
                       {"unseen", double(v.unseen)},
+                      {"cloud_points", double(v.cloud_points)},
+                      {"cloud_supported", double(v.cloud_supported)},
+                      {"cloud_radius", v.cloud_radius},
                       {"classes", double(v.classes)},
                       {"seconds", seconds},
                       {"read_seconds", read_seconds},
@@ -124,6 +135,12 @@ void RunLift(const LiftOptions& options, const sdk::OptimizationInput& input, co
                 static_cast<long long>(v.background), static_cast<long long>(v.unseen),
                 stopped ? " (stopped early)" : "");
   summary->brief = brief;
+  if (v.cloud_points > 0) {
+    std::snprintf(brief, sizeof brief, "; P^s weighed in at w_3d %g: %lld Gaussians within %.3g of its %lld labelled points",
+                  options.w_3d, static_cast<long long>(v.cloud_supported), v.cloud_radius,
+                  static_cast<long long>(v.cloud_points));
+    summary->brief += brief;
+  }
   if (options.refine && r.iterations > 0) {
     std::snprintf(brief, sizeof brief,
                   "; refined over %d iterations in %.1f s on %s: %lld labels changed, L_2d %.3f -> %.3f, L_3d %.3f -> "

@@ -104,6 +104,10 @@ TEST_F(SegmentEndToEnd, LabelsAFieldTrainedWithoutIdentityLeavingItsGeometry) {
             n);
   EXPECT_GT(figures["labelled"].get<double>(), 0.8 * n);
   EXPECT_GE(figures["classes"].get<double>(), 8);
+  // P^s weighed in: its labelled points, and most Gaussians near some of them.
+  EXPECT_GT(figures["cloud_points"].get<double>(), 1000);
+  EXPECT_GT(figures["cloud_supported"].get<double>(), 0.8 * n);
+  EXPECT_GT(figures["cloud_radius"].get<double>(), 0);
 
   // Geometry and colour bit for bit; labels and identity from the vote.
   const sdk::GaussianField seg = scene::ReadFieldPly(dir_ / "seg" / "field.ply");
@@ -121,6 +125,16 @@ TEST_F(SegmentEndToEnd, LabelsAFieldTrainedWithoutIdentityLeavingItsGeometry) {
   const nlohmann::json scores = Scores(dir_ / "seg" / "field.ply");
   EXPECT_GT(scores.value("miou_m", 0.0), 50.0) << scores.dump();
   EXPECT_GT(scores.value("miou_3d", 0.0), 40.0) << scores.dump();
+  // Without P^s (the views alone) the 3D labels are worse: the vote gives a Gaussian near a
+  // surface to whatever lies in front of or behind it in the views.
+  const Outcome views_only = RunTool(Segment("--w-3d 0", "seg_views_only"));
+  ASSERT_EQ(views_only.exit_code, 0) << views_only.err;
+  EXPECT_EQ((*Stage(nlohmann::json::parse(views_only.out), "optimise"))["figures"]["cloud_points"], 0);
+  const nlohmann::json views_only_scores = Scores(dir_ / "seg_views_only" / "field.ply");
+  RecordProperty("miou_3d", std::to_string(scores.value("miou_3d", 0.0)));
+  RecordProperty("miou_3d_views_only", std::to_string(views_only_scores.value("miou_3d", 0.0)));
+  EXPECT_GT(scores.value("miou_3d", 0.0), views_only_scores.value("miou_3d", 100.0) + 1.0)
+      << scores.dump() << " against " << views_only_scores.dump();
   // The written scene config repeats the run (from a copy: a config inside the output it names is
   // refused, since the run would replace it).
   fs::copy_file(dir_ / "seg" / "scene.yaml", dir_ / "seg_again.yaml", fs::copy_options::overwrite_existing);

@@ -72,7 +72,25 @@ ccgs_header_dependency(nlohmann_json nlohmann_json::nlohmann_json CCGS_JSON_INCL
 
 if(NOT CCGS_COMPUTE_CORE_ONLY)
   find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
-  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+  # OpenCV's core, imgproc and imgcodecs modules, found by header and library as their own Debian
+  # packages (libopencv-{core,imgproc,imgcodecs}-dev) install them: libopencv-dev, which carries
+  # OpenCV's CMake configuration, pulls in every module with Qt, VTK, FFmpeg and GStreamer
+  # (about 300 packages a fresh machine would install for nothing). Targets opencv::<module>.
+  find_path(CCGS_OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED
+            DOC "Folder holding OpenCV's opencv2/ headers")
+  foreach(module core imgproc imgcodecs)
+    find_library(CCGS_OPENCV_${module}_LIBRARY opencv_${module} REQUIRED DOC "OpenCV's ${module} library")
+    if(NOT EXISTS "${CCGS_OPENCV_INCLUDE_DIR}/opencv2/${module}.hpp")
+      message(FATAL_ERROR "OpenCV's ${module} header is missing from ${CCGS_OPENCV_INCLUDE_DIR} "
+                          "(Debian: apt-get install libopencv-${module}-dev)")
+    endif()
+    add_library(opencv::${module} UNKNOWN IMPORTED)
+    set_target_properties(opencv::${module} PROPERTIES IMPORTED_LOCATION "${CCGS_OPENCV_${module}_LIBRARY}"
+                          INTERFACE_INCLUDE_DIRECTORIES "${CCGS_OPENCV_INCLUDE_DIR}")
+    if(NOT module STREQUAL "core")
+      set_target_properties(opencv::${module} PROPERTIES INTERFACE_LINK_LIBRARIES opencv::core)
+    endif()
+  endforeach()
   find_package(Open3D REQUIRED)
   find_package(assimp REQUIRED)
   find_package(TinyGLTF REQUIRED)

@@ -9,7 +9,7 @@ endif()
 ccgs_add_library(NAME io EXPORT_AS io
   SOURCES image_io.cc npy.cc dataset.cc dataset_replica.cc dataset_scannet.cc dataset_colmap.cc dataset_nerfstudio.cc undistort.cc scannet_instances.cc instance_ground_truth.cc
   PUBLIC_DEPS ccgs::core ccgs::sdk ccgs::io_base
-  PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS opencv::core opencv::imgproc opencv::imgcodecs nlohmann_json::nlohmann_json)
 ccgs_add_test(NAME io_files_test SOURCES image_io_test.cc npy_test.cc ply_test.cc DEPS ccgs::io)
 ccgs_add_test(NAME io_dataset_test SOURCES dataset_test.cc dataset_distorted_test.cc DEPS ccgs::io nlohmann_json::nlohmann_json)
 if(CCGS_BUILD_BENCHMARKS)

@@ -1,6 +1,5 @@
 #include "framework/io/undistort.h"
 
-#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -19,9 +18,44 @@ struct Undistorter::Maps {
 
 namespace {
 
-cv::Mat Matrix(const sdk::Camera& c) {
-  return (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
-}
+// OpenCV's distortion model on normalised coordinates (x, y) -> (xd, yd), coefficients
+// k1 k2 p1 p2 [k3 [k4 k5 k6]] (what cv::projectPoints and cv::initUndistortRectifyMap apply).
+struct Coefficients {
+  double k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0, k4 = 0, k5 = 0, k6 = 0;
+  explicit Coefficients(const std::vector<double>& c) {
+    double* fields[] = {&k1, &k2, &p1, &p2, &k3, &k4, &k5, &k6};
+    for (std::size_t i = 0; i < c.size() && i < 8; ++i) *fields[i] = c[i];
+  }
+  // The radial factor's numerator over its denominator.
+  double Radial(double r2) const {
+    return (1 + r2 * (k1 + r2 * (k2 + r2 * k3))) / (1 + r2 * (k4 + r2 * (k5 + r2 * k6)));
+  }
+  void Distort(double x, double y, double* xd, double* yd) const {
+    const double r2 = x * x + y * y, radial = Radial(r2);
+    *xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+    *yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+  }
+  // The inverse by fixed-point iteration from the distorted point itself, as cv::undistortPoints
+  // does: x = (xd - tangential(x)) / radial(x), at most 100 steps, until the point distorts back
+  // to within 1e-14 of (xd, yd); a negative radial factor (a folded lens) gives (xd, yd) back.
+  void Undistort(double xd, double yd, double* x_out, double* y_out) const {
+    double x = xd, y = yd;
+    for (int step = 0; step < 100; ++step) {
+      const double r2 = x * x + y * y, radial = Radial(r2);
+      if (!(radial > 0)) {
+        x = xd, y = yd;
+        break;
+      }
+      const double dx = 2 * p1 * x * y + p2 * (r2 + 2 * x * x), dy = p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+      x = (xd - dx) / radial;
+      y = (yd - dy) / radial;
+      double ex = 0, ey = 0;
+      Distort(x, y, &ex, &ey);
+      if (std::hypot(ex - xd, ey - yd) < 1e-14) break;
+    }
+    *x_out = x, *y_out = y;
+  }
+};
 
 template <typename T>
 sdk::Image<T> Remap(const sdk::Image<T>& in, const sdk::Camera& camera, const cv::Mat& x, const cv::Mat& y,
@@ -49,9 +83,12 @@ Undistorter::Undistorter(const sdk::Camera& distorted, LensDistortion lens, cons
   std::vector<cv::Point2d> border;
   for (int x = 0; x < w; ++x) border.emplace_back(x, 0), border.emplace_back(x, h - 1);
   for (int y = 0; y < h; ++y) border.emplace_back(0, y), border.emplace_back(w - 1, y);
-  std::vector<cv::Point2d> normalised;
-  cv::undistortPoints(border, normalised, Matrix(distorted), cv::Mat(lens_.opencv, true), cv::noArray(), cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
+  const Coefficients k(lens_.opencv);
+  std::vector<cv::Point2d> normalised(border.size());
+  for (std::size_t i = 0; i < border.size(); ++i) {
+    k.Undistort((border[i].x - distorted.cx) / distorted.fx, (border[i].y - distorted.cy) / distorted.fy,
+                &normalised[i].x, &normalised[i].y);
+  }
   // The inscribed rectangle: inside the left, right, top and bottom edges' images.
   double left = -1e300, right = 1e300, top = -1e300, bottom = 1e300;
   for (std::size_t i = 0; i < border.size(); ++i) {
@@ -91,8 +128,22 @@ std::shared_ptr<const Undistorter::Maps> Undistorter::maps() const {
     if (maps_) return maps_;
   }
   auto maps = std::make_shared<Maps>();
-  cv::initUndistortRectifyMap(Matrix(distorted_), cv::Mat(lens_.opencv, true), cv::Mat(), Matrix(pinhole_),
-                              cv::Size(distorted_.width, distorted_.height), CV_32FC1, maps->x, maps->y);
+  // For each pinhole pixel, where its ray meets the distorted image.
+  const int w = distorted_.width, h = distorted_.height;
+  maps->x.create(h, w, CV_32FC1);
+  maps->y.create(h, w, CV_32FC1);
+  const Coefficients k(lens_.opencv);
+  for (int v = 0; v < h; ++v) {
+    float* mx = maps->x.ptr<float>(v);
+    float* my = maps->y.ptr<float>(v);
+    const double y = (v - pinhole_.cy) / pinhole_.fy;
+    for (int u = 0; u < w; ++u) {
+      double xd = 0, yd = 0;
+      k.Distort((u - pinhole_.cx) / pinhole_.fx, y, &xd, &yd);
+      mx[u] = static_cast<float>(distorted_.fx * xd + distorted_.cx);
+      my[u] = static_cast<float>(distorted_.fy * yd + distorted_.cy);
+    }
+  }
   std::lock_guard<std::mutex> lock(mutex_);
   if (maps_) return maps_;  // another thread was first
   const std::int64_t bytes = TableBytes();

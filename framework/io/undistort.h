@@ -1,7 +1,10 @@
 // Distorted perspective cameras turned into pinhole frames on load: COLMAP's SIMPLE_RADIAL,
 // RADIAL, OPENCV and FULL_OPENCV models and nerfstudio's OPENCV (k1 k2 p1 p2 [k3]) are all
 // OpenCV's distortion model, whose coefficients run k1 k2 p1 p2 [k3 [k4 k5 k6]] (k4..k6 the
-// rational denominator, as in FULL_OPENCV).
+// rational denominator, as in FULL_OPENCV). The model and its inverse are evaluated here as
+// cv::initUndistortRectifyMap and cv::undistortPoints do (same tables, same fixed-point inverse,
+// so OpenCV's calib3d module and its GUI and video dependencies are not needed); cv::remap
+// resamples.
 //
 // The pinhole camera has the distorted image's size and the largest field of view in which every
 // pixel sees the scene (no black border, a slight crop): the rectangle inscribed in the undistorted

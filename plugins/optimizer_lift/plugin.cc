@@ -1,5 +1,6 @@
 // The optimizer plugin "org.ccgs.optimizer.lift": segments an existing 3DGS field by lifting the
-// consistent masks onto it (closed-form blend-weight vote), geometry and colour unchanged.
+// consistent masks onto it (closed-form blend-weight vote, with the segmented point cloud's labels
+// weighed in), geometry and colour unchanged.
 #include "ccgs/sdk/plugin.h"
 #include "framework/scene/field_ply.h"
 #include "plugins/optimizer_lift/lift.h"
@@ -27,7 +28,8 @@ class LiftOptimizer final : public sdk::GaussianOptimizer {
 
 }  // namespace ccgs::lift
 
-CCGS_PLUGIN(ccgs::sdk::GaussianOptimizer, ccgs::lift::LiftOptimizer, "org.ccgs.optimizer.lift", "0.1.0",
+CCGS_PLUGIN(ccgs::sdk::GaussianOptimizer, ccgs::lift::LiftOptimizer, "org.ccgs.optimizer.lift", "0.2.0",
             "Segments an existing 3DGS field (any 3DGS PLY): each Gaussian takes the consistent mask id that "
-            "most of its blend weight lands on; geometry and colour unchanged",
+            "most of its blend weight lands on, weighed with the labels of its nearest P^s points; geometry and "
+            "colour unchanged",
             ccgs::lift::LiftSchema)

@@ -1,7 +1,9 @@
 // `ccgs segment` as a user runs it on a field trained elsewhere: a field is trained on a generated
 // room with the identity terms off and its segmentation columns stripped (a plain 3DGS PLY), then
 // segmented from noisy per-frame masks and scored on held-out views and the 3D ground truth.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -9,6 +11,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <string>
 
 #include "framework/scene/field_ply.h"
 #include "framework/synth/generate.h"
@@ -24,39 +27,93 @@ using Outcome = test_support::CommandOutcome;
 
 Outcome RunTool(const std::string& arguments) { return test_support::RunCommand(std::string(CCGS_TOOL) + " " + arguments); }
 
+// The newest modification time of the tool and the libraries and plugins beside it, as a string:
+// the trained field below is remade when any of them changes.
+std::string BuildStamp() {
+  const fs::path tool(CCGS_TOOL);
+  auto newest = fs::last_write_time(tool);
+  const fs::path lib = tool.parent_path().parent_path() / "lib";
+  if (fs::is_directory(lib)) {
+    for (const auto& entry : fs::recursive_directory_iterator(lib))
+      if (entry.is_regular_file()) newest = std::max(newest, entry.last_write_time());
+  }
+  return std::to_string(newest.time_since_epoch().count());
+}
+
+// Trains the field every test here segments, into `dir`: a generated room, and a field trained on
+// it without the identity terms (L_2d and L_3d off) with its segmentation columns stripped.
+void TrainFixture(const fs::path& dir) {
+  synth::GenerateOptions options;
+  options.frames = 16;
+  options.width = 128;
+  options.height = 96;
+  synth::GenerateRoom(options, (dir / "scene").string());
+  std::ofstream(dir / "train.yaml")
+      << "dataset: {path: scene, test_every: 8}\n"
+         "output: trained\n"
+         "segmenter:\n  plugin: org.ccgs.segmenter.noisy_gt\n  options: {gt_dir: "
+      << (dir / "scene").string()
+      << "}\n"
+         "pointmap: {plugin: org.ccgs.pointmap.depth}\n"
+         "associator: {plugin: org.ccgs.associator.pointmap}\n"
+         "optimizer:\n  plugin: org.ccgs.optimizer.ccgs\n"
+         "  options: {iterations: 300, max_initial_gaussians: 20000, device: cpu, w_2d: 0, w_3d: 0}\n";
+  const Outcome trained = RunTool("run --quiet --json " + (dir / "train.yaml").string());
+  ASSERT_EQ(trained.exit_code, 0) << trained.err;
+  // What another trainer hands over: the 3DGS columns only.
+  sdk::GaussianField field = scene::ReadFieldPly(dir / "trained" / "field.ply");
+  field.labels.assign(field.size(), sdk::kNoObject);
+  field.identity.clear();
+  field.identity_dim = 0;
+  field.classifier_weights.clear();
+  field.classifier_bias.clear();
+  field.class_labels.clear();
+  scene::WriteFieldPly(dir / "splat.ply", field, {false, false});
+}
+
+// The folder holding the room (`scene/`) and the stripped field (`splat.ply`), trained once per
+// build: ctest runs each test in a process of its own, and the training is most of this suite's
+// time (under the sanitizers minutes). The first process trains while holding a lock; the others
+// wait for it and read the same files, which no test writes to.
+fs::path SharedFixture() {
+  const fs::path root = fs::path(CCGS_TOOL).parent_path().parent_path() / "test-fixtures" / "segment_e2e";
+  fs::create_directories(root);
+  const int lock = ::open((root / "lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+  EXPECT_GE(lock, 0) << root / "lock";
+  if (lock >= 0) ::flock(lock, LOCK_EX);
+  const std::string stamp = BuildStamp();
+  std::string have;
+  std::getline(std::ifstream(root / "stamp"), have);
+  if (have != stamp || !fs::exists(root / "data" / "splat.ply")) {
+    fs::remove(root / "stamp");
+    fs::remove_all(root / "data");
+    const fs::path making = root / ("making." + std::to_string(::getpid()));
+    fs::remove_all(making);
+    fs::create_directories(making);
+    TrainFixture(making);
+    if (fs::exists(making / "splat.ply")) {
+      fs::rename(making, root / "data");
+      std::ofstream(root / "stamp") << stamp << "\n";
+    } else {
+      fs::remove_all(making);
+    }
+  }
+  if (lock >= 0) ::close(lock);  // releases the lock
+  return root / "data";
+}
+
 class SegmentEndToEnd : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = fs::temp_directory_path() / ("ccgs_segment_e2e_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    synth::GenerateOptions options;
-    options.frames = 16;
-    options.width = 128;
-    options.height = 96;
-    synth::GenerateRoom(options, (dir_ / "scene").string());
-    // A field trained without the identity terms (L_2d and L_3d off).
-    std::ofstream(dir_ / "train.yaml")
-        << "dataset: {path: scene, test_every: 8}\n"
-           "output: trained\n"
-           "segmenter:\n  plugin: org.ccgs.segmenter.noisy_gt\n  options: {gt_dir: "
-        << (dir_ / "scene").string()
-        << "}\n"
-           "pointmap: {plugin: org.ccgs.pointmap.depth}\n"
-           "associator: {plugin: org.ccgs.associator.pointmap}\n"
-           "optimizer:\n  plugin: org.ccgs.optimizer.ccgs\n"
-           "  options: {iterations: 300, max_initial_gaussians: 20000, device: cpu, w_2d: 0, w_3d: 0}\n";
-    const Outcome trained = RunTool("run --quiet --json " + (dir_ / "train.yaml").string());
-    ASSERT_EQ(trained.exit_code, 0) << trained.err;
-    // What another trainer hands over: the 3DGS columns only.
-    field_ = scene::ReadFieldPly(dir_ / "trained" / "field.ply");
-    field_.labels.assign(field_.size(), sdk::kNoObject);
-    field_.identity.clear();
-    field_.identity_dim = 0;
-    field_.classifier_weights.clear();
-    field_.classifier_bias.clear();
-    field_.class_labels.clear();
-    scene::WriteFieldPly(dir_ / "splat.ply", field_, {false, false});
+    const fs::path fixture = SharedFixture();
+    ASSERT_TRUE(fs::exists(fixture / "splat.ply")) << "the fixture's training failed";
+    // The tests address the room and the field as dir_/scene and dir_/splat.ply.
+    fs::create_directory_symlink(fixture / "scene", dir_ / "scene");
+    fs::create_symlink(fixture / "splat.ply", dir_ / "splat.ply");
+    field_ = scene::ReadFieldPly(dir_ / "splat.ply");
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 

@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <link.h>
 #include <sys/resource.h>
@@ -151,14 +152,25 @@ TEST(StageCrashScopeDeathTest, AStackOverflowOnAWorkerThreadIsNamed) {
         const std::thread::id caller = std::this_thread::get_id();
         core::StageCrashScope scope("segment", "org.example.deep");
         core::StageCrashScope::SetWhere("on frame 7 (rgb_7)");
+        std::atomic<int> arrived{0};
         core::ParallelFor(8, [&](std::int64_t) {
-          if (std::this_thread::get_id() != caller) std::exit(Recurse(0) == 0 ? 3 : 4);
+          if (std::this_thread::get_id() != caller) {
+            // The workers start overflowing together (or after a second), so that their crashes
+            // race for the report.
+            arrived.fetch_add(1);
+            const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+            while (arrived.load() < 3 && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+            std::exit(Recurse(0) == 0 ? 3 : 4);
+          }
           std::this_thread::sleep_for(std::chrono::seconds(2));  // the workers take the other chunks
         });
         std::exit(5);
       },
       ::testing::ExitedWithCode(128 + SIGSEGV),
-      "error: segment stage \\(org\\.example\\.deep\\) crashed \\(SIGSEGV\\) on frame 7 \\(rgb_7\\)");
+      // Three workers overflow at about the same time: one of them reports, in one piece.
+      ::testing::AllOf(
+          ::testing::ContainsRegex("error: segment stage \\(org\\.example\\.deep\\) crashed \\(SIGSEGV\\) on frame 7 \\(rgb_7\\)\n"),
+          ::testing::Not(::testing::ContainsRegex("crashed(.|\n)*crashed"))));
 }
 
 // The worker stacks for crash reports live on the heap: a static thread_local buffer in a ccgs

@@ -26,6 +26,10 @@ char g_label[512];
 char g_frame[256];
 volatile sig_atomic_t g_active = 0;
 volatile sig_atomic_t g_end_by_signal = 0;
+// Set by the first thread that enters the handler. Two workers that crash at once (a stack
+// overflow in every chunk of a parallel loop) would otherwise interleave their lines byte by byte.
+std::atomic<bool> g_reporting{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the handler needs a lock-free flag");
 struct sigaction g_previous[kSignalCount];
 std::mutex g_mutex;
 int g_depth = 0;
@@ -95,6 +99,10 @@ void RunCleanups() {
 }
 
 void OnFatalSignal(int signal) {
+  if (g_reporting.exchange(true)) {
+    // Another thread is reporting and ends the process; this one waits for that.
+    for (;;) ::pause();
+  }
   if (g_active) {
     Write("error: ");
     Write(g_label);

@@ -15,11 +15,11 @@
 #include <Eigen/Eigenvalues>
 
 #include "exporters/mesh/mesh_gltf.h"
+#include "framework/algorithms/point_index.h"
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
 #include "framework/core/log.h"
 #include "framework/io/ply.h"
-#include "framework/scene/object_cleaning.h"
 #include "framework/scene/sh_rotation.h"
 
 namespace ccgs::exporters {
@@ -189,7 +189,7 @@ TriangleMesh ReconstructObjectMesh(const sdk::GaussianField& field, const scene:
   std::vector<float> xyz;
   xyz.reserve(cloud.points_.size() * 3);
   for (const auto& p : cloud.points_) xyz.insert(xyz.end(), {float(p[0]), float(p[1]), float(p[2])});
-  const double spacing = std::max(scene::FieldSpacing(xyz), 1e-6);
+  const double spacing = std::max(algorithms::MedianSpacing(xyz), 1e-6);
   Eigen::Vector3d values;
   Eigen::Matrix3d axes;
   PrincipalAxes(cloud.points_, centre, &values, &axes);

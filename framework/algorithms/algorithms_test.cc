@@ -7,6 +7,7 @@
 #include "framework/algorithms/point_index.h"
 #include "framework/algorithms/union_find.h"
 #include "framework/algorithms/voxel_map.h"
+#include "framework/core/check.h"
 
 namespace ccgs::algorithms {
 namespace {
@@ -48,6 +49,30 @@ TEST(PointIndex, MatchesBruteForceAndHandlesEmpty) {
   EXPECT_EQ(empty.Nearest(query.data(), &d2), -1);
   EXPECT_TRUE(std::isinf(d2));
   EXPECT_THROW(PointIndex(std::vector<float>{1, 2}), std::exception);
+}
+
+// A 40 x 40 grid at 1 cm with a few far strays: the median nearest distance is the grid's step,
+// whatever the strays; one point, or none, has no spacing; a point with a twin has spacing 0.
+TEST(MedianSpacing, IsTheMedianNearestOtherPointDistance) {
+  std::vector<float> xyz;
+  for (int i = 0; i < 40; ++i) {
+    for (int j = 0; j < 40; ++j) xyz.insert(xyz.end(), {0.01f * i, 0.02f + 0.01f * j, 1.f});
+  }
+  for (int s = 0; s < 30; ++s) xyz.insert(xyz.end(), {5.f + s, -3.f * s, 7.f});  // 30 strays, metres apart
+  EXPECT_NEAR(MedianSpacing(xyz), 0.01, 1e-6);
+  const PointIndex index(xyz);
+  EXPECT_EQ(MedianSpacing(index, xyz), MedianSpacing(xyz));
+  EXPECT_EQ(MedianSpacing(std::vector<float>{1, 2, 3}), 0.0);
+  EXPECT_EQ(MedianSpacing(std::vector<float>{}), 0.0);
+  EXPECT_NEAR(MedianSpacing(std::vector<float>{0, 0, 0, 3, 4, 0, 0, 0, 1}), 1.0, 1e-6);  // 1, 5, 1: median 1
+  EXPECT_EQ(MedianSpacing(std::vector<float>{0, 0, 0, 0, 0, 0, 2, 0, 0}), 0.0);           // twins: 0, 0, 2
+  // Strided beyond 20000 points: 250 x 100 at 2 mm.
+  std::vector<float> large;
+  for (int i = 0; i < 250; ++i) {
+    for (int j = 0; j < 100; ++j) large.insert(large.end(), {0.002f * i, 0.002f * j, 0.f});
+  }
+  EXPECT_NEAR(MedianSpacing(large), 0.002, 1e-6);
+  EXPECT_THROW(MedianSpacing(index, large), Error);
 }
 
 TEST(VoxelMap, KeysAndInsertionOrderSurviveRehash) {

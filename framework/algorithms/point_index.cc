@@ -1,5 +1,6 @@
 #include "framework/algorithms/point_index.h"
 
+#include <algorithm>
 #include <cmath>
 #include <nanoflann.hpp>
 
@@ -69,6 +70,31 @@ std::vector<float> NearestDistances(const PointIndex& index, std::span<const flo
       },
       256);
   return out;
+}
+
+double MedianSpacing(const PointIndex& index, std::span<const float> xyz) {
+  const std::size_t n = xyz.size() / 3;
+  CCGS_CHECK(index.size() == n, "MedianSpacing: the index holds " << index.size() << " points, not " << n);
+  if (n < 2) return 0;
+  const std::size_t stride = std::max<std::size_t>(1, n / 20000);
+  std::vector<float> nearest((n + stride - 1) / stride);
+  core::ParallelFor(
+      static_cast<std::int64_t>(nearest.size()),
+      [&](std::int64_t s) {
+        std::uint32_t indices[2];
+        float d2[2];
+        index.Nearest(xyz.data() + static_cast<std::size_t>(s) * stride * 3, 2, indices, d2);
+        nearest[static_cast<std::size_t>(s)] = std::sqrt(d2[1]);  // [0] is the point itself (or a twin)
+      },
+      256);
+  const auto middle = nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2);
+  std::nth_element(nearest.begin(), middle, nearest.end());
+  return *middle;
+}
+
+double MedianSpacing(std::span<const float> xyz) {
+  if (xyz.size() < 6) return 0;
+  return MedianSpacing(PointIndex(xyz), xyz);
 }
 
 }  // namespace ccgs::algorithms

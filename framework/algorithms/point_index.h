@@ -33,4 +33,11 @@ class PointIndex {
 // Distance from every query point to its nearest indexed point ([M]); threaded.
 std::vector<float> NearestDistances(const PointIndex& index, std::span<const float> query_xyz);
 
+// The spacing of a point set (a field's Gaussian centres, a segmented point cloud): the median
+// distance from a point to its nearest other point, over at most 20000 evenly strided points
+// (deterministic). 0 for fewer than two points. `index` must index exactly `xyz`; the overload
+// without it builds one.
+double MedianSpacing(const PointIndex& index, std::span<const float> xyz);
+double MedianSpacing(std::span<const float> xyz);
+
 }  // namespace ccgs::algorithms

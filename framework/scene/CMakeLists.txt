@@ -13,7 +13,7 @@ ccgs_add_library(NAME scene EXPORT_AS scene
   PUBLIC_DEPS ccgs::core ccgs::sdk ccgs::io ccgs::field_file
   PRIVATE_DEPS ccgs::algorithms Eigen3::Eigen nlohmann_json::nlohmann_json)
 ccgs_add_test(NAME scene_test SOURCES scene_graph_test.cc sh_rotation_test.cc field_ply_test.cc camera_list_test.cc up_axis_test.cc object_cleaning_test.cc
-              DEPS ccgs::scene ccgs::io)
+              DEPS ccgs::scene ccgs::io ccgs::algorithms)
 # Per-object cleaning against a dataset's 3D ground truth (mIoU_3D, box volumes): a benchmark.
 if(CCGS_BUILD_BENCHMARKS)
   ccgs_add_program(NAME bench_clean SOURCES bench_clean.cc

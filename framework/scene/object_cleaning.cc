@@ -146,34 +146,6 @@ std::string CleanSummary::Brief() const {
   return out.str();
 }
 
-double FieldSpacing(std::span<const float> means) {
-  const std::size_t n = means.size() / 3;
-  if (n < 2) return 0;
-  std::array<float, 3> lo = {1e30f, 1e30f, 1e30f}, hi = {-1e30f, -1e30f, -1e30f};
-  for (std::size_t i = 0; i < n; ++i) {
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], means[i * 3 + a]), hi[a] = std::max(hi[a], means[i * 3 + a]);
-  }
-  const double diagonal = std::sqrt(SquaredDistance(lo.data(), hi.data()));
-  if (!(diagonal > 0)) return 0;
-  // Cells larger than a typical neighbour distance of points on surfaces (which are denser than
-  // the box's volume would say), so the nearest neighbour is within the 27 cells around a point.
-  const double cell = diagonal / std::cbrt(static_cast<double>(n));
-  std::vector<std::uint32_t> all(n);
-  std::iota(all.begin(), all.end(), 0u);
-  const CellGrid grid(means, all, cell);
-  const std::size_t step = std::max<std::size_t>(1, n / 20000);
-  std::vector<double> nearest;
-  for (std::size_t i = 0; i < n; i += step) {
-    double best = cell * cell;
-    grid.ForNear(&means[i * 3], [&](std::uint32_t j) {
-      if (j != i) best = std::min(best, SquaredDistance(&means[i * 3], &means[j * 3]));
-    });
-    nearest.push_back(std::sqrt(best));
-  }
-  std::nth_element(nearest.begin(), nearest.begin() + nearest.size() / 2, nearest.end());
-  return nearest[nearest.size() / 2];
-}
-
 std::vector<std::vector<std::uint32_t>> SpatialClusters(std::span<const float> means,
                                                         std::span<const std::uint32_t> indices, double radius) {
   CCGS_CHECK(radius > 0, "SpatialClusters: the radius must be > 0, got " << radius);
@@ -211,7 +183,7 @@ CleanSummary CleanObjectLabels(sdk::GaussianField& field, const CleanOptions& op
   options.Check();
   CleanSummary summary;
   const std::span<const float> means(field.means);
-  summary.spacing = FieldSpacing(means);
+  summary.spacing = algorithms::MedianSpacing(means);
   summary.radius = options.radius > 0 ? options.radius : options.radius_factor * summary.spacing;
   summary.min_distance = options.min_distance > 0 ? options.min_distance : options.far_factor * summary.spacing;
   const std::vector<sdk::label_t> original = field.labels;
@@ -244,7 +216,7 @@ CleanSummary CleanObjectLabels(sdk::GaussianField& field, const CleanOptions& op
     // Sparse objects (a lifted field's bookshelf, a rarely seen ceiling) link over their own spacing.
     std::vector<float> own(members.size() * 3);
     for (std::size_t k = 0; k < members.size(); ++k) std::copy_n(&means[members[k] * 3], 3, &own[k * 3]);
-    const double radius = std::max(summary.radius, options.radius > 0 ? 0.0 : options.radius_factor * FieldSpacing(own));
+    const double radius = std::max(summary.radius, options.radius > 0 ? 0.0 : options.radius_factor * algorithms::MedianSpacing(own));
     const auto clusters = SpatialClusters(means, members, radius);
     report.clusters = clusters.size();
     report.main_body = clusters.front().size();

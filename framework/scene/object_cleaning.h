@@ -28,7 +28,7 @@ struct CleanOptions {
   // radius below; 0: no vote. A tie keeps the Gaussian's own label when it is among the most
   // voted, else the smallest of them.
   int neighbours = 32;
-  // Cluster linking radius (field units); 0: radius_factor x the field's spacing (FieldSpacing),
+  // Cluster linking radius (field units); 0: radius_factor x the field's spacing (algorithms::MedianSpacing),
   // and for an object's own clusters radius_factor x the larger of that and the object's spacing
   // (a sparse object links over its own gaps).
   double radius = 0;
@@ -66,10 +66,6 @@ struct CleanSummary {
   // "moved 248 of 3103 Gaussians of object 5 (to unlabelled 200, to 7: 48); ..." — the objects that changed.
   std::string Brief() const;
 };
-
-// Median distance from a Gaussian centre to its nearest neighbour (over at most 20000 sampled
-// centres, deterministic); 0 for fewer than two Gaussians.
-double FieldSpacing(std::span<const float> means);
 
 // Spatial clusters of the centres `indices` ([i] indexes `means`, [N * 3]): Gaussians closer than
 // `radius` are in one cluster. Clusters are returned largest first (ties by first index), each

@@ -44,7 +44,6 @@ sdk::SegmentedPointCloud Room() {
 
 TEST(ObjectCleaning, SpacingAndClusters) {
   const sdk::GaussianField field = FieldFromPointCloud(Room(), 0.005f);
-  EXPECT_NEAR(FieldSpacing(field.means), 0.01, 1e-4);
   std::vector<std::uint32_t> table;
   for (std::uint32_t i = 0; i < field.size(); ++i) {
     if (field.labels[i] == 1) table.push_back(i);

@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 
+#include "framework/algorithms/point_index.h"
 #include "framework/core/check.h"
 #include "framework/io/image_io.h"
 #include "framework/scene/sh_rotation.h"
@@ -192,7 +193,7 @@ std::size_t SceneGraph::MergeObjects(sdk::label_t kept, sdk::label_t absorbed) {
 std::vector<sdk::label_t> SceneGraph::SplitObject(sdk::label_t id, double radius, std::size_t min_gaussians) {
   const ObjectNode& node = Object(id);
   CCGS_CHECK_INPUT(radius >= 0 && std::isfinite(radius), "split of object " << id << ": the radius must be >= 0, got " << radius);
-  if (radius == 0) radius = CleanOptions{}.radius_factor * FieldSpacing(field_.means);
+  if (radius == 0) radius = CleanOptions{}.radius_factor * algorithms::MedianSpacing(field_.means);
   std::vector<sdk::label_t> created;
   if (!(radius > 0)) return created;
   const auto clusters = SpatialClusters(field_.means, node.gaussians, radius);

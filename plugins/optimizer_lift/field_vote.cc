@@ -156,18 +156,7 @@ void FieldVote::AddPointCloud(const sdk::SegmentedPointCloud& cloud) {
   cloud_points_ = static_cast<std::int64_t>(labels.size());
   if (labels.size() < 2) return;
   const algorithms::PointIndex index(xyz);
-  // The cloud's spacing: the median distance of a point to its nearest other point, over up to
-  // 20000 evenly strided points.
-  std::vector<float> nearest;
-  const std::size_t stride = std::max<std::size_t>(1, labels.size() / 20000);
-  for (std::size_t j = 0; j < labels.size(); j += stride) {
-    std::uint32_t idx[2];
-    float d2[2];
-    if (index.Nearest(xyz.data() + j * 3, 2, idx, d2) == 2) nearest.push_back(std::sqrt(d2[1]));
-  }
-  if (nearest.empty()) return;
-  std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2), nearest.end());
-  cloud_radius_ = options_.radius_3d * nearest[nearest.size() / 2];
+  cloud_radius_ = options_.radius_3d * algorithms::MedianSpacing(index, xyz);
   if (!(cloud_radius_ > 0)) return;  // the points coincide
   const float radius2 = static_cast<float>(cloud_radius_ * cloud_radius_);
   const int k = static_cast<int>(options_.neighbours_3d);

@@ -1,7 +1,7 @@
 # Core utilities shared by every concern: checks, logging, parallel-for, progress, atomic files,
-# timing, device selection. Standard library only (plus the CUDA runtime when CUDA is built).
+# timing, device selection, command-line values. Standard library only (plus the CUDA runtime when CUDA is built).
 ccgs_add_library(NAME core EXPORT_AS core
-  SOURCES atomic_file.cc crash_report.cc device.cc interrupt.cc log.cc output_paths.cc parallel_for.cc progress.cc
+  SOURCES atomic_file.cc command_line.cc crash_report.cc device.cc interrupt.cc log.cc output_paths.cc parallel_for.cc progress.cc
           spelling.cc staged_output.cc
           timer.cc
   PUBLIC_DEPS ccgs::sdk Threads::Threads)

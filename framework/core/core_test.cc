@@ -18,6 +18,7 @@
 
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
+#include "framework/core/command_line.h"
 #include "framework/core/crash_report.h"
 #include "framework/core/device.h"
 #include "framework/core/parallel_for.h"
@@ -407,3 +408,81 @@ TEST(AtomicFile, DigestsDifferForOneChangedByteAndAgreeWithMemory) {
   EXPECT_NE(core::ChecksumOf(bytes.substr(0, bytes.size() - 1)), core::ChecksumOf(bytes.substr(0, bytes.size() - 1) + '\0'));
   fs::remove_all(dir);
 }
+
+namespace ccgs {
+namespace {
+
+// argv for a CommandLine: the program name, then `arguments`.
+struct Argv {
+  explicit Argv(std::vector<std::string> arguments) : strings(std::move(arguments)) {
+    strings.insert(strings.begin(), "program");
+    for (std::string& s : strings) pointers.push_back(s.data());
+  }
+  int argc() const { return static_cast<int>(pointers.size()); }
+  char** argv() { return pointers.data(); }
+  std::vector<std::string> strings;
+  std::vector<char*> pointers;
+};
+
+TEST(CommandLine, WalksFlagsValuesAndPositionals) {
+  Argv args({"--views", "200", "--size", "640x480", "--counts", "10,,300", "--sizes", "160x120,320x240", "--w",
+             "0.25", "--json", "result", "--list", ""});
+  core::CommandLine line(args.argc(), args.argv());
+  std::vector<std::string> seen;
+  while (line.Next()) {
+    seen.push_back(line.argument());
+    if (line.Is("--views")) {
+      EXPECT_EQ(line.Integer(1, 1000), 200);
+    } else if (line.Is("--size")) {
+      const core::ImageSize size = line.Size();
+      EXPECT_EQ(size.width, 640);
+      EXPECT_EQ(size.height, 480);
+    } else if (line.Is("--counts")) {
+      EXPECT_EQ(line.IntegerList(1), (std::vector<long long>{10, 300}));  // empty items dropped
+    } else if (line.Is("--sizes")) {
+      const auto sizes = line.SizeList();
+      ASSERT_EQ(sizes.size(), 2u);
+      EXPECT_EQ(sizes[1].width, 320);
+      EXPECT_EQ(sizes[1].height, 240);
+    } else if (line.Is("--w")) {
+      EXPECT_DOUBLE_EQ(line.Number(0, 1), 0.25);
+    } else if (line.Is("--list")) {
+      EXPECT_TRUE(line.List().empty());  // an empty value is an empty list
+    } else {
+      EXPECT_EQ(line.IsFlag(), line.argument() == "--json");
+    }
+  }
+  EXPECT_EQ(seen, (std::vector<std::string>{"--views", "--size", "--counts", "--sizes", "--w", "--json", "result", "--list"}));
+}
+
+// Each problem is a UsageError naming the flag and what it got.
+TEST(CommandLine, ProblemsNameTheFlagAndTheValue) {
+  const auto problem = [](std::vector<std::string> arguments, auto read) -> std::string {
+    Argv args(std::move(arguments));
+    core::CommandLine line(args.argc(), args.argv());
+    EXPECT_TRUE(line.Next());
+    try {
+      read(line);
+    } catch (const core::UsageError& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  const auto integer = [](core::CommandLine& l) { l.Integer(0, 3); };
+  EXPECT_EQ(problem({"--sh-degree", "4"}, integer), "--sh-degree '4': expected an integer in 0..3");
+  EXPECT_EQ(problem({"--sh-degree", "2x"}, integer), "--sh-degree '2x': expected an integer in 0..3");
+  EXPECT_EQ(problem({"--sh-degree"}, integer), "--sh-degree needs a value");
+  EXPECT_EQ(problem({"--n", "99999999999999999999"}, [](core::CommandLine& l) { l.Integer(1); }),
+            "--n '99999999999999999999': expected an integer >= 1");
+  EXPECT_EQ(problem({"--counts", "5,-1"}, [](core::CommandLine& l) { l.IntegerList(1); }),
+            "--counts '-1': expected an integer >= 1");
+  EXPECT_EQ(problem({"--w", "nan"}, [](core::CommandLine& l) { l.Number(0, 1); }), "--w 'nan': expected a number in 0..1");
+  EXPECT_EQ(problem({"--size", "640x"}, [](core::CommandLine& l) { l.Size(); }),
+            "--size '640x': expected WxH with both sides between 1 and 16384, e.g. 320x240");
+  EXPECT_EQ(problem({"--bogus"}, [](core::CommandLine& l) { l.Unknown(); }), "unknown argument '--bogus'");
+  // A usage error is an input error too: code that reports input errors reports it.
+  EXPECT_THROW(core::ParseImageSize("0x10", "--size"), InputError);
+}
+
+}  // namespace
+}  // namespace ccgs

@@ -19,11 +19,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "framework/core/check.h"
+#include "framework/core/command_line.h"
 #include "framework/core/device.h"
 #include "framework/core/parallel_for.h"
 #include "framework/core/timer.h"
@@ -49,71 +49,47 @@ struct Args {
   std::string field, cameras;  // a user's field and its views (both or neither)
 };
 
-[[noreturn]] void Usage(const std::string& problem) {
-  std::cerr << "bench_render: " << problem
-            << "\nusage: bench_render [--json] [--threads N] [--iterations N] [--counts a,b,..]"
-               " [--resolutions WxH,..] [--features D] [--sh-degree 0..3] [--device cpu|cuda]\n"
-               "       bench_render --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N] [--iterations N]"
-               " [--device cpu|cuda]\n";
-  std::exit(2);
-}
+constexpr const char* kUsage =
+    "usage: bench_render [--json] [--threads N] [--iterations N] [--counts a,b,..] [--resolutions WxH,..]"
+    " [--features D] [--sh-degree 0..3] [--device cpu|cuda]\n"
+    "       bench_render --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N] [--iterations N]"
+    " [--device cpu|cuda]\n";
 
-std::vector<std::string> Split(const std::string& s) {
-  std::vector<std::string> parts;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');)
-    if (!item.empty()) parts.push_back(item);
-  return parts;
-}
-
-long ParseInt(const std::string& s, const std::string& flag) {
-  char* end = nullptr;
-  const long v = std::strtol(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || v < 0) Usage(flag + ": '" + s + "' is not a non-negative integer");
-  return v;
-}
-
+// Throws core::UsageError for a bad command line.
 Args Parse(int argc, char** argv) {
   Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string f = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) Usage(f + " needs a value");
-      return argv[++i];
-    };
-    if (f == "--json") {
+  core::CommandLine line(argc, argv);
+  while (line.Next()) {
+    if (line.Is("--help")) {
+      std::cout << kUsage;
+      std::exit(0);
+    } else if (line.Is("--json")) {
       a.json = true;
-    } else if (f == "--threads") {
-      a.threads = static_cast<int>(ParseInt(value(), f));
-    } else if (f == "--iterations") {
-      a.iterations = std::max(1, static_cast<int>(ParseInt(value(), f)));
-    } else if (f == "--counts") {
+    } else if (line.Is("--threads")) {
+      a.threads = static_cast<int>(line.Integer(1, 1024));
+    } else if (line.Is("--iterations")) {
+      a.iterations = static_cast<int>(line.Integer(1, 1000000));
+    } else if (line.Is("--counts")) {
       a.counts.clear();
-      for (const auto& c : Split(value())) a.counts.push_back(ParseInt(c, f));
-    } else if (f == "--resolutions") {
+      for (const long long c : line.IntegerList(1)) a.counts.push_back(static_cast<long>(c));
+    } else if (line.Is("--resolutions")) {
       a.resolutions.clear();
-      for (const auto& r : Split(value())) {
-        const auto x = r.find('x');
-        if (x == std::string::npos) Usage(f + ": '" + r + "' is not WxH");
-        a.resolutions.push_back({static_cast<int>(ParseInt(r.substr(0, x), f)), static_cast<int>(ParseInt(r.substr(x + 1), f))});
-      }
-    } else if (f == "--features") {
-      a.features = static_cast<int>(ParseInt(value(), f));
-    } else if (f == "--sh-degree") {
-      a.sh_degree = static_cast<int>(ParseInt(value(), f));
-      if (a.sh_degree > 3) Usage("--sh-degree must be 0..3");
-    } else if (f == "--device") {
-      a.device = value();
-    } else if (f == "--field") {
-      a.field = value();
-    } else if (f == "--cameras") {
-      a.cameras = value();
+      for (const core::ImageSize& r : line.SizeList()) a.resolutions.push_back({r.width, r.height});
+    } else if (line.Is("--features")) {
+      a.features = static_cast<int>(line.Integer(0, kMaxFeatureDim));
+    } else if (line.Is("--sh-degree")) {
+      a.sh_degree = static_cast<int>(line.Integer(0, 3));
+    } else if (line.Is("--device")) {
+      a.device = line.Text();
+    } else if (line.Is("--field")) {
+      a.field = line.Text();
+    } else if (line.Is("--cameras")) {
+      a.cameras = line.Text();
     } else {
-      Usage("unknown argument '" + f + "'");
+      line.Unknown();
     }
   }
-  if (a.threads < 1) Usage("--threads must be >= 1");
-  if (a.field.empty() != a.cameras.empty()) Usage("--field and --cameras go together");
+  if (a.field.empty() != a.cameras.empty()) throw core::UsageError("--field and --cameras go together");
   return a;
 }
 
@@ -256,7 +232,13 @@ void PrintLine(const Result& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Args args = Parse(argc, argv);
+  Args args;
+  try {
+    args = Parse(argc, argv);
+  } catch (const core::UsageError& e) {
+    std::cerr << "bench_render: " << e.what() << "\n" << kUsage;
+    return 2;
+  }
   try {
     core::SetThreadCount(args.threads);
     const core::Device device = core::ResolveDevice(args.device);

@@ -26,10 +26,10 @@
 #include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "framework/core/command_line.h"
 #include "framework/core/device.h"
 #include "framework/core/parallel_for.h"
 #include "framework/core/timer.h"
@@ -48,14 +48,6 @@
 namespace {
 
 using namespace ccgs;
-
-std::vector<std::string> Split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) out.push_back(item);
-  return out;
-}
 
 using optim::testing::InputOf;
 
@@ -334,47 +326,69 @@ nlohmann::json RoomFit(core::Device device, const io::Dataset& dataset, int iter
 
 }  // namespace
 
+constexpr const char* kUsage =
+    "usage: bench_optimizer [--json] [--device cpu|cuda|auto] [--counts a,b,..] [--sizes WxH,..] [--iterations N]\n"
+    "                       [--sh-degree 0..3] [--replica] [--replica-views V] [--replica-iterations N]\n"
+    "                       [--replica-gaussians N] [--room] [--room-iterations N] [--room-frames F]\n"
+    "                       [--room-dir DIR] [--room-depth-weight W] [--field FIELD.ply --cameras CAMERAS.json]\n";
+
 int main(int argc, char** argv) {
   bool json = false, room = false, replica = false;
-  std::string counts = "10000,100000,300000", sizes = "160x120,320x240,640x480", device_spec = "cpu";
+  std::vector<long long> counts = {10000, 100000, 300000};
+  std::vector<core::ImageSize> sizes = {{160, 120}, {320, 240}, {640, 480}};
+  std::string device_spec = "cpu";
   int iterations = 10, sh_degree = 3, room_iterations = 0, room_frames = 60, replica_views = 200, replica_iterations = 30000;
   double room_depth_weight = -1;  // < 0: compare the plane terms instead
   std::int64_t replica_gaussians = 1000000;
   std::string room_dir = "bench_optimizer_room";
   std::string field_path, cameras_path;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "bench_optimizer: %s needs a value\n", a.c_str());
-        std::exit(2);
+  try {
+    core::CommandLine line(argc, argv);
+    while (line.Next()) {
+      if (line.Is("--help")) {
+        std::fputs(kUsage, stdout);
+        return 0;
+      } else if (line.Is("--json")) {
+        json = true;
+      } else if (line.Is("--device")) {
+        device_spec = line.Text();
+      } else if (line.Is("--counts")) {
+        counts = line.IntegerList(1);
+      } else if (line.Is("--sizes")) {
+        sizes = line.SizeList();
+      } else if (line.Is("--iterations")) {
+        iterations = static_cast<int>(line.Integer(1, 100000000));
+      } else if (line.Is("--sh-degree")) {
+        sh_degree = static_cast<int>(line.Integer(0, 3));
+      } else if (line.Is("--replica")) {
+        replica = true;
+      } else if (line.Is("--replica-views")) {
+        replica_views = static_cast<int>(line.Integer(1, 100000));
+      } else if (line.Is("--replica-iterations")) {
+        replica_iterations = static_cast<int>(line.Integer(1, 100000000));
+      } else if (line.Is("--replica-gaussians")) {
+        replica_gaussians = line.Integer(1);
+      } else if (line.Is("--room")) {
+        room = true;
+      } else if (line.Is("--room-iterations")) {
+        room_iterations = static_cast<int>(line.Integer(0, 100000000));
+      } else if (line.Is("--room-frames")) {
+        room_frames = static_cast<int>(line.Integer(2, 100000));
+      } else if (line.Is("--room-dir")) {
+        room_dir = line.Text();
+      } else if (line.Is("--room-depth-weight")) {
+        room_depth_weight = line.Number(0, 1e6);
+      } else if (line.Is("--field")) {
+        field_path = line.Text();
+      } else if (line.Is("--cameras")) {
+        cameras_path = line.Text();
+      } else {
+        line.Unknown();
       }
-      return argv[++i];
-    };
-    if (a == "--json") json = true;
-    else if (a == "--device") device_spec = next();
-    else if (a == "--counts") counts = next();
-    else if (a == "--sizes") sizes = next();
-    else if (a == "--iterations") iterations = std::stoi(next());
-    else if (a == "--sh-degree") sh_degree = std::stoi(next());
-    else if (a == "--replica") replica = true;
-    else if (a == "--replica-views") replica_views = std::stoi(next());
-    else if (a == "--replica-iterations") replica_iterations = std::stoi(next());
-    else if (a == "--replica-gaussians") replica_gaussians = std::stoll(next());
-    else if (a == "--room") room = true;
-    else if (a == "--room-iterations") room_iterations = std::stoi(next());
-    else if (a == "--room-frames") room_frames = std::stoi(next());
-    else if (a == "--room-dir") room_dir = next();
-    else if (a == "--room-depth-weight") room_depth_weight = std::stod(next());
-    else if (a == "--field") field_path = next();
-    else if (a == "--cameras") cameras_path = next();
-    else {
-      std::fprintf(stderr, "bench_optimizer: unknown argument '%s'\n", a.c_str());
-      return 2;
     }
-  }
-  if (field_path.empty() != cameras_path.empty()) {
-    std::fprintf(stderr, "bench_optimizer: --field and --cameras go together\n");
+    if (field_path.empty() != cameras_path.empty()) throw core::UsageError("--field and --cameras go together");
+  } catch (const core::UsageError& e) {
+    std::fprintf(stderr, "bench_optimizer: %s\n%s", e.what(), kUsage);
     return 2;
   }
   core::Device device;
@@ -403,17 +417,14 @@ int main(int argc, char** argv) {
   }
   // Count sweep at 320x240, then the resolution sweep at the middle count (smallest first, so the
   // process peak after each entry is that entry's peak).
-  const auto count_list = Split(counts);
-  for (const auto& c : count_list) {
-    out["by_count"].push_back(TimeConfig(device, std::stoll(c), 320, 240, iterations, sh_degree));
+  for (const long long c : counts) {
+    out["by_count"].push_back(TimeConfig(device, c, 320, 240, iterations, sh_degree));
     if (!json) std::printf("%s\n", out["by_count"].back().dump().c_str());
   }
-  if (!count_list.empty()) {
-    const std::int64_t mid = std::stoll(count_list[count_list.size() / 2]);
-    for (const auto& s : Split(sizes)) {
-      int w = 0, h = 0;
-      std::sscanf(s.c_str(), "%dx%d", &w, &h);
-      out["by_resolution"].push_back(TimeConfig(device, mid, w, h, iterations, sh_degree));
+  if (!counts.empty()) {
+    const std::int64_t mid = counts[counts.size() / 2];
+    for (const core::ImageSize& size : sizes) {
+      out["by_resolution"].push_back(TimeConfig(device, mid, size.width, size.height, iterations, sh_degree));
       if (!json) std::printf("%s\n", out["by_resolution"].back().dump().c_str());
     }
   }

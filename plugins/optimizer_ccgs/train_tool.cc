@@ -22,6 +22,7 @@
 
 #include "framework/core/atomic_file.h"
 #include "framework/core/check.h"
+#include "framework/core/command_line.h"
 #include "framework/core/device.h"
 #include "framework/core/interrupt.h"
 #include "framework/core/progress.h"
@@ -51,43 +52,34 @@ struct Arguments {
   bool quiet = false;
 };
 
-// Exit 2 with the usage for a bad command line.
-[[noreturn]] void UsageError(const std::string& message) {
-  std::fprintf(stderr, "ccgs-train: %s\n%s", message.c_str(), kUsage);
-  std::exit(2);
-}
-
+// Throws core::UsageError for a bad command line.
 Arguments Parse(int argc, char** argv) {
   Arguments a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) UsageError(arg + " needs a value");
-      return argv[++i];
-    };
-    if (arg == "--help" || arg == "-h") {
+  core::CommandLine line(argc, argv);
+  while (line.Next()) {
+    if (line.Is("--help") || line.Is("-h")) {
       std::fputs(kUsage, stdout);
       std::exit(0);
-    } else if (arg == "--device") {
-      a.device = value();
-    } else if (arg == "--set") {
-      const std::string kv = value();
+    } else if (line.Is("--device")) {
+      a.device = line.Text();
+    } else if (line.Is("--set")) {
+      const std::string kv = line.Text();
       const auto eq = kv.find('=');
-      if (eq == std::string::npos || eq == 0) UsageError("--set takes KEY=VALUE, got '" + kv + "'");
+      if (eq == std::string::npos || eq == 0) throw core::UsageError("--set takes KEY=VALUE, got '" + kv + "'");
       a.overrides.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
-    } else if (arg == "--json") {
+    } else if (line.Is("--json")) {
       a.json = true;
-    } else if (arg == "--quiet") {
+    } else if (line.Is("--quiet")) {
       a.quiet = true;
-    } else if (!arg.empty() && arg[0] == '-') {
-      UsageError("unknown option " + arg);
+    } else if (line.IsFlag()) {
+      line.Unknown();
     } else if (a.result.empty()) {
-      a.result = arg;
+      a.result = line.argument();
     } else {
-      UsageError("one result folder expected, got a second: " + arg);
+      throw core::UsageError("one result folder expected, got a second: " + line.argument());
     }
   }
-  if (a.result.empty()) UsageError("no result folder given");
+  if (a.result.empty()) throw core::UsageError("no result folder given");
   return a;
 }
 
@@ -216,7 +208,13 @@ int Train(const Arguments& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Arguments args = Parse(argc, argv);
+  Arguments args;
+  try {
+    args = Parse(argc, argv);
+  } catch (const core::UsageError& e) {
+    std::fprintf(stderr, "ccgs-train: %s\n%s", e.what(), kUsage);
+    return 2;
+  }
   try {
     core::InterruptScope interrupts;
     return Train(args);

@@ -17,12 +17,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "framework/core/command_line.h"
 #include "framework/core/device.h"
 #include "framework/core/parallel_for.h"
 #include "framework/core/timer.h"
@@ -48,60 +48,46 @@ struct Args {
   std::string field, cameras;
 };
 
-[[noreturn]] void Usage(const std::string& problem) {
-  std::cerr << "bench_lift: " << problem
-            << "\nusage: bench_lift [--json] [--threads N] [--device cpu|cuda] [--gaussians N] [--views V] [--size WxH] "
-               "[--sh-degree 0..3] [--cloud-points N]\n"
-               "       bench_lift --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N] [--device cpu|cuda]\n";
-  std::exit(2);
-}
+constexpr const char* kUsage =
+    "usage: bench_lift [--json] [--threads N] [--device cpu|cuda] [--gaussians N] [--views V] [--size WxH] "
+    "[--sh-degree 0..3] [--cloud-points N]\n"
+    "       bench_lift --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N] [--device cpu|cuda]\n";
 
-long ParseInt(const std::string& s, const std::string& flag) {
-  char* end = nullptr;
-  const long v = std::strtol(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || v < 1) Usage(flag + ": '" + s + "' is not a positive integer");
-  return v;
-}
-
+// Throws core::UsageError for a bad command line.
 Args Parse(int argc, char** argv) {
   Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string f = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) Usage(f + " needs a value");
-      return argv[++i];
-    };
-    if (f == "--json") {
+  core::CommandLine line(argc, argv);
+  while (line.Next()) {
+    if (line.Is("--help")) {
+      std::cout << kUsage;
+      std::exit(0);
+    } else if (line.Is("--json")) {
       a.json = true;
-    } else if (f == "--threads") {
-      a.threads = static_cast<int>(ParseInt(value(), f));
-    } else if (f == "--device") {
-      a.device = value();
-    } else if (f == "--gaussians") {
-      a.gaussians = ParseInt(value(), f);
-    } else if (f == "--views") {
-      a.views = static_cast<int>(ParseInt(value(), f));
-    } else if (f == "--size") {
-      const std::string v = value();
-      const auto x = v.find('x');
-      if (x == std::string::npos) Usage(f + ": '" + v + "' is not WxH");
-      a.width = static_cast<int>(ParseInt(v.substr(0, x), f));
-      a.height = static_cast<int>(ParseInt(v.substr(x + 1), f));
-    } else if (f == "--sh-degree") {
-      a.sh_degree = std::atoi(value().c_str());
-      if (a.sh_degree < 0 || a.sh_degree > 3) Usage("--sh-degree must be 0..3");
-    } else if (f == "--cloud-points") {
-      const std::string v = value();
-      a.cloud_points = v == "0" ? 0 : ParseInt(v, f);
-    } else if (f == "--field") {
-      a.field = value();
-    } else if (f == "--cameras") {
-      a.cameras = value();
+    } else if (line.Is("--threads")) {
+      a.threads = static_cast<int>(line.Integer(1, 1024));
+    } else if (line.Is("--device")) {
+      a.device = line.Text();
+    } else if (line.Is("--gaussians")) {
+      a.gaussians = static_cast<long>(line.Integer(1));
+    } else if (line.Is("--views")) {
+      a.views = static_cast<int>(line.Integer(1, 100000));
+    } else if (line.Is("--size")) {
+      const core::ImageSize size = line.Size();
+      a.width = size.width;
+      a.height = size.height;
+    } else if (line.Is("--sh-degree")) {
+      a.sh_degree = static_cast<int>(line.Integer(0, 3));
+    } else if (line.Is("--cloud-points")) {
+      a.cloud_points = static_cast<long>(line.Integer(0));
+    } else if (line.Is("--field")) {
+      a.field = line.Text();
+    } else if (line.Is("--cameras")) {
+      a.cameras = line.Text();
     } else {
-      Usage("unknown argument '" + f + "'");
+      line.Unknown();
     }
   }
-  if (a.field.empty() != a.cameras.empty()) Usage("--field and --cameras go together");
+  if (a.field.empty() != a.cameras.empty()) throw core::UsageError("--field and --cameras go together");
   return a;
 }
 
@@ -147,7 +133,13 @@ nlohmann::json ForwardSplit(const lift::VoteSummary& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Args a = Parse(argc, argv);
+  Args a;
+  try {
+    a = Parse(argc, argv);
+  } catch (const core::UsageError& e) {
+    std::cerr << "bench_lift: " << e.what() << "\n" << kUsage;
+    return 2;
+  }
   core::SetThreadCount(a.threads);
   std::vector<sdk::Camera> cameras;
   sdk::GaussianField field;

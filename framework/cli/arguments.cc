@@ -6,6 +6,20 @@
 
 namespace ccgs::cli {
 
+io::DatasetOptions DatasetOptionsOf(const std::string& path, int test_every, const std::string& instance_ground_truth,
+                                    const std::string& size) {
+  io::DatasetOptions options;
+  options.path = path;
+  options.test_every = test_every;
+  options.instance_ground_truth = instance_ground_truth;
+  if (!size.empty()) {
+    const ImageSize parsed = ParseImageSize(size, "--size");
+    options.width = parsed.width;
+    options.height = parsed.height;
+  }
+  return options;
+}
+
 scene::Vec3d ParseUpOption(const std::string& text) {
   try {
     return scene::ParseUpAxis(text, "--up");

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "framework/core/command_line.h"
+#include "framework/io/dataset.h"
 #include "framework/scene/up_axis.h"
 
 namespace ccgs::cli {
@@ -13,6 +14,12 @@ namespace ccgs::cli {
 using core::ImageSize;
 using core::ParseImageSize;
 using core::UsageError;
+
+// The options of the dataset at `path` as `ccgs info` and `ccgs eval field` open it: every
+// `test_every`-th frame held out, an instance ground truth in place of the dataset's own (empty:
+// its own), and `size` (--size WxH, empty: the dataset's own resolution).
+io::DatasetOptions DatasetOptionsOf(const std::string& path, int test_every, const std::string& instance_ground_truth,
+                                    const std::string& size);
 
 // `--up +z` (or -y, x,y,z …): scene::ParseUpAxis, its problem as a UsageError naming --up.
 scene::Vec3d ParseUpOption(const std::string& text);

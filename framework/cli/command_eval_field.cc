@@ -74,16 +74,8 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
   return [args]() {
     core::Timer timer;
     CCGS_CHECK_INPUT(args->gamma > 0, "--gamma must be positive, got " << args->gamma);
-    io::DatasetOptions options;
-    options.path = args->dataset;
-    options.test_every = args->test_every;
-    options.instance_ground_truth = args->instance_ground_truth;
-    if (!args->size.empty()) {
-      const ImageSize size = ParseImageSize(args->size, "--size");
-      options.width = size.width;
-      options.height = size.height;
-    }
-    const auto dataset = io::OpenDataset(options);
+    const auto dataset =
+        io::OpenDataset(DatasetOptionsOf(args->dataset, args->test_every, args->instance_ground_truth, args->size));
     const sdk::GaussianField field = scene::ReadFieldPly(args->field);
     eval::FieldEvaluationOptions eval_options;
     eval_options.miou3d.gamma = args->gamma;

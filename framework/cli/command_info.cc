@@ -44,17 +44,9 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
                    "(exit 1 naming the first bad file)");
   command.add_flag("--json", args->json, "Print the information as JSON");
   return [args]() {
-    io::DatasetOptions options;
-    options.path = args->path;
+    io::DatasetOptions options = DatasetOptionsOf(args->path, args->test_every, args->instance_ground_truth, args->size);
     options.stride = args->stride;
     options.max_frames = args->max_frames;
-    options.test_every = args->test_every;
-    options.instance_ground_truth = args->instance_ground_truth;
-    if (!args->size.empty()) {
-      const ImageSize size = ParseImageSize(args->size, "--size");
-      options.width = size.width;
-      options.height = size.height;
-    }
     const auto dataset = io::OpenDataset(options);
     if (args->check) dataset->CheckFrameFiles(/*decode=*/true);
     const io::DatasetInfo info = dataset->Info();

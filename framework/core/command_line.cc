@@ -89,4 +89,25 @@ std::vector<ImageSize> CommandLine::SizeList(int minimum, int maximum) {
 
 void CommandLine::Unknown() const { throw UsageError("unknown argument '" + argument_ + "'"); }
 
+bool BenchmarkFlags::Read(CommandLine& line) {
+  if (line.Is("--json")) {
+    json = true;
+  } else if (line.Is("--threads")) {
+    threads = static_cast<int>(line.Integer(1, 1024));
+  } else if (line.Is("--device")) {
+    device = line.Text();
+  } else if (line.Is("--field")) {
+    field = line.Text();
+  } else if (line.Is("--cameras")) {
+    cameras = line.Text();
+  } else {
+    return false;
+  }
+  return true;
+}
+
+void BenchmarkFlags::Check() const {
+  if (field.empty() != cameras.empty()) throw UsageError("--field and --cameras go together");
+}
+
 }  // namespace ccgs::core

@@ -62,6 +62,9 @@ class CommandLine {
   std::vector<long long> IntegerList(long long minimum, long long maximum = 1LL << 62);
   std::vector<ImageSize> SizeList(int minimum = 1, int maximum = 16384);
 
+  // Whether the current argument asks for the usage (--help or -h).
+  bool IsHelp() const { return Is("--help") || Is("-h"); }
+
   // Throws UsageError "unknown argument 'X'".
   [[noreturn]] void Unknown() const;
 
@@ -71,6 +74,20 @@ class CommandLine {
   std::vector<std::string> arguments_;
   std::size_t next_ = 0;
   std::string argument_;
+};
+
+// The flags every compute-core benchmark takes: --json, --threads N, --device D, and a user's field
+// with its cameras (--field FIELD.ply --cameras CAMERAS.json, both or neither).
+struct BenchmarkFlags {
+  bool json = false;
+  int threads = 0;  // 0: the process default (core::ThreadCount)
+  std::string device = "cpu";
+  std::string field, cameras;
+
+  // Reads the current argument (and its value) when it is one of these; false when it is not.
+  bool Read(CommandLine& line);
+  // Throws UsageError unless --field and --cameras are both given or both left out.
+  void Check() const;
 };
 
 }  // namespace ccgs::core

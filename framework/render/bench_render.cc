@@ -37,16 +37,13 @@ using namespace ccgs::render;
 
 namespace {
 
-struct Args {
-  bool json = false;
-  int threads = 2;
+struct Args : core::BenchmarkFlags {
+  Args() { threads = 2; }
   int iterations = 3;
   std::vector<long> counts = {10000, 100000, 300000};
   std::vector<std::pair<int, int>> resolutions = {{160, 120}, {320, 240}, {640, 480}};
   int features = 16;
   int sh_degree = 3;
-  std::string device = "cpu";
-  std::string field, cameras;  // a user's field and its views (both or neither)
 };
 
 constexpr const char* kUsage =
@@ -60,14 +57,12 @@ Args Parse(int argc, char** argv) {
   Args a;
   core::CommandLine line(argc, argv);
   while (line.Next()) {
-    if (line.Is("--help")) {
+    if (line.IsHelp()) {
       std::cout << kUsage;
       std::exit(0);
-    } else if (line.Is("--json")) {
-      a.json = true;
-    } else if (line.Is("--threads")) {
-      a.threads = static_cast<int>(line.Integer(1, 1024));
-    } else if (line.Is("--iterations")) {
+    }
+    if (a.Read(line)) continue;  // --json, --threads, --device, --field, --cameras
+    if (line.Is("--iterations")) {
       a.iterations = static_cast<int>(line.Integer(1, 1000000));
     } else if (line.Is("--counts")) {
       a.counts.clear();
@@ -79,17 +74,11 @@ Args Parse(int argc, char** argv) {
       a.features = static_cast<int>(line.Integer(0, kMaxFeatureDim));
     } else if (line.Is("--sh-degree")) {
       a.sh_degree = static_cast<int>(line.Integer(0, 3));
-    } else if (line.Is("--device")) {
-      a.device = line.Text();
-    } else if (line.Is("--field")) {
-      a.field = line.Text();
-    } else if (line.Is("--cameras")) {
-      a.cameras = line.Text();
     } else {
       line.Unknown();
     }
   }
-  if (a.field.empty() != a.cameras.empty()) throw core::UsageError("--field and --cameras go together");
+  a.Check();
   return a;
 }
 

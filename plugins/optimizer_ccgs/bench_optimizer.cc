@@ -11,7 +11,7 @@
 // images are the field's own renders from those cameras and the masks the labels of the nearest
 // Gaussian centre at each pixel, so the step does the work of a late training step on that field.
 //
-//   bench_optimizer [--json] [--device cpu|cuda|auto] [--counts 10000,100000,300000]
+//   bench_optimizer [--json] [--threads N] [--device cpu|cuda|auto] [--counts 10000,100000,300000]
 //                   [--sizes 160x120,320x240,640x480] [--iterations 10] [--sh-degree 3]
 //                   [--replica] [--replica-views 200] [--replica-iterations 30000]
 //                   [--replica-gaussians 1000000]
@@ -327,32 +327,29 @@ nlohmann::json RoomFit(core::Device device, const io::Dataset& dataset, int iter
 }  // namespace
 
 constexpr const char* kUsage =
-    "usage: bench_optimizer [--json] [--device cpu|cuda|auto] [--counts a,b,..] [--sizes WxH,..] [--iterations N]\n"
+    "usage: bench_optimizer [--json] [--threads N] [--device cpu|cuda|auto] [--counts a,b,..] [--sizes WxH,..] [--iterations N]\n"
     "                       [--sh-degree 0..3] [--replica] [--replica-views V] [--replica-iterations N]\n"
     "                       [--replica-gaussians N] [--room] [--room-iterations N] [--room-frames F]\n"
     "                       [--room-dir DIR] [--room-depth-weight W] [--field FIELD.ply --cameras CAMERAS.json]\n";
 
 int main(int argc, char** argv) {
-  bool json = false, room = false, replica = false;
+  core::BenchmarkFlags flags;
+  bool room = false, replica = false;
   std::vector<long long> counts = {10000, 100000, 300000};
   std::vector<core::ImageSize> sizes = {{160, 120}, {320, 240}, {640, 480}};
-  std::string device_spec = "cpu";
   int iterations = 10, sh_degree = 3, room_iterations = 0, room_frames = 60, replica_views = 200, replica_iterations = 30000;
   double room_depth_weight = -1;  // < 0: compare the plane terms instead
   std::int64_t replica_gaussians = 1000000;
   std::string room_dir = "bench_optimizer_room";
-  std::string field_path, cameras_path;
   try {
     core::CommandLine line(argc, argv);
     while (line.Next()) {
-      if (line.Is("--help")) {
+      if (line.IsHelp()) {
         std::fputs(kUsage, stdout);
         return 0;
-      } else if (line.Is("--json")) {
-        json = true;
-      } else if (line.Is("--device")) {
-        device_spec = line.Text();
-      } else if (line.Is("--counts")) {
+      }
+      if (flags.Read(line)) continue;  // --json, --threads, --device, --field, --cameras
+      if (line.Is("--counts")) {
         counts = line.IntegerList(1);
       } else if (line.Is("--sizes")) {
         sizes = line.SizeList();
@@ -378,19 +375,20 @@ int main(int argc, char** argv) {
         room_dir = line.Text();
       } else if (line.Is("--room-depth-weight")) {
         room_depth_weight = line.Number(0, 1e6);
-      } else if (line.Is("--field")) {
-        field_path = line.Text();
-      } else if (line.Is("--cameras")) {
-        cameras_path = line.Text();
       } else {
         line.Unknown();
       }
     }
-    if (field_path.empty() != cameras_path.empty()) throw core::UsageError("--field and --cameras go together");
+    flags.Check();
   } catch (const core::UsageError& e) {
     std::fprintf(stderr, "bench_optimizer: %s\n%s", e.what(), kUsage);
     return 2;
   }
+  if (flags.threads > 0) core::SetThreadCount(flags.threads);
+  const bool json = flags.json;
+  const std::string& device_spec = flags.device;
+  const std::string& field_path = flags.field;
+  const std::string& cameras_path = flags.cameras;
   core::Device device;
   try {
     device = core::ResolveDevice(device_spec);

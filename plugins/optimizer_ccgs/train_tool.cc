@@ -57,7 +57,7 @@ Arguments Parse(int argc, char** argv) {
   Arguments a;
   core::CommandLine line(argc, argv);
   while (line.Next()) {
-    if (line.Is("--help") || line.Is("-h")) {
+    if (line.IsHelp()) {
       std::fputs(kUsage, stdout);
       std::exit(0);
     } else if (line.Is("--device")) {

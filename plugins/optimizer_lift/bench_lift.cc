@@ -36,16 +36,13 @@ using namespace ccgs;
 
 namespace {
 
-struct Args {
-  bool json = false;
-  int threads = 2;
-  std::string device = "cpu";
+struct Args : core::BenchmarkFlags {
+  Args() { threads = 2; }
   long gaussians = 1000000;
   int views = 200;
   int width = 640, height = 480;
   int sh_degree = 3;
   long cloud_points = 300000;  // 0: no P^s
-  std::string field, cameras;
 };
 
 constexpr const char* kUsage =
@@ -58,16 +55,12 @@ Args Parse(int argc, char** argv) {
   Args a;
   core::CommandLine line(argc, argv);
   while (line.Next()) {
-    if (line.Is("--help")) {
+    if (line.IsHelp()) {
       std::cout << kUsage;
       std::exit(0);
-    } else if (line.Is("--json")) {
-      a.json = true;
-    } else if (line.Is("--threads")) {
-      a.threads = static_cast<int>(line.Integer(1, 1024));
-    } else if (line.Is("--device")) {
-      a.device = line.Text();
-    } else if (line.Is("--gaussians")) {
+    }
+    if (a.Read(line)) continue;  // --json, --threads, --device, --field, --cameras
+    if (line.Is("--gaussians")) {
       a.gaussians = static_cast<long>(line.Integer(1));
     } else if (line.Is("--views")) {
       a.views = static_cast<int>(line.Integer(1, 100000));
@@ -79,15 +72,11 @@ Args Parse(int argc, char** argv) {
       a.sh_degree = static_cast<int>(line.Integer(0, 3));
     } else if (line.Is("--cloud-points")) {
       a.cloud_points = static_cast<long>(line.Integer(0));
-    } else if (line.Is("--field")) {
-      a.field = line.Text();
-    } else if (line.Is("--cameras")) {
-      a.cameras = line.Text();
     } else {
       line.Unknown();
     }
   }
-  if (a.field.empty() != a.cameras.empty()) throw core::UsageError("--field and --cameras go together");
+  a.Check();
   return a;
 }
 

@@ -484,5 +484,26 @@ TEST(CommandLine, ProblemsNameTheFlagAndTheValue) {
   EXPECT_THROW(core::ParseImageSize("0x10", "--size"), InputError);
 }
 
+// The benchmarks' shared flags are taken by BenchmarkFlags and the rest left to the program.
+TEST(CommandLine, BenchmarkFlagsTakeTheSharedFlagsOnly) {
+  Argv args({"--json", "--threads", "3", "--views", "4", "--device", "cuda:1", "--field", "f.ply"});
+  core::CommandLine line(args.argc(), args.argv());
+  core::BenchmarkFlags flags;
+  std::vector<std::string> left;
+  while (line.Next()) {
+    if (flags.Read(line)) continue;
+    left.push_back(line.argument());
+    if (line.Is("--views")) EXPECT_EQ(line.Integer(1), 4);
+  }
+  EXPECT_TRUE(flags.json);
+  EXPECT_EQ(flags.threads, 3);
+  EXPECT_EQ(flags.device, "cuda:1");
+  EXPECT_EQ(flags.field, "f.ply");
+  EXPECT_EQ(left, (std::vector<std::string>{"--views"}));
+  EXPECT_THROW(flags.Check(), core::UsageError);  // --field without --cameras
+  flags.cameras = "cameras.json";
+  EXPECT_NO_THROW(flags.Check());
+}
+
 }  // namespace
 }  // namespace ccgs

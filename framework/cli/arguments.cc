@@ -1,6 +1,9 @@
 #include "framework/cli/arguments.h"
 
 #include <cmath>
+#include <cstdlib>
+#include <sstream>
+#include <vector>
 
 #include "framework/core/check.h"
 
@@ -18,6 +21,25 @@ io::DatasetOptions DatasetOptionsOf(const std::string& path, int test_every, con
     options.height = parsed.height;
   }
   return options;
+}
+
+std::array<float, 3> ParseBackground(const std::string& text, const std::string& option) {
+  std::vector<float> values;
+  std::stringstream stream(text);
+  bool parsed = !text.empty();
+  for (std::string item; parsed && std::getline(stream, item, ',');) {
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    parsed = !item.empty() && *end == '\0' && std::isfinite(v) && v >= 0 && v <= 1;
+    values.push_back(static_cast<float>(v));
+  }
+  parsed = parsed && !text.ends_with(',') && (values.size() == 1 || values.size() == 3);
+  if (!parsed) {
+    throw UsageError(option + " '" + text + "': expected a grey level or R,G,B, each between 0 and 1, e.g. 0.5 or " +
+                     "0.613,0.010,0.398");
+  }
+  return values.size() == 1 ? std::array<float, 3>{values[0], values[0], values[0]}
+                            : std::array<float, 3>{values[0], values[1], values[2]};
 }
 
 scene::Vec3d ParseUpOption(const std::string& text) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <array>
 #include <string>
 
 #include "framework/core/command_line.h"
@@ -20,6 +21,10 @@ using core::UsageError;
 // its own), and `size` (--size WxH, empty: the dataset's own resolution).
 io::DatasetOptions DatasetOptionsOf(const std::string& path, int test_every, const std::string& instance_ground_truth,
                                     const std::string& size);
+
+// `--background 0.5` (a grey level) or `--background 0.613,0.010,0.398` (R,G,B), each in [0, 1].
+// Throws UsageError naming the option otherwise.
+std::array<float, 3> ParseBackground(const std::string& text, const std::string& option = "--background");
 
 // `--up +z` (or -y, x,y,z …): scene::ParseUpAxis, its problem as a UsageError naming --up.
 scene::Vec3d ParseUpOption(const std::string& text);

@@ -35,6 +35,7 @@ struct EvalFieldArgs {
   std::string report;
   std::string align;
   std::string instance_ground_truth;
+  std::string background = "0";
   bool json = false;
 };
 
@@ -70,15 +71,22 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
                      "3D instance ground truth for mIoU_3D and Chamfer instead of the dataset's own: a PLY point "
                      "cloud with a vertex 'label', or a mesh with a face 'object_id' (Replica's "
                      "habitat/mesh_semantic.ply)");
+  command.add_option("--background", args->background,
+                     "The colour the field was trained over, behind it in the rendered views: a grey level or "
+                     "R,G,B in [0, 1] (ccgs: 0 unless the optimiser's background option said otherwise; other "
+                     "trainers use other colours, e.g. 1 for white)")
+      ->capture_default_str();
   command.add_flag("--json", args->json, "Print the scores as JSON");
   return [args]() {
     core::Timer timer;
     CCGS_CHECK_INPUT(args->gamma > 0, "--gamma must be positive, got " << args->gamma);
+    const std::array<float, 3> background = ParseBackground(args->background);
     const auto dataset =
         io::OpenDataset(DatasetOptionsOf(args->dataset, args->test_every, args->instance_ground_truth, args->size));
     const sdk::GaussianField field = scene::ReadFieldPly(args->field);
     eval::FieldEvaluationOptions eval_options;
     eval_options.miou3d.gamma = args->gamma;
+    eval_options.background = background;
     std::optional<eval::SimilarityFit> alignment;
     if (!args->align.empty()) {
       io::DatasetOptions align_options;
@@ -115,12 +123,17 @@ CommandAction Setup(CLI::App& command, const GlobalOptions&) {
       out["field"] = args->field;
       out["dataset"] = args->dataset;
       out["gamma"] = args->gamma;
+      out["background"] = background;
       for (const auto& [name, value] : figures) out[name] = value;
       if (alignment) out["alignment"] = AlignmentJson(*alignment, args->align);
       out["seconds"] = timer.Seconds();
       std::printf("%s\n", out.dump(2).c_str());
     } else {
-      std::printf("field %s on %d views of %s\n", args->field.c_str(), result.scores.views, args->dataset.c_str());
+      std::printf("field %s on %d views of %s", args->field.c_str(), result.scores.views, args->dataset.c_str());
+      if (background != std::array<float, 3>{0, 0, 0}) {
+        std::printf(" (over background %.4g,%.4g,%.4g)", background[0], background[1], background[2]);
+      }
+      std::printf("\n");
       if (alignment) {
         const auto& t = alignment->transform;
         std::printf("  aligned by %d camera centres of %s (rms %.4g): scale %.6g, translation (%.6g, %.6g, %.6g)\n",

@@ -179,7 +179,7 @@ FieldScores EvaluateField(const sdk::GaussianField& field, std::span<const sdk::
     sdk::Image<float> rgb;
     sdk::LabelImage labels;
     render::RenderField(field, frame.camera, &rgb, scores.has_masks || segmentations ? &labels : nullptr,
-                options.alpha_threshold);
+                        options.alpha_threshold, options.background);
     const sdk::Image<float> truth = ToFloatImage(frame.rgb);
     const double psnr = Psnr(rgb, truth);
     scores.per_view_psnr.push_back(psnr);

@@ -3,6 +3,7 @@
 // ground-truth point cloud (mIoU_3D as the CCGS paper defines it) and geometric accuracy (Chamfer).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -64,6 +65,9 @@ struct FieldEvaluationOptions {
   // truth's); the rendered views use the frames' cameras as they are.
   std::optional<Similarity> align_3d;
   float alpha_threshold = 0.5f;  // for the rendered segmentation
+  // The colour behind the field in the rendered views, each channel in [0, 1]: the one it was trained
+  // over (black for ccgs unless the optimiser's `background` says otherwise).
+  std::array<float, 3> background = {0, 0, 0};
 };
 
 struct FieldScores {

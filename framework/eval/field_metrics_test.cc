@@ -155,5 +155,33 @@ TEST(FieldMetrics, RenderedFieldScoresPerfectlyAgainstItself) {
   EXPECT_NEAR(s.chamfer.chamfer, 0.0, 1e-9);
 }
 
+// A field trained over a background colour keeps it in its semi-transparent pixels: its views,
+// rendered over that colour, score as well as over black for a field trained over black; rendered
+// over black they lose the background's share of every pixel.
+TEST(FieldMetrics, HeldOutViewsAreRenderedOverTheFieldsBackground) {
+  const sdk::GaussianField field = TwoBlobs();
+  sdk::Frame frame;
+  frame.camera.width = 40;
+  frame.camera.height = 30;
+  frame.camera.fx = frame.camera.fy = 30;
+  frame.camera.cx = 19.5;
+  frame.camera.cy = 14.5;
+  const std::array<float, 3> magenta = {0.613f, 0.010f, 0.398f};
+  sdk::Image<float> rgb;
+  render::RenderField(field, frame.camera, &rgb, nullptr, 0.5f, magenta);
+  EXPECT_NEAR(rgb.at(0, 0)[0], magenta[0], 1e-3);  // an empty corner shows the background
+  EXPECT_NEAR(rgb.at(0, 0)[2], magenta[2], 1e-3);
+  frame.rgb = sdk::ImageRgb8(40, 30, 3);
+  for (std::size_t i = 0; i < rgb.pixels.size(); ++i) frame.rgb.pixels[i] = static_cast<std::uint8_t>(std::lround(rgb.pixels[i] * 255));
+  const std::vector<sdk::Frame> frames = {frame};
+  FieldEvaluationOptions over_black, over_magenta;
+  over_magenta.background = magenta;
+  const FieldScores right = EvaluateField(field, frames, {}, nullptr, over_magenta);
+  const FieldScores wrong = EvaluateField(field, frames, {}, nullptr, over_black);
+  EXPECT_GT(right.psnr, 45);  // only 8-bit quantisation
+  EXPECT_LT(wrong.psnr, 20);
+  EXPECT_LT(wrong.ssim, right.ssim);
+}
+
 }  // namespace
 }  // namespace ccgs::eval

@@ -9,7 +9,7 @@
 namespace ccgs::render {
 
 void RenderField(const sdk::GaussianField& field, const sdk::Camera& camera, sdk::Image<float>* rgb,
-                 sdk::LabelImage* labels, float alpha_threshold) {
+                 sdk::LabelImage* labels, float alpha_threshold, const std::array<float, 3>& background) {
   const int w = camera.width, h = camera.height;
   const std::size_t pixels = static_cast<std::size_t>(w) * h;
   const int k = static_cast<int>(field.class_labels.size());
@@ -23,7 +23,9 @@ void RenderField(const sdk::GaussianField& field, const sdk::Camera& camera, sdk
   outputs.features = segment ? features.data() : nullptr;
   outputs.alpha = alpha.data();
   ForwardState state;
-  Forward(core::Device{}, RenderCamera::FromSdk(camera), ViewOf(field), RenderOptions{}, outputs, &state);
+  RenderOptions options;
+  options.background = background;
+  Forward(core::Device{}, RenderCamera::FromSdk(camera), ViewOf(field), options, outputs, &state);
   if (rgb) {
     *rgb = sdk::Image<float>(w, h, 3);
     for (std::size_t i = 0; i < color.size(); ++i) rgb->pixels[i] = std::clamp(color[i], 0.f, 1.f);

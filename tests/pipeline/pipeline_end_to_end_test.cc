@@ -296,6 +296,19 @@ TEST(EvalAlign, RecoversAKnownSimilarityAndScoresTheFieldInTheGroundTruthFrame) 
   const std::string eval = "eval field --json " + (dir / "field.ply").string() + " --dataset " + (dir / "room").string();
   const Outcome plain = RunTool(eval);
   ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  // --background: the colour behind the field in the held-out views; said in the JSON, and it
+  // changes what is scored where the field leaves the background showing.
+  const Outcome white = RunTool(eval + " --background 1");
+  ASSERT_EQ(white.exit_code, 0) << white.err;
+  const auto w = nlohmann::json::parse(white.out);
+  EXPECT_EQ(w["background"], nlohmann::json::parse("[1.0, 1.0, 1.0]"));
+  EXPECT_EQ(nlohmann::json::parse(plain.out)["background"], nlohmann::json::parse("[0.0, 0.0, 0.0]"));
+  EXPECT_NE(w["psnr"].get<double>(), nlohmann::json::parse(plain.out)["psnr"].get<double>());
+  const Outcome bad_background = RunTool(eval + " --background 0.2,1.5,0");
+  EXPECT_EQ(bad_background.exit_code, 2);
+  EXPECT_NE(bad_background.err.find("--background '0.2,1.5,0': expected a grey level or R,G,B, each between 0 and 1"),
+            std::string::npos)
+      << bad_background.err;
   const Outcome aligned = RunTool(eval + " --align " + (dir / "reconstruction").string());
   ASSERT_EQ(aligned.exit_code, 0) << aligned.err;
   const auto a = nlohmann::json::parse(aligned.out);

@@ -1,4 +1,4 @@
-// `ccgs view RESULT_DIR | FIELD [--port N] [--host ADDR] [--open]`: serves a local web viewer of the
+// `ccgs view RESULT_DIR | FIELD [--port N] [--host ADDR] [--background V|R,G,B] [--open]`: serves a local web viewer of the
 // segmented field (framework/viewer) until Ctrl-C.
 #include <atomic>
 #include <chrono>
@@ -16,7 +16,7 @@ namespace {
 
 CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   struct Args {
-    std::string input, dataset, save, host = "127.0.0.1", assets, up;
+    std::string input, dataset, save, host = "127.0.0.1", assets, up, background = "0";
     int port = 8765;
     bool open = false;
     float point_scale = 0.01f;
@@ -37,6 +37,10 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
   command.add_option("--up", args->up,
                      "World up axis in the field's coordinates: +x, -x, +y, -y, +z, -z or x,y,z (default: the "
                      "field sidecar's, recorded by the run; else -y)");
+  command.add_option("--background", args->background,
+                     "The colour behind the field: a grey level or R,G,B in [0, 1], best the one it was trained "
+                     "over (e.g. 1 for a field trained over white)")
+      ->capture_default_str();
   command.add_flag("--open", args->open, "Open the page in the default browser (xdg-open)");
   return [&global, args]() {
     viewer::ViewerSceneOptions scene_options;
@@ -45,6 +49,7 @@ CommandAction Setup(CLI::App& command, const GlobalOptions& global) {
     scene_options.save_path = args->save;
     scene_options.point_scale = args->point_scale;
     if (!args->up.empty()) scene_options.up = ParseUpOption(args->up);
+    scene_options.background = ParseBackground(args->background);
     viewer::ViewerScene scene(scene_options);
     viewer::ViewerServerOptions server_options;
     server_options.host = args->host;

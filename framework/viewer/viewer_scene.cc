@@ -72,6 +72,7 @@ ViewerScene::ViewerScene(const ViewerSceneOptions& options)
   graph_.emplace(std::move(field), metadata_.class_names);
   scene::ApplyMetadata(*graph_, metadata_);
   if (options.up) graph_->set_up({*options.up, "option"});
+  background_ = options.background;
   Reorder();
 
   save_path_ = options.save_path.empty() ? field_path_.parent_path() / (field_path_.stem().string() + "_edited.ply")
@@ -275,7 +276,8 @@ json ViewerScene::Describe() const {
           {"cameras", cameras_},
           {"dataset", dataset_path_.string()},
           {"save_path", save_path_.string()},
-          {"up", {{"axis", graph_->up().Name()}, {"vector", graph_->up().up}, {"source", graph_->up().source}}}};
+          {"up", {{"axis", graph_->up().Name()}, {"vector", graph_->up().up}, {"source", graph_->up().source}}},
+          {"background", background_}};
 }
 
 // The object-list edits (clean, merge, split, rename), in that order, before remove and move; every

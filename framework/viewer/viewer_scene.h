@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <array>
 #include <filesystem>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -34,6 +35,9 @@ struct ViewerSceneOptions {
   float point_scale = 0.01f;       // Gaussian size when the input is a point cloud
   // The world's up axis (`ccgs view --up`); unset: the field sidecar's, else OpenCV's -y.
   std::optional<scene::Vec3d> up;
+  // The colour behind the field in the page (`ccgs view --background`): the one it was trained
+  // over, so its partly transparent pixels look as they did in training.
+  std::array<float, 3> background = {0, 0, 0};
 };
 
 class ViewerScene {
@@ -88,6 +92,7 @@ class ViewerScene {
 
   std::filesystem::path root_, field_path_, save_path_, dataset_path_;
   std::size_t chunk_size_, first_chunk_size_;
+  std::array<float, 3> background_;
   std::vector<std::size_t> chunk_offsets_;  // chunk k = served positions [offsets[k], offsets[k + 1])
   scene::FieldMetadata metadata_;
   std::optional<scene::SceneGraph> graph_;

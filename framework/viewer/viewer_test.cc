@@ -89,6 +89,7 @@ TEST_F(ViewerServerTest, DescribesTheFieldAndServesEveryGaussianOnceInChunks) {
   ASSERT_EQ(info["objects"].size(), 3u);
   EXPECT_EQ(info["objects"][0]["id"], 1);
   EXPECT_EQ(info["field"], "field.ply");
+  EXPECT_EQ(info["background"], nlohmann::json::parse("[0.0, 0.0, 0.0]"));  // black unless asked
 
   // The chunks' points, together, are the field's Gaussians, each once.
   std::vector<int> seen(field_.size(), 0);
@@ -159,6 +160,9 @@ TEST_F(ViewerServerTest, AFieldGivenAloneServesOnlyItselfAndItsExports) {
   EXPECT_FALSE(alone.MayServe("notes.txt"));
   EXPECT_FALSE(alone.MayServe("summary.json"));
   EXPECT_TRUE(scene_->MayServe("notes.txt"));  // a result folder is served whole
+  // The page draws the field over the background it is given (the one it was trained over).
+  options.background = {1.f, 0.5f, 0.25f};
+  EXPECT_EQ(ViewerScene(options).Describe()["background"], nlohmann::json::parse("[1.0, 0.5, 0.25]"));
 }
 
 TEST(ResolveInside, RefusesEveryWayOut) {

@@ -567,6 +567,9 @@ async function loadField() {
   if (state.sceneMs === null) state.sceneMs = performance.now();
   state.objects = new Map(state.info.objects.map((o) => [o.id, o]));
   setUp(state.info.up && state.info.up.vector);
+  // The colour behind the field (`ccgs view --background`): the one it was trained over.
+  const background = state.info.background || [0, 0, 0];
+  camera.camera.clearColor = new pc.Color(background[0], background[1], background[2], 1);
   for (const id of [...state.hidden]) if (id !== 0 && !state.objects.has(id)) state.hidden.delete(id);
   status();
   renderObjectList();

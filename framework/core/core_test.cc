@@ -493,7 +493,9 @@ TEST(CommandLine, BenchmarkFlagsTakeTheSharedFlagsOnly) {
   while (line.Next()) {
     if (flags.Read(line)) continue;
     left.push_back(line.argument());
-    if (line.Is("--views")) EXPECT_EQ(line.Integer(1), 4);
+    if (line.Is("--views")) {
+      EXPECT_EQ(line.Integer(1), 4);
+    }
   }
   EXPECT_TRUE(flags.json);
   EXPECT_EQ(flags.threads, 3);

@@ -106,6 +106,16 @@ bool BenchmarkFlags::Read(CommandLine& line) {
   return true;
 }
 
+bool BenchmarkFlags::Parse(int argc, char** argv, const std::function<void(CommandLine&)>& own) {
+  CommandLine line(argc, argv);
+  while (line.Next()) {
+    if (line.IsHelp()) return false;
+    if (!Read(line)) own(line);
+  }
+  Check();
+  return true;
+}
+
 void BenchmarkFlags::Check() const {
   if (field.empty() != cameras.empty()) throw UsageError("--field and --cameras go together");
 }

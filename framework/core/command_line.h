@@ -3,6 +3,7 @@
 // without CLI11; the `ccgs` tool parses with CLI11 and shares the usage error and the sizes).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -86,6 +87,10 @@ struct BenchmarkFlags {
 
   // Reads the current argument (and its value) when it is one of these; false when it is not.
   bool Read(CommandLine& line);
+  // Walks a benchmark's arguments: these flags are read here, every other argument goes to
+  // `own(line)` (which calls line.Unknown() for one it does not know), then Check(). Returns false,
+  // at once, when --help or -h asks for the usage. Throws UsageError.
+  bool Parse(int argc, char** argv, const std::function<void(CommandLine&)>& own);
   // Throws UsageError unless --field and --cameras are both given or both left out.
   void Check() const;
 };

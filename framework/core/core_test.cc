@@ -486,25 +486,35 @@ TEST(CommandLine, ProblemsNameTheFlagAndTheValue) {
 
 // The benchmarks' shared flags are taken by BenchmarkFlags and the rest left to the program.
 TEST(CommandLine, BenchmarkFlagsTakeTheSharedFlagsOnly) {
-  Argv args({"--json", "--threads", "3", "--views", "4", "--device", "cuda:1", "--field", "f.ply"});
-  core::CommandLine line(args.argc(), args.argv());
+  Argv args({"--json", "--threads", "3", "--views", "4", "--device", "cuda:1", "--field", "f.ply", "--cameras",
+             "cameras.json"});
   core::BenchmarkFlags flags;
   std::vector<std::string> left;
-  while (line.Next()) {
-    if (flags.Read(line)) continue;
+  int views = 0;
+  EXPECT_TRUE(flags.Parse(args.argc(), args.argv(), [&](core::CommandLine& line) {
     left.push_back(line.argument());
     if (line.Is("--views")) {
-      EXPECT_EQ(line.Integer(1), 4);
+      views = static_cast<int>(line.Integer(1));
+    } else {
+      line.Unknown();
     }
-  }
+  }));
   EXPECT_TRUE(flags.json);
   EXPECT_EQ(flags.threads, 3);
   EXPECT_EQ(flags.device, "cuda:1");
   EXPECT_EQ(flags.field, "f.ply");
+  EXPECT_EQ(flags.cameras, "cameras.json");
+  EXPECT_EQ(views, 4);
   EXPECT_EQ(left, (std::vector<std::string>{"--views"}));
-  EXPECT_THROW(flags.Check(), core::UsageError);  // --field without --cameras
-  flags.cameras = "cameras.json";
-  EXPECT_NO_THROW(flags.Check());
+  // --field without --cameras, and an argument the benchmark does not know, are usage errors;
+  // --help stops the walk.
+  const auto own = [](core::CommandLine& line) { line.Unknown(); };
+  Argv lone({"--field", "f.ply"});
+  EXPECT_THROW(core::BenchmarkFlags().Parse(lone.argc(), lone.argv(), own), core::UsageError);
+  Argv unknown({"--json", "--bogus"});
+  EXPECT_THROW(core::BenchmarkFlags().Parse(unknown.argc(), unknown.argv(), own), core::UsageError);
+  Argv help({"--help", "--bogus"});
+  EXPECT_FALSE(core::BenchmarkFlags().Parse(help.argc(), help.argv(), own));
 }
 
 }  // namespace

@@ -118,14 +118,28 @@ sdk::GaussianField TwoBlobs() {
   return f;
 }
 
+// The 40 x 30 camera that sees TwoBlobs side by side.
+sdk::Camera BlobsCamera() {
+  sdk::Camera camera;
+  camera.width = 40;
+  camera.height = 30;
+  camera.fx = camera.fy = 30;
+  camera.cx = 19.5;
+  camera.cy = 14.5;
+  return camera;
+}
+
+// A render as the 8-bit image of a frame.
+sdk::ImageRgb8 ToRgb8(const sdk::Image<float>& rgb) {
+  sdk::ImageRgb8 out(rgb.width, rgb.height, 3);
+  for (std::size_t i = 0; i < rgb.pixels.size(); ++i) out.pixels[i] = static_cast<std::uint8_t>(std::lround(rgb.pixels[i] * 255));
+  return out;
+}
+
 TEST(FieldMetrics, RenderedFieldScoresPerfectlyAgainstItself) {
   const sdk::GaussianField field = TwoBlobs();
   sdk::Frame frame;
-  frame.camera.width = 40;
-  frame.camera.height = 30;
-  frame.camera.fx = frame.camera.fy = 30;
-  frame.camera.cx = 19.5;
-  frame.camera.cy = 14.5;
+  frame.camera = BlobsCamera();
   sdk::Image<float> rgb;
   sdk::LabelImage labels;
   render::RenderField(field, frame.camera, &rgb, &labels);
@@ -134,8 +148,7 @@ TEST(FieldMetrics, RenderedFieldScoresPerfectlyAgainstItself) {
   EXPECT_EQ(labels.at(30, 15)[0], 6);
   EXPECT_EQ(labels.at(0, 0)[0], sdk::kNoObject);
   EXPECT_GT(rgb.at(10, 15)[0], rgb.at(10, 15)[1]);  // reddish left blob
-  frame.rgb = sdk::ImageRgb8(40, 30, 3);
-  for (std::size_t i = 0; i < rgb.pixels.size(); ++i) frame.rgb.pixels[i] = static_cast<std::uint8_t>(std::lround(rgb.pixels[i] * 255));
+  frame.rgb = ToRgb8(rgb);
   sdk::MaskSet gt;
   gt.labels = labels;
   for (auto& l : gt.labels.pixels) l = l == 0 ? 0 : l + 10;  // other names for the same objects
@@ -161,18 +174,13 @@ TEST(FieldMetrics, RenderedFieldScoresPerfectlyAgainstItself) {
 TEST(FieldMetrics, HeldOutViewsAreRenderedOverTheFieldsBackground) {
   const sdk::GaussianField field = TwoBlobs();
   sdk::Frame frame;
-  frame.camera.width = 40;
-  frame.camera.height = 30;
-  frame.camera.fx = frame.camera.fy = 30;
-  frame.camera.cx = 19.5;
-  frame.camera.cy = 14.5;
+  frame.camera = BlobsCamera();
   const std::array<float, 3> magenta = {0.613f, 0.010f, 0.398f};
   sdk::Image<float> rgb;
   render::RenderField(field, frame.camera, &rgb, nullptr, 0.5f, magenta);
   EXPECT_NEAR(rgb.at(0, 0)[0], magenta[0], 1e-3);  // an empty corner shows the background
   EXPECT_NEAR(rgb.at(0, 0)[2], magenta[2], 1e-3);
-  frame.rgb = sdk::ImageRgb8(40, 30, 3);
-  for (std::size_t i = 0; i < rgb.pixels.size(); ++i) frame.rgb.pixels[i] = static_cast<std::uint8_t>(std::lround(rgb.pixels[i] * 255));
+  frame.rgb = ToRgb8(rgb);
   const std::vector<sdk::Frame> frames = {frame};
   FieldEvaluationOptions over_black, over_magenta;
   over_magenta.background = magenta;

@@ -52,34 +52,26 @@ constexpr const char* kUsage =
     "       bench_render --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N] [--iterations N]"
     " [--device cpu|cuda]\n";
 
-// Throws core::UsageError for a bad command line.
-Args Parse(int argc, char** argv) {
-  Args a;
-  core::CommandLine line(argc, argv);
-  while (line.Next()) {
-    if (line.IsHelp()) {
-      std::cout << kUsage;
-      std::exit(0);
-    }
-    if (a.Read(line)) continue;  // --json, --threads, --device, --field, --cameras
+// Reads the command line into *a (the shared flags, then this benchmark's own); false when the
+// usage was asked for. Throws core::UsageError for a bad command line.
+bool Parse(int argc, char** argv, Args* a) {
+  return a->Parse(argc, argv, [a](core::CommandLine& line) {
     if (line.Is("--iterations")) {
-      a.iterations = static_cast<int>(line.Integer(1, 1000000));
+      a->iterations = static_cast<int>(line.Integer(1, 1000000));
     } else if (line.Is("--counts")) {
-      a.counts.clear();
-      for (const long long c : line.IntegerList(1)) a.counts.push_back(static_cast<long>(c));
+      a->counts.clear();
+      for (const long long c : line.IntegerList(1)) a->counts.push_back(static_cast<long>(c));
     } else if (line.Is("--resolutions")) {
-      a.resolutions.clear();
-      for (const core::ImageSize& r : line.SizeList()) a.resolutions.push_back({r.width, r.height});
+      a->resolutions.clear();
+      for (const core::ImageSize& r : line.SizeList()) a->resolutions.push_back({r.width, r.height});
     } else if (line.Is("--features")) {
-      a.features = static_cast<int>(line.Integer(0, kMaxFeatureDim));
+      a->features = static_cast<int>(line.Integer(0, kMaxFeatureDim));
     } else if (line.Is("--sh-degree")) {
-      a.sh_degree = static_cast<int>(line.Integer(0, 3));
+      a->sh_degree = static_cast<int>(line.Integer(0, 3));
     } else {
       line.Unknown();
     }
-  }
-  a.Check();
-  return a;
+  });
 }
 
 RenderCamera CameraAt(int width, int height) {
@@ -223,7 +215,10 @@ void PrintLine(const Result& r) {
 int main(int argc, char** argv) {
   Args args;
   try {
-    args = Parse(argc, argv);
+    if (!Parse(argc, argv, &args)) {
+      std::cout << kUsage;
+      return 0;
+    }
   } catch (const core::UsageError& e) {
     std::cerr << "bench_render: " << e.what() << "\n" << kUsage;
     return 2;

@@ -342,13 +342,7 @@ int main(int argc, char** argv) {
   std::int64_t replica_gaussians = 1000000;
   std::string room_dir = "bench_optimizer_room";
   try {
-    core::CommandLine line(argc, argv);
-    while (line.Next()) {
-      if (line.IsHelp()) {
-        std::fputs(kUsage, stdout);
-        return 0;
-      }
-      if (flags.Read(line)) continue;  // --json, --threads, --device, --field, --cameras
+    const bool parsed = flags.Parse(argc, argv, [&](core::CommandLine& line) {
       if (line.Is("--counts")) {
         counts = line.IntegerList(1);
       } else if (line.Is("--sizes")) {
@@ -378,8 +372,11 @@ int main(int argc, char** argv) {
       } else {
         line.Unknown();
       }
+    });
+    if (!parsed) {
+      std::fputs(kUsage, stdout);
+      return 0;
     }
-    flags.Check();
   } catch (const core::UsageError& e) {
     std::fprintf(stderr, "bench_optimizer: %s\n%s", e.what(), kUsage);
     return 2;

@@ -50,34 +50,26 @@ constexpr const char* kUsage =
     "[--sh-degree 0..3] [--cloud-points N]\n"
     "       bench_lift --field FIELD.ply --cameras CAMERAS.json [--json] [--threads N] [--device cpu|cuda]\n";
 
-// Throws core::UsageError for a bad command line.
-Args Parse(int argc, char** argv) {
-  Args a;
-  core::CommandLine line(argc, argv);
-  while (line.Next()) {
-    if (line.IsHelp()) {
-      std::cout << kUsage;
-      std::exit(0);
-    }
-    if (a.Read(line)) continue;  // --json, --threads, --device, --field, --cameras
+// Reads the command line into *a (the shared flags, then this benchmark's own); false when the
+// usage was asked for. Throws core::UsageError for a bad command line.
+bool Parse(int argc, char** argv, Args* a) {
+  return a->Parse(argc, argv, [a](core::CommandLine& line) {
     if (line.Is("--gaussians")) {
-      a.gaussians = static_cast<long>(line.Integer(1));
+      a->gaussians = static_cast<long>(line.Integer(1));
     } else if (line.Is("--views")) {
-      a.views = static_cast<int>(line.Integer(1, 100000));
+      a->views = static_cast<int>(line.Integer(1, 100000));
     } else if (line.Is("--size")) {
       const core::ImageSize size = line.Size();
-      a.width = size.width;
-      a.height = size.height;
+      a->width = size.width;
+      a->height = size.height;
     } else if (line.Is("--sh-degree")) {
-      a.sh_degree = static_cast<int>(line.Integer(0, 3));
+      a->sh_degree = static_cast<int>(line.Integer(0, 3));
     } else if (line.Is("--cloud-points")) {
-      a.cloud_points = static_cast<long>(line.Integer(0));
+      a->cloud_points = static_cast<long>(line.Integer(0));
     } else {
       line.Unknown();
     }
-  }
-  a.Check();
-  return a;
+  });
 }
 
 sdk::GaussianField GeneratedField(const Args& a, std::vector<sdk::Camera>* cameras) {
@@ -124,7 +116,10 @@ nlohmann::json ForwardSplit(const lift::VoteSummary& s) {
 int main(int argc, char** argv) {
   Args a;
   try {
-    a = Parse(argc, argv);
+    if (!Parse(argc, argv, &a)) {
+      std::cout << kUsage;
+      return 0;
+    }
   } catch (const core::UsageError& e) {
     std::cerr << "bench_lift: " << e.what() << "\n" << kUsage;
     return 2;

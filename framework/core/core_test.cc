@@ -36,6 +36,24 @@ TEST(ParallelFor, VisitsEveryIndexExactlyOnce) {
   core::SetThreadCount(2);
 }
 
+// Many short loops back to back: a worker still leaving one loop must never take a chunk of the
+// next (the pool once let it: a chunk ran twice, another never, and the caller returned early or
+// waited forever). Every index of every loop is visited exactly once.
+TEST(ParallelFor, BackToBackShortLoopsVisitEveryIndexOnce) {
+  for (int threads : {2, 8}) {
+    core::SetThreadCount(threads);
+    for (int loop = 0; loop < 20000; ++loop) {
+      const int n = 2 + loop % 23;
+      std::vector<std::atomic<int>> hits(static_cast<std::size_t>(n));
+      core::ParallelForRange(n, 1, [&](std::int64_t begin, std::int64_t end) {
+        for (std::int64_t i = begin; i < end; ++i) hits[static_cast<std::size_t>(i)]++;
+      });
+      for (int i = 0; i < n; ++i) ASSERT_EQ(hits[static_cast<std::size_t>(i)].load(), 1) << "loop " << loop << ", index " << i;
+    }
+  }
+  core::SetThreadCount(2);
+}
+
 TEST(ParallelFor, RethrowsTheBodysException) {
   core::SetThreadCount(2);
   EXPECT_THROW(core::ParallelFor(1000, [](std::int64_t i) {

@@ -24,7 +24,10 @@ int DefaultThreadCount() {
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
-// Workers wait for a job, pull chunk indices from an atomic counter, and report completion.
+// Workers wait for a job, pull chunk indices from the job's own atomic counter, and report
+// completion. Each job is a state of its own that the caller keeps until every worker that joined
+// it has left: a worker still leaving one job can never take a chunk of the next (run twice, while
+// another chunk of it is never run, and the count of pending chunks broken).
 class ThreadPool {
  public:
   explicit ThreadPool(int threads) {
@@ -47,48 +50,62 @@ class ThreadPool {
 
   void Run(std::int64_t chunks, const std::function<void(std::int64_t)>& chunk_body) {
     std::unique_lock<std::mutex> run_lock(run_mutex_);  // one job at a time; nested calls run inline
+    Job job(chunk_body, chunks);
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      job_ = &chunk_body;
-      chunk_count_ = chunks;
-      next_chunk_.store(0);
-      pending_ = chunks;
-      error_ = nullptr;
+      job_ = &job;
       ++generation_;
     }
     wake_.notify_all();
-    Work();
+    Work(job);
     std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [this] { return pending_ == 0; });
+    done_.wait(lock, [&] { return job.pending == 0 && job.active == 0; });
     job_ = nullptr;
-    if (error_) std::rethrow_exception(error_);
+    if (job.error) std::rethrow_exception(job.error);
   }
 
  private:
+  struct Job {
+    Job(const std::function<void(std::int64_t)>& b, std::int64_t n) : body(b), chunks(n), pending(n) {}
+    const std::function<void(std::int64_t)>& body;
+    const std::int64_t chunks;
+    std::atomic<std::int64_t> next{0};
+    std::int64_t pending;  // chunks not finished (under mutex_)
+    int active = 0;        // workers inside Work(*this) (under mutex_)
+    std::exception_ptr error;
+  };
+
   void WorkerLoop() {
     std::uint64_t seen = 0;
     for (;;) {
+      Job* job = nullptr;
       {
         std::unique_lock<std::mutex> lock(mutex_);
         wake_.wait(lock, [&] { return stopping_ || generation_ != seen; });
         if (stopping_) return;
         seen = generation_;
+        job = job_;
+        if (!job) continue;  // woken late: that job is over
+        ++job->active;
       }
-      Work();
+      Work(*job);
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (--job->active == 0 && job->pending == 0) done_.notify_all();
     }
   }
-  void Work() {
+  void Work(Job& job) {
     for (;;) {
-      const std::int64_t chunk = next_chunk_.fetch_add(1);
-      if (chunk >= chunk_count_) return;
+      const std::int64_t chunk = job.next.fetch_add(1);
+      if (chunk >= job.chunks) return;
+      std::exception_ptr error;
       try {
-        (*job_)(chunk);
+        job.body(chunk);
       } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (!error_) error_ = std::current_exception();
+        error = std::current_exception();
       }
       std::lock_guard<std::mutex> lock(mutex_);
-      if (--pending_ == 0) done_.notify_all();
+      if (error && !job.error) job.error = error;
+      if (--job.pending == 0 && job.active == 0) done_.notify_all();
     }
   }
 
@@ -96,13 +113,9 @@ class ThreadPool {
   std::mutex run_mutex_;
   std::mutex mutex_;
   std::condition_variable wake_, done_;
-  const std::function<void(std::int64_t)>* job_ = nullptr;
-  std::int64_t chunk_count_ = 0;
-  std::atomic<std::int64_t> next_chunk_{0};
-  std::int64_t pending_ = 0;
+  Job* job_ = nullptr;  // the job running now (under mutex_)
   std::uint64_t generation_ = 0;
   bool stopping_ = false;
-  std::exception_ptr error_;
 };
 
 std::mutex g_pool_mutex;
